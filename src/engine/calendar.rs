@@ -1,0 +1,174 @@
+//! Event calendars: one pending time per slot (a particle or a row interface), earliest first.
+
+use ordered_float::OrderedFloat;
+use priority_queue::PriorityQueue;
+use std::cmp::Reverse;
+
+/// A priority queue holding exactly one pending time per slot `0..len`.
+///
+/// `f64::INFINITY` means "nothing pending". Ties are broken deterministically.
+pub trait Calendar {
+    /// A calendar with `len` slots, all at `+∞`.
+    fn with_slots(len: usize) -> Self;
+    /// Sets the pending time of `slot`.
+    fn set(&mut self, slot: usize, time: f64);
+    /// The slot with the earliest pending time, and that time.
+    fn first(&self) -> (usize, f64);
+    /// Subtracts `dt` from every pending time (clock rebasing; keeps the order).
+    fn shift(&mut self, dt: f64);
+    /// Bytes held, for memory accounting.
+    fn memory_bytes(&self) -> usize;
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Node {
+    time: f64,
+    slot: u32,
+}
+
+/// Complete binary tournament tree: every internal node holds the earlier of its two children.
+///
+/// An update walks one leaf-to-root path and stops as soon as a node is unchanged, so
+/// rescheduling a slot to a later time than the current winner of its subtree is O(1).
+#[derive(Clone, Debug)]
+pub struct TournamentTree {
+    leaves: usize,
+    nodes: Vec<Node>,
+}
+
+impl Calendar for TournamentTree {
+    fn with_slots(len: usize) -> Self {
+        let leaves = len.max(1).next_power_of_two();
+        let mut nodes = vec![
+            Node {
+                time: f64::INFINITY,
+                slot: 0
+            };
+            2 * leaves
+        ];
+        for (s, node) in nodes[leaves..].iter_mut().enumerate() {
+            node.slot = s as u32;
+        }
+        let mut tree = Self { leaves, nodes };
+        tree.rebuild();
+        tree
+    }
+
+    #[inline]
+    fn set(&mut self, slot: usize, time: f64) {
+        let mut i = self.leaves + slot;
+        self.nodes[i].time = time;
+        while i > 1 {
+            i >>= 1;
+            let (l, r) = (self.nodes[2 * i], self.nodes[2 * i + 1]);
+            let winner = if l.time <= r.time { l } else { r };
+            if self.nodes[i] == winner {
+                break;
+            }
+            self.nodes[i] = winner;
+        }
+    }
+
+    #[inline]
+    fn first(&self) -> (usize, f64) {
+        let root = self.nodes[1];
+        (root.slot as usize, root.time)
+    }
+
+    fn shift(&mut self, dt: f64) {
+        for node in &mut self.nodes {
+            node.time -= dt;
+        }
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.nodes.capacity() * std::mem::size_of::<Node>()
+    }
+}
+
+impl TournamentTree {
+    fn rebuild(&mut self) {
+        for i in (1..self.leaves).rev() {
+            let (l, r) = (self.nodes[2 * i], self.nodes[2 * i + 1]);
+            self.nodes[i] = if l.time <= r.time { l } else { r };
+        }
+    }
+}
+
+/// The `priority-queue` crate's indexed binary heap: the reference implementation.
+#[derive(Clone, Debug)]
+pub struct IndexedHeap {
+    queue: PriorityQueue<usize, Reverse<(OrderedFloat<f64>, usize)>>,
+}
+
+impl Calendar for IndexedHeap {
+    fn with_slots(len: usize) -> Self {
+        let mut queue = PriorityQueue::with_capacity(len);
+        for s in 0..len {
+            queue.push(s, Reverse((OrderedFloat(f64::INFINITY), s)));
+        }
+        Self { queue }
+    }
+
+    #[inline]
+    fn set(&mut self, slot: usize, time: f64) {
+        self.queue
+            .change_priority(&slot, Reverse((OrderedFloat(time), slot)));
+    }
+
+    #[inline]
+    fn first(&self) -> (usize, f64) {
+        self.queue
+            .peek()
+            .map_or((0, f64::INFINITY), |(&s, p)| (s, p.0.0.0))
+    }
+
+    fn shift(&mut self, dt: f64) {
+        let entries: Vec<(usize, f64)> = self.queue.iter().map(|(&s, p)| (s, p.0.0.0)).collect();
+        for (s, t) in entries {
+            self.set(s, t - dt);
+        }
+    }
+
+    fn memory_bytes(&self) -> usize {
+        // Items, priorities and the two index maps of the crate's layout.
+        self.queue.capacity() * (2 * std::mem::size_of::<usize>() + 16 + 8)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    fn agree<C: Calendar>() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(3);
+        let n = 1000;
+        let mut cal = C::with_slots(n);
+        let mut times = vec![f64::INFINITY; n];
+        for step in 0..20_000 {
+            let slot = rng.random_range(0..n);
+            let t = if step % 17 == 0 { f64::INFINITY } else { rng.random_range(0.0..1.0) };
+            cal.set(slot, t);
+            times[slot] = t;
+            let (s, t) = cal.first();
+            let best = times.iter().cloned().fold(f64::INFINITY, f64::min);
+            assert_eq!(t, best);
+            assert_eq!(times[s], best);
+            if step % 5000 == 0 {
+                cal.shift(0.25);
+                times.iter_mut().for_each(|t| *t -= 0.25);
+            }
+        }
+    }
+
+    #[test]
+    fn tournament_tree_always_yields_the_minimum() {
+        agree::<TournamentTree>();
+    }
+
+    #[test]
+    fn indexed_heap_always_yields_the_minimum() {
+        agree::<IndexedHeap>();
+    }
+}

@@ -1,0 +1,260 @@
+//! Cell lists in rows that slide with the mean flow, so crossings follow the peculiar motion.
+//!
+//! Row `r` moves rigidly with the streaming velocity at its centre. Interface `r` joins row
+//! `r` to row `r+1` (the last one joins the top row to the Lees–Edwards image of row 0); its
+//! integer offset `k_r` (in columns, mod `ncols`) changes only in that interface's slide event.
+//! Cell `(r, c)` neighbours cells `c-1..=c+1` of its own row and, across interface `r`, cells
+//! `c-k_r-2 ..= c-k_r+1` of row `r+1` (three cells, `c-k_r-1 ..= c-k_r+1`, when rows are at rest).
+//! The relation is symmetric, which one-event-per-particle scheduling needs.
+
+use crate::boundary::fold;
+
+/// "No particle" / "no cell" marker in intrusive lists.
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// Up to 11 neighbour cells (own row 3, rows above and below 4 each).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Window {
+    cells: [u32; 11],
+    len: usize,
+}
+
+impl Window {
+    pub(crate) fn as_slice(&self) -> &[u32] {
+        &self.cells[..self.len]
+    }
+    pub(crate) fn contains(&self, cell: u32) -> bool {
+        self.as_slice().contains(&cell)
+    }
+}
+
+/// The sliding-row cell grid.
+#[derive(Clone, Debug)]
+pub(crate) struct Grid {
+    pub ncols: usize,
+    pub nrows: usize,
+    /// Cell width and height.
+    pub w: f64,
+    pub h: f64,
+    lx: f64,
+    sheared: bool,
+    /// Row x-offset at clock zero and row velocity: `x_r(t) = phase_r + speed_r t`.
+    pub phase: Vec<f64>,
+    pub speed: Vec<f64>,
+    /// Integer offset of each interface, mod `ncols`.
+    pub offset: Vec<u32>,
+    /// First particle of each cell.
+    pub head: Vec<u32>,
+}
+
+impl Grid {
+    /// A grid of `ncols × nrows` cells on the box; rows at rest unless `shear_rate != 0`.
+    pub(crate) fn new(size: [f64; 2], ncols: usize, nrows: usize, shear_rate: f64) -> Self {
+        let (w, h) = (size[0] / ncols as f64, size[1] / nrows as f64);
+        let sheared = shear_rate != 0.0;
+        let speed: Vec<f64> = (0..nrows)
+            .map(|r| shear_rate * ((r as f64 + 0.5) * h - 0.5 * size[1]))
+            .collect();
+        // Stagger the interfaces' phases (differences of triangular multiples of the golden
+        // ratio are spread over [0, 1)) so that their slide events do not fall together.
+        let golden = 0.618_033_988_749_894_9;
+        let phase: Vec<f64> = (0..nrows)
+            .map(|r| {
+                if sheared {
+                    let tri = (r * (r + 1) / 2) as f64;
+                    w * (tri * golden).fract()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        Self {
+            ncols,
+            nrows,
+            w,
+            h,
+            lx: size[0],
+            sheared,
+            phase,
+            speed,
+            offset: vec![0; nrows],
+            head: vec![NONE; ncols * nrows],
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn cell(&self, row: usize, col: usize) -> u32 {
+        (row * self.ncols + col) as u32
+    }
+
+    #[inline(always)]
+    pub(crate) fn coords(&self, cell: u32) -> (usize, usize) {
+        let c = cell as usize;
+        (c / self.ncols, c % self.ncols)
+    }
+
+    /// x position of row `r`'s column-0 edge at time `t`.
+    #[inline(always)]
+    pub(crate) fn row_x(&self, row: usize, t: f64) -> f64 {
+        self.phase[row] + self.speed[row] * t
+    }
+
+    /// Row holding height `y` (clamped into the grid).
+    #[inline]
+    pub(crate) fn row_of(&self, y: f64) -> usize {
+        ((y / self.h).floor().max(0.0) as usize).min(self.nrows - 1)
+    }
+
+    /// Column of row `row` holding `x` at time `t`.
+    #[inline]
+    pub(crate) fn col_of(&self, row: usize, x: f64, t: f64) -> usize {
+        let xi = fold(x - self.row_x(row, t), self.lx);
+        ((xi / self.w) as usize).min(self.ncols - 1)
+    }
+
+    #[inline(always)]
+    fn wrap_col(&self, c: i64) -> usize {
+        c.rem_euclid(self.ncols as i64) as usize
+    }
+
+    /// Cells a particle in `cell` can touch.
+    pub(crate) fn window(&self, cell: u32) -> Window {
+        let (r, c) = self.coords(cell);
+        let (ncols, c) = (self.ncols, c as i64);
+        let mut win = Window {
+            cells: [NONE; 11],
+            len: 0,
+        };
+        let mut push = |row: usize, col: i64| {
+            win.cells[win.len] = (row * ncols + self.wrap_col(col)) as u32;
+            win.len += 1;
+        };
+        for dc in -1..=1 {
+            push(r, c + dc);
+        }
+        let above = (r + 1) % self.nrows;
+        let below = (r + self.nrows - 1) % self.nrows;
+        let (ka, kb) = (self.offset[r] as i64, self.offset[below] as i64);
+        let (lo, hi) = if self.sheared { (-2, 1) } else { (-1, 1) };
+        for d in lo..=hi {
+            push(above, c - ka + d);
+        }
+        for d in -hi..=-lo {
+            push(below, c + kb + d);
+        }
+        win
+    }
+
+    /// x offset of the row above interface `ifc` relative to the row below, at time `t`,
+    /// given the Lees–Edwards shift `shift` (used only by the wrap interface).
+    pub(crate) fn interface_offset(&self, ifc: usize, t: f64, shift: f64) -> f64 {
+        let above = (ifc + 1) % self.nrows;
+        let wrap = if above == 0 { shift } else { 0.0 };
+        self.row_x(above, t) + wrap - self.row_x(ifc, t)
+    }
+
+    /// Time until interface `ifc` next slides, from its offset `o` now and relative speed `rel`.
+    pub(crate) fn time_to_slide(&self, ifc: usize, o: f64, rel: f64) -> f64 {
+        if rel == 0.0 {
+            return f64::INFINITY;
+        }
+        let k = self.offset[ifc] as f64;
+        let target = if rel > 0.0 { (k + 1.0) * self.w } else { k * self.w };
+        let d = fold(rel.signum() * (target - o), self.lx);
+        // Just past a slide, round-off shows as a distance of almost a full box.
+        let d = if d > self.lx - 0.5 * self.w { 0.0 } else { d };
+        d / rel.abs()
+    }
+
+    /// Sets interface offsets from the current geometry (at start-up only).
+    pub(crate) fn init_offsets(&mut self, t: f64, shift: f64) {
+        for ifc in 0..self.nrows {
+            let o = fold(self.interface_offset(ifc, t, shift), self.lx);
+            self.offset[ifc] = ((o / self.w) as usize).min(self.ncols - 1) as u32;
+        }
+    }
+
+    /// Advances interface `ifc` by one column in the direction `dir` (±1) and returns, for each
+    /// column `c` of the lower row, the cell of the upper row that has just become adjacent.
+    pub(crate) fn slide(&mut self, ifc: usize, dir: i64) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let k = (self.offset[ifc] as i64 + dir).rem_euclid(self.ncols as i64);
+        self.offset[ifc] = k as u32;
+        let above = (ifc + 1) % self.nrows;
+        let entering = if dir > 0 { -k - 2 } else { -k + 1 };
+        (0..self.ncols).map(move |c| {
+            let upper = self.wrap_col(c as i64 + entering);
+            (self.cell(ifc, c), self.cell(above, upper))
+        })
+    }
+
+    /// Rebases the row phases to a new clock zero at `t`.
+    pub(crate) fn rebase(&mut self, t: f64) {
+        for r in 0..self.nrows {
+            self.phase[r] = fold(self.row_x(r, t), self.lx);
+        }
+    }
+
+    pub(crate) fn memory_bytes(&self) -> usize {
+        4 * self.head.capacity() + 20 * self.nrows
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force: cells (r, c) and (r+1, j) can hold particles closer than one cell width
+    /// (measured along x between the cells' extents, rows offset by `o`).
+    fn touching(c: usize, j: usize, o: f64, w: f64, lx: f64) -> bool {
+        let (a0, a1) = (c as f64 * w, (c + 1) as f64 * w);
+        let (b0, b1) = (o + j as f64 * w, o + (j + 1) as f64 * w);
+        (-2..=2).any(|m: i32| {
+            let s = m as f64 * lx;
+            let gap = (b0 + s - a1).max(a0 - (b1 + s));
+            gap < w * (1.0 - 1e-12)
+        })
+    }
+
+    #[test]
+    fn sheared_window_covers_every_touching_cell_and_is_symmetric() {
+        let ncols = 7;
+        let mut grid = Grid::new([7.0, 5.0], ncols, 5, 1.0);
+        for step in 0..100 {
+            let o = step as f64 * 0.0713 * grid.w;
+            grid.offset[2] = ((o / grid.w) as usize % ncols) as u32;
+            for c in 0..ncols {
+                let win = grid.window(grid.cell(2, c));
+                for j in 0..ncols {
+                    if touching(c, j, o % 7.0, grid.w, 7.0) {
+                        assert!(win.contains(grid.cell(3, j)), "o={o} c={c} j={j}");
+                    }
+                    // Symmetry: j's window (looking down) contains c iff c's contains j.
+                    let back = grid.window(grid.cell(3, j));
+                    assert_eq!(win.contains(grid.cell(3, j)), back.contains(grid.cell(2, c)));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn slide_reports_exactly_the_cells_that_enter_the_window() {
+        let ncols = 9;
+        let mut grid = Grid::new([9.0, 6.0], ncols, 6, 1.0);
+        for dir in [1, -1] {
+            for _ in 0..12 {
+                let before: Vec<Window> = (0..ncols).map(|c| grid.window(grid.cell(1, c))).collect();
+                let entered: Vec<(u32, u32)> = grid.slide(1, dir).collect();
+                for (c, (lower, upper)) in entered.into_iter().enumerate() {
+                    assert_eq!(lower, grid.cell(1, c));
+                    let after = grid.window(lower);
+                    assert!(after.contains(upper) && !before[c].contains(upper));
+                    let new_above = after.as_slice()[3..7]
+                        .iter()
+                        .filter(|&&x| !before[c].contains(x))
+                        .count();
+                    assert_eq!(new_above, 1);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! The event-driven engine: calendar, cells, observers and the simulation loop.
+
+pub mod calendar;
+mod cells;
+pub mod observer;
+mod simulation;
+
+pub use simulation::{EngineOptions, EventCounts, EventKind, Particle, Simulation, Species};

@@ -1,0 +1,57 @@
+//! Observers: code that sees every collision without touching the event loop.
+
+use crate::geometry::{Impulse, Vec2};
+
+/// One executed binary collision.
+#[derive(Clone, Copy, Debug)]
+pub struct CollisionRecord {
+    /// Absolute simulation time.
+    pub time: f64,
+    /// Particle ids (stable across internal reordering).
+    pub i: u32,
+    /// Second particle id.
+    pub j: u32,
+    /// Position of `i` at contact, folded into the box.
+    pub position_i: Vec2,
+    /// Contact vector `r_j − r_i` (through the boundary image; length = contact distance).
+    pub contact: Vec2,
+    /// The impulse exchanged.
+    pub impulse: Impulse,
+}
+
+/// Sees events as the engine executes them. Every method has an empty default, and the
+/// engine is generic over the observer, so `()` costs nothing.
+pub trait Observer {
+    /// Called after every collision.
+    fn collision(&mut self, _record: &CollisionRecord) {}
+}
+
+impl Observer for () {}
+
+/// Records every collision (for tests and small runs).
+#[derive(Clone, Debug, Default)]
+pub struct CollisionLog(pub Vec<CollisionRecord>);
+
+impl Observer for CollisionLog {
+    fn collision(&mut self, record: &CollisionRecord) {
+        self.0.push(*record);
+    }
+}
+
+/// Accumulates the collision virial `Σ r·J` (for the collisional pressure).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Virial {
+    /// `Σ (r_j − r_i)·J k` over collisions, i.e. `Σ σ_ij J`.
+    pub sum: f64,
+    /// Collisions seen.
+    pub collisions: u64,
+}
+
+impl Observer for Virial {
+    #[inline]
+    fn collision(&mut self, r: &CollisionRecord) {
+        let k = r.impulse.normal;
+        self.sum += r.impulse.magnitude * (r.contact[0] * k[0] + r.contact[1] * k[1]);
+        self.collisions += 1;
+    }
+}

@@ -1,0 +1,989 @@
+//! The event loop: disks advanced lazily, one pending event per particle, sliding cell rows.
+
+use super::calendar::{Calendar, TournamentTree};
+use super::cells::{Grid, NONE};
+use super::observer::{CollisionRecord, Observer};
+use crate::boundary::{fold, fold_centered, Boundary};
+use crate::error::{Error, Result};
+use crate::geometry::{collide, contact_time, Vec2};
+use crate::law::CollisionLaw;
+
+/// A disk species.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Species {
+    /// Diameter `σ`.
+    pub diameter: f64,
+    /// Mass `m`.
+    pub mass: f64,
+}
+
+/// A particle as given to or read from the engine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Particle {
+    /// Position (inside the box).
+    pub position: Vec2,
+    /// Velocity (lab frame).
+    pub velocity: Vec2,
+    /// Index into the species table.
+    pub species: u32,
+}
+
+/// Engine settings that change cost, never physics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EngineOptions {
+    /// Cell side in units of the largest contact distance (≥ 1).
+    pub cell_size: f64,
+    /// Rebase the clock (and re-sort particles by cell) every this many events per particle.
+    pub rebase_every: f64,
+    /// Re-sort particles in memory by cell at each rebase, for cache locality.
+    pub reorder: bool,
+}
+
+impl Default for EngineOptions {
+    fn default() -> Self {
+        Self {
+            cell_size: 3.0,
+            rebase_every: 20.0,
+            reorder: true,
+        }
+    }
+}
+
+/// Event counts by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct EventCounts {
+    /// Binary collisions executed.
+    pub collision: u64,
+    /// Cell crossings.
+    pub cell_crossing: u64,
+    /// Row-interface slides (sheared boxes only).
+    pub row_slide: u64,
+    /// Stale predictions re-made (partner changed before the predicted collision).
+    pub stale: u64,
+    /// Clock rebases.
+    pub rebase: u64,
+}
+
+impl EventCounts {
+    /// All events.
+    pub fn total(&self) -> u64 {
+        self.collision + self.cell_crossing + self.row_slide + self.stale + self.rebase
+    }
+}
+
+/// What one call of [`Simulation::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    /// A collision between two particles.
+    Collision,
+    /// A particle crossed into another cell.
+    CellCrossing,
+    /// A row interface slid by one column.
+    RowSlide,
+    /// A stale prediction was redone.
+    Stale,
+    /// The clock was rebased.
+    Rebase,
+}
+
+const CROSS_X_PLUS: u8 = 0;
+const CROSS_X_MINUS: u8 = 1;
+const CROSS_Y_PLUS: u8 = 2;
+const CROSS_Y_MINUS: u8 = 3;
+
+/// Hot per-particle state, one cache line: all a pair test reads.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug)]
+struct Disk {
+    r: Vec2,
+    v: Vec2,
+    /// Time at which `r` is valid.
+    t: f64,
+    /// Bumped whenever the velocity changes; stale predictions compare it.
+    counter: u32,
+    species: u32,
+    cell: u32,
+    next: u32,
+    prev: u32,
+    id: u32,
+}
+
+/// A particle's pending events: its best collision candidate and its next cell crossing.
+#[derive(Clone, Copy, Debug)]
+struct Plan {
+    collision: f64,
+    crossing: f64,
+    partner: u32,
+    partner_counter: u32,
+    crossing_kind: u8,
+}
+
+const NO_PLAN: Plan = Plan {
+    collision: f64::INFINITY,
+    crossing: f64::INFINITY,
+    partner: NONE,
+    partner_counter: 0,
+    crossing_kind: 0,
+};
+
+#[derive(Clone, Copy, Debug)]
+struct SpeciesData {
+    radius: f64,
+    inv_mass: f64,
+}
+
+/// Consecutive rapid collisions of one particle that count as an inelastic collapse.
+const COLLAPSE_STREAK: u16 = 64;
+/// A collision is "rapid" when it follows the particle's previous one within this fraction
+/// of the mean time between collisions.
+const COLLAPSE_FRACTION: f64 = 1e-9;
+
+/// An event-driven simulation of hard disks in a box with boundary `B`, collision law `L`,
+/// and event calendar `C`.
+///
+/// ```
+/// use granular_edmd::prelude::*;
+/// let boundary = LeesEdwards { size: [20.0, 20.0], shear_velocity: 2.0 };
+/// let species = [Species { diameter: 1.0, mass: 1.0 }];
+/// let particles: Vec<Particle> = (0..50)
+///     .map(|i| Particle {
+///         position: [2.0 * (i % 10) as f64 + 1.0, 4.0 * (i / 10) as f64 + 1.0],
+///         velocity: [0.3 * ((i * 7 % 5) as f64 - 2.0), 0.2 * ((i * 3 % 5) as f64 - 2.0)],
+///         species: 0,
+///     })
+///     .collect();
+/// let mut sim: Simulation<_, _> = Simulation::new(
+///     boundary, ConstantRestitution { e: 0.9 }, &species, &particles, EngineOptions::default(),
+/// ).unwrap();
+/// sim.run_collisions(500, &mut ()).unwrap();
+/// assert_eq!(sim.counts().collision, 500);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree> {
+    boundary: B,
+    law: L,
+    calendar: C,
+    species: Vec<SpeciesData>,
+    disks: Vec<Disk>,
+    plans: Vec<Plan>,
+    /// Last collision time per particle (only for laws that track history).
+    last_collision: Vec<f64>,
+    /// Consecutive rapid collisions per particle (only for laws that can collapse).
+    streak: Vec<u16>,
+    grid: Grid,
+    size: Vec2,
+    shear_velocity: f64,
+    /// Small boxes: try every image instead of the minimum image.
+    all_images: bool,
+    /// Clock: `now` counts from `epoch`; the Lees–Edwards shift at `now = 0` is `shift0`.
+    now: f64,
+    epoch: f64,
+    shift0: f64,
+    counts: EventCounts,
+    events_since_rebase: u64,
+    rebase_interval: u64,
+    reorder: bool,
+    mean_collision_interval: f64,
+}
+
+impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
+    /// Builds a simulation from explicit particles at time 0. Fails on non-finite values,
+    /// particles outside the box or overlapping, unknown species, or a box narrower than
+    /// three cells.
+    pub fn new(
+        boundary: B,
+        law: L,
+        species: &[Species],
+        particles: &[Particle],
+        options: EngineOptions,
+    ) -> Result<Self> {
+        let size = boundary.size();
+        if species.is_empty() {
+            return Err(Error::InvalidState("no species".into()));
+        }
+        for (s, sp) in species.iter().enumerate() {
+            if !(sp.diameter.is_finite() && sp.diameter > 0.0 && sp.mass.is_finite() && sp.mass > 0.0) {
+                return Err(Error::InvalidState(format!(
+                    "species {s}: diameter {} and mass {} must be finite and positive",
+                    sp.diameter, sp.mass
+                )));
+            }
+        }
+        if !(options.cell_size >= 1.0 && options.cell_size.is_finite()) {
+            return Err(Error::scene("engine.cell_size", options.cell_size, "a finite number ≥ 1"));
+        }
+        let max_diameter = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+        let cell = max_diameter * options.cell_size;
+        let ncols = (size[0] / cell).floor() as usize;
+        let nrows = (size[1] / cell).floor() as usize;
+        if ncols < 3 || nrows < 3 {
+            return Err(Error::InvalidState(format!(
+                "box {:?} is too small: it must be at least 3 cells of {cell} (cell_size × largest diameter) on each side",
+                size
+            )));
+        }
+        if ncols as u64 * nrows as u64 >= NONE as u64 || particles.len() >= NONE as usize {
+            return Err(Error::InvalidState("too many cells or particles for 32-bit indices".into()));
+        }
+        let grid = Grid::new(size, ncols, nrows, boundary.shear_rate());
+        let mut disks = Vec::with_capacity(particles.len());
+        for (i, p) in particles.iter().enumerate() {
+            let [x, y] = p.position;
+            if !(p.position.iter().chain(&p.velocity).all(|v| v.is_finite())) {
+                return Err(Error::InvalidState(format!("particle {i}: non-finite position or velocity")));
+            }
+            if !(0.0..size[0]).contains(&x) || !(0.0..size[1]).contains(&y) {
+                return Err(Error::InvalidState(format!("particle {i} at {:?} is outside the box {:?}", p.position, size)));
+            }
+            if p.species as usize >= species.len() {
+                return Err(Error::InvalidState(format!("particle {i}: unknown species {}", p.species)));
+            }
+            disks.push(Disk {
+                r: p.position,
+                v: p.velocity,
+                t: 0.0,
+                counter: 0,
+                species: p.species,
+                cell: NONE,
+                next: NONE,
+                prev: NONE,
+                id: i as u32,
+            });
+        }
+        let n = disks.len();
+        let species_data = species
+            .iter()
+            .map(|s| SpeciesData { radius: 0.5 * s.diameter, inv_mass: 1.0 / s.mass })
+            .collect();
+        let all_images = ncols < 8 || nrows < 8;
+        let rebase_interval = ((options.rebase_every * n as f64) as u64).max(1000);
+        let mut sim = Self {
+            shear_velocity: boundary.shear_velocity(),
+            boundary,
+            law,
+            calendar: C::with_slots(n + nrows),
+            species: species_data,
+            disks,
+            plans: vec![NO_PLAN; n],
+            last_collision: if L::TRACKS_HISTORY { vec![f64::NEG_INFINITY; n] } else { Vec::new() },
+            streak: if L::CAN_COLLAPSE { vec![0; n] } else { Vec::new() },
+            grid,
+            size,
+            all_images,
+            now: 0.0,
+            epoch: 0.0,
+            shift0: 0.0,
+            counts: EventCounts::default(),
+            events_since_rebase: 0,
+            rebase_interval,
+            reorder: options.reorder,
+            mean_collision_interval: f64::INFINITY,
+        };
+        sim.grid.init_offsets(0.0, 0.0);
+        for i in 0..n {
+            let cell = sim.locate(i);
+            sim.insert(i, cell);
+        }
+        sim.check_no_overlap()?;
+        sim.mean_collision_interval = sim.enskog_collision_interval();
+        sim.predict_all();
+        Ok(sim)
+    }
+
+    /// Absolute simulation time.
+    pub fn time(&self) -> f64 {
+        self.epoch + self.now
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.disks.len()
+    }
+
+    /// Whether there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.disks.is_empty()
+    }
+
+    /// Event counts so far.
+    pub fn counts(&self) -> EventCounts {
+        self.counts
+    }
+
+    /// The boundary condition.
+    pub fn boundary(&self) -> &B {
+        &self.boundary
+    }
+
+    /// The collision law in force.
+    pub fn law(&self) -> &L {
+        &self.law
+    }
+
+    /// Replaces the collision law (e.g. after the elastic phase). Takes effect at once.
+    pub fn set_law(&mut self, law: L) {
+        self.law = law;
+    }
+
+    /// Cell grid dimensions `(columns, rows)`.
+    pub fn grid_shape(&self) -> (usize, usize) {
+        (self.grid.ncols, self.grid.nrows)
+    }
+
+    /// Lees–Edwards shift `Δ(t)` now, folded into `[0, Lx)`.
+    pub fn shift(&self) -> f64 {
+        self.shift_at(self.now)
+    }
+
+    #[inline(always)]
+    fn shift_at(&self, t: f64) -> f64 {
+        if B::SHEARED {
+            fold(self.shift0 + self.shear_velocity * t, self.size[0])
+        } else {
+            0.0
+        }
+    }
+
+    /// Particles at the current time, in id order: positions folded into the box.
+    pub fn particles(&self) -> Vec<Particle> {
+        let mut out = vec![
+            Particle { position: [0.0; 2], velocity: [0.0; 2], species: 0 };
+            self.disks.len()
+        ];
+        for d in &self.disks {
+            let dt = self.now - d.t;
+            let mut r = [d.r[0] + d.v[0] * dt, d.r[1] + d.v[1] * dt];
+            let mut v = d.v;
+            // A particle exactly at its wrap time is still on the old side; report it inside.
+            if B::SHEARED && r[1] >= self.size[1] {
+                r[1] -= self.size[1];
+                r[0] -= self.shift();
+                v[0] -= self.shear_velocity;
+            } else if B::SHEARED && r[1] < 0.0 {
+                r[1] += self.size[1];
+                r[0] += self.shift();
+                v[0] += self.shear_velocity;
+            } else {
+                r[1] = fold(r[1], self.size[1]);
+            }
+            r[0] = fold(r[0], self.size[0]);
+            out[d.id as usize] = Particle { position: r, velocity: v, species: d.species };
+        }
+        out
+    }
+
+    /// Peculiar velocities `v − u(y)` and masses, in id order.
+    pub fn peculiar_velocities(&self) -> Vec<(Vec2, f64)> {
+        let mut out = vec![([0.0; 2], 0.0); self.disks.len()];
+        for d in &self.disks {
+            // `v_x − γ y` is invariant under the Lees–Edwards wrap, so the unfolded y serves.
+            let y = d.r[1] + d.v[1] * (self.now - d.t);
+            let u = self.boundary.streaming_velocity(y);
+            out[d.id as usize] = ([d.v[0] - u, d.v[1]], 1.0 / self.species[d.species as usize].inv_mass);
+        }
+        out
+    }
+
+    /// Bytes held by the engine's arrays.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.disks.capacity() * size_of::<Disk>()
+            + self.plans.capacity() * size_of::<Plan>()
+            + self.last_collision.capacity() * 8
+            + self.streak.capacity() * 2
+            + self.grid.memory_bytes()
+            + self.calendar.memory_bytes()
+    }
+
+    /// Runs until `n` more collisions have been executed.
+    pub fn run_collisions<O: Observer>(&mut self, n: u64, observer: &mut O) -> Result<()> {
+        let target = self.counts.collision + n;
+        while self.counts.collision < target {
+            self.step(observer)?;
+        }
+        Ok(())
+    }
+
+    /// Executes the next event.
+    pub fn step<O: Observer>(&mut self, observer: &mut O) -> Result<EventKind> {
+        if self.events_since_rebase >= self.rebase_interval {
+            self.rebase();
+            return Ok(EventKind::Rebase);
+        }
+        self.events_since_rebase += 1;
+        let (slot, t) = self.calendar.first();
+        if t == f64::INFINITY {
+            return Err(Error::NoEvents);
+        }
+        self.now = t;
+        let n = self.disks.len();
+        if slot >= n {
+            self.slide(slot - n);
+            self.counts.row_slide += 1;
+            return Ok(EventKind::RowSlide);
+        }
+        let plan = self.plans[slot];
+        if plan.crossing <= plan.collision {
+            self.cross(slot);
+            self.counts.cell_crossing += 1;
+            Ok(EventKind::CellCrossing)
+        } else if self.disks[plan.partner as usize].counter != plan.partner_counter {
+            self.rescan(slot);
+            self.counts.stale += 1;
+            Ok(EventKind::Stale)
+        } else {
+            self.collide(slot, plan.partner as usize, observer)?;
+            self.counts.collision += 1;
+            Ok(EventKind::Collision)
+        }
+    }
+
+    // ---- geometry -------------------------------------------------------------------
+
+    #[inline(always)]
+    fn contact_distance(&self, a: &Disk, b: &Disk) -> f64 {
+        self.species[a.species as usize].radius + self.species[b.species as usize].radius
+    }
+
+    /// `r_b − r_a` and `v_b − v_a` at time `t`, through the nearest image in y, then in x.
+    #[inline(always)]
+    fn relative(&self, a: &Disk, b: &Disk, t: f64) -> (Vec2, Vec2) {
+        let (da, db) = (t - a.t, t - b.t);
+        let mut r = [
+            (b.r[0] + b.v[0] * db) - (a.r[0] + a.v[0] * da),
+            (b.r[1] + b.v[1] * db) - (a.r[1] + a.v[1] * da),
+        ];
+        let mut v = [b.v[0] - a.v[0], b.v[1] - a.v[1]];
+        let ly = self.size[1];
+        if r[1] > 0.5 * ly {
+            r[1] -= ly;
+            if B::SHEARED {
+                r[0] -= self.shift_at(t);
+                v[0] -= self.shear_velocity;
+            }
+        } else if r[1] < -0.5 * ly {
+            r[1] += ly;
+            if B::SHEARED {
+                r[0] += self.shift_at(t);
+                v[0] += self.shear_velocity;
+            }
+        }
+        r[0] = fold_centered(r[0], self.size[0]);
+        (r, v)
+    }
+
+    /// Like [`Self::relative`], but through the image that is nearest in distance (they differ
+    /// only in small boxes, where every image is a candidate).
+    fn nearest(&self, a: &Disk, b: &Disk, t: f64) -> (Vec2, Vec2) {
+        let (r, v) = self.relative(a, b, t);
+        if !self.all_images {
+            return (r, v);
+        }
+        let [lx, ly] = self.size;
+        let shift = self.shift_at(t);
+        let mut best = (r, v);
+        for sy in -1..=1 {
+            let sy = sy as f64;
+            {
+                let ri = [fold_centered(r[0] + sy * shift, lx), r[1] + sy * ly];
+                if ri[0] * ri[0] + ri[1] * ri[1] < best.0[0] * best.0[0] + best.0[1] * best.0[1] {
+                    best = (ri, [v[0] + sy * self.shear_velocity, v[1]]);
+                }
+            }
+        }
+        best
+    }
+
+    /// Absolute time at which disks `a` and `b` touch (`+∞` if never), predicted from now.
+    #[inline(always)]
+    fn predict_pair(&self, a: &Disk, b: &Disk) -> f64 {
+        let sigma = self.contact_distance(a, b);
+        let (r, v) = self.relative(a, b, self.now);
+        if !self.all_images {
+            return contact_time(r, v, sigma).map_or(f64::INFINITY, |dt| self.now + dt);
+        }
+        let [lx, ly] = self.size;
+        let shift = self.shift_at(self.now);
+        let mut best = f64::INFINITY;
+        for sy in -1..=1 {
+            let sy = sy as f64;
+            let x = fold_centered(r[0] + sy * shift, lx);
+            for sx in -1..=1 {
+                let ri = [x + sx as f64 * lx, r[1] + sy * ly];
+                let vi = [v[0] + sy * self.shear_velocity, v[1]];
+                if let Some(dt) = contact_time(ri, vi, sigma) {
+                    best = best.min(self.now + dt);
+                }
+            }
+        }
+        best
+    }
+
+    /// The cell containing particle `i` (from its current position).
+    fn locate(&self, i: usize) -> u32 {
+        let d = &self.disks[i];
+        let row = self.grid.row_of(d.r[1]);
+        self.grid.cell(row, self.grid.col_of(row, d.r[0], d.t))
+    }
+
+    /// Next cell crossing of particle `i`: (absolute time, kind).
+    fn predict_crossing(&self, i: usize) -> (f64, u8) {
+        let d = &self.disks[i];
+        let (row, col) = self.grid.coords(d.cell);
+        let (w, h) = (self.grid.w, self.grid.h);
+        let xi = fold_centered(d.r[0] - self.grid.row_x(row, d.t) - col as f64 * w, self.size[0]);
+        let vxi = d.v[0] - self.grid.speed[row];
+        let yi = d.r[1] - row as f64 * h;
+        let (tx, kx) = if vxi > 0.0 {
+            ((w - xi) / vxi, CROSS_X_PLUS)
+        } else if vxi < 0.0 {
+            (xi / -vxi, CROSS_X_MINUS)
+        } else {
+            (f64::INFINITY, CROSS_X_PLUS)
+        };
+        let (ty, ky) = if d.v[1] > 0.0 {
+            ((h - yi) / d.v[1], CROSS_Y_PLUS)
+        } else if d.v[1] < 0.0 {
+            (yi / -d.v[1], CROSS_Y_MINUS)
+        } else {
+            (f64::INFINITY, CROSS_Y_PLUS)
+        };
+        let (dt, kind) = if tx <= ty { (tx, kx) } else { (ty, ky) };
+        (d.t + dt.max(0.0), kind)
+    }
+
+    // ---- cell lists -------------------------------------------------------------------
+
+    fn insert(&mut self, i: usize, cell: u32) {
+        let head = self.grid.head[cell as usize];
+        if head != NONE {
+            self.disks[head as usize].prev = i as u32;
+        }
+        let d = &mut self.disks[i];
+        d.cell = cell;
+        d.next = head;
+        d.prev = NONE;
+        self.grid.head[cell as usize] = i as u32;
+    }
+
+    fn remove(&mut self, i: usize) {
+        let Disk { prev, next, cell, .. } = self.disks[i];
+        if prev == NONE {
+            self.grid.head[cell as usize] = next;
+        } else {
+            self.disks[prev as usize].next = next;
+        }
+        if next != NONE {
+            self.disks[next as usize].prev = prev;
+        }
+    }
+
+    // ---- scheduling -------------------------------------------------------------------
+
+    #[inline]
+    fn schedule(&mut self, i: usize) {
+        let p = &self.plans[i];
+        self.calendar.set(i, p.collision.min(p.crossing));
+    }
+
+    /// Earliest collision of `i` with the particles of `cells` (excluding itself).
+    #[inline]
+    fn best_in(&self, i: usize, cells: impl Iterator<Item = u32>) -> (f64, u32) {
+        let a = &self.disks[i];
+        let mut best = (f64::INFINITY, NONE);
+        for cell in cells {
+            let mut j = self.grid.head[cell as usize];
+            while j != NONE {
+                let b = &self.disks[j as usize];
+                if j as usize != i {
+                    let t = self.predict_pair(a, b);
+                    if t < best.0 {
+                        best = (t, j);
+                    }
+                }
+                j = b.next;
+            }
+        }
+        best
+    }
+
+    fn set_candidate(&mut self, i: usize, (time, partner): (f64, u32)) {
+        let p = &mut self.plans[i];
+        p.collision = time;
+        p.partner = partner;
+        if partner != NONE {
+            p.partner_counter = self.disks[partner as usize].counter;
+        }
+    }
+
+    /// Full re-prediction of `i` against its whole neighbourhood, plus its next crossing.
+    fn rescan(&mut self, i: usize) {
+        let window = self.grid.window(self.disks[i].cell);
+        let best = self.best_in(i, window.as_slice().iter().copied());
+        self.set_candidate(i, best);
+        self.update_crossing(i);
+    }
+
+    fn update_crossing(&mut self, i: usize) {
+        let (t, kind) = self.predict_crossing(i);
+        let p = &mut self.plans[i];
+        p.crossing = t;
+        p.crossing_kind = kind;
+        self.schedule(i);
+    }
+
+    fn predict_all(&mut self) {
+        for i in 0..self.disks.len() {
+            self.rescan(i);
+        }
+        let shift = self.shift_at(self.now);
+        for ifc in 0..self.grid.nrows {
+            let t = self.next_slide(ifc, shift);
+            self.calendar.set(self.disks.len() + ifc, t);
+        }
+    }
+
+    fn next_slide(&self, ifc: usize, shift: f64) -> f64 {
+        if !B::SHEARED {
+            return f64::INFINITY;
+        }
+        let above = (ifc + 1) % self.grid.nrows;
+        let wrap = if above == 0 { self.shear_velocity } else { 0.0 };
+        let rel = self.grid.speed[above] + wrap - self.grid.speed[ifc];
+        let o = self.grid.interface_offset(ifc, self.now, shift);
+        self.now + self.grid.time_to_slide(ifc, o, rel)
+    }
+
+    // ---- events -----------------------------------------------------------------------
+
+    /// Moves particle `i` to time `t` along its straight path (x folded into the box).
+    #[inline]
+    fn advance(&mut self, i: usize, t: f64) {
+        let lx = self.size[0];
+        let d = &mut self.disks[i];
+        let dt = t - d.t;
+        d.r[0] = fold(d.r[0] + d.v[0] * dt, lx);
+        d.r[1] += d.v[1] * dt;
+        d.t = t;
+    }
+
+    fn cross(&mut self, i: usize) {
+        let t = self.now;
+        self.advance(i, t);
+        let old = self.disks[i].cell;
+        let (row, col) = self.grid.coords(old);
+        let (ncols, nrows) = (self.grid.ncols, self.grid.nrows);
+        let new = match self.plans[i].crossing_kind {
+            CROSS_X_PLUS => self.grid.cell(row, (col + 1) % ncols),
+            CROSS_X_MINUS => self.grid.cell(row, (col + ncols - 1) % ncols),
+            kind => {
+                let up = kind == CROSS_Y_PLUS;
+                let new_row = if up { (row + 1) % nrows } else { (row + nrows - 1) % nrows };
+                let wrapped = if up { new_row == 0 } else { row == 0 };
+                if wrapped {
+                    let sign = if up { -1.0 } else { 1.0 };
+                    let shift = self.shift_at(t);
+                    let (lx, ly, u) = (self.size[0], self.size[1], self.shear_velocity);
+                    let d = &mut self.disks[i];
+                    d.r[1] += sign * ly;
+                    if B::SHEARED {
+                        d.r[0] = fold(d.r[0] + sign * shift, lx);
+                        d.v[0] += sign * u;
+                    }
+                }
+                let x = self.disks[i].r[0];
+                self.grid.cell(new_row, self.grid.col_of(new_row, x, t))
+            }
+        };
+        self.remove(i);
+        self.insert(i, new);
+        let p = self.plans[i];
+        let candidate_valid =
+            p.partner == NONE || self.disks[p.partner as usize].counter == p.partner_counter;
+        let new_window = self.grid.window(new);
+        if candidate_valid {
+            let old_window = self.grid.window(old);
+            let fresh = new_window.as_slice().iter().copied().filter(|&c| !old_window.contains(c));
+            let best = self.best_in(i, fresh);
+            if best.0 < p.collision {
+                self.set_candidate(i, best);
+            }
+        } else {
+            let best = self.best_in(i, new_window.as_slice().iter().copied());
+            self.set_candidate(i, best);
+        }
+        self.update_crossing(i);
+    }
+
+    fn slide(&mut self, ifc: usize) {
+        let shift = self.shift_at(self.now);
+        let above = (ifc + 1) % self.grid.nrows;
+        let wrap = if above == 0 { self.shear_velocity } else { 0.0 };
+        let rel = self.grid.speed[above] + wrap - self.grid.speed[ifc];
+        let dir = if rel > 0.0 { 1 } else { -1 };
+        let pairs: Vec<(u32, u32)> = self.grid.slide(ifc, dir).collect();
+        for (lower, upper) in pairs {
+            let mut a = self.grid.head[lower as usize];
+            while a != NONE {
+                let mut b = self.grid.head[upper as usize];
+                while b != NONE {
+                    let (ia, ib) = (a as usize, b as usize);
+                    let t = self.predict_pair(&self.disks[ia], &self.disks[ib]);
+                    if t < self.plans[ia].collision {
+                        self.set_candidate(ia, (t, b));
+                        self.schedule(ia);
+                    }
+                    if t < self.plans[ib].collision {
+                        self.set_candidate(ib, (t, a));
+                        self.schedule(ib);
+                    }
+                    b = self.disks[ib].next;
+                }
+                a = self.disks[a as usize].next;
+            }
+        }
+        let t = self.next_slide(ifc, shift);
+        self.calendar.set(self.disks.len() + ifc, t);
+    }
+
+    fn collide<O: Observer>(&mut self, i: usize, j: usize, observer: &mut O) -> Result<()> {
+        let t = self.now;
+        self.advance(i, t);
+        self.advance(j, t);
+        let (a, b) = (self.disks[i], self.disks[j]);
+        let (r, v) = self.nearest(&a, &b, t);
+        // Collide with j's image: its velocity differs from j's by the image velocity.
+        let image = [v[0] - (b.v[0] - a.v[0]), v[1] - (b.v[1] - a.v[1])];
+        let (mut vi, mut vj) = (a.v, [b.v[0] + image[0], b.v[1] + image[1]]);
+        let (inv_mi, inv_mj) = (
+            self.species[a.species as usize].inv_mass,
+            self.species[b.species as usize].inv_mass,
+        );
+        let (since_i, since_j) = if L::TRACKS_HISTORY {
+            (t - self.last_collision[i], t - self.last_collision[j])
+        } else {
+            (f64::INFINITY, f64::INFINITY)
+        };
+        let law = &self.law;
+        if let Some(impulse) = collide(r, &mut vi, &mut vj, inv_mi, inv_mj, |gn| {
+            law.restitution(gn, since_i, since_j)
+        }) {
+            self.disks[i].v = vi;
+            self.disks[j].v = [vj[0] - image[0], vj[1] - image[1]];
+            observer.collision(&CollisionRecord {
+                time: self.epoch + t,
+                i: a.id,
+                j: b.id,
+                position_i: a.r,
+                contact: r,
+                impulse,
+            });
+        }
+        if L::CAN_COLLAPSE && self.law.nominal() < 1.0 {
+            self.watch_collapse(i, j, since_i, since_j)?;
+        }
+        if L::TRACKS_HISTORY {
+            self.last_collision[i] = t;
+            self.last_collision[j] = t;
+        }
+        self.disks[i].counter = self.disks[i].counter.wrapping_add(1);
+        self.disks[j].counter = self.disks[j].counter.wrapping_add(1);
+        self.rescan(i);
+        self.rescan(j);
+        Ok(())
+    }
+
+    fn watch_collapse(&mut self, i: usize, j: usize, since_i: f64, since_j: f64) -> Result<()> {
+        let rapid = COLLAPSE_FRACTION * self.mean_collision_interval;
+        for (p, since) in [(i, since_i), (j, since_j)] {
+            self.streak[p] = if since < rapid { self.streak[p].saturating_add(1) } else { 0 };
+        }
+        let worst = self.streak[i].max(self.streak[j]);
+        if worst < COLLAPSE_STREAK {
+            return Ok(());
+        }
+        let window = self.grid.window(self.disks[i].cell);
+        let mut particles = vec![self.disks[i].id, self.disks[j].id];
+        for &cell in window.as_slice() {
+            let mut k = self.grid.head[cell as usize];
+            while k != NONE {
+                let d = &self.disks[k as usize];
+                if self.streak[k as usize] > 0 && !particles.contains(&d.id) {
+                    particles.push(d.id);
+                }
+                k = d.next;
+            }
+        }
+        particles.sort_unstable();
+        Err(Error::Collapse {
+            time: self.time(),
+            particles,
+            collisions: worst as u32,
+            interval: rapid,
+            restitution: self.law.nominal(),
+            suggested_tc: 1e-4 * self.mean_collision_interval,
+        })
+    }
+
+    /// Mean time between a particle's collisions from Enskog theory at the current state.
+    fn enskog_collision_interval(&self) -> f64 {
+        let n = self.disks.len() as f64;
+        let area = self.size[0] * self.size[1];
+        let (mut ke, mut sigma, mut solid) = (0.0, 0.0, 0.0);
+        for (v, m) in self.peculiar_velocities() {
+            ke += 0.5 * m * (v[0] * v[0] + v[1] * v[1]);
+        }
+        for d in &self.disks {
+            let s = 2.0 * self.species[d.species as usize].radius;
+            sigma += s;
+            solid += std::f64::consts::PI * s * s / 4.0;
+        }
+        let (t, sigma, nu) = (ke / n, sigma / n, solid / area);
+        let chi = (1.0 - 7.0 * nu / 16.0) / (1.0 - nu).powi(2);
+        let omega = 2.0 * std::f64::consts::PI.sqrt() * (n / area) * sigma * chi * t.sqrt();
+        if omega > 0.0 { 1.0 / omega } else { f64::INFINITY }
+    }
+
+    /// Advances every particle to now and restarts the clock at zero, so that time-stamps
+    /// stay small and exact however long the run; optionally re-sorts particles by cell.
+    fn rebase(&mut self) {
+        let t = self.now;
+        for i in 0..self.disks.len() {
+            self.advance(i, t);
+            self.disks[i].t = 0.0;
+        }
+        for p in &mut self.plans {
+            p.collision -= t;
+            p.crossing -= t;
+        }
+        for l in &mut self.last_collision {
+            *l -= t;
+        }
+        self.grid.rebase(t);
+        self.shift0 = self.shift_at(t);
+        self.calendar.shift(t);
+        self.epoch += t;
+        self.now = 0.0;
+        if self.counts.collision > 0 {
+            let n = self.disks.len() as f64;
+            self.mean_collision_interval = self.epoch * n / (2.0 * self.counts.collision as f64);
+        }
+        if self.reorder {
+            self.sort_by_cell();
+        }
+        self.events_since_rebase = 0;
+        self.counts.rebase += 1;
+    }
+
+    /// Permutes particles so that each cell's particles sit together in memory.
+    fn sort_by_cell(&mut self) {
+        let n = self.disks.len();
+        let mut order: Vec<u32> = Vec::with_capacity(n);
+        for cell in 0..self.grid.head.len() {
+            let mut j = self.grid.head[cell];
+            while j != NONE {
+                order.push(j);
+                j = self.disks[j as usize].next;
+            }
+        }
+        let mut new_index = vec![0u32; n];
+        for (new, &old) in order.iter().enumerate() {
+            new_index[old as usize] = new as u32;
+        }
+        let remap = |x: u32| if x == NONE { NONE } else { new_index[x as usize] };
+        let disks: Vec<Disk> = order
+            .iter()
+            .map(|&o| {
+                let mut d = self.disks[o as usize];
+                d.next = remap(d.next);
+                d.prev = remap(d.prev);
+                d
+            })
+            .collect();
+        let plans: Vec<Plan> = order
+            .iter()
+            .map(|&o| {
+                let mut p = self.plans[o as usize];
+                p.partner = remap(p.partner);
+                p
+            })
+            .collect();
+        for h in &mut self.grid.head {
+            *h = remap(*h);
+        }
+        if L::TRACKS_HISTORY {
+            self.last_collision = order.iter().map(|&o| self.last_collision[o as usize]).collect();
+        }
+        if L::CAN_COLLAPSE {
+            self.streak = order.iter().map(|&o| self.streak[o as usize]).collect();
+        }
+        self.disks = disks;
+        self.plans = plans;
+        for i in 0..n {
+            self.schedule(i);
+        }
+    }
+
+    fn check_no_overlap(&self) -> Result<()> {
+        for i in 0..self.disks.len() {
+            let a = &self.disks[i];
+            let window = self.grid.window(a.cell);
+            for &cell in window.as_slice() {
+                let mut j = self.grid.head[cell as usize];
+                while j != NONE {
+                    let b = &self.disks[j as usize];
+                    if (j as usize) > i {
+                        let (r, _) = self.nearest(a, b, self.now);
+                        let sigma = self.contact_distance(a, b);
+                        if r[0] * r[0] + r[1] * r[1] < sigma * sigma * (1.0 - 1e-12) {
+                            return Err(Error::InvalidState(format!(
+                                "particles {} and {} overlap (distance {:.6e} < contact {sigma:.6e})",
+                                a.id,
+                                b.id,
+                                (r[0] * r[0] + r[1] * r[1]).sqrt()
+                            )));
+                        }
+                    }
+                    j = b.next;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Brute-force audit of the scheduling invariant, for tests: every pair that will touch
+    /// (on current paths) does so no earlier than the pending event of one of the two, every
+    /// particle sits in the cell its position says (to round-off), and no pair overlaps by
+    /// more than `overlap_tolerance` of its contact distance. O(N²).
+    #[doc(hidden)]
+    pub fn audit(&self, overlap_tolerance: f64) -> std::result::Result<f64, String> {
+        let n = self.disks.len();
+        let pending = |i: usize| {
+            let p = &self.plans[i];
+            p.collision.min(p.crossing)
+        };
+        let mut min_gap = f64::INFINITY;
+        for i in 0..n {
+            let a = &self.disks[i];
+            for j in (i + 1)..n {
+                let b = &self.disks[j];
+                let sigma = self.contact_distance(a, b);
+                let (r, _) = self.nearest(a, b, self.now);
+                let gap = ((r[0] * r[0] + r[1] * r[1]).sqrt() - sigma) / sigma;
+                min_gap = min_gap.min(gap);
+                if gap < -overlap_tolerance {
+                    return Err(format!("ids {} and {} overlap by {:.3e} σ", a.id, b.id, -gap));
+                }
+                let t = self.predict_pair(a, b);
+                let slack = 1e-9 * (1.0 + self.now.abs());
+                if t < pending(i).min(pending(j)) - slack {
+                    return Err(format!(
+                        "ids {} and {} touch at {t} but their pending events are at {} and {} (now {})",
+                        a.id, b.id, pending(i), pending(j), self.now
+                    ));
+                }
+            }
+        }
+        Ok(min_gap)
+    }
+}

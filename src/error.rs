@@ -1,0 +1,92 @@
+//! The crate's error type: every failure a user can cause is one of these, never a panic.
+
+use std::path::PathBuf;
+
+/// Errors reported by scenes, the engine, and the analysis.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A scene value is out of its allowed range or of the wrong kind.
+    #[error("scene key `{key}` = {value}: {allowed}")]
+    Scene {
+        /// Dotted key, e.g. `collision.restitution`.
+        key: String,
+        /// The offending value as written.
+        value: String,
+        /// What is allowed instead.
+        allowed: String,
+    },
+    /// The scene file could not be parsed.
+    #[error("scene {source_name}: {message}")]
+    SceneSyntax {
+        /// File name or `<bundled>`.
+        source_name: String,
+        /// Parser message (names the line and key).
+        message: String,
+    },
+    /// The requested packing cannot be built.
+    #[error("infeasible initial condition: {0}")]
+    InfeasiblePacking(String),
+    /// Particles given to the engine are invalid (overlap, outside the box, non-finite).
+    #[error("invalid particles: {0}")]
+    InvalidState(String),
+    /// An inelastic collapse: a few particles collide infinitely often in finite time.
+    #[error(
+        "inelastic collapse at t = {time:.6e}: particles {particles:?} collided {collisions} times \
+         in a row less than {interval:.3e} apart. Hard disks with constant restitution {restitution} \
+         collapse here; protect the run with the TC model (`collision.tc`, e.g. {suggested_tc:.3e}) \
+         or a speed threshold (`collision.g_min`)"
+    )]
+    Collapse {
+        /// Time of the collision that tripped the detector.
+        time: f64,
+        /// Particle ids involved.
+        particles: Vec<u32>,
+        /// Consecutive rapid collisions seen.
+        collisions: u32,
+        /// The interval below which a collision counts as rapid.
+        interval: f64,
+        /// Restitution in force.
+        restitution: f64,
+        /// A TC duration of about 1e-4 mean free times.
+        suggested_tc: f64,
+    },
+    /// The calendar is empty: no particle will ever have another event.
+    #[error("no future events: every particle is at rest relative to its cell and neighbours")]
+    NoEvents,
+    /// The run was interrupted by the user.
+    #[error("interrupted")]
+    Interrupted,
+    /// Invalid input data for an analysis.
+    #[error("{0}")]
+    Input(String),
+    /// File system error with the path involved.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// Result with the crate's [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// Shorthand for a [`Error::Scene`] error.
+    pub fn scene(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
+        Error::Scene {
+            key: key.to_string(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+        }
+    }
+
+    /// Wraps an I/O error with its path.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -62,15 +62,61 @@ impl Boundary for LeesEdwards {
     }
 }
 
+/// Round to nearest (ties to even) without a libm call: adding and subtracting 1.5·2⁵² leaves
+/// the integer part, exactly, for |x| < 2⁵¹. Falls back to `f64::round` beyond.
+#[inline(always)]
+pub fn round_fast(x: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    if x.abs() < 2_251_799_813_685_248.0 {
+        (x + MAGIC) - MAGIC
+    } else {
+        x.round()
+    }
+}
+
+/// `floor` without a libm call (see [`round_fast`]).
+#[inline(always)]
+pub fn floor_fast(x: f64) -> f64 {
+    let r = round_fast(x);
+    if r > x { r - 1.0 } else { r }
+}
+
 /// Folds `x` into `[0, l)`.
 #[inline(always)]
 pub fn fold(x: f64, l: f64) -> f64 {
-    let y = x - l * (x / l).floor();
-    if y >= l { y - l } else { y }
+    if (0.0..l).contains(&x) {
+        return x;
+    }
+    let y = x - l * floor_fast(x / l);
+    if y >= l { y - l } else if y < 0.0 { y + l } else { y }
 }
 
-/// Folds `x` into `[-l/2, l/2)`.
+/// Folds `x` into `[-l/2, l/2]`.
 #[inline(always)]
 pub fn fold_centered(x: f64, l: f64) -> f64 {
-    x - l * (x / l).round()
+    if x.abs() <= 0.5 * l {
+        return x;
+    }
+    x - l * round_fast(x / l)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_rounding_and_folding_agree_with_libm() {
+        let values = [0.0, 0.49999999999999994, 0.5, 1.5, 2.5, -0.5, -1.5, -2.7, 3.2, 1e17, -1e17, 123456.789];
+        for &x in &values {
+            assert_eq!(floor_fast(x), x.floor(), "floor {x}");
+            assert_eq!(round_fast(x), x.round_ties_even(), "round {x}");
+        }
+        for &x in &[-3.5, -1e-18, 0.0, 0.7, 1.0, 7.3, 1e12] {
+            let f = fold(x, 2.0);
+            assert!((0.0..2.0).contains(&f), "fold {x} -> {f}");
+            assert!(((x - f) / 2.0 - ((x - f) / 2.0).round()).abs() < 1e-9);
+            let c = fold_centered(x, 2.0);
+            assert!((-1.0..=1.0).contains(&c), "centered {x} -> {c}");
+        }
+    }
 }

@@ -6,7 +6,12 @@ pub mod boundary;
 pub mod engine;
 pub mod error;
 pub mod geometry;
+pub mod init;
+pub mod io;
 pub mod law;
+pub mod run;
+pub mod scene;
+pub mod stats;
 
 /// The types most programs need.
 pub mod prelude {

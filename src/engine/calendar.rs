@@ -60,8 +60,9 @@ impl Calendar for TournamentTree {
         self.nodes[i].time = time;
         while i > 1 {
             i >>= 1;
-            let (l, r) = (self.nodes[2 * i], self.nodes[2 * i + 1]);
-            let winner = if l.time <= r.time { l } else { r };
+            // Branch-free choice: the comparison is unpredictable, the indexed load is not.
+            let right = (self.nodes[2 * i + 1].time < self.nodes[2 * i].time) as usize;
+            let winner = self.nodes[2 * i + right];
             if self.nodes[i] == winner {
                 break;
             }

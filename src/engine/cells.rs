@@ -87,12 +87,6 @@ impl Grid {
         (row * self.ncols + col) as u32
     }
 
-    #[inline(always)]
-    pub(crate) fn coords(&self, cell: u32) -> (usize, usize) {
-        let c = cell as usize;
-        (c / self.ncols, c % self.ncols)
-    }
-
     /// x position of row `r`'s column-0 edge at time `t`.
     #[inline(always)]
     pub(crate) fn row_x(&self, row: usize, t: f64) -> f64 {
@@ -112,14 +106,16 @@ impl Grid {
         ((xi / self.w) as usize).min(self.ncols - 1)
     }
 
+    /// Column index folded into `0..ncols`, for `c` within one period outside.
     #[inline(always)]
     fn wrap_col(&self, c: i64) -> usize {
-        c.rem_euclid(self.ncols as i64) as usize
+        let n = self.ncols as i64;
+        (if c < 0 { c + n } else if c >= n { c - n } else { c }) as usize
     }
 
-    /// Cells a particle in `cell` can touch.
-    pub(crate) fn window(&self, cell: u32) -> Window {
-        let (r, c) = self.coords(cell);
+    /// Cells a particle in cell `(r, c)` can touch.
+    #[inline]
+    pub(crate) fn window(&self, r: usize, c: usize) -> Window {
         let (ncols, c) = (self.ncols, c as i64);
         let mut win = Window {
             cells: [NONE; 11],
@@ -134,13 +130,16 @@ impl Grid {
         }
         let above = (r + 1) % self.nrows;
         let below = (r + self.nrows - 1) % self.nrows;
-        let (ka, kb) = (self.offset[r] as i64, self.offset[below] as i64);
+        // Fold the offset column first so that one more fold covers the stencil's reach.
+        let n = ncols as i64;
+        let ca = self.wrap_col(c - self.offset[r] as i64) as i64;
+        let cb = self.wrap_col(c + self.offset[below] as i64 - n) as i64;
         let (lo, hi) = if self.sheared { (-2, 1) } else { (-1, 1) };
         for d in lo..=hi {
-            push(above, c - ka + d);
+            push(above, ca + d);
         }
         for d in -hi..=-lo {
-            push(below, c + kb + d);
+            push(below, cb + d);
         }
         win
     }
@@ -180,9 +179,9 @@ impl Grid {
         let k = (self.offset[ifc] as i64 + dir).rem_euclid(self.ncols as i64);
         self.offset[ifc] = k as u32;
         let above = (ifc + 1) % self.nrows;
-        let entering = if dir > 0 { -k - 2 } else { -k + 1 };
+        let entering = if dir > 0 { -2 } else { 1 };
         (0..self.ncols).map(move |c| {
-            let upper = self.wrap_col(c as i64 + entering);
+            let upper = self.wrap_col(self.wrap_col(c as i64 - k) as i64 + entering);
             (self.cell(ifc, c), self.cell(above, upper))
         })
     }
@@ -223,13 +222,13 @@ mod tests {
             let o = step as f64 * 0.0713 * grid.w;
             grid.offset[2] = ((o / grid.w) as usize % ncols) as u32;
             for c in 0..ncols {
-                let win = grid.window(grid.cell(2, c));
+                let win = grid.window(2, c);
                 for j in 0..ncols {
                     if touching(c, j, o % 7.0, grid.w, 7.0) {
                         assert!(win.contains(grid.cell(3, j)), "o={o} c={c} j={j}");
                     }
                     // Symmetry: j's window (looking down) contains c iff c's contains j.
-                    let back = grid.window(grid.cell(3, j));
+                    let back = grid.window(3, j);
                     assert_eq!(win.contains(grid.cell(3, j)), back.contains(grid.cell(2, c)));
                 }
             }
@@ -242,11 +241,11 @@ mod tests {
         let mut grid = Grid::new([9.0, 6.0], ncols, 6, 1.0);
         for dir in [1, -1] {
             for _ in 0..12 {
-                let before: Vec<Window> = (0..ncols).map(|c| grid.window(grid.cell(1, c))).collect();
+                let before: Vec<Window> = (0..ncols).map(|c| grid.window(1, c)).collect();
                 let entered: Vec<(u32, u32)> = grid.slide(1, dir).collect();
                 for (c, (lower, upper)) in entered.into_iter().enumerate() {
                     assert_eq!(lower, grid.cell(1, c));
-                    let after = grid.window(lower);
+                    let after = grid.window(1, c);
                     assert!(after.contains(upper) && !before[c].contains(upper));
                     let new_above = after.as_slice()[3..7]
                         .iter()

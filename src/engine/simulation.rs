@@ -102,10 +102,10 @@ struct Disk {
     /// Bumped whenever the velocity changes; stale predictions compare it.
     counter: u32,
     species: u32,
-    cell: u32,
+    row: u32,
+    col: u32,
     next: u32,
     prev: u32,
-    id: u32,
 }
 
 /// A particle's pending events: its best collision candidate and its next cell crossing.
@@ -166,6 +166,8 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree
     species: Vec<SpeciesData>,
     disks: Vec<Disk>,
     plans: Vec<Plan>,
+    /// Caller's index of each particle (internal order changes when particles are re-sorted).
+    ids: Vec<u32>,
     /// Last collision time per particle (only for laws that track history).
     last_collision: Vec<f64>,
     /// Consecutive rapid collisions per particle (only for laws that can collapse).
@@ -244,10 +246,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 t: 0.0,
                 counter: 0,
                 species: p.species,
-                cell: NONE,
+                row: 0,
+                col: 0,
                 next: NONE,
                 prev: NONE,
-                id: i as u32,
             });
         }
         let n = disks.len();
@@ -265,6 +267,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             species: species_data,
             disks,
             plans: vec![NO_PLAN; n],
+            ids: (0..n as u32).collect(),
             last_collision: if L::TRACKS_HISTORY { vec![f64::NEG_INFINITY; n] } else { Vec::new() },
             streak: if L::CAN_COLLAPSE { vec![0; n] } else { Vec::new() },
             grid,
@@ -281,8 +284,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         };
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
-            let cell = sim.locate(i);
-            sim.insert(i, cell);
+            let (row, col) = sim.locate(i);
+            sim.insert(i, row, col);
         }
         sim.check_no_overlap()?;
         sim.mean_collision_interval = sim.enskog_collision_interval();
@@ -350,7 +353,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             Particle { position: [0.0; 2], velocity: [0.0; 2], species: 0 };
             self.disks.len()
         ];
-        for d in &self.disks {
+        for (d, &id) in self.disks.iter().zip(&self.ids) {
             let dt = self.now - d.t;
             let mut r = [d.r[0] + d.v[0] * dt, d.r[1] + d.v[1] * dt];
             let mut v = d.v;
@@ -367,7 +370,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 r[1] = fold(r[1], self.size[1]);
             }
             r[0] = fold(r[0], self.size[0]);
-            out[d.id as usize] = Particle { position: r, velocity: v, species: d.species };
+            out[id as usize] = Particle { position: r, velocity: v, species: d.species };
         }
         out
     }
@@ -375,11 +378,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Peculiar velocities `v − u(y)` and masses, in id order.
     pub fn peculiar_velocities(&self) -> Vec<(Vec2, f64)> {
         let mut out = vec![([0.0; 2], 0.0); self.disks.len()];
-        for d in &self.disks {
+        for (d, &id) in self.disks.iter().zip(&self.ids) {
             // `v_x − γ y` is invariant under the Lees–Edwards wrap, so the unfolded y serves.
             let y = d.r[1] + d.v[1] * (self.now - d.t);
             let u = self.boundary.streaming_velocity(y);
-            out[d.id as usize] = ([d.v[0] - u, d.v[1]], 1.0 / self.species[d.species as usize].inv_mass);
+            out[id as usize] = ([d.v[0] - u, d.v[1]], 1.0 / self.species[d.species as usize].inv_mass);
         }
         out
     }
@@ -389,6 +392,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         use std::mem::size_of;
         self.disks.capacity() * size_of::<Disk>()
             + self.plans.capacity() * size_of::<Plan>()
+            + self.ids.capacity() * 4
             + self.last_collision.capacity() * 8
             + self.streak.capacity() * 2
             + self.grid.memory_bytes()
@@ -519,17 +523,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         best
     }
 
-    /// The cell containing particle `i` (from its current position).
-    fn locate(&self, i: usize) -> u32 {
+    /// The cell `(row, column)` containing particle `i` (from its current position).
+    fn locate(&self, i: usize) -> (usize, usize) {
         let d = &self.disks[i];
         let row = self.grid.row_of(d.r[1]);
-        self.grid.cell(row, self.grid.col_of(row, d.r[0], d.t))
+        (row, self.grid.col_of(row, d.r[0], d.t))
     }
 
     /// Next cell crossing of particle `i`: (absolute time, kind).
     fn predict_crossing(&self, i: usize) -> (f64, u8) {
         let d = &self.disks[i];
-        let (row, col) = self.grid.coords(d.cell);
+        let (row, col) = (d.row as usize, d.col as usize);
         let (w, h) = (self.grid.w, self.grid.h);
         let xi = fold_centered(d.r[0] - self.grid.row_x(row, d.t) - col as f64 * w, self.size[0]);
         let vxi = d.v[0] - self.grid.speed[row];
@@ -554,20 +558,22 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     // ---- cell lists -------------------------------------------------------------------
 
-    fn insert(&mut self, i: usize, cell: u32) {
+    fn insert(&mut self, i: usize, row: usize, col: usize) {
+        let cell = self.grid.cell(row, col);
         let head = self.grid.head[cell as usize];
         if head != NONE {
             self.disks[head as usize].prev = i as u32;
         }
         let d = &mut self.disks[i];
-        d.cell = cell;
+        (d.row, d.col) = (row as u32, col as u32);
         d.next = head;
         d.prev = NONE;
         self.grid.head[cell as usize] = i as u32;
     }
 
     fn remove(&mut self, i: usize) {
-        let Disk { prev, next, cell, .. } = self.disks[i];
+        let Disk { prev, next, row, col, .. } = self.disks[i];
+        let cell = self.grid.cell(row as usize, col as usize);
         if prev == NONE {
             self.grid.head[cell as usize] = next;
         } else {
@@ -618,7 +624,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Full re-prediction of `i` against its whole neighbourhood, plus its next crossing.
     fn rescan(&mut self, i: usize) {
-        let window = self.grid.window(self.disks[i].cell);
+        let d = &self.disks[i];
+        let window = self.grid.window(d.row as usize, d.col as usize);
         let best = self.best_in(i, window.as_slice().iter().copied());
         self.set_candidate(i, best);
         self.update_crossing(i);
@@ -670,12 +677,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     fn cross(&mut self, i: usize) {
         let t = self.now;
         self.advance(i, t);
-        let old = self.disks[i].cell;
-        let (row, col) = self.grid.coords(old);
+        let (row, col) = (self.disks[i].row as usize, self.disks[i].col as usize);
         let (ncols, nrows) = (self.grid.ncols, self.grid.nrows);
-        let new = match self.plans[i].crossing_kind {
-            CROSS_X_PLUS => self.grid.cell(row, (col + 1) % ncols),
-            CROSS_X_MINUS => self.grid.cell(row, (col + ncols - 1) % ncols),
+        let (new_row, new_col) = match self.plans[i].crossing_kind {
+            CROSS_X_PLUS => (row, if col + 1 == ncols { 0 } else { col + 1 }),
+            CROSS_X_MINUS => (row, if col == 0 { ncols - 1 } else { col - 1 }),
             kind => {
                 let up = kind == CROSS_Y_PLUS;
                 let new_row = if up { (row + 1) % nrows } else { (row + nrows - 1) % nrows };
@@ -692,17 +698,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     }
                 }
                 let x = self.disks[i].r[0];
-                self.grid.cell(new_row, self.grid.col_of(new_row, x, t))
+                (new_row, self.grid.col_of(new_row, x, t))
             }
         };
         self.remove(i);
-        self.insert(i, new);
+        self.insert(i, new_row, new_col);
         let p = self.plans[i];
         let candidate_valid =
             p.partner == NONE || self.disks[p.partner as usize].counter == p.partner_counter;
-        let new_window = self.grid.window(new);
+        let new_window = self.grid.window(new_row, new_col);
         if candidate_valid {
-            let old_window = self.grid.window(old);
+            let old_window = self.grid.window(row, col);
             let fresh = new_window.as_slice().iter().copied().filter(|&c| !old_window.contains(c));
             let best = self.best_in(i, fresh);
             if best.0 < p.collision {
@@ -772,8 +778,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.disks[j].v = [vj[0] - image[0], vj[1] - image[1]];
             observer.collision(&CollisionRecord {
                 time: self.epoch + t,
-                i: a.id,
-                j: b.id,
+                i: self.ids[i],
+                j: self.ids[j],
                 position_i: a.r,
                 contact: r,
                 impulse,
@@ -802,14 +808,16 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if worst < COLLAPSE_STREAK {
             return Ok(());
         }
-        let window = self.grid.window(self.disks[i].cell);
-        let mut particles = vec![self.disks[i].id, self.disks[j].id];
+        let d = &self.disks[i];
+        let window = self.grid.window(d.row as usize, d.col as usize);
+        let mut particles = vec![self.ids[i], self.ids[j]];
         for &cell in window.as_slice() {
             let mut k = self.grid.head[cell as usize];
             while k != NONE {
                 let d = &self.disks[k as usize];
-                if self.streak[k as usize] > 0 && !particles.contains(&d.id) {
-                    particles.push(d.id);
+                let id = self.ids[k as usize];
+                if self.streak[k as usize] > 0 && !particles.contains(&id) {
+                    particles.push(id);
                 }
                 k = d.next;
             }
@@ -917,6 +925,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if L::CAN_COLLAPSE {
             self.streak = order.iter().map(|&o| self.streak[o as usize]).collect();
         }
+        self.ids = order.iter().map(|&o| self.ids[o as usize]).collect();
         self.disks = disks;
         self.plans = plans;
         for i in 0..n {
@@ -927,7 +936,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     fn check_no_overlap(&self) -> Result<()> {
         for i in 0..self.disks.len() {
             let a = &self.disks[i];
-            let window = self.grid.window(a.cell);
+            let window = self.grid.window(a.row as usize, a.col as usize);
             for &cell in window.as_slice() {
                 let mut j = self.grid.head[cell as usize];
                 while j != NONE {
@@ -938,8 +947,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                         if r[0] * r[0] + r[1] * r[1] < sigma * sigma * (1.0 - 1e-12) {
                             return Err(Error::InvalidState(format!(
                                 "particles {} and {} overlap (distance {:.6e} < contact {sigma:.6e})",
-                                a.id,
-                                b.id,
+                                self.ids[i],
+                                self.ids[j as usize],
                                 (r[0] * r[0] + r[1] * r[1]).sqrt()
                             )));
                         }
@@ -972,14 +981,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 let gap = ((r[0] * r[0] + r[1] * r[1]).sqrt() - sigma) / sigma;
                 min_gap = min_gap.min(gap);
                 if gap < -overlap_tolerance {
-                    return Err(format!("ids {} and {} overlap by {:.3e} σ", a.id, b.id, -gap));
+                    return Err(format!("ids {} and {} overlap by {:.3e} σ", self.ids[i], self.ids[j], -gap));
                 }
                 let t = self.predict_pair(a, b);
                 let slack = 1e-9 * (1.0 + self.now.abs());
                 if t < pending(i).min(pending(j)) - slack {
                     return Err(format!(
                         "ids {} and {} touch at {t} but their pending events are at {} and {} (now {})",
-                        a.id, b.id, pending(i), pending(j), self.now
+                        self.ids[i], self.ids[j], pending(i), pending(j), self.now
                     ));
                 }
             }

@@ -1,0 +1,261 @@
+//! Initial conditions (Goldhirsch–Tan §II A): non-overlapping positions, Gaussian velocities.
+
+use crate::boundary::Boundary;
+use crate::engine::{Particle, Species};
+use crate::error::{Error, Result};
+use crate::geometry::Vec2;
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
+
+/// Random sequential addition is used up to this area fraction (its jamming limit is 0.547);
+/// denser monodisperse packings start from a hexagonal lattice that the elastic phase melts.
+pub const RANDOM_PLACEMENT_LIMIT: f64 = 0.4;
+/// The densest packing of equal disks (hexagonal), `π/(2√3)`.
+pub const HEXAGONAL_LIMIT: f64 = 0.906_899_682_117_108_9;
+
+/// The random number generator used everywhere a seed is given.
+pub fn rng(seed: u64) -> Pcg64 {
+    Pcg64::seed_from_u64(seed)
+}
+
+/// Positions for disks of the given diameters (one per particle) in the box, without overlap.
+///
+/// Random sequential addition when the area fraction allows, otherwise (equal disks only)
+/// a hexagonal lattice with vacancies at random sites; infeasible requests are errors.
+pub fn positions(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Result<Vec<Vec2>> {
+    let area = size[0] * size[1];
+    let nu: f64 = diameters.iter().map(|d| std::f64::consts::PI * d * d / 4.0).sum::<f64>() / area;
+    let equal = diameters.windows(2).all(|w| w[0] == w[1]);
+    if nu <= RANDOM_PLACEMENT_LIMIT {
+        if let Some(p) = random_sequential(diameters, size, rng) {
+            return Ok(p);
+        }
+    }
+    if !equal {
+        return Err(Error::InfeasiblePacking(format!(
+            "area fraction {nu:.4} with unequal disks: random placement works up to {RANDOM_PLACEMENT_LIMIT}"
+        )));
+    }
+    hexagonal(diameters.len(), diameters.first().copied().unwrap_or(0.0), size, rng)
+}
+
+fn random_sequential(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Option<Vec<Vec2>> {
+    const NONE: u32 = u32::MAX;
+    let max_d = diameters.iter().cloned().fold(0.0, f64::max);
+    let nx = ((size[0] / max_d).floor() as usize).max(1);
+    let ny = ((size[1] / max_d).floor() as usize).max(1);
+    let (cw, ch) = (size[0] / nx as f64, size[1] / ny as f64);
+    let mut head = vec![NONE; nx * ny];
+    let mut next = vec![NONE; diameters.len()];
+    let mut pos = vec![[0.0; 2]; diameters.len()];
+    // Largest first: they are the hardest to fit.
+    let mut order: Vec<usize> = (0..diameters.len()).collect();
+    order.sort_by(|&a, &b| diameters[b].total_cmp(&diameters[a]));
+    for &i in &order {
+        let mut placed = false;
+        for _ in 0..10_000 {
+            let p = [rng.random_range(0.0..size[0]), rng.random_range(0.0..size[1])];
+            let (cx, cy) = (((p[0] / cw) as usize).min(nx - 1), ((p[1] / ch) as usize).min(ny - 1));
+            let mut free = true;
+            'search: for dy in [ny - 1, 0, 1] {
+                for dx in [nx - 1, 0, 1] {
+                    let cell = ((cy + dy) % ny) * nx + (cx + dx) % nx;
+                    let mut j = head[cell];
+                    while j != NONE {
+                        let q = pos[j as usize];
+                        let sx = crate::boundary::fold_centered(q[0] - p[0], size[0]);
+                        let sy = crate::boundary::fold_centered(q[1] - p[1], size[1]);
+                        let s = 0.5 * (diameters[i] + diameters[j as usize]);
+                        if sx * sx + sy * sy < s * s * (1.0 + 1e-9) {
+                            free = false;
+                            break 'search;
+                        }
+                        j = next[j as usize];
+                    }
+                }
+            }
+            if free {
+                pos[i] = p;
+                let cell = cy * nx + cx;
+                next[i] = head[cell];
+                head[cell] = i as u32;
+                placed = true;
+                break;
+            }
+        }
+        if !placed {
+            return None;
+        }
+    }
+    Some(pos)
+}
+
+/// `n` equal disks of diameter `d` on a hexagonal lattice fitted to the box (rows in pairs,
+/// so that the lattice is periodic), the spare sites left empty at random.
+fn hexagonal(n: usize, d: f64, size: Vec2, rng: &mut Pcg64) -> Result<Vec<Vec2>> {
+    let nu = n as f64 * std::f64::consts::PI * d * d / 4.0 / (size[0] * size[1]);
+    if nu >= HEXAGONAL_LIMIT {
+        return Err(Error::InfeasiblePacking(format!(
+            "area fraction {nu:.4} is above the densest packing of disks, {HEXAGONAL_LIMIT:.4}"
+        )));
+    }
+    let mut best: Option<(f64, usize, usize)> = None;
+    let max_rows = ((size[1] / (0.5 * d)).ceil() as usize).max(2);
+    for rows in (2..=max_rows).step_by(2) {
+        let cols = n.div_ceil(rows);
+        let (ax, ay) = (size[0] / cols as f64, size[1] / rows as f64);
+        let nearest = ax.min((0.25 * ax * ax + ay * ay).sqrt()).min(2.0 * ay);
+        if best.is_none_or(|b| nearest > b.0) {
+            best = Some((nearest, rows, cols));
+        }
+    }
+    let Some((nearest, rows, cols)) = best else {
+        return Err(Error::InfeasiblePacking("box too small for a lattice".into()));
+    };
+    if nearest < d * (1.0 + 1e-9) {
+        return Err(Error::InfeasiblePacking(format!(
+            "{n} disks of diameter {d:.4e} do not fit a hexagonal lattice in a {}×{} box \
+             (closest lattice spacing {nearest:.4e}); lower the area fraction {nu:.4} or change the box shape",
+            size[0], size[1]
+        )));
+    }
+    let (ax, ay) = (size[0] / cols as f64, size[1] / rows as f64);
+    let mut sites: Vec<Vec2> = (0..rows * cols)
+        .map(|s| {
+            let (r, c) = (s / cols, s % cols);
+            let x = (c as f64 + 0.25 + 0.5 * (r % 2) as f64) * ax;
+            [x.min(size[0] * (1.0 - f64::EPSILON)), (r as f64 + 0.5) * ay]
+        })
+        .collect();
+    // Partial Fisher–Yates: the first n sites after shuffling are occupied.
+    for k in 0..n {
+        let pick = rng.random_range(k..sites.len());
+        sites.swap(k, pick);
+    }
+    sites.truncate(n);
+    Ok(sites)
+}
+
+/// Gaussian velocities at temperature `t0` (variance `t0/m` per component, so the mean
+/// kinetic energy per particle is `t0`), plus the boundary's streaming profile. The total
+/// peculiar momentum is removed and the peculiar kinetic energy rescaled to exactly `N t0`.
+pub fn velocities<B: Boundary>(
+    boundary: &B,
+    positions: &[Vec2],
+    masses: &[f64],
+    t0: f64,
+    rng: &mut Pcg64,
+) -> Vec<Vec2> {
+    let mut c: Vec<Vec2> = masses
+        .iter()
+        .map(|m| {
+            let s = (t0 / m).sqrt();
+            let (a, b): (f64, f64) = (StandardNormal.sample(rng), StandardNormal.sample(rng));
+            [s * a, s * b]
+        })
+        .collect();
+    let total_mass: f64 = masses.iter().sum();
+    for _ in 0..2 {
+        // Twice: the second pass removes the round-off left by the first.
+        let mut p = [0.0; 2];
+        for (v, m) in c.iter().zip(masses) {
+            p[0] += m * v[0];
+            p[1] += m * v[1];
+        }
+        for v in &mut c {
+            v[0] -= p[0] / total_mass;
+            v[1] -= p[1] / total_mass;
+        }
+    }
+    let ke: f64 = c.iter().zip(masses).map(|(v, m)| 0.5 * m * (v[0] * v[0] + v[1] * v[1])).sum();
+    let scale = if ke > 0.0 { (t0 * masses.len() as f64 / ke).sqrt() } else { 0.0 };
+    c.iter()
+        .zip(positions)
+        .map(|(v, r)| [scale * v[0] + boundary.streaming_velocity(r[1]), scale * v[1]])
+        .collect()
+}
+
+/// Particles for `counts[s]` disks of each species at temperature `t0`.
+pub fn particles<B: Boundary>(
+    boundary: &B,
+    species: &[Species],
+    counts: &[usize],
+    t0: f64,
+    seed: u64,
+) -> Result<Vec<Particle>> {
+    let mut rng = rng(seed);
+    let kinds: Vec<u32> = counts
+        .iter()
+        .enumerate()
+        .flat_map(|(s, &c)| std::iter::repeat_n(s as u32, c))
+        .collect();
+    let diameters: Vec<f64> = kinds.iter().map(|&s| species[s as usize].diameter).collect();
+    let masses: Vec<f64> = kinds.iter().map(|&s| species[s as usize].mass).collect();
+    let pos = positions(&diameters, boundary.size(), &mut rng)?;
+    let vel = velocities(boundary, &pos, &masses, t0, &mut rng);
+    Ok(pos
+        .into_iter()
+        .zip(vel)
+        .zip(kinds)
+        .map(|((position, velocity), species)| Particle { position, velocity, species })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::{fold_centered, LeesEdwards};
+
+    fn min_distance(p: &[Vec2], size: Vec2) -> f64 {
+        let mut best = f64::INFINITY;
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                let dx = fold_centered(p[j][0] - p[i][0], size[0]);
+                let dy = fold_centered(p[j][1] - p[i][1], size[1]);
+                best = best.min((dx * dx + dy * dy).sqrt());
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn random_and_lattice_packings_do_not_overlap() {
+        for nu in [0.05, 0.3, 0.6, 0.8] {
+            let n = 500;
+            let d = (4.0 * nu / (std::f64::consts::PI * n as f64)).sqrt();
+            let p = positions(&vec![d; n], [1.0, 1.0], &mut rng(1)).unwrap();
+            assert_eq!(p.len(), n);
+            assert!(min_distance(&p, [1.0, 1.0]) >= d * (1.0 - 1e-12), "nu {nu}");
+            assert!(p.iter().all(|q| (0.0..1.0).contains(&q[0]) && (0.0..1.0).contains(&q[1])));
+        }
+    }
+
+    #[test]
+    fn infeasible_packings_are_errors() {
+        let d = (4.0 * 0.95 / (std::f64::consts::PI * 100.0)).sqrt();
+        let e = positions(&vec![d; 100], [1.0, 1.0], &mut rng(1)).unwrap_err();
+        assert!(e.to_string().contains("densest packing"), "{e}");
+        // Feasible in a square box, not in a long thin one.
+        let d = (4.0 * 0.85 / (std::f64::consts::PI * 100.0)).sqrt();
+        let e = positions(&vec![d; 100], [1.0, 1.0], &mut rng(1)).unwrap_err();
+        assert!(e.to_string().contains("hexagonal lattice"), "{e}");
+    }
+
+    #[test]
+    fn velocities_have_zero_momentum_and_the_exact_temperature() {
+        let b = LeesEdwards { size: [1.0, 1.0], shear_velocity: 10.0 };
+        let pos: Vec<Vec2> = (0..1000).map(|i| [0.5, (i as f64 + 0.5) / 1000.0]).collect();
+        let masses = vec![2.0; 1000];
+        let v = velocities(&b, &pos, &masses, 0.3, &mut rng(2));
+        let (mut p, mut ke) = ([0.0; 2], 0.0);
+        for (v, r) in v.iter().zip(&pos) {
+            let c = [v[0] - b.streaming_velocity(r[1]), v[1]];
+            p[0] += 2.0 * c[0];
+            p[1] += 2.0 * c[1];
+            ke += c[0] * c[0] + c[1] * c[1];
+        }
+        assert!(p[0].abs() < 1e-12 && p[1].abs() < 1e-12, "{p:?}");
+        assert!((ke / 1000.0 - 0.3).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,340 @@
+//! Scenes: what to simulate, read from TOML, overridable key by key, validated before a run.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Goldhirsch & Tan's System I, bundled so that it runs from anywhere.
+pub const SYSTEM_I: &str = include_str!("../data/scenes/system_i.toml");
+
+/// A complete scene. Every table and key is documented in `data/scenes/system_i.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short name, used for the output folder.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// Box and packing.
+    pub system: System,
+    /// Disk species (default: one species of unit mass).
+    #[serde(default)]
+    pub species: Vec<SpeciesSpec>,
+    /// Boundary condition.
+    pub boundary: BoundarySpec,
+    /// Collision law.
+    pub collision: CollisionSpec,
+    /// Initial condition.
+    pub initial: InitialSpec,
+    /// Run phases and sampling.
+    pub run: RunSpec,
+    /// Engine tuning (cost only, never physics).
+    #[serde(default)]
+    pub engine: EngineSpec,
+}
+
+fn default_name() -> String {
+    "scene".into()
+}
+
+/// Box and packing.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct System {
+    /// Number of disks (the sum of the species counts when species are given).
+    pub n_particles: usize,
+    /// Area fraction `ν`; fixes the disk diameters.
+    pub area_fraction: f64,
+    /// Box size `[Lx, Ly]`.
+    #[serde(rename = "box")]
+    pub box_size: [f64; 2],
+}
+
+/// One species: its count, its diameter relative to the others, its mass.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpeciesSpec {
+    /// Number of disks of this species.
+    pub count: usize,
+    /// Diameter relative to the other species (all are scaled to meet the area fraction).
+    #[serde(default = "one")]
+    pub diameter_ratio: f64,
+    /// Mass.
+    #[serde(default = "one")]
+    pub mass: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Boundary kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryKind {
+    /// Fully periodic.
+    Periodic,
+    /// Lees–Edwards shear.
+    LeesEdwards,
+}
+
+/// Boundary condition.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundarySpec {
+    /// `periodic` or `lees_edwards`.
+    pub kind: BoundaryKind,
+    /// Lees–Edwards velocity jump `U` (shear rate `U/Ly`).
+    #[serde(default)]
+    pub shear_velocity: f64,
+}
+
+/// Collision law: constant restitution, optionally protected by the TC model or a speed threshold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollisionSpec {
+    /// Normal restitution `e`, `0 ≤ e ≤ 1`.
+    pub restitution: f64,
+    /// TC model duration `t_c` (collisions within `t_c` of a partner's previous one are elastic).
+    #[serde(default)]
+    pub tc: Option<f64>,
+    /// Normal speed below which collisions are elastic.
+    #[serde(default)]
+    pub g_min: Option<f64>,
+}
+
+/// Initial condition.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// Initial temperature `T0` (mean peculiar kinetic energy per particle).
+    pub temperature: f64,
+    /// Random seed.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// Run phases, in collisions per particle (`2 × collisions / N`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Elastic phase (`e = 1`) that equilibrates the initial condition.
+    #[serde(default)]
+    pub elastic_collisions_per_particle: f64,
+    /// Phase at the scene's restitution before sampling starts.
+    #[serde(default)]
+    pub transient_collisions_per_particle: f64,
+    /// Sampling phase.
+    pub sampling_collisions_per_particle: f64,
+    /// Collisions per particle between samples.
+    #[serde(default = "one")]
+    pub sample_interval: f64,
+}
+
+/// Event calendar implementations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum CalendarKind {
+    /// Complete binary tournament tree (default: faster, see the benchmarks).
+    #[default]
+    Tournament,
+    /// The `priority-queue` crate's indexed heap.
+    Heap,
+}
+
+/// Engine tuning.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EngineSpec {
+    /// Cell side in units of the largest diameter (≥ 1).
+    #[serde(default = "default_cell_size")]
+    pub cell_size: f64,
+    /// Event calendar.
+    #[serde(default)]
+    pub calendar: CalendarKind,
+    /// Re-sort particles by cell at each clock rebase.
+    #[serde(default = "yes")]
+    pub reorder: bool,
+}
+
+fn default_cell_size() -> f64 {
+    crate::engine::EngineOptions::default().cell_size
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for EngineSpec {
+    fn default() -> Self {
+        Self { cell_size: default_cell_size(), calendar: CalendarKind::default(), reorder: true }
+    }
+}
+
+impl Scene {
+    /// Parses and validates a scene; `overrides` are `key=value` pairs applied first
+    /// (`collision.restitution=0.9`, `system.box=[2.0, 1.0]`, `name="x"`).
+    pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
+        let syntax = |message: String| Error::SceneSyntax { source_name: source_name.into(), message };
+        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| syntax(e.to_string()))?;
+        for o in overrides {
+            apply_override(&mut table, o)?;
+        }
+        let scene: Scene = table.try_into().map_err(|e: toml::de::Error| syntax(e.to_string()))?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Reads, parses and validates a scene file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&text, &path.display().to_string(), overrides)
+    }
+
+    /// Goldhirsch & Tan's System I with overrides.
+    pub fn system_i(overrides: &[String]) -> Result<Self> {
+        Self::parse(SYSTEM_I, "<bundled system_i.toml>", overrides)
+    }
+
+    /// Species counts, diameters and masses, scaled to the area fraction.
+    pub fn species(&self) -> (Vec<crate::engine::Species>, Vec<usize>) {
+        let specs = if self.species.is_empty() {
+            vec![SpeciesSpec { count: self.system.n_particles, diameter_ratio: 1.0, mass: 1.0 }]
+        } else {
+            self.species.clone()
+        };
+        let area = self.system.box_size[0] * self.system.box_size[1];
+        let sum: f64 = specs.iter().map(|s| s.count as f64 * s.diameter_ratio.powi(2)).sum();
+        let scale = (4.0 * area * self.system.area_fraction / (std::f64::consts::PI * sum)).sqrt();
+        let species = specs
+            .iter()
+            .map(|s| crate::engine::Species { diameter: scale * s.diameter_ratio, mass: s.mass })
+            .collect();
+        (species, specs.iter().map(|s| s.count).collect())
+    }
+
+    /// Checks every value against its allowed range.
+    pub fn validate(&self) -> Result<()> {
+        let s = &self.system;
+        if s.n_particles < 2 || s.n_particles > 100_000_000 {
+            return Err(Error::scene("system.n_particles", s.n_particles, "an integer from 2 to 10^8"));
+        }
+        positive_finite("system.area_fraction", s.area_fraction)?;
+        if s.area_fraction >= crate::init::HEXAGONAL_LIMIT {
+            return Err(Error::scene(
+                "system.area_fraction",
+                s.area_fraction,
+                format!("below the densest packing of disks, {:.4}", crate::init::HEXAGONAL_LIMIT),
+            ));
+        }
+        for (a, &l) in ["system.box[0]", "system.box[1]"].iter().zip(&s.box_size) {
+            positive_finite(a, l)?;
+        }
+        if !self.species.is_empty() {
+            let total: usize = self.species.iter().map(|sp| sp.count).sum();
+            if total != s.n_particles {
+                return Err(Error::scene(
+                    "species.count",
+                    total,
+                    format!("the species counts must add up to system.n_particles = {}", s.n_particles),
+                ));
+            }
+            for (i, sp) in self.species.iter().enumerate() {
+                positive_finite(&format!("species[{i}].diameter_ratio"), sp.diameter_ratio)?;
+                positive_finite(&format!("species[{i}].mass"), sp.mass)?;
+            }
+        }
+        let b = &self.boundary;
+        if !b.shear_velocity.is_finite() {
+            return Err(Error::scene("boundary.shear_velocity", b.shear_velocity, "a finite number"));
+        }
+        if b.kind == BoundaryKind::Periodic && b.shear_velocity != 0.0 {
+            return Err(Error::scene(
+                "boundary.shear_velocity",
+                b.shear_velocity,
+                "0 for a periodic box (use kind = \"lees_edwards\" to shear)",
+            ));
+        }
+        let c = &self.collision;
+        if !(0.0..=1.0).contains(&c.restitution) {
+            return Err(Error::scene("collision.restitution", c.restitution, "a number from 0 to 1"));
+        }
+        if let Some(tc) = c.tc {
+            positive_finite("collision.tc", tc)?;
+        }
+        if let Some(g) = c.g_min {
+            positive_finite("collision.g_min", g)?;
+        }
+        if c.tc.is_some() && c.g_min.is_some() {
+            return Err(Error::scene("collision.g_min", c.g_min.unwrap_or(0.0), "not together with collision.tc: choose one protection"));
+        }
+        positive_finite("initial.temperature", self.initial.temperature)?;
+        let r = &self.run;
+        for (k, v) in [
+            ("run.elastic_collisions_per_particle", r.elastic_collisions_per_particle),
+            ("run.transient_collisions_per_particle", r.transient_collisions_per_particle),
+        ] {
+            if !(v.is_finite() && (0.0..=1e9).contains(&v)) {
+                return Err(Error::scene(k, v, "a number from 0 to 10^9"));
+            }
+        }
+        if !(r.sampling_collisions_per_particle.is_finite() && r.sampling_collisions_per_particle > 0.0 && r.sampling_collisions_per_particle <= 1e9) {
+            return Err(Error::scene("run.sampling_collisions_per_particle", r.sampling_collisions_per_particle, "a number above 0, at most 10^9"));
+        }
+        if !(r.sample_interval.is_finite() && r.sample_interval > 0.0 && r.sample_interval <= r.sampling_collisions_per_particle) {
+            return Err(Error::scene("run.sample_interval", r.sample_interval, "a number above 0, at most run.sampling_collisions_per_particle"));
+        }
+        let samples = r.sampling_collisions_per_particle / r.sample_interval;
+        if samples > 1e7 {
+            return Err(Error::scene("run.sample_interval", r.sample_interval, "at most 10^7 samples per run"));
+        }
+        let e = &self.engine;
+        if !(e.cell_size.is_finite() && (1.0..=100.0).contains(&e.cell_size)) {
+            return Err(Error::scene("engine.cell_size", e.cell_size, "a number from 1 to 100 (units of the largest diameter)"));
+        }
+        let (species, _) = self.species();
+        let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+        let cell = dmax * e.cell_size;
+        if s.box_size[0] < 3.0 * cell || s.box_size[1] < 3.0 * cell {
+            return Err(Error::scene(
+                "system.box",
+                format!("{:?}", s.box_size),
+                format!("at least 3 cells of {cell:.4e} (engine.cell_size × largest diameter) on each side; lower engine.cell_size, enlarge the box or add particles"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn positive_finite(key: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::scene(key, v, "a finite number above 0"))
+    }
+}
+
+/// Sets `key=value` in a TOML table; the value is read as TOML (a bare word is a string).
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
+    let Some((key, raw)) = assignment.split_once('=') else {
+        return Err(Error::scene("--set", assignment, "key=value, e.g. collision.restitution=0.9"));
+    };
+    let (key, raw) = (key.trim(), raw.trim());
+    let value = format!("v = {raw}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(Error::scene("--set", assignment, "a dotted key such as run.sample_interval"));
+    }
+    let mut node = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = node.entry(p.to_string()).or_insert_with(|| toml::Value::Table(Default::default()));
+        node = entry
+            .as_table_mut()
+            .ok_or_else(|| Error::scene(key, raw, format!("`{p}` is not a table")))?;
+    }
+    node.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}

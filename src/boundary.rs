@@ -88,7 +88,13 @@ pub fn fold(x: f64, l: f64) -> f64 {
         return x;
     }
     let y = x - l * floor_fast(x / l);
-    if y >= l { y - l } else if y < 0.0 { y + l } else { y }
+    if y >= l {
+        y - l
+    } else if y < 0.0 {
+        y + l
+    } else {
+        y
+    }
 }
 
 /// Folds `x` into `[-l/2, l/2]`.
@@ -106,7 +112,20 @@ mod tests {
 
     #[test]
     fn fast_rounding_and_folding_agree_with_libm() {
-        let values = [0.0, 0.49999999999999994, 0.5, 1.5, 2.5, -0.5, -1.5, -2.7, 3.2, 1e17, -1e17, 123456.789];
+        let values = [
+            0.0,
+            0.49999999999999994,
+            0.5,
+            1.5,
+            2.5,
+            -0.5,
+            -1.5,
+            -2.7,
+            3.2,
+            1e17,
+            -1e17,
+            123456.789,
+        ];
         for &x in &values {
             assert_eq!(floor_fast(x), x.floor(), "floor {x}");
             assert_eq!(round_fast(x), x.round_ties_even(), "round {x}");

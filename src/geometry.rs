@@ -137,7 +137,11 @@ mod tests {
                 let (mut lo, mut hi) = (t0, t1);
                 for _ in 0..200 {
                     let mid = 0.5 * (lo + hi);
-                    if dist2(mid) <= 0.0 { hi = mid } else { lo = mid }
+                    if dist2(mid) <= 0.0 {
+                        hi = mid
+                    } else {
+                        lo = mid
+                    }
                 }
                 return Some(hi);
             }

@@ -25,19 +25,28 @@ pub fn rng(seed: u64) -> Pcg64 {
 /// a hexagonal lattice with vacancies at random sites; infeasible requests are errors.
 pub fn positions(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Result<Vec<Vec2>> {
     let area = size[0] * size[1];
-    let nu: f64 = diameters.iter().map(|d| std::f64::consts::PI * d * d / 4.0).sum::<f64>() / area;
+    let nu: f64 = diameters
+        .iter()
+        .map(|d| std::f64::consts::PI * d * d / 4.0)
+        .sum::<f64>()
+        / area;
     let equal = diameters.windows(2).all(|w| w[0] == w[1]);
-    if nu <= RANDOM_PLACEMENT_LIMIT {
-        if let Some(p) = random_sequential(diameters, size, rng) {
-            return Ok(p);
-        }
+    if nu <= RANDOM_PLACEMENT_LIMIT
+        && let Some(p) = random_sequential(diameters, size, rng)
+    {
+        return Ok(p);
     }
     if !equal {
         return Err(Error::InfeasiblePacking(format!(
             "area fraction {nu:.4} with unequal disks: random placement works up to {RANDOM_PLACEMENT_LIMIT}"
         )));
     }
-    hexagonal(diameters.len(), diameters.first().copied().unwrap_or(0.0), size, rng)
+    hexagonal(
+        diameters.len(),
+        diameters.first().copied().unwrap_or(0.0),
+        size,
+        rng,
+    )
 }
 
 fn random_sequential(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Option<Vec<Vec2>> {
@@ -55,8 +64,14 @@ fn random_sequential(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Option<V
     for &i in &order {
         let mut placed = false;
         for _ in 0..10_000 {
-            let p = [rng.random_range(0.0..size[0]), rng.random_range(0.0..size[1])];
-            let (cx, cy) = (((p[0] / cw) as usize).min(nx - 1), ((p[1] / ch) as usize).min(ny - 1));
+            let p = [
+                rng.random_range(0.0..size[0]),
+                rng.random_range(0.0..size[1]),
+            ];
+            let (cx, cy) = (
+                ((p[0] / cw) as usize).min(nx - 1),
+                ((p[1] / ch) as usize).min(ny - 1),
+            );
             let mut free = true;
             'search: for dy in [ny - 1, 0, 1] {
                 for dx in [nx - 1, 0, 1] {
@@ -111,7 +126,9 @@ fn hexagonal(n: usize, d: f64, size: Vec2, rng: &mut Pcg64) -> Result<Vec<Vec2>>
         }
     }
     let Some((nearest, rows, cols)) = best else {
-        return Err(Error::InfeasiblePacking("box too small for a lattice".into()));
+        return Err(Error::InfeasiblePacking(
+            "box too small for a lattice".into(),
+        ));
     };
     if nearest < d * (1.0 + 1e-9) {
         return Err(Error::InfeasiblePacking(format!(
@@ -168,11 +185,24 @@ pub fn velocities<B: Boundary>(
             v[1] -= p[1] / total_mass;
         }
     }
-    let ke: f64 = c.iter().zip(masses).map(|(v, m)| 0.5 * m * (v[0] * v[0] + v[1] * v[1])).sum();
-    let scale = if ke > 0.0 { (t0 * masses.len() as f64 / ke).sqrt() } else { 0.0 };
+    let ke: f64 = c
+        .iter()
+        .zip(masses)
+        .map(|(v, m)| 0.5 * m * (v[0] * v[0] + v[1] * v[1]))
+        .sum();
+    let scale = if ke > 0.0 {
+        (t0 * masses.len() as f64 / ke).sqrt()
+    } else {
+        0.0
+    };
     c.iter()
         .zip(positions)
-        .map(|(v, r)| [scale * v[0] + boundary.streaming_velocity(r[1]), scale * v[1]])
+        .map(|(v, r)| {
+            [
+                scale * v[0] + boundary.streaming_velocity(r[1]),
+                scale * v[1],
+            ]
+        })
         .collect()
 }
 
@@ -190,7 +220,10 @@ pub fn particles<B: Boundary>(
         .enumerate()
         .flat_map(|(s, &c)| std::iter::repeat_n(s as u32, c))
         .collect();
-    let diameters: Vec<f64> = kinds.iter().map(|&s| species[s as usize].diameter).collect();
+    let diameters: Vec<f64> = kinds
+        .iter()
+        .map(|&s| species[s as usize].diameter)
+        .collect();
     let masses: Vec<f64> = kinds.iter().map(|&s| species[s as usize].mass).collect();
     let pos = positions(&diameters, boundary.size(), &mut rng)?;
     let vel = velocities(boundary, &pos, &masses, t0, &mut rng);
@@ -198,14 +231,18 @@ pub fn particles<B: Boundary>(
         .into_iter()
         .zip(vel)
         .zip(kinds)
-        .map(|((position, velocity), species)| Particle { position, velocity, species })
+        .map(|((position, velocity), species)| Particle {
+            position,
+            velocity,
+            species,
+        })
         .collect())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::boundary::{fold_centered, LeesEdwards};
+    use crate::boundary::{LeesEdwards, fold_centered};
 
     fn min_distance(p: &[Vec2], size: Vec2) -> f64 {
         let mut best = f64::INFINITY;
@@ -227,7 +264,10 @@ mod tests {
             let p = positions(&vec![d; n], [1.0, 1.0], &mut rng(1)).unwrap();
             assert_eq!(p.len(), n);
             assert!(min_distance(&p, [1.0, 1.0]) >= d * (1.0 - 1e-12), "nu {nu}");
-            assert!(p.iter().all(|q| (0.0..1.0).contains(&q[0]) && (0.0..1.0).contains(&q[1])));
+            assert!(
+                p.iter()
+                    .all(|q| (0.0..1.0).contains(&q[0]) && (0.0..1.0).contains(&q[1]))
+            );
         }
     }
 
@@ -244,8 +284,13 @@ mod tests {
 
     #[test]
     fn velocities_have_zero_momentum_and_the_exact_temperature() {
-        let b = LeesEdwards { size: [1.0, 1.0], shear_velocity: 10.0 };
-        let pos: Vec<Vec2> = (0..1000).map(|i| [0.5, (i as f64 + 0.5) / 1000.0]).collect();
+        let b = LeesEdwards {
+            size: [1.0, 1.0],
+            shear_velocity: 10.0,
+        };
+        let pos: Vec<Vec2> = (0..1000)
+            .map(|i| [0.5, (i as f64 + 0.5) / 1000.0])
+            .collect();
         let masses = vec![2.0; 1000];
         let v = velocities(&b, &pos, &masses, 0.3, &mut rng(2));
         let (mut p, mut ke) = ([0.0; 2], 0.0);

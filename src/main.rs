@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use granular_edmd::error::{Error, Result};
-use granular_edmd::run::{run, Progress};
+use granular_edmd::run::{Progress, run};
 use granular_edmd::scene::Scene;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -37,7 +37,12 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
-    let command = cli.command.unwrap_or(Command::Run { scene: None, out: None, overrides: vec![], quiet: false });
+    let command = cli.command.unwrap_or(Command::Run {
+        scene: None,
+        out: None,
+        overrides: vec![],
+        quiet: false,
+    });
     if let Err(e) = dispatch(command) {
         eprintln!("error: {e}");
         std::process::exit(1);
@@ -46,7 +51,12 @@ fn main() {
 
 fn dispatch(command: Command) -> Result<()> {
     match command {
-        Command::Run { scene, out, overrides, quiet } => {
+        Command::Run {
+            scene,
+            out,
+            overrides,
+            quiet,
+        } => {
             let scene = match &scene {
                 Some(path) => Scene::load(path, &overrides)?,
                 None => Scene::system_i(&overrides)?,
@@ -59,11 +69,17 @@ fn dispatch(command: Command) -> Result<()> {
 
 fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let bar = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1) };
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(1)
+    };
     bar.set_style(
-        ProgressStyle::with_template("{msg:>9} [{bar:40}] {pos}/{len} collisions  {per_sec}  eta {eta}")
-            .expect("static template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{msg:>9} [{bar:40}] {pos}/{len} collisions  {per_sec}  eta {eta}",
+        )
+        .expect("static template")
+        .progress_chars("=> "),
     );
     let summary = run(scene, &mut |p: Progress| {
         bar.set_length(p.total);
@@ -77,13 +93,23 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
     let t = &summary.temperature;
     println!(
         "{}: N = {}, e = {}, {:.1} collisions/particle in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
-        summary.scene, summary.n_particles, summary.restitution, summary.collisions_per_particle,
-        summary.wall_seconds, summary.collisions_per_second, summary.events_per_collision
+        summary.scene,
+        summary.n_particles,
+        summary.restitution,
+        summary.collisions_per_particle,
+        summary.wall_seconds,
+        summary.collisions_per_second,
+        summary.events_per_collision
     );
     println!(
         "T = {:.5} ± {:.5}, flatness = {:.4} ± {:.4}, p = {:.5e} ± {:.2e}; wrote {}",
-        t.mean, t.stderr, summary.flatness.mean, summary.flatness.stderr, summary.pressure.mean,
-        summary.pressure.stderr, path.display()
+        t.mean,
+        t.stderr,
+        summary.flatness.mean,
+        summary.flatness.stderr,
+        summary.pressure.mean,
+        summary.pressure.stderr,
+        path.display()
     );
     Ok(())
 }

@@ -7,7 +7,7 @@ use crate::engine::{EngineOptions, EventCounts, Simulation};
 use crate::error::Result;
 use crate::law::{CollisionLaw, ConstantRestitution, Elastic, SpeedThreshold, TcModel};
 use crate::scene::{BoundaryKind, CalendarKind, Scene};
-use crate::stats::{block_average, Estimate};
+use crate::stats::{Estimate, block_average};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -99,13 +99,20 @@ pub fn run(scene: &Scene, progress: &mut dyn FnMut(Progress)) -> Result<RunSumma
         BoundaryKind::Periodic => with_law(scene, Periodic { size: [lx, ly] }, progress),
         BoundaryKind::LeesEdwards => with_law(
             scene,
-            LeesEdwards { size: [lx, ly], shear_velocity: scene.boundary.shear_velocity },
+            LeesEdwards {
+                size: [lx, ly],
+                shear_velocity: scene.boundary.shear_velocity,
+            },
             progress,
         ),
     }
 }
 
-fn with_law<B: Boundary>(scene: &Scene, b: B, progress: &mut dyn FnMut(Progress)) -> Result<RunSummary> {
+fn with_law<B: Boundary>(
+    scene: &Scene,
+    b: B,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunSummary> {
     let c = &scene.collision;
     let e = c.restitution;
     match (c.tc, c.g_min) {
@@ -152,30 +159,57 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
 ) -> Result<RunSummary> {
     let start = Instant::now();
     let (species, counts) = scene.species();
-    let particles = crate::init::particles(&boundary, &species, &counts, scene.initial.temperature, scene.initial.seed)?;
+    let particles = crate::init::particles(
+        &boundary,
+        &species,
+        &counts,
+        scene.initial.temperature,
+        scene.initial.seed,
+    )?;
     let options = EngineOptions {
         cell_size: scene.engine.cell_size,
         reorder: scene.engine.reorder,
         ..EngineOptions::default()
     };
-    let mut sim: Simulation<B, L, C> = Simulation::new(boundary, law.elastic_variant(), &species, &particles, options)?;
+    let mut sim: Simulation<B, L, C> = Simulation::new(
+        boundary,
+        law.elastic_variant(),
+        &species,
+        &particles,
+        options,
+    )?;
     let n = particles.len();
     let area = scene.system.box_size[0] * scene.system.box_size[1];
     let collisions = |cpp: f64| (cpp * n as f64 / 2.0).round() as u64;
     let r = &scene.run;
-    let (elastic, transient) = (collisions(r.elastic_collisions_per_particle), collisions(r.transient_collisions_per_particle));
+    let (elastic, transient) = (
+        collisions(r.elastic_collisions_per_particle),
+        collisions(r.transient_collisions_per_particle),
+    );
     let interval = collisions(r.sample_interval).max(1);
-    let samples = ((r.sampling_collisions_per_particle / r.sample_interval).round() as usize).max(1);
+    let samples =
+        ((r.sampling_collisions_per_particle / r.sample_interval).round() as usize).max(1);
     let total = elastic + transient + interval * samples as u64;
-    let mut phases = PhaseSeconds { setup: start.elapsed().as_secs_f64(), ..Default::default() };
+    let mut phases = PhaseSeconds {
+        setup: start.elapsed().as_secs_f64(),
+        ..Default::default()
+    };
     let chunk = (total / 200).max(1);
 
-    let mut advance = |sim: &mut Simulation<B, L, C>, count: u64, phase: &'static str, virial: &mut Virial| -> Result<()> {
+    let mut advance = |sim: &mut Simulation<B, L, C>,
+                       count: u64,
+                       phase: &'static str,
+                       virial: &mut Virial|
+     -> Result<()> {
         let target = sim.counts().collision + count;
         while sim.counts().collision < target {
             let step = chunk.min(target - sim.counts().collision);
             sim.run_collisions(step, virial)?;
-            progress(Progress { collisions: sim.counts().collision, total, phase });
+            progress(Progress {
+                collisions: sim.counts().collision,
+                total,
+                phase,
+            });
         }
         Ok(())
     };
@@ -202,7 +236,8 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         zs.push(p * area / (n as f64 * temp));
     }
     phases.sampling = t.elapsed().as_secs_f64();
-    let frequency = 2.0 * (sim.counts().collision - c_start) as f64 / (n as f64 * (sim.time() - t_start));
+    let frequency =
+        2.0 * (sim.counts().collision - c_start) as f64 / (n as f64 * (sim.time() - t_start));
 
     let (mut momentum, mut ke) = ([0.0; 2], 0.0);
     for (v, m) in sim.peculiar_velocities() {
@@ -224,7 +259,8 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         collisions: counts_now.collision,
         collisions_per_particle: 2.0 * counts_now.collision as f64 / n as f64,
         events: counts_now,
-        events_per_collision: (counts_now.total() - counts_now.collision) as f64 / counts_now.collision.max(1) as f64,
+        events_per_collision: (counts_now.total() - counts_now.collision) as f64
+            / counts_now.collision.max(1) as f64,
         wall_seconds: start.elapsed().as_secs_f64(),
         phase_seconds: phases,
         collisions_per_second: counts_now.collision as f64 / loop_seconds,

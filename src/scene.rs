@@ -166,7 +166,11 @@ fn yes() -> bool {
 
 impl Default for EngineSpec {
     fn default() -> Self {
-        Self { cell_size: default_cell_size(), calendar: CalendarKind::default(), reorder: true }
+        Self {
+            cell_size: default_cell_size(),
+            calendar: CalendarKind::default(),
+            reorder: true,
+        }
     }
 }
 
@@ -174,12 +178,19 @@ impl Scene {
     /// Parses and validates a scene; `overrides` are `key=value` pairs applied first
     /// (`collision.restitution=0.9`, `system.box=[2.0, 1.0]`, `name="x"`).
     pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
-        let syntax = |message: String| Error::SceneSyntax { source_name: source_name.into(), message };
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| syntax(e.to_string()))?;
+        let syntax = |message: String| Error::SceneSyntax {
+            source_name: source_name.into(),
+            message,
+        };
+        let mut table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| syntax(e.to_string()))?;
         for o in overrides {
             apply_override(&mut table, o)?;
         }
-        let scene: Scene = table.try_into().map_err(|e: toml::de::Error| syntax(e.to_string()))?;
+        let scene: Scene = table
+            .try_into()
+            .map_err(|e: toml::de::Error| syntax(e.to_string()))?;
         scene.validate()?;
         Ok(scene)
     }
@@ -198,16 +209,26 @@ impl Scene {
     /// Species counts, diameters and masses, scaled to the area fraction.
     pub fn species(&self) -> (Vec<crate::engine::Species>, Vec<usize>) {
         let specs = if self.species.is_empty() {
-            vec![SpeciesSpec { count: self.system.n_particles, diameter_ratio: 1.0, mass: 1.0 }]
+            vec![SpeciesSpec {
+                count: self.system.n_particles,
+                diameter_ratio: 1.0,
+                mass: 1.0,
+            }]
         } else {
             self.species.clone()
         };
         let area = self.system.box_size[0] * self.system.box_size[1];
-        let sum: f64 = specs.iter().map(|s| s.count as f64 * s.diameter_ratio.powi(2)).sum();
+        let sum: f64 = specs
+            .iter()
+            .map(|s| s.count as f64 * s.diameter_ratio.powi(2))
+            .sum();
         let scale = (4.0 * area * self.system.area_fraction / (std::f64::consts::PI * sum)).sqrt();
         let species = specs
             .iter()
-            .map(|s| crate::engine::Species { diameter: scale * s.diameter_ratio, mass: s.mass })
+            .map(|s| crate::engine::Species {
+                diameter: scale * s.diameter_ratio,
+                mass: s.mass,
+            })
             .collect();
         (species, specs.iter().map(|s| s.count).collect())
     }
@@ -216,14 +237,21 @@ impl Scene {
     pub fn validate(&self) -> Result<()> {
         let s = &self.system;
         if s.n_particles < 2 || s.n_particles > 100_000_000 {
-            return Err(Error::scene("system.n_particles", s.n_particles, "an integer from 2 to 10^8"));
+            return Err(Error::scene(
+                "system.n_particles",
+                s.n_particles,
+                "an integer from 2 to 10^8",
+            ));
         }
         positive_finite("system.area_fraction", s.area_fraction)?;
         if s.area_fraction >= crate::init::HEXAGONAL_LIMIT {
             return Err(Error::scene(
                 "system.area_fraction",
                 s.area_fraction,
-                format!("below the densest packing of disks, {:.4}", crate::init::HEXAGONAL_LIMIT),
+                format!(
+                    "below the densest packing of disks, {:.4}",
+                    crate::init::HEXAGONAL_LIMIT
+                ),
             ));
         }
         for (a, &l) in ["system.box[0]", "system.box[1]"].iter().zip(&s.box_size) {
@@ -235,7 +263,10 @@ impl Scene {
                 return Err(Error::scene(
                     "species.count",
                     total,
-                    format!("the species counts must add up to system.n_particles = {}", s.n_particles),
+                    format!(
+                        "the species counts must add up to system.n_particles = {}",
+                        s.n_particles
+                    ),
                 ));
             }
             for (i, sp) in self.species.iter().enumerate() {
@@ -245,7 +276,11 @@ impl Scene {
         }
         let b = &self.boundary;
         if !b.shear_velocity.is_finite() {
-            return Err(Error::scene("boundary.shear_velocity", b.shear_velocity, "a finite number"));
+            return Err(Error::scene(
+                "boundary.shear_velocity",
+                b.shear_velocity,
+                "a finite number",
+            ));
         }
         if b.kind == BoundaryKind::Periodic && b.shear_velocity != 0.0 {
             return Err(Error::scene(
@@ -256,7 +291,11 @@ impl Scene {
         }
         let c = &self.collision;
         if !(0.0..=1.0).contains(&c.restitution) {
-            return Err(Error::scene("collision.restitution", c.restitution, "a number from 0 to 1"));
+            return Err(Error::scene(
+                "collision.restitution",
+                c.restitution,
+                "a number from 0 to 1",
+            ));
         }
         if let Some(tc) = c.tc {
             positive_finite("collision.tc", tc)?;
@@ -265,31 +304,63 @@ impl Scene {
             positive_finite("collision.g_min", g)?;
         }
         if c.tc.is_some() && c.g_min.is_some() {
-            return Err(Error::scene("collision.g_min", c.g_min.unwrap_or(0.0), "not together with collision.tc: choose one protection"));
+            return Err(Error::scene(
+                "collision.g_min",
+                c.g_min.unwrap_or(0.0),
+                "not together with collision.tc: choose one protection",
+            ));
         }
         positive_finite("initial.temperature", self.initial.temperature)?;
         let r = &self.run;
         for (k, v) in [
-            ("run.elastic_collisions_per_particle", r.elastic_collisions_per_particle),
-            ("run.transient_collisions_per_particle", r.transient_collisions_per_particle),
+            (
+                "run.elastic_collisions_per_particle",
+                r.elastic_collisions_per_particle,
+            ),
+            (
+                "run.transient_collisions_per_particle",
+                r.transient_collisions_per_particle,
+            ),
         ] {
             if !(v.is_finite() && (0.0..=1e9).contains(&v)) {
                 return Err(Error::scene(k, v, "a number from 0 to 10^9"));
             }
         }
-        if !(r.sampling_collisions_per_particle.is_finite() && r.sampling_collisions_per_particle > 0.0 && r.sampling_collisions_per_particle <= 1e9) {
-            return Err(Error::scene("run.sampling_collisions_per_particle", r.sampling_collisions_per_particle, "a number above 0, at most 10^9"));
+        if !(r.sampling_collisions_per_particle.is_finite()
+            && r.sampling_collisions_per_particle > 0.0
+            && r.sampling_collisions_per_particle <= 1e9)
+        {
+            return Err(Error::scene(
+                "run.sampling_collisions_per_particle",
+                r.sampling_collisions_per_particle,
+                "a number above 0, at most 10^9",
+            ));
         }
-        if !(r.sample_interval.is_finite() && r.sample_interval > 0.0 && r.sample_interval <= r.sampling_collisions_per_particle) {
-            return Err(Error::scene("run.sample_interval", r.sample_interval, "a number above 0, at most run.sampling_collisions_per_particle"));
+        if !(r.sample_interval.is_finite()
+            && r.sample_interval > 0.0
+            && r.sample_interval <= r.sampling_collisions_per_particle)
+        {
+            return Err(Error::scene(
+                "run.sample_interval",
+                r.sample_interval,
+                "a number above 0, at most run.sampling_collisions_per_particle",
+            ));
         }
         let samples = r.sampling_collisions_per_particle / r.sample_interval;
         if samples > 1e7 {
-            return Err(Error::scene("run.sample_interval", r.sample_interval, "at most 10^7 samples per run"));
+            return Err(Error::scene(
+                "run.sample_interval",
+                r.sample_interval,
+                "at most 10^7 samples per run",
+            ));
         }
         let e = &self.engine;
         if !(e.cell_size.is_finite() && (1.0..=100.0).contains(&e.cell_size)) {
-            return Err(Error::scene("engine.cell_size", e.cell_size, "a number from 1 to 100 (units of the largest diameter)"));
+            return Err(Error::scene(
+                "engine.cell_size",
+                e.cell_size,
+                "a number from 1 to 100 (units of the largest diameter)",
+            ));
         }
         let (species, _) = self.species();
         let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
@@ -298,7 +369,9 @@ impl Scene {
             return Err(Error::scene(
                 "system.box",
                 format!("{:?}", s.box_size),
-                format!("at least 3 cells of {cell:.4e} (engine.cell_size × largest diameter) on each side; lower engine.cell_size, enlarge the box or add particles"),
+                format!(
+                    "at least 3 cells of {cell:.4e} (engine.cell_size × largest diameter) on each side; lower engine.cell_size, enlarge the box or add particles"
+                ),
             ));
         }
         Ok(())
@@ -316,7 +389,11 @@ fn positive_finite(key: &str, v: f64) -> Result<()> {
 /// Sets `key=value` in a TOML table; the value is read as TOML (a bare word is a string).
 fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
     let Some((key, raw)) = assignment.split_once('=') else {
-        return Err(Error::scene("--set", assignment, "key=value, e.g. collision.restitution=0.9"));
+        return Err(Error::scene(
+            "--set",
+            assignment,
+            "key=value, e.g. collision.restitution=0.9",
+        ));
     };
     let (key, raw) = (key.trim(), raw.trim());
     let value = format!("v = {raw}")
@@ -326,11 +403,17 @@ fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
         .unwrap_or_else(|| toml::Value::String(raw.to_string()));
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
-        return Err(Error::scene("--set", assignment, "a dotted key such as run.sample_interval"));
+        return Err(Error::scene(
+            "--set",
+            assignment,
+            "a dotted key such as run.sample_interval",
+        ));
     }
     let mut node = table;
     for p in &parts[..parts.len() - 1] {
-        let entry = node.entry(p.to_string()).or_insert_with(|| toml::Value::Table(Default::default()));
+        let entry = node
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
         node = entry
             .as_table_mut()
             .ok_or_else(|| Error::scene(key, raw, format!("`{p}` is not a table")))?;

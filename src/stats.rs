@@ -24,7 +24,13 @@ pub fn block_average(x: &[f64]) -> Estimate {
     let n = x.len();
     let mean = x.iter().sum::<f64>() / n as f64;
     if n < 2 {
-        return Estimate { mean, stderr: f64::NAN, block_size: 1, blocks: n, converged: false };
+        return Estimate {
+            mean,
+            stderr: f64::NAN,
+            block_size: 1,
+            blocks: n,
+            converged: false,
+        };
     }
     let mut level: Vec<f64> = x.to_vec();
     let mut block = 1usize;
@@ -38,19 +44,34 @@ pub fn block_average(x: &[f64]) -> Estimate {
         if block == 1 {
             se1 = se;
         }
-        let est = Estimate { mean, stderr: se, block_size: block, blocks: level.len(), converged: true };
+        let est = Estimate {
+            mean,
+            stderr: se,
+            block_size: block,
+            blocks: level.len(),
+            converged: true,
+        };
         let ratio = if se1 > 0.0 { se / se1 } else { 1.0 };
         if (block as f64).powi(3) > 2.0 * n as f64 * ratio.powi(4) {
             return est;
         }
-        fallback = Some(Estimate { converged: false, ..est });
+        fallback = Some(Estimate {
+            converged: false,
+            ..est
+        });
         level = level.chunks_exact(2).map(|p| 0.5 * (p[0] + p[1])).collect();
         block *= 2;
     }
     fallback.unwrap_or_else(|| {
         let m = n as f64;
         let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (m - 1.0);
-        Estimate { mean, stderr: (var / m).sqrt(), block_size: 1, blocks: n, converged: false }
+        Estimate {
+            mean,
+            stderr: (var / m).sqrt(),
+            block_size: 1,
+            blocks: n,
+            converged: false,
+        }
     })
 }
 
@@ -79,7 +100,11 @@ mod tests {
             }
             let est = block_average(&x);
             assert!(est.converged);
-            assert!(est.block_size >= 16, "block {} shorter than the correlation time", est.block_size);
+            assert!(
+                est.block_size >= 16,
+                "block {} shorter than the correlation time",
+                est.block_size
+            );
             est_var += est.stderr * est.stderr / reps as f64;
         }
         // The blocked variance estimate has relative spread ~ √(2/blocks) per series; over

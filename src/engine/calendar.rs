@@ -149,7 +149,11 @@ mod tests {
         let mut times = vec![f64::INFINITY; n];
         for step in 0..20_000 {
             let slot = rng.random_range(0..n);
-            let t = if step % 17 == 0 { f64::INFINITY } else { rng.random_range(0.0..1.0) };
+            let t = if step % 17 == 0 {
+                f64::INFINITY
+            } else {
+                rng.random_range(0.0..1.0)
+            };
             cal.set(slot, t);
             times[slot] = t;
             let (s, t) = cal.first();

@@ -110,7 +110,13 @@ impl Grid {
     #[inline(always)]
     fn wrap_col(&self, c: i64) -> usize {
         let n = self.ncols as i64;
-        (if c < 0 { c + n } else if c >= n { c - n } else { c }) as usize
+        (if c < 0 {
+            c + n
+        } else if c >= n {
+            c - n
+        } else {
+            c
+        }) as usize
     }
 
     /// Cells a particle in cell `(r, c)` can touch.
@@ -158,7 +164,11 @@ impl Grid {
             return f64::INFINITY;
         }
         let k = self.offset[ifc] as f64;
-        let target = if rel > 0.0 { (k + 1.0) * self.w } else { k * self.w };
+        let target = if rel > 0.0 {
+            (k + 1.0) * self.w
+        } else {
+            k * self.w
+        };
         let d = fold(rel.signum() * (target - o), self.lx);
         // Just past a slide, round-off shows as a distance of almost a full box.
         let d = if d > self.lx - 0.5 * self.w { 0.0 } else { d };
@@ -229,7 +239,10 @@ mod tests {
                     }
                     // Symmetry: j's window (looking down) contains c iff c's contains j.
                     let back = grid.window(3, j);
-                    assert_eq!(win.contains(grid.cell(3, j)), back.contains(grid.cell(2, c)));
+                    assert_eq!(
+                        win.contains(grid.cell(3, j)),
+                        back.contains(grid.cell(2, c))
+                    );
                 }
             }
         }

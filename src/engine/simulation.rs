@@ -3,9 +3,9 @@
 use super::calendar::{Calendar, TournamentTree};
 use super::cells::{Grid, NONE};
 use super::observer::{CollisionRecord, Observer};
-use crate::boundary::{fold, fold_centered, Boundary};
+use crate::boundary::{Boundary, fold, fold_centered};
 use crate::error::{Error, Result};
-use crate::geometry::{collide, contact_time, Vec2};
+use crate::geometry::{Vec2, collide, contact_time};
 use crate::law::CollisionLaw;
 
 /// A disk species.
@@ -204,7 +204,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             return Err(Error::InvalidState("no species".into()));
         }
         for (s, sp) in species.iter().enumerate() {
-            if !(sp.diameter.is_finite() && sp.diameter > 0.0 && sp.mass.is_finite() && sp.mass > 0.0) {
+            if !(sp.diameter.is_finite()
+                && sp.diameter > 0.0
+                && sp.mass.is_finite()
+                && sp.mass > 0.0)
+            {
                 return Err(Error::InvalidState(format!(
                     "species {s}: diameter {} and mass {} must be finite and positive",
                     sp.diameter, sp.mass
@@ -212,7 +216,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             }
         }
         if !(options.cell_size >= 1.0 && options.cell_size.is_finite()) {
-            return Err(Error::scene("engine.cell_size", options.cell_size, "a finite number ≥ 1"));
+            return Err(Error::scene(
+                "engine.cell_size",
+                options.cell_size,
+                "a finite number ≥ 1",
+            ));
         }
         let max_diameter = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
         let cell = max_diameter * options.cell_size;
@@ -225,20 +233,30 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             )));
         }
         if ncols as u64 * nrows as u64 >= NONE as u64 || particles.len() >= NONE as usize {
-            return Err(Error::InvalidState("too many cells or particles for 32-bit indices".into()));
+            return Err(Error::InvalidState(
+                "too many cells or particles for 32-bit indices".into(),
+            ));
         }
         let grid = Grid::new(size, ncols, nrows, boundary.shear_rate());
         let mut disks = Vec::with_capacity(particles.len());
         for (i, p) in particles.iter().enumerate() {
             let [x, y] = p.position;
             if !(p.position.iter().chain(&p.velocity).all(|v| v.is_finite())) {
-                return Err(Error::InvalidState(format!("particle {i}: non-finite position or velocity")));
+                return Err(Error::InvalidState(format!(
+                    "particle {i}: non-finite position or velocity"
+                )));
             }
             if !(0.0..size[0]).contains(&x) || !(0.0..size[1]).contains(&y) {
-                return Err(Error::InvalidState(format!("particle {i} at {:?} is outside the box {:?}", p.position, size)));
+                return Err(Error::InvalidState(format!(
+                    "particle {i} at {:?} is outside the box {:?}",
+                    p.position, size
+                )));
             }
             if p.species as usize >= species.len() {
-                return Err(Error::InvalidState(format!("particle {i}: unknown species {}", p.species)));
+                return Err(Error::InvalidState(format!(
+                    "particle {i}: unknown species {}",
+                    p.species
+                )));
             }
             disks.push(Disk {
                 r: p.position,
@@ -255,7 +273,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let n = disks.len();
         let species_data = species
             .iter()
-            .map(|s| SpeciesData { radius: 0.5 * s.diameter, inv_mass: 1.0 / s.mass })
+            .map(|s| SpeciesData {
+                radius: 0.5 * s.diameter,
+                inv_mass: 1.0 / s.mass,
+            })
             .collect();
         let all_images = ncols < 8 || nrows < 8;
         let rebase_interval = ((options.rebase_every * n as f64) as u64).max(1000);
@@ -268,8 +289,16 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             disks,
             plans: vec![NO_PLAN; n],
             ids: (0..n as u32).collect(),
-            last_collision: if L::TRACKS_HISTORY { vec![f64::NEG_INFINITY; n] } else { Vec::new() },
-            streak: if L::CAN_COLLAPSE { vec![0; n] } else { Vec::new() },
+            last_collision: if L::TRACKS_HISTORY {
+                vec![f64::NEG_INFINITY; n]
+            } else {
+                Vec::new()
+            },
+            streak: if L::CAN_COLLAPSE {
+                vec![0; n]
+            } else {
+                Vec::new()
+            },
             grid,
             size,
             all_images,
@@ -328,6 +357,43 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.law = law;
     }
 
+    /// The same simulation under another kind of collision law (e.g. an elastic start that
+    /// continues inelastic). Histories start empty: no collision counts as recent.
+    pub fn with_law<L2: CollisionLaw>(self, law: L2) -> Simulation<B, L2, C> {
+        let n = self.disks.len();
+        Simulation {
+            boundary: self.boundary,
+            law,
+            calendar: self.calendar,
+            species: self.species,
+            disks: self.disks,
+            plans: self.plans,
+            ids: self.ids,
+            last_collision: if L2::TRACKS_HISTORY {
+                vec![f64::NEG_INFINITY; n]
+            } else {
+                Vec::new()
+            },
+            streak: if L2::CAN_COLLAPSE {
+                vec![0; n]
+            } else {
+                Vec::new()
+            },
+            grid: self.grid,
+            size: self.size,
+            shear_velocity: self.shear_velocity,
+            all_images: self.all_images,
+            now: self.now,
+            epoch: self.epoch,
+            shift0: self.shift0,
+            counts: self.counts,
+            events_since_rebase: self.events_since_rebase,
+            rebase_interval: self.rebase_interval,
+            reorder: self.reorder,
+            mean_collision_interval: self.mean_collision_interval,
+        }
+    }
+
     /// Cell grid dimensions `(columns, rows)`.
     pub fn grid_shape(&self) -> (usize, usize) {
         (self.grid.ncols, self.grid.nrows)
@@ -350,7 +416,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Particles at the current time, in id order: positions folded into the box.
     pub fn particles(&self) -> Vec<Particle> {
         let mut out = vec![
-            Particle { position: [0.0; 2], velocity: [0.0; 2], species: 0 };
+            Particle {
+                position: [0.0; 2],
+                velocity: [0.0; 2],
+                species: 0
+            };
             self.disks.len()
         ];
         for (d, &id) in self.disks.iter().zip(&self.ids) {
@@ -370,7 +440,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 r[1] = fold(r[1], self.size[1]);
             }
             r[0] = fold(r[0], self.size[0]);
-            out[id as usize] = Particle { position: r, velocity: v, species: d.species };
+            out[id as usize] = Particle {
+                position: r,
+                velocity: v,
+                species: d.species,
+            };
         }
         out
     }
@@ -382,7 +456,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             // `v_x − γ y` is invariant under the Lees–Edwards wrap, so the unfolded y serves.
             let y = d.r[1] + d.v[1] * (self.now - d.t);
             let u = self.boundary.streaming_velocity(y);
-            out[id as usize] = ([d.v[0] - u, d.v[1]], 1.0 / self.species[d.species as usize].inv_mass);
+            out[id as usize] = (
+                [d.v[0] - u, d.v[1]],
+                1.0 / self.species[d.species as usize].inv_mass,
+            );
         }
         out
     }
@@ -486,13 +563,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let [lx, ly] = self.size;
         let shift = self.shift_at(t);
         let mut best = (r, v);
-        for sy in -1..=1 {
-            let sy = sy as f64;
-            {
-                let ri = [fold_centered(r[0] + sy * shift, lx), r[1] + sy * ly];
-                if ri[0] * ri[0] + ri[1] * ri[1] < best.0[0] * best.0[0] + best.0[1] * best.0[1] {
-                    best = (ri, [v[0] + sy * self.shear_velocity, v[1]]);
-                }
+        for sy in [-1.0, 1.0] {
+            let ri = [fold_centered(r[0] + sy * shift, lx), r[1] + sy * ly];
+            if ri[0] * ri[0] + ri[1] * ri[1] < best.0[0] * best.0[0] + best.0[1] * best.0[1] {
+                best = (ri, [v[0] + sy * self.shear_velocity, v[1]]);
             }
         }
         best
@@ -535,7 +609,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let d = &self.disks[i];
         let (row, col) = (d.row as usize, d.col as usize);
         let (w, h) = (self.grid.w, self.grid.h);
-        let xi = fold_centered(d.r[0] - self.grid.row_x(row, d.t) - col as f64 * w, self.size[0]);
+        let xi = fold_centered(
+            d.r[0] - self.grid.row_x(row, d.t) - col as f64 * w,
+            self.size[0],
+        );
         let vxi = d.v[0] - self.grid.speed[row];
         let yi = d.r[1] - row as f64 * h;
         let (tx, kx) = if vxi > 0.0 {
@@ -572,7 +649,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     }
 
     fn remove(&mut self, i: usize) {
-        let Disk { prev, next, row, col, .. } = self.disks[i];
+        let Disk {
+            prev,
+            next,
+            row,
+            col,
+            ..
+        } = self.disks[i];
         let cell = self.grid.cell(row as usize, col as usize);
         if prev == NONE {
             self.grid.head[cell as usize] = next;
@@ -684,7 +767,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             CROSS_X_MINUS => (row, if col == 0 { ncols - 1 } else { col - 1 }),
             kind => {
                 let up = kind == CROSS_Y_PLUS;
-                let new_row = if up { (row + 1) % nrows } else { (row + nrows - 1) % nrows };
+                let new_row = if up {
+                    (row + 1) % nrows
+                } else {
+                    (row + nrows - 1) % nrows
+                };
                 let wrapped = if up { new_row == 0 } else { row == 0 };
                 if wrapped {
                     let sign = if up { -1.0 } else { 1.0 };
@@ -709,7 +796,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let new_window = self.grid.window(new_row, new_col);
         if candidate_valid {
             let old_window = self.grid.window(row, col);
-            let fresh = new_window.as_slice().iter().copied().filter(|&c| !old_window.contains(c));
+            let fresh = new_window
+                .as_slice()
+                .iter()
+                .copied()
+                .filter(|&c| !old_window.contains(c));
             let best = self.best_in(i, fresh);
             if best.0 < p.collision {
                 self.set_candidate(i, best);
@@ -802,7 +893,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     fn watch_collapse(&mut self, i: usize, j: usize, since_i: f64, since_j: f64) -> Result<()> {
         let rapid = COLLAPSE_FRACTION * self.mean_collision_interval;
         for (p, since) in [(i, since_i), (j, since_j)] {
-            self.streak[p] = if since < rapid { self.streak[p].saturating_add(1) } else { 0 };
+            self.streak[p] = if since < rapid {
+                self.streak[p].saturating_add(1)
+            } else {
+                0
+            };
         }
         let worst = self.streak[i].max(self.streak[j]);
         if worst < COLLAPSE_STREAK {
@@ -849,7 +944,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let (t, sigma, nu) = (ke / n, sigma / n, solid / area);
         let chi = (1.0 - 7.0 * nu / 16.0) / (1.0 - nu).powi(2);
         let omega = 2.0 * std::f64::consts::PI.sqrt() * (n / area) * sigma * chi * t.sqrt();
-        if omega > 0.0 { 1.0 / omega } else { f64::INFINITY }
+        if omega > 0.0 {
+            1.0 / omega
+        } else {
+            f64::INFINITY
+        }
     }
 
     /// Advances every particle to now and restarts the clock at zero, so that time-stamps
@@ -898,7 +997,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         for (new, &old) in order.iter().enumerate() {
             new_index[old as usize] = new as u32;
         }
-        let remap = |x: u32| if x == NONE { NONE } else { new_index[x as usize] };
+        let remap = |x: u32| {
+            if x == NONE {
+                NONE
+            } else {
+                new_index[x as usize]
+            }
+        };
         let disks: Vec<Disk> = order
             .iter()
             .map(|&o| {
@@ -920,7 +1025,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             *h = remap(*h);
         }
         if L::TRACKS_HISTORY {
-            self.last_collision = order.iter().map(|&o| self.last_collision[o as usize]).collect();
+            self.last_collision = order
+                .iter()
+                .map(|&o| self.last_collision[o as usize])
+                .collect();
         }
         if L::CAN_COLLAPSE {
             self.streak = order.iter().map(|&o| self.streak[o as usize]).collect();
@@ -960,10 +1068,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         Ok(())
     }
 
-    /// Brute-force audit of the scheduling invariant, for tests: every pair that will touch
-    /// (on current paths) does so no earlier than the pending event of one of the two, every
-    /// particle sits in the cell its position says (to round-off), and no pair overlaps by
-    /// more than `overlap_tolerance` of its contact distance. O(N²).
+    /// Brute-force audit of the scheduling invariant, for tests. O(N²). Checks that
+    /// - every pair closer than one cell is in each other's neighbour window;
+    /// - every neighbour pair that will touch (on current paths) does so no earlier than the
+    ///   pending event of one of the two;
+    /// - no pair overlaps by more than `overlap_tolerance` of its contact distance.
+    ///
+    /// Returns the smallest relative gap `(|r| − σ)/σ`.
     #[doc(hidden)]
     pub fn audit(&self, overlap_tolerance: f64) -> std::result::Result<f64, String> {
         let n = self.disks.len();
@@ -971,24 +1082,39 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             let p = &self.plans[i];
             p.collision.min(p.crossing)
         };
+        let cell_side = self.grid.w.min(self.grid.h);
         let mut min_gap = f64::INFINITY;
         for i in 0..n {
             let a = &self.disks[i];
+            let window = self.grid.window(a.row as usize, a.col as usize);
             for j in (i + 1)..n {
                 let b = &self.disks[j];
+                let (id_a, id_b) = (self.ids[i], self.ids[j]);
                 let sigma = self.contact_distance(a, b);
                 let (r, _) = self.nearest(a, b, self.now);
-                let gap = ((r[0] * r[0] + r[1] * r[1]).sqrt() - sigma) / sigma;
+                let dist = (r[0] * r[0] + r[1] * r[1]).sqrt();
+                let gap = (dist - sigma) / sigma;
                 min_gap = min_gap.min(gap);
                 if gap < -overlap_tolerance {
-                    return Err(format!("ids {} and {} overlap by {:.3e} σ", self.ids[i], self.ids[j], -gap));
+                    return Err(format!("ids {id_a} and {id_b} overlap by {:.3e} σ", -gap));
+                }
+                let neighbours = window.contains(self.grid.cell(b.row as usize, b.col as usize));
+                if !neighbours {
+                    if dist < cell_side * (1.0 - 1e-9) {
+                        return Err(format!(
+                            "ids {id_a} and {id_b} are {dist} apart but not neighbours"
+                        ));
+                    }
+                    continue;
                 }
                 let t = self.predict_pair(a, b);
                 let slack = 1e-9 * (1.0 + self.now.abs());
                 if t < pending(i).min(pending(j)) - slack {
                     return Err(format!(
-                        "ids {} and {} touch at {t} but their pending events are at {} and {} (now {})",
-                        self.ids[i], self.ids[j], pending(i), pending(j), self.now
+                        "ids {id_a} and {id_b} touch at {t} but their pending events are at {} and {} (now {})",
+                        pending(i),
+                        pending(j),
+                        self.now
                     ));
                 }
             }

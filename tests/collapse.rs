@@ -1,0 +1,56 @@
+//! Inelastic collapse: without protection the run stops with an error that names the
+//! particles and suggests the TC model; with the TC model the same run goes on.
+
+mod common;
+use granular_edmd::prelude::*;
+
+fn dense_cooling_gas() -> (Periodic, Vec<Species>, Vec<Particle>) {
+    common::gas(400, 0.5, 1.0, 2, |size| Periodic { size })
+}
+
+#[test]
+fn unprotected_collapse_is_a_clear_error() {
+    let (b, species, particles) = dense_cooling_gas();
+    let mut sim: Simulation<_, _> = Simulation::new(
+        b,
+        ConstantRestitution { e: 0.1 },
+        &species,
+        &particles,
+        EngineOptions::default(),
+    )
+    .unwrap();
+    let start = std::time::Instant::now();
+    let err = sim.run_collisions(10_000_000, &mut ()).unwrap_err();
+    assert!(
+        start.elapsed().as_secs_f64() < 20.0,
+        "collapse took {:?} to detect",
+        start.elapsed()
+    );
+    let Error::Collapse {
+        particles,
+        collisions,
+        ..
+    } = &err
+    else {
+        panic!("expected a collapse, got {err}")
+    };
+    assert!(particles.len() >= 2 && *collisions >= 64);
+    let text = err.to_string();
+    assert!(
+        text.contains("collision.tc") && text.contains("particles"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_tc_model_prevents_the_collapse() {
+    let (b, species, particles) = dense_cooling_gas();
+    let law = TcModel { e: 0.1, tc: 1e-5 };
+    let mut sim: Simulation<_, _> =
+        Simulation::new(b, law, &species, &particles, EngineOptions::default()).unwrap();
+    // 50 collisions per particle: far past the point where the unprotected gas collapses.
+    sim.run_collisions(10_000, &mut ()).unwrap();
+    assert!(sim.audit(1e-9).is_ok());
+    let t = common::temperature(&sim);
+    assert!(t.is_finite() && t > 0.0);
+}

@@ -1,0 +1,109 @@
+//! Scenes: the bundled System I parses; every bad value is an error naming key, value and range.
+
+use granular_edmd::prelude::*;
+use granular_edmd::scene::Scene;
+
+fn bad(set: &str) -> String {
+    match Scene::system_i(&[set.to_string()]) {
+        Ok(_) => panic!("`{set}` was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn system_i_is_goldhirsch_tan() {
+    let s = Scene::system_i(&[]).unwrap();
+    assert_eq!(s.system.n_particles, 200_000);
+    assert_eq!(s.system.area_fraction, 0.05);
+    assert_eq!(s.system.box_size, [1.0, 1.0]);
+    assert_eq!(s.collision.restitution, 0.6);
+    assert_eq!(s.boundary.shear_velocity, 100.0);
+    let (species, _) = s.species();
+    // σ from N, ν and the box: ν = N π σ² / (4 Lx Ly).
+    let sigma = (4.0 * 0.05 / (std::f64::consts::PI * 200_000.0)).sqrt();
+    assert!((species[0].diameter - sigma).abs() < 1e-15);
+    let file = Scene::load(std::path::Path::new("data/scenes/system_i.toml"), &[]).unwrap();
+    assert_eq!(file, s);
+}
+
+#[test]
+fn overrides_change_keys() {
+    let s = Scene::system_i(&[
+        "collision.restitution=0.9".into(),
+        "system.box=[2.0, 1.0]".into(),
+        "name=x".into(),
+    ])
+    .unwrap();
+    assert_eq!(
+        (s.collision.restitution, s.system.box_size, s.name.as_str()),
+        (0.9, [2.0, 1.0], "x")
+    );
+}
+
+#[test]
+fn bad_values_name_the_key_the_value_and_the_range() {
+    for (set, key, value) in [
+        ("collision.restitution=1.5", "collision.restitution", "1.5"),
+        (
+            "collision.restitution=-0.1",
+            "collision.restitution",
+            "-0.1",
+        ),
+        ("collision.restitution=nan", "collision.restitution", "NaN"),
+        ("system.area_fraction=0", "system.area_fraction", "0"),
+        ("system.area_fraction=0.95", "system.area_fraction", "0.95"),
+        ("system.area_fraction=inf", "system.area_fraction", "inf"),
+        ("system.n_particles=1", "system.n_particles", "1"),
+        ("system.box=[1.0, -1.0]", "system.box[1]", "-1"),
+        ("initial.temperature=0", "initial.temperature", "0"),
+        ("collision.tc=-1e-6", "collision.tc", "-0.000001"),
+        (
+            "run.sampling_collisions_per_particle=0",
+            "run.sampling_collisions_per_particle",
+            "0",
+        ),
+        ("run.sample_interval=1000", "run.sample_interval", "1000"),
+        ("engine.cell_size=0.5", "engine.cell_size", "0.5"),
+        (
+            "boundary.shear_velocity=nan",
+            "boundary.shear_velocity",
+            "NaN",
+        ),
+    ] {
+        let msg = bad(set);
+        assert!(
+            msg.contains(key) && msg.contains(value),
+            "`{set}` gave: {msg}"
+        );
+    }
+}
+
+#[test]
+fn wrong_types_unknown_keys_and_broken_files_are_errors() {
+    let msg = bad("collision.restitution=\"high\"");
+    assert!(msg.contains("restitution"), "{msg}");
+    let msg = bad("collision.restitutoin=0.5");
+    assert!(msg.contains("restitutoin"), "{msg}");
+    let msg = bad("boundary.kind=walls");
+    assert!(
+        msg.contains("walls") && msg.contains("lees_edwards"),
+        "{msg}"
+    );
+    let msg = bad("system.n_particles=-5");
+    assert!(msg.contains("n_particles"), "{msg}");
+    let truncated = &granular_edmd::scene::SYSTEM_I[..400];
+    let msg = Scene::parse(truncated, "cut.toml", &[])
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("cut.toml"), "{msg}");
+    let missing = Scene::load(std::path::Path::new("no/such/scene.toml"), &[]).unwrap_err();
+    assert!(
+        matches!(missing, Error::Io { .. }) && missing.to_string().contains("no/such/scene.toml")
+    );
+}
+
+#[test]
+fn a_box_too_small_for_the_cells_is_an_error() {
+    let msg = bad("system.n_particles=4");
+    assert!(msg.contains("system.box") && msg.contains("cell"), "{msg}");
+}

@@ -150,6 +150,29 @@ impl Grid {
         win
     }
 
+    /// The cells that enter the window of a particle that moves from column `c` to `c ± 1`
+    /// within row `r` (`dir` = ±1): one per row, at the leading edge of each row's stencil.
+    #[inline]
+    pub(crate) fn entering_after_x_move(&self, r: usize, c: usize, dir: i64) -> [u32; 3] {
+        let (n, c) = (self.ncols as i64, c as i64);
+        let above = (r + 1) % self.nrows;
+        let below = (r + self.nrows - 1) % self.nrows;
+        let ca = self.wrap_col(c - self.offset[r] as i64) as i64;
+        let cb = self.wrap_col(c + self.offset[below] as i64 - n) as i64;
+        // Stencil extents relative to ca / cb: above [lo, hi], below [-hi, -lo].
+        let (lo, hi) = if self.sheared { (-2, 1) } else { (-1, 1) };
+        let (own, up, down) = if dir > 0 {
+            (c + 2, ca + hi + 1, cb - lo + 1)
+        } else {
+            (c - 2, ca + lo - 1, cb - hi - 1)
+        };
+        [
+            self.cell(r, self.wrap_col(own)),
+            self.cell(above, self.wrap_col(up)),
+            self.cell(below, self.wrap_col(down)),
+        ]
+    }
+
     /// x offset of the row above interface `ifc` relative to the row below, at time `t`,
     /// given the Lees–Edwards shift `shift` (used only by the wrap interface).
     pub(crate) fn interface_offset(&self, ifc: usize, t: f64, shift: f64) -> f64 {
@@ -243,6 +266,36 @@ mod tests {
                         win.contains(grid.cell(3, j)),
                         back.contains(grid.cell(2, c))
                     );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn x_moves_report_exactly_the_entering_cells() {
+        for sheared in [0.0, 1.0] {
+            let ncols = 8;
+            let mut grid = Grid::new([8.0, 6.0], ncols, 6, sheared);
+            grid.offset = vec![3, 5, 0, 7, 2, 6];
+            if sheared == 0.0 {
+                grid.offset = vec![0; 6];
+            }
+            for r in 0..6 {
+                for c in 0..ncols {
+                    for dir in [1i64, -1] {
+                        let c2 = (c as i64 + dir).rem_euclid(ncols as i64) as usize;
+                        let (old, new) = (grid.window(r, c), grid.window(r, c2));
+                        let mut fresh: Vec<u32> = new
+                            .as_slice()
+                            .iter()
+                            .copied()
+                            .filter(|&x| !old.contains(x))
+                            .collect();
+                        let mut fast = grid.entering_after_x_move(r, c, dir).to_vec();
+                        fresh.sort_unstable();
+                        fast.sort_unstable();
+                        assert_eq!(fresh, fast, "sheared {sheared} r {r} c {c} dir {dir}");
+                    }
                 }
             }
         }

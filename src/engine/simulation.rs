@@ -793,20 +793,30 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let p = self.plans[i];
         let candidate_valid =
             p.partner == NONE || self.disks[p.partner as usize].counter == p.partner_counter;
-        let new_window = self.grid.window(new_row, new_col);
-        if candidate_valid {
-            let old_window = self.grid.window(row, col);
-            let fresh = new_window
-                .as_slice()
-                .iter()
-                .copied()
-                .filter(|&c| !old_window.contains(c));
-            let best = self.best_in(i, fresh);
-            if best.0 < p.collision {
-                self.set_candidate(i, best);
-            }
+        let best = if !candidate_valid {
+            let window = self.grid.window(new_row, new_col);
+            self.best_in(i, window.as_slice().iter().copied())
+        } else if new_row == row {
+            let dir = if p.crossing_kind == CROSS_X_PLUS {
+                1
+            } else {
+                -1
+            };
+            self.best_in(
+                i,
+                self.grid.entering_after_x_move(row, col, dir).into_iter(),
+            )
         } else {
-            let best = self.best_in(i, new_window.as_slice().iter().copied());
+            let (old, new) = (
+                self.grid.window(row, col),
+                self.grid.window(new_row, new_col),
+            );
+            self.best_in(
+                i,
+                new.as_slice().iter().copied().filter(|&c| !old.contains(c)),
+            )
+        };
+        if !candidate_valid || best.0 < p.collision {
             self.set_candidate(i, best);
         }
         self.update_crossing(i);

@@ -1,0 +1,111 @@
+//! Whole-run throughput on Goldhirsch–Tan's System I and at other N (area fraction 0.05).
+//!
+//! `cargo run --release --example throughput` runs System I (N = 2×10⁵) with both calendars,
+//! then N = 2×10³ … 2×10⁶, each in its own process so that the peak memory is its own.
+//! `-- --n N [--calendar heap|tournament] [--cpp C]` measures one case.
+//! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
+//! collisions per particle), events per collision by kind, and memory.
+
+use granular_edmd::engine::calendar::{Calendar, IndexedHeap, TournamentTree};
+use granular_edmd::prelude::*;
+use granular_edmd::scene::Scene;
+use std::process::Command;
+use std::time::Instant;
+
+fn peak_rss_mib() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|kb| kb.parse::<f64>().ok())
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn measure<C: Calendar>(n: usize, cpp: f64, label: &str) {
+    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let (species, counts) = scene.species();
+    let b = LeesEdwards {
+        size: scene.system.box_size,
+        shear_velocity: scene.boundary.shear_velocity,
+    };
+    let particles =
+        granular_edmd::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
+            .unwrap();
+    let law = ConstantRestitution {
+        e: scene.collision.restitution,
+    };
+    let options = EngineOptions {
+        cell_size: scene.engine.cell_size,
+        ..EngineOptions::default()
+    };
+    let mut sim: Simulation<_, _, C> =
+        Simulation::new(b, law.elastic_variant(), &species, &particles, options).unwrap();
+    let per = |c: f64| (c * n as f64 / 2.0) as u64;
+    sim.run_collisions(per(5.0), &mut ()).unwrap();
+    sim.set_law(law);
+    sim.run_collisions(per(10.0), &mut ()).unwrap();
+    let before = sim.counts();
+    let start = Instant::now();
+    sim.run_collisions(per(cpp), &mut ()).unwrap();
+    let secs = start.elapsed().as_secs_f64();
+    let c = sim.counts();
+    let coll = (c.collision - before.collision) as f64;
+    let per_coll = |a: u64, b: u64| (a - b) as f64 / coll;
+    println!(
+        "{label:<12} N={n:<8} {:>9.3e} coll/s  {:>7.1} ns/coll | per collision: crossing {:.2}  slide {:.4}  stale {:.3}  rebase {:.5}  (non-collision {:.2}) | {:.0} B/particle, peak RSS {:.0} MiB",
+        coll / secs,
+        1e9 * secs / coll,
+        per_coll(c.cell_crossing, before.cell_crossing),
+        per_coll(c.row_slide, before.row_slide),
+        per_coll(c.stale, before.stale),
+        per_coll(c.rebase, before.rebase),
+        per_coll(c.total() - c.collision, before.total() - before.collision),
+        sim.memory_bytes() as f64 / n as f64,
+        peak_rss_mib(),
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let value = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    let cpp: f64 = value("--cpp").map_or(10.0, |c| c.parse().expect("--cpp takes a number"));
+    if let Some(n) = value("--n") {
+        let n: usize = n.parse().expect("--n takes an integer");
+        match value("--calendar").as_deref() {
+            Some("heap") => measure::<IndexedHeap>(n, cpp, "heap"),
+            _ => measure::<TournamentTree>(n, cpp, "tournament"),
+        }
+        return;
+    }
+    let me = std::env::current_exe().expect("own path");
+    let cases: [(usize, &str); 5] = [
+        (200_000, "heap"),
+        (200_000, "tournament"),
+        (2_000, "tournament"),
+        (20_000, "tournament"),
+        (2_000_000, "tournament"),
+    ];
+    println!(
+        "System I (e = 0.6, ν = 0.05, U = 100, unit box), {cpp} collisions per particle in steady state"
+    );
+    for (n, cal) in cases {
+        let status = Command::new(&me)
+            .args([
+                "--n",
+                &n.to_string(),
+                "--calendar",
+                cal,
+                "--cpp",
+                &cpp.to_string(),
+            ])
+            .status()
+            .expect("run a case");
+        assert!(status.success());
+    }
+}

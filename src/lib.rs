@@ -1,5 +1,4 @@
-//! Event-driven molecular dynamics of inelastic hard disks, with the analysis of granular
-//! shear flows (Goldhirsch & Tan) built in.
+#![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
 pub mod boundary;
@@ -9,6 +8,9 @@ pub mod geometry;
 pub mod init;
 pub mod io;
 pub mod law;
+pub mod measure;
+pub mod npy;
+pub mod plot;
 pub mod run;
 pub mod scene;
 pub mod stats;

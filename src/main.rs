@@ -81,7 +81,7 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
         .expect("static template")
         .progress_chars("=> "),
     );
-    let summary = run(scene, &mut |p: Progress| {
+    let summary = run(scene, Some(out), &mut |p: Progress| {
         bar.set_length(p.total);
         bar.set_position(p.collisions);
         bar.set_message(p.phase);

@@ -6,9 +6,12 @@ use crate::engine::observer::Virial;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
 use crate::error::Result;
 use crate::law::{CollisionLaw, ConstantRestitution, Elastic, SpeedThreshold, TcModel};
+use crate::measure::{CollisionStats, Fields};
 use crate::scene::{BoundaryKind, CalendarKind, Scene};
 use crate::stats::{Estimate, block_average};
+use crate::{npy, plot};
 use serde::Serialize;
+use std::path::Path;
 use std::time::Instant;
 
 /// Where a run is, for progress reporting.
@@ -89,49 +92,58 @@ pub struct RunSummary {
     pub kinetic_energy: f64,
     /// Engine memory, bytes per particle.
     pub bytes_per_particle: f64,
+    /// Stresses, `T_cell` and the energy balance, when the scene has a `[measure]` table.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub measured: Option<Measured>,
 }
 
-/// Runs a scene to the end, reporting progress.
-pub fn run(scene: &Scene, progress: &mut dyn FnMut(Progress)) -> Result<RunSummary> {
+/// Runs a scene to the end, reporting progress. With `out`, the measurements of the
+/// scene's `[measure]` table (snapshots, fields, profiles, plots) are written there.
+pub fn run(
+    scene: &Scene,
+    out: Option<&Path>,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunSummary> {
     scene.validate()?;
     let [lx, ly] = scene.system.box_size;
+    let ctx = Context {
+        scene,
+        out,
+        progress,
+    };
     match scene.boundary.kind {
-        BoundaryKind::Periodic => with_law(scene, Periodic { size: [lx, ly] }, progress),
+        BoundaryKind::Periodic => with_law(ctx, Periodic { size: [lx, ly] }),
         BoundaryKind::LeesEdwards => with_law(
-            scene,
+            ctx,
             LeesEdwards {
                 size: [lx, ly],
                 shear_velocity: scene.boundary.shear_velocity,
             },
-            progress,
         ),
     }
 }
 
-fn with_law<B: Boundary>(
-    scene: &Scene,
-    b: B,
-    progress: &mut dyn FnMut(Progress),
-) -> Result<RunSummary> {
-    let c = &scene.collision;
+struct Context<'a> {
+    scene: &'a Scene,
+    out: Option<&'a Path>,
+    progress: &'a mut dyn FnMut(Progress),
+}
+
+fn with_law<B: Boundary>(ctx: Context, b: B) -> Result<RunSummary> {
+    let c = &ctx.scene.collision;
     let e = c.restitution;
     match (c.tc, c.g_min) {
-        (Some(tc), _) => with_calendar(scene, b, TcModel { e, tc }, progress),
-        (None, Some(g_min)) => with_calendar(scene, b, SpeedThreshold { e, g_min }, progress),
-        (None, None) if e == 1.0 => with_calendar(scene, b, Elastic, progress),
-        (None, None) => with_calendar(scene, b, ConstantRestitution { e }, progress),
+        (Some(tc), _) => with_calendar(ctx, b, TcModel { e, tc }),
+        (None, Some(g_min)) => with_calendar(ctx, b, SpeedThreshold { e, g_min }),
+        (None, None) if e == 1.0 => with_calendar(ctx, b, Elastic),
+        (None, None) => with_calendar(ctx, b, ConstantRestitution { e }),
     }
 }
 
-fn with_calendar<B: Boundary, L: CollisionLaw>(
-    scene: &Scene,
-    b: B,
-    law: L,
-    progress: &mut dyn FnMut(Progress),
-) -> Result<RunSummary> {
-    match scene.engine.calendar {
-        CalendarKind::Tournament => run_typed::<B, L, TournamentTree>(scene, b, law, progress),
-        CalendarKind::Heap => run_typed::<B, L, IndexedHeap>(scene, b, law, progress),
+fn with_calendar<B: Boundary, L: CollisionLaw>(ctx: Context, b: B, law: L) -> Result<RunSummary> {
+    match ctx.scene.engine.calendar {
+        CalendarKind::Tournament => run_typed::<B, L, TournamentTree>(ctx, b, law),
+        CalendarKind::Heap => run_typed::<B, L, IndexedHeap>(ctx, b, law),
     }
 }
 
@@ -152,11 +164,15 @@ pub fn temperature_and_flatness<B: Boundary, L: CollisionLaw, C: Calendar>(
 }
 
 fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
-    scene: &Scene,
+    ctx: Context,
     boundary: B,
     law: L,
-    progress: &mut dyn FnMut(Progress),
 ) -> Result<RunSummary> {
+    let Context {
+        scene,
+        out,
+        progress,
+    } = ctx;
     let start = Instant::now();
     let (species, counts) = scene.species();
     let particles = crate::init::particles(
@@ -179,14 +195,15 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         options,
     )?;
     let n = particles.len();
-    let area = scene.system.box_size[0] * scene.system.box_size[1];
+    let size = scene.system.box_size;
+    let area = size[0] * size[1];
     let collisions = |cpp: f64| (cpp * n as f64 / 2.0).round() as u64;
     let r = &scene.run;
+    let interval = collisions(r.sample_interval).max(1);
     let (elastic, transient) = (
         collisions(r.elastic_collisions_per_particle),
         collisions(r.transient_collisions_per_particle),
     );
-    let interval = collisions(r.sample_interval).max(1);
     let samples =
         ((r.sampling_collisions_per_particle / r.sample_interval).round() as usize).max(1);
     let total = elastic + transient + interval * samples as u64;
@@ -194,50 +211,96 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         setup: start.elapsed().as_secs_f64(),
         ..Default::default()
     };
-    let chunk = (total / 200).max(1);
+    let masses: Vec<f64> = species.iter().map(|s| s.mass).collect();
+    let mut recorder = out
+        .zip(scene.measure.as_ref())
+        .map(|(dir, m)| Recorder::new(dir, m, samples));
+    let mut timeseries = Vec::new();
 
-    let mut advance = |sim: &mut Simulation<B, L, C>,
-                       count: u64,
-                       phase: &'static str,
-                       virial: &mut Virial|
-     -> Result<()> {
+    // Elastic and transient phases: T and flatness every sample interval (Fig. 2).
+    for (phase, count) in [("elastic", elastic), ("transient", transient)] {
+        let t = Instant::now();
+        if phase == "transient" {
+            sim.set_law(law.clone());
+        }
         let target = sim.counts().collision + count;
         while sim.counts().collision < target {
-            let step = chunk.min(target - sim.counts().collision);
-            sim.run_collisions(step, virial)?;
+            sim.run_collisions(interval.min(target - sim.counts().collision), &mut ())?;
+            let (temp, flat) = temperature_and_flatness(&sim);
+            timeseries.extend([2.0 * sim.counts().collision as f64 / n as f64, temp, flat]);
             progress(Progress {
                 collisions: sim.counts().collision,
                 total,
                 phase,
             });
         }
-        Ok(())
-    };
-    let t = Instant::now();
-    advance(&mut sim, elastic, "elastic", &mut Virial::default())?;
-    phases.elastic = t.elapsed().as_secs_f64();
+        *(if phase == "elastic" {
+            &mut phases.elastic
+        } else {
+            &mut phases.transient
+        }) = t.elapsed().as_secs_f64();
+    }
     sim.set_law(law);
-    let t = Instant::now();
-    advance(&mut sim, transient, "transient", &mut Virial::default())?;
-    phases.transient = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let (mut temps, mut flats, mut press, mut zs) = (vec![], vec![], vec![], vec![]);
+    let mut series = Samples::default();
+    let mut stats = scene
+        .measure
+        .as_ref()
+        .map(|m| CollisionStats::new(n, size, m.grid, recorder.is_some()));
     let (t_start, c_start) = (sim.time(), sim.counts().collision);
-    for _ in 0..samples {
+    for k in 0..samples {
         let mut virial = Virial::default();
         let t0 = sim.time();
-        advance(&mut sim, interval, "sampling", &mut virial)?;
+        match stats.as_mut() {
+            Some(st) => {
+                st.reset();
+                sim.run_collisions(interval, &mut (&mut virial, st))?
+            }
+            None => sim.run_collisions(interval, &mut virial)?,
+        }
+        let dt = sim.time() - t0;
         let (temp, flat) = temperature_and_flatness(&sim);
-        let p = (n as f64 * temp + virial.sum / (2.0 * (sim.time() - t0))) / area;
-        temps.push(temp);
-        flats.push(flat);
-        press.push(p);
-        zs.push(p * area / (n as f64 * temp));
+        timeseries.extend([2.0 * sim.counts().collision as f64 / n as f64, temp, flat]);
+        let p = (n as f64 * temp + virial.sum / (2.0 * dt)) / area;
+        series.push(temp, flat, p, p * area / (n as f64 * temp));
+        if let Some(st) = &stats {
+            let kin = kinetic_stress(&sim);
+            let tensor = [0, 1, 2].map(|a| (kin[a] + st.stress[a] / dt) / area);
+            series.push_stress(
+                tensor,
+                st.dissipated / (dt * area),
+                sim.boundary().shear_rate(),
+            );
+            if let Some(rec) = recorder.as_mut() {
+                rec.strips(st);
+                if k + rec.snapshots >= samples {
+                    let particles = sim.particles();
+                    let fields = Fields::compute(
+                        &particles,
+                        &masses,
+                        size,
+                        rec.grid,
+                        Some((&st.cell_stress, dt)),
+                    );
+                    series.cell_temperature.push(fields.mean_cell_temperature());
+                    rec.snapshot(
+                        &particles,
+                        fields,
+                        2.0 * sim.counts().collision as f64 / n as f64,
+                    )?;
+                }
+            }
+        }
+        progress(Progress {
+            collisions: sim.counts().collision,
+            total,
+            phase: "sampling",
+        });
     }
     phases.sampling = t.elapsed().as_secs_f64();
-    let frequency =
-        2.0 * (sim.counts().collision - c_start) as f64 / (n as f64 * (sim.time() - t_start));
+    let sampled_time = sim.time() - t_start;
+    let frequency = 2.0 * (sim.counts().collision - c_start) as f64 / (n as f64 * sampled_time);
 
     let (mut momentum, mut ke) = ([0.0; 2], 0.0);
     for (v, m) in sim.peculiar_velocities() {
@@ -247,13 +310,13 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
     }
     let counts_now = sim.counts();
     let loop_seconds = phases.elastic + phases.transient + phases.sampling;
-    Ok(RunSummary {
+    let mut summary = RunSummary {
         scene: scene.name.clone(),
         complete: true,
         n_particles: n,
         area_fraction: scene.system.area_fraction,
         diameters: species.iter().map(|s| s.diameter).collect(),
-        box_size: scene.system.box_size,
+        box_size: size,
         restitution: scene.collision.restitution,
         shear_rate: sim.boundary().shear_rate(),
         collisions: counts_now.collision,
@@ -266,13 +329,358 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         collisions_per_second: counts_now.collision as f64 / loop_seconds,
         time: sim.time(),
         samples,
-        temperature: block_average(&temps),
-        flatness: block_average(&flats),
-        pressure: block_average(&press),
-        compressibility: block_average(&zs),
+        temperature: block_average(&series.temperature),
+        flatness: block_average(&series.flatness),
+        pressure: block_average(&series.pressure),
+        compressibility: block_average(&series.compressibility),
         collision_frequency: frequency,
         total_momentum: momentum,
         kinetic_energy: ke,
         bytes_per_particle: sim.memory_bytes() as f64 / n as f64,
-    })
+        measured: None,
+    };
+    if stats.is_some() {
+        summary.measured = Some(series.measured());
+    }
+    if let Some(rec) = recorder {
+        rec.finish(&summary, &timeseries, sampled_time, n)?;
+    }
+    Ok(summary)
+}
+
+/// Kinetic part of `P A`: `Σ m c ⊗ c` with `c = v − u(y)`, as `[xx, xy, yy]`.
+pub fn kinetic_stress<B: Boundary, L: CollisionLaw, C: Calendar>(
+    sim: &Simulation<B, L, C>,
+) -> [f64; 3] {
+    let mut k = [0.0; 3];
+    for (c, m) in sim.peculiar_velocities() {
+        k[0] += m * c[0] * c[0];
+        k[1] += m * c[0] * c[1];
+        k[2] += m * c[1] * c[1];
+    }
+    k
+}
+
+/// Per-sample series of the sampling phase.
+#[derive(Default)]
+struct Samples {
+    temperature: Vec<f64>,
+    flatness: Vec<f64>,
+    pressure: Vec<f64>,
+    compressibility: Vec<f64>,
+    stress: [Vec<f64>; 3],
+    normal_difference_ratio: Vec<f64>,
+    shear_ratio: Vec<f64>,
+    dissipation: Vec<f64>,
+    shear_work: Vec<f64>,
+    cell_temperature: Vec<f64>,
+}
+
+impl Samples {
+    fn push(&mut self, t: f64, flat: f64, p: f64, z: f64) {
+        self.temperature.push(t);
+        self.flatness.push(flat);
+        self.pressure.push(p);
+        self.compressibility.push(z);
+    }
+
+    fn push_stress(&mut self, s: [f64; 3], dissipation: f64, shear_rate: f64) {
+        for (series, v) in self.stress.iter_mut().zip(s) {
+            series.push(v);
+        }
+        let p = 0.5 * (s[0] + s[2]);
+        self.normal_difference_ratio.push((s[0] - s[2]) / p);
+        self.shear_ratio.push(s[1] / p);
+        self.dissipation.push(dissipation);
+        self.shear_work.push(-s[1] * shear_rate);
+    }
+
+    fn measured(&self) -> Measured {
+        Measured {
+            temperature_cell: (!self.cell_temperature.is_empty())
+                .then(|| block_average(&self.cell_temperature)),
+            stress_xx: block_average(&self.stress[0]),
+            stress_xy: block_average(&self.stress[1]),
+            stress_yy: block_average(&self.stress[2]),
+            normal_stress_difference_ratio: block_average(&self.normal_difference_ratio),
+            shear_stress_ratio: block_average(&self.shear_ratio),
+            dissipation_rate: block_average(&self.dissipation),
+            shear_work_rate: block_average(&self.shear_work),
+        }
+    }
+}
+
+/// Measurements of the `[measure]` table, in `summary.json` under `measured`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Measured {
+    /// `T_cell`: mean over coarse-graining cells of `½⟨|v − V_cell|²⟩`, over the snapshots
+    /// (only when snapshots are written).
+    pub temperature_cell: Option<Estimate>,
+    /// Full stress tensor `P = (Σ m c⊗c + Σ J k⊗r / Δt) / A`, kinetic plus collisional.
+    pub stress_xx: Estimate,
+    /// `P_xy` (negative for a positive shear rate: momentum flows down the gradient).
+    pub stress_xy: Estimate,
+    /// `P_yy`.
+    pub stress_yy: Estimate,
+    /// `(P_xx − P_yy)/p`, `p = (P_xx + P_yy)/2`.
+    pub normal_stress_difference_ratio: Estimate,
+    /// `P_xy / p`.
+    pub shear_stress_ratio: Estimate,
+    /// Energy dissipated by collisions per unit area and time.
+    pub dissipation_rate: Estimate,
+    /// Work of the shear per unit area and time, `−P_xy γ` (equals the dissipation in steady state).
+    pub shear_work_rate: Estimate,
+}
+
+/// Writes snapshots, fields, profiles and plots as a run goes.
+struct Recorder {
+    dir: std::path::PathBuf,
+    grid: usize,
+    snapshots: usize,
+    plots: bool,
+    size: [f64; 2],
+    fields: Vec<Fields>,
+    snapshot_cpp: Vec<f64>,
+    strip_collisions: Vec<u64>,
+    strip_free_path: Vec<f64>,
+    strip_free_paths: Vec<u64>,
+}
+
+impl Recorder {
+    fn new(dir: &Path, m: &crate::scene::MeasureSpec, samples: usize) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+            grid: m.grid,
+            snapshots: m.snapshots.min(samples),
+            plots: m.plots,
+            size: [0.0; 2],
+            fields: Vec::new(),
+            snapshot_cpp: Vec::new(),
+            strip_collisions: vec![0; m.grid],
+            strip_free_path: vec![0.0; m.grid],
+            strip_free_paths: vec![0; m.grid],
+        }
+    }
+
+    fn strips(&mut self, st: &CollisionStats) {
+        for r in 0..self.grid {
+            self.strip_collisions[r] += st.strip_collisions[r];
+            self.strip_free_path[r] += st.strip_free_path[r];
+            self.strip_free_paths[r] += st.strip_free_paths[r];
+        }
+    }
+
+    fn snapshot(
+        &mut self,
+        particles: &[crate::engine::Particle],
+        fields: Fields,
+        cpp: f64,
+    ) -> Result<()> {
+        let dir = self.dir.join("snapshots");
+        std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::io(&dir, e))?;
+        let k = self.fields.len();
+        let n = particles.len();
+        let pos: Vec<f64> = particles.iter().flat_map(|p| p.position).collect();
+        let vel: Vec<f64> = particles.iter().flat_map(|p| p.velocity).collect();
+        let spe: Vec<u32> = particles.iter().map(|p| p.species).collect();
+        npy::write_f64(&dir.join(format!("{k:03}_positions.npy")), &[n, 2], &pos)?;
+        npy::write_f64(&dir.join(format!("{k:03}_velocities.npy")), &[n, 2], &vel)?;
+        npy::write_u32(&dir.join(format!("{k:03}_species.npy")), &[n], &spe)?;
+        self.fields.push(fields);
+        self.snapshot_cpp.push(cpp);
+        Ok(())
+    }
+
+    fn finish(
+        mut self,
+        summary: &RunSummary,
+        timeseries: &[f64],
+        sampled_time: f64,
+        n: usize,
+    ) -> Result<()> {
+        self.size = summary.box_size;
+        let d = &self.dir;
+        npy::write_f64(
+            &d.join("timeseries.npy"),
+            &[timeseries.len() / 3, 3],
+            timeseries,
+        )?;
+        let (s, g) = (self.fields.len(), self.grid);
+        if s == 0 {
+            return Ok(());
+        }
+        npy::write_f64(
+            &d.join("snapshots").join("collisions_per_particle.npy"),
+            &[s],
+            &self.snapshot_cpp,
+        )?;
+        let fd = d.join("fields");
+        std::fs::create_dir_all(&fd).map_err(|e| crate::error::Error::io(&fd, e))?;
+        let stack = |f: &dyn Fn(&Fields) -> Vec<f64>| -> Vec<f64> {
+            self.fields.iter().flat_map(f).collect()
+        };
+        npy::write_f64(
+            &fd.join("density.npy"),
+            &[s, g, g],
+            &stack(&|f| f.density.clone()),
+        )?;
+        npy::write_f64(
+            &fd.join("velocity.npy"),
+            &[s, g, g, 2],
+            &stack(&|f| f.velocity.iter().flatten().copied().collect()),
+        )?;
+        npy::write_f64(
+            &fd.join("temperature.npy"),
+            &[s, g, g],
+            &stack(&|f| f.temperature.clone()),
+        )?;
+        npy::write_f64(
+            &fd.join("kinetic_stress.npy"),
+            &[s, g, g, 3],
+            &stack(&|f| f.kinetic_stress.iter().flatten().copied().collect()),
+        )?;
+        npy::write_f64(
+            &fd.join("collisional_stress.npy"),
+            &[s, g, g, 3],
+            &stack(&|f| f.collisional_stress.iter().flatten().copied().collect()),
+        )?;
+        npy::write_f64(
+            &fd.join("x_deviation.npy"),
+            &[s, g, g],
+            &stack(&|f| f.x_deviation.clone()),
+        )?;
+        npy::write_u32(
+            &fd.join("count.npy"),
+            &[s, g, g],
+            &self
+                .fields
+                .iter()
+                .flat_map(|f| f.count.clone())
+                .collect::<Vec<u32>>(),
+        )?;
+
+        // Profiles: time averages over snapshots of the streamwise averages.
+        let profiles: Vec<_> = self.fields.iter().map(Fields::profiles).collect();
+        let avg = |f: &dyn Fn(&crate::measure::fields::Profiles) -> &Vec<f64>| -> Vec<f64> {
+            (0..g)
+                .map(|r| crate::measure::fields::mean(profiles.iter().map(|p| f(p)[r])))
+                .collect()
+        };
+        let strip_area = self.size[0] * self.size[1] / g as f64;
+        let density = avg(&|p| &p.density);
+        let cols: Vec<(&str, Vec<f64>)> = vec![
+            (
+                "y",
+                (0..g)
+                    .map(|r| (r as f64 + 0.5) * self.size[1] / g as f64)
+                    .collect(),
+            ),
+            ("velocity_x", avg(&|p| &p.velocity_x)),
+            ("velocity_y", avg(&|p| &p.velocity_y)),
+            ("density", density.clone()),
+            ("temperature", avg(&|p| &p.temperature)),
+            ("kinetic_pressure", avg(&|p| &p.kinetic_pressure)),
+            ("collisional_pressure", avg(&|p| &p.collisional_pressure)),
+            ("x_deviation", avg(&|p| &p.x_deviation)),
+            (
+                "x_deviation_column0",
+                (0..g)
+                    .map(|r| self.fields[s - 1].x_deviation[r * g])
+                    .collect(),
+            ),
+            (
+                "count_column0",
+                (0..g)
+                    .map(|r| self.fields[s - 1].count[r * g] as f64)
+                    .collect(),
+            ),
+            (
+                "collision_rate",
+                (0..g)
+                    .map(|r| {
+                        2.0 * self.strip_collisions[r] as f64
+                            / (density[r] * strip_area * sampled_time)
+                    })
+                    .collect(),
+            ),
+            (
+                "mean_free_path",
+                (0..g)
+                    .map(|r| self.strip_free_path[r] / self.strip_free_paths[r].max(1) as f64)
+                    .collect(),
+            ),
+        ];
+        let table: Vec<f64> = (0..g)
+            .flat_map(|r| cols.iter().map(move |c| c.1[r]))
+            .collect();
+        npy::write_f64(&d.join("profiles.npy"), &[g, cols.len()], &table)?;
+        let names: Vec<&str> = cols.iter().map(|c| c.0).collect();
+        let meta = serde_json::json!({ "profiles.npy columns": names, "timeseries.npy columns": ["collisions_per_particle", "temperature", "flatness"], "particles": n });
+        crate::io::write_atomic(
+            &d.join("columns.json"),
+            serde_json::to_string_pretty(&meta)
+                .expect("json")
+                .as_bytes(),
+        )?;
+        if self.plots {
+            self.plot(&cols, timeseries)?;
+        }
+        Ok(())
+    }
+
+    fn plot(&self, cols: &[(&str, Vec<f64>)], ts: &[f64]) -> Result<()> {
+        let d = &self.dir;
+        let last = self.fields.last().expect("at least one snapshot");
+        plot::field(
+            &d.join("density.png"),
+            "number density (Fig. 3)",
+            self.grid,
+            &last.density,
+        )?;
+        let pc: Vec<f64> = last
+            .collisional_stress
+            .iter()
+            .map(|s| 0.5 * (s[0] + s[2]))
+            .collect();
+        plot::field(
+            &d.join("collisional_pressure.png"),
+            "collisional pressure (Fig. 5)",
+            self.grid,
+            &pc,
+        )?;
+        let pk: Vec<f64> = last
+            .kinetic_stress
+            .iter()
+            .map(|s| 0.5 * (s[0] + s[2]))
+            .collect();
+        plot::field(
+            &d.join("kinetic_pressure.png"),
+            "kinetic pressure (Fig. 6)",
+            self.grid,
+            &pk,
+        )?;
+        let y = &cols[0].1;
+        for (name, values) in &cols[1..] {
+            let pts = values.iter().zip(y).map(|(&v, &y)| (y, v)).collect();
+            plot::lines(
+                &d.join(format!("profile_{name}.png")),
+                &format!("{name} across the box (Fig. 4)"),
+                "y",
+                name,
+                &[plot::Series::line(name, pts)],
+            )?;
+        }
+        let rows: Vec<&[f64]> = ts.chunks_exact(3).collect();
+        for (k, name) in [(1, "temperature"), (2, "flatness")] {
+            let pts = rows.iter().map(|r| (r[0], r[k])).collect();
+            plot::lines(
+                &d.join(format!("{name}.png")),
+                &format!("{name} against collisions per particle (Fig. 2)"),
+                "collisions per particle",
+                name,
+                &[plot::Series::line(name, pts)],
+            )?;
+        }
+        Ok(())
+    }
 }

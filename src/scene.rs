@@ -30,6 +30,33 @@ pub struct Scene {
     /// Engine tuning (cost only, never physics).
     #[serde(default)]
     pub engine: EngineSpec,
+    /// Measurements beyond the summary (fields, stresses, profiles, snapshots, plots);
+    /// absent: none, and none of their cost.
+    #[serde(default)]
+    pub measure: Option<MeasureSpec>,
+}
+
+/// Measurements of Goldhirsch & Tan §II B.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasureSpec {
+    /// Coarse-graining cells per side (fields and profiles).
+    #[serde(default = "default_grid")]
+    pub grid: usize,
+    /// How many of the last samples also write a snapshot (NPY) and its fields.
+    #[serde(default = "default_snapshots")]
+    pub snapshots: usize,
+    /// Write PNG plots.
+    #[serde(default = "yes")]
+    pub plots: bool,
+}
+
+fn default_grid() -> usize {
+    100
+}
+
+fn default_snapshots() -> usize {
+    20
 }
 
 fn default_name() -> String {
@@ -361,6 +388,23 @@ impl Scene {
                 e.cell_size,
                 "a number from 1 to 100 (units of the largest diameter)",
             ));
+        }
+        if let Some(m) = &self.measure {
+            if !(1..=2000).contains(&m.grid) {
+                return Err(Error::scene(
+                    "measure.grid",
+                    m.grid,
+                    "an integer from 1 to 2000",
+                ));
+            }
+            let samples = (r.sampling_collisions_per_particle / r.sample_interval).round() as usize;
+            if m.snapshots > samples.max(1) {
+                return Err(Error::scene(
+                    "measure.snapshots",
+                    m.snapshots,
+                    format!("at most the number of samples, {}", samples.max(1)),
+                ));
+            }
         }
         let (species, _) = self.species();
         let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);

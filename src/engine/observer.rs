@@ -15,6 +15,8 @@ pub struct CollisionRecord {
     pub position_i: Vec2,
     /// Contact vector `r_j − r_i` (through the boundary image; length = contact distance).
     pub contact: Vec2,
+    /// Velocities of `i` and `j` before the collision (box frame).
+    pub velocities_before: [Vec2; 2],
     /// The impulse exchanged.
     pub impulse: Impulse,
 }
@@ -27,6 +29,22 @@ pub trait Observer {
 }
 
 impl Observer for () {}
+
+/// Two observers side by side.
+impl<A: Observer, B: Observer> Observer for (A, B) {
+    #[inline]
+    fn collision(&mut self, record: &CollisionRecord) {
+        self.0.collision(record);
+        self.1.collision(record);
+    }
+}
+
+impl<O: Observer> Observer for &mut O {
+    #[inline]
+    fn collision(&mut self, record: &CollisionRecord) {
+        (**self).collision(record);
+    }
+}
 
 /// Records every collision (for tests and small runs).
 #[derive(Clone, Debug, Default)]

@@ -883,6 +883,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 j: self.ids[j],
                 position_i: a.r,
                 contact: r,
+                velocities_before: [a.v, b.v],
                 impulse,
             });
         }

@@ -1,0 +1,168 @@
+//! NPY files as numpy writes and reads them: `float64`, C order; readers accept float32 too.
+
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// Writes an `f64` array of the given shape (C order) atomically.
+pub fn write_f64(path: &Path, shape: &[usize], data: &[f64]) -> Result<()> {
+    write(path, shape, data)
+}
+
+/// Writes a `u32` array of the given shape (C order) atomically.
+pub fn write_u32(path: &Path, shape: &[usize], data: &[u32]) -> Result<()> {
+    write(path, shape, data)
+}
+
+fn write<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
+    path: &Path,
+    shape: &[usize],
+    data: &[T],
+) -> Result<()> {
+    assert_eq!(
+        shape.iter().product::<usize>(),
+        data.len(),
+        "shape {shape:?} does not match {} values",
+        data.len()
+    );
+    let shape: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
+    let mut bytes = Vec::new();
+    {
+        use npyz::WriterBuilder;
+        let mut w = npyz::WriteOptions::new()
+            .default_dtype()
+            .shape(&shape)
+            .writer(&mut bytes)
+            .begin_nd()
+            .map_err(|e| Error::io(path, e))?;
+        w.extend(data.iter().copied())
+            .map_err(|e| Error::io(path, e))?;
+        w.finish().map_err(|e| Error::io(path, e))?;
+    }
+    crate::io::write_atomic(path, &bytes)
+}
+
+/// An array read from NPY: values as `f64` in C order, and the shape.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Array {
+    /// Shape, outermost first.
+    pub shape: Vec<usize>,
+    /// Values in C (row-major) order.
+    pub data: Vec<f64>,
+}
+
+/// Reads a float32 or float64 NPY array of any shape, converting Fortran order to C order.
+/// Truncated files, other dtypes and non-finite values are errors that say what was found.
+pub fn read_f64(path: &Path) -> Result<Array> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse_f64(&bytes, &path.display().to_string())
+}
+
+/// [`read_f64`] on bytes in memory; `name` labels errors.
+pub fn parse_f64(bytes: &[u8], name: &str) -> Result<Array> {
+    let bad = |m: String| Error::Input(format!("{name}: {m}"));
+    let npy =
+        npyz::NpyFile::new(bytes).map_err(|e| bad(format!("not a readable NPY file ({e})")))?;
+    let shape: Vec<usize> = npy.shape().iter().map(|&s| s as usize).collect();
+    let order = npy.order();
+    let dtype = npy.dtype();
+    let expected: usize = shape.iter().product();
+    let data: Vec<f64> = match &dtype {
+        npyz::DType::Plain(t) if t.type_char() == npyz::TypeChar::Float && t.size_field() == 8 => {
+            npy.into_vec::<f64>()
+                .map_err(|e| bad(format!("truncated or unreadable data ({e})")))?
+        }
+        npyz::DType::Plain(t) if t.type_char() == npyz::TypeChar::Float && t.size_field() == 4 => {
+            npy.into_vec::<f32>()
+                .map_err(|e| bad(format!("truncated or unreadable data ({e})")))?
+                .into_iter()
+                .map(f64::from)
+                .collect()
+        }
+        other => {
+            return Err(bad(format!(
+                "dtype {} is not float32 or float64",
+                other.descr()
+            )));
+        }
+    };
+    if data.len() != expected {
+        return Err(bad(format!(
+            "holds {} values, its shape {shape:?} needs {expected}",
+            data.len()
+        )));
+    }
+    if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+        return Err(bad(format!(
+            "value {i} (flat index) is {}: NaN and infinity are not allowed",
+            data[i]
+        )));
+    }
+    let data = if order == npyz::Order::Fortran && shape.len() > 1 {
+        fortran_to_c(&data, &shape)
+    } else {
+        data
+    };
+    Ok(Array { shape, data })
+}
+
+fn fortran_to_c(data: &[f64], shape: &[usize]) -> Vec<f64> {
+    let mut out = vec![0.0; data.len()];
+    let mut idx = vec![0usize; shape.len()];
+    for v in data {
+        // `idx` runs through the array with the first index fastest (Fortran order).
+        let mut c = 0;
+        for (k, &i) in idx.iter().enumerate() {
+            c = c * shape[k] + i;
+        }
+        out[c] = *v;
+        for k in 0..shape.len() {
+            idx[k] += 1;
+            if idx[k] < shape[k] {
+                break;
+            }
+            idx[k] = 0;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roundtrip_and_errors() {
+        let dir = std::env::temp_dir().join(format!("gedmd-npy-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("a.npy");
+        write_f64(&p, &[2, 3], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
+        let a = read_f64(&p).unwrap();
+        assert_eq!(a.shape, vec![2, 3]);
+        assert_eq!(a.data, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        let bytes = std::fs::read(&p).unwrap();
+        let e = parse_f64(&bytes[..bytes.len() - 5], "cut.npy")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cut.npy") && e.contains("truncated"), "{e}");
+        write_u32(&p, &[3], &[1, 2, 3]).unwrap();
+        let e = read_f64(&p).unwrap_err().to_string();
+        assert!(e.contains("dtype") && e.contains("<u4"), "{e}");
+        write_f64(&p, &[2], &[1.0, f64::NAN]).unwrap();
+        assert!(read_f64(&p).unwrap_err().to_string().contains("NaN"));
+        let e = parse_f64(b"hello", "junk.npy").unwrap_err().to_string();
+        assert!(
+            e.contains("junk.npy") && e.contains("not a readable NPY"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn fortran_order_becomes_c_order() {
+        // Fortran storage of [[1, 2, 3], [4, 5, 6]] is 1 4 2 5 3 6.
+        assert_eq!(
+            fortran_to_c(&[1.0, 4.0, 2.0, 5.0, 3.0, 6.0], &[2, 3]),
+            vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+        );
+    }
+}

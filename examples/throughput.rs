@@ -2,7 +2,8 @@
 //!
 //! `cargo run --release --example throughput` runs System I (N = 2×10⁵) with both calendars,
 //! then N = 2×10³ … 2×10⁶, each in its own process so that the peak memory is its own.
-//! `-- --n N [--calendar heap|tournament] [--cpp C]` measures one case.
+//! `-- --n N [--calendar heap|tournament] [--cpp C]` measures one case; `-- --overhead`
+//! measures what the measurements (collision observer, 100×100 fields) cost on System I.
 //! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
 //! collisions per particle), events per collision by kind, and memory.
 
@@ -66,8 +67,58 @@ fn measure<C: Calendar>(n: usize, cpp: f64, label: &str) {
     );
 }
 
+/// Cost of measuring: alternate blocks of one collision per particle with and without the
+/// collision observer and 100×100 fields (computed once per block), on the same System I run.
+fn overhead(n: usize, blocks: usize) {
+    use granular_edmd::measure::{CollisionStats, Fields};
+    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let (species, counts) = scene.species();
+    let size = scene.system.box_size;
+    let b = LeesEdwards {
+        size,
+        shear_velocity: scene.boundary.shear_velocity,
+    };
+    let particles = granular_edmd::init::particles(&b, &species, &counts, 0.11, 1).unwrap();
+    let law = ConstantRestitution {
+        e: scene.collision.restitution,
+    };
+    let mut sim: Simulation<_, _> =
+        Simulation::new(b, law, &species, &particles, EngineOptions::default()).unwrap();
+    let per = (n / 2) as u64;
+    sim.run_collisions(10 * per, &mut ()).unwrap();
+    let mut stats = CollisionStats::new(n, size, 100, true);
+    let (mut plain, mut measured) = (0.0, 0.0);
+    for _ in 0..blocks {
+        let t = Instant::now();
+        sim.run_collisions(per, &mut ()).unwrap();
+        plain += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        stats.reset();
+        let t0 = sim.time();
+        sim.run_collisions(per, &mut stats).unwrap();
+        let dt = sim.time() - t0;
+        let fields = Fields::compute(
+            &sim.particles(),
+            &[1.0],
+            size,
+            100,
+            Some((&stats.cell_stress, dt)),
+        );
+        std::hint::black_box(fields.mean_cell_temperature());
+        measured += t.elapsed().as_secs_f64();
+    }
+    println!(
+        "measurement overhead, N={n}: {blocks} blocks of 1 collision/particle each way: plain {plain:.2} s, measured {measured:.2} s, ratio {:.3}",
+        measured / plain
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    if args.iter().any(|a| a == "--overhead") {
+        overhead(200_000, 20);
+        return;
+    }
     let value = |flag: &str| {
         args.iter()
             .position(|a| a == flag)

@@ -14,6 +14,8 @@ pub mod plot;
 pub mod run;
 pub mod scene;
 pub mod stats;
+pub mod sweep;
+pub mod theory;
 
 /// The types most programs need.
 pub mod prelude {

@@ -33,6 +33,28 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a scene once per value of one key, in parallel; one folder per value plus
+    /// `sweep.json` and `sweep.csv`.
+    Sweep {
+        /// Scene TOML file; omitted: the bundled System I.
+        scene: Option<PathBuf>,
+        /// The swept key and its values, e.g. `restitution=0.3,0.6,0.9` (a bare key is
+        /// looked up among the scene's tables).
+        #[arg(long, value_name = "KEY=V1,V2,…")]
+        param: String,
+        /// Output folder (default: `out/<scene name>-sweep`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scene key for every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Runs at a time (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
 }
 
 fn main() {
@@ -63,6 +85,82 @@ fn dispatch(command: Command) -> Result<()> {
             };
             let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
             run_scene(&scene, &out, quiet)
+        }
+        Command::Sweep {
+            scene,
+            param,
+            out,
+            overrides,
+            jobs,
+            quiet,
+        } => {
+            let (text, source) = match &scene {
+                Some(path) => (
+                    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?,
+                    path.display().to_string(),
+                ),
+                None => (
+                    granular_edmd::scene::SYSTEM_I.to_string(),
+                    "<bundled system_i.toml>".to_string(),
+                ),
+            };
+            let Some((key, list)) = param.split_once('=') else {
+                return Err(Error::scene(
+                    "--param",
+                    &param,
+                    "KEY=V1,V2,… e.g. restitution=0.3,0.6,0.9",
+                ));
+            };
+            let values: Vec<String> = list
+                .split(',')
+                .map(|v| v.trim().to_string())
+                .filter(|v| !v.is_empty())
+                .collect();
+            let name = Scene::parse(&text, &source, &overrides)?.name;
+            let out = out.unwrap_or_else(|| Path::new("out").join(format!("{name}-sweep")));
+            let bars = indicatif::MultiProgress::new();
+            if quiet {
+                bars.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+            }
+            let style = ProgressStyle::with_template(
+                "{prefix:>12} {msg:>9} [{bar:30}] {percent:>3}%  eta {eta}",
+            )
+            .expect("static template")
+            .progress_chars("=> ");
+            let handles: Vec<ProgressBar> = values
+                .iter()
+                .map(|v| {
+                    let b = bars.add(ProgressBar::new(1));
+                    b.set_style(style.clone());
+                    b.set_prefix(v.clone());
+                    b
+                })
+                .collect();
+            let jobs =
+                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let spec = granular_edmd::sweep::SweepSpec {
+                scene_text: text,
+                source_name: source,
+                overrides,
+                key: key.to_string(),
+                values,
+                jobs,
+            };
+            let runs = granular_edmd::sweep::sweep(&spec, &out, &|k, p| {
+                handles[k].set_length(p.total);
+                handles[k].set_position(p.collisions);
+                handles[k].set_message(p.phase);
+            })?;
+            handles.iter().for_each(ProgressBar::finish_and_clear);
+            for r in &runs {
+                let t = &r.summary.temperature;
+                println!(
+                    "{key}={}: T = {:.5} ± {:.5} ({:.1} s)",
+                    r.value, t.mean, t.stderr, r.summary.wall_seconds
+                );
+            }
+            println!("wrote {}", out.join("sweep.csv").display());
+            Ok(())
         }
     }
 }

@@ -75,6 +75,40 @@ pub fn block_average(x: &[f64]) -> Estimate {
     })
 }
 
+/// Weighted least-squares line `y = slope x + intercept` with standard errors `sigma` of
+/// `y`; returns `(slope, intercept, covariance [[ss, si], [si, ii]], χ²/dof)`. With
+/// `sigma = None` all weights are 1 and the covariance is scaled by the residual variance.
+pub fn linear_fit(x: &[f64], y: &[f64], sigma: Option<&[f64]>) -> (f64, f64, [[f64; 2]; 2], f64) {
+    let w: Vec<f64> = match sigma {
+        Some(s) => s.iter().map(|s| 1.0 / (s * s)).collect(),
+        None => vec![1.0; x.len()],
+    };
+    let (mut sw, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for ((&x, &y), &w) in x.iter().zip(y).zip(&w) {
+        sw += w;
+        sx += w * x;
+        sy += w * y;
+        sxx += w * x * x;
+        sxy += w * x * y;
+    }
+    let det = sw * sxx - sx * sx;
+    let slope = (sw * sxy - sx * sy) / det;
+    let intercept = (sxx * sy - sx * sxy) / det;
+    let chi2: f64 = x
+        .iter()
+        .zip(y)
+        .zip(&w)
+        .map(|((&x, &y), &w)| w * (y - slope * x - intercept).powi(2))
+        .sum();
+    let dof = (x.len() as f64 - 2.0).max(1.0);
+    let scale = if sigma.is_some() { 1.0 } else { chi2 / dof };
+    let cov = [
+        [sw / det * scale, -sx / det * scale],
+        [-sx / det * scale, sxx / det * scale],
+    ];
+    (slope, intercept, cov, chi2 / dof)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,6 +146,16 @@ mod tests {
         // low by ~2τ/B (τ ≈ 10 here), which the criterion keeps below ~10%.
         let ratio = est_var / exact_var;
         assert!((0.85..1.1).contains(&ratio), "ratio {ratio}");
+    }
+
+    #[test]
+    fn linear_fit_recovers_a_line_and_its_errors() {
+        let x: Vec<f64> = (0..10).map(|i| i as f64).collect();
+        let y: Vec<f64> = x.iter().map(|x| 2.0 * x - 1.0).collect();
+        let (a, b, cov, chi2) = linear_fit(&x, &y, Some(&[0.5; 10]));
+        assert!((a - 2.0).abs() < 1e-12 && (b + 1.0).abs() < 1e-12 && chi2 < 1e-20);
+        // Var(slope) = σ² / Σ(x − x̄)² = 0.25 / 82.5.
+        assert!((cov[0][0] - 0.25 / 82.5).abs() < 1e-12);
     }
 
     #[test]

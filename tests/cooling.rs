@@ -20,9 +20,8 @@ fn slope(x: &[f64], y: &[f64]) -> f64 {
 #[test]
 fn homogeneous_cooling_follows_haffs_law() {
     let (n, nu, e) = (1000, 0.1, 0.98);
-    let a2 = 16.0 * (1.0 - e) * (1.0 - 2.0 * e * e) / (57.0 - 25.0 * e + 30.0 * e * e * (1.0 - e));
     // d ln T / d(C/N) = −ζ/(ω/2) = −(1−e²)(1 + 3a2/16)/(1 − a2/16): no χ, no density.
-    let expected = -(1.0 - e * e) * (1.0 + 3.0 * a2 / 16.0) / (1.0 - a2 / 16.0);
+    let expected = granular_edmd::theory::haff_slope_per_collision(e);
     let mut slopes = vec![];
     for seed in 0..8 {
         let (b, species, particles) = common::gas(n, nu, 1.0, seed, |size| Periodic { size });

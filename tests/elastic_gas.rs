@@ -41,7 +41,7 @@ fn elastic_periodic_gas_conserves_energy_and_obeys_henderson() {
     assert!(min_gap > -1e-9, "overlap {min_gap}");
 
     let z = block_average(&z);
-    let henderson = (1.0 + nu * nu / 8.0) / (1.0 - nu).powi(2);
+    let henderson = granular_edmd::theory::henderson_z(nu);
     assert!(z.converged);
     assert!(
         (z.mean - henderson).abs() < 3.0 * z.stderr,

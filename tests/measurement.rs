@@ -12,7 +12,8 @@ fn collisional_stress_of_an_elastic_gas_is_hendersons_and_isotropic() {
     let (n, nu) = (1000, 0.3);
     let (b, species, particles) = common::gas(n, nu, 1.0, 8, |size| Periodic { size });
     let size = b.size;
-    let mut sim: Simulation<_, _> = Simulation::new(b, Elastic, &species, &particles, EngineOptions::default()).unwrap();
+    let mut sim: Simulation<_, _> =
+        Simulation::new(b, Elastic, &species, &particles, EngineOptions::default()).unwrap();
     sim.run_collisions(20_000, &mut ()).unwrap();
     let mut stats = CollisionStats::new(n, size, 10, true);
     let (mut z, mut aniso, mut shear) = (vec![], vec![], vec![]);
@@ -30,21 +31,43 @@ fn collisional_stress_of_an_elastic_gas_is_hendersons_and_isotropic() {
         let total: f64 = stats.cell_stress.iter().map(|c| c[0] + c[2]).sum();
         assert!((total - (stats.stress[0] + stats.stress[2])).abs() < 1e-9 * total);
     }
-    let henderson = (1.0 + nu * nu / 8.0) / (1.0 - nu).powi(2);
+    let henderson = granular_edmd::theory::henderson_z(nu);
     let z = block_average(&z);
-    assert!((z.mean - henderson).abs() < 3.0 * z.stderr, "Z = {} ± {} vs {henderson}", z.mean, z.stderr);
-    for (name, s) in [("xx − yy", block_average(&aniso)), ("xy", block_average(&shear))] {
-        assert!(s.mean.abs() < 3.0 * s.stderr, "{name}: {} ± {}", s.mean, s.stderr);
+    assert!(
+        (z.mean - henderson).abs() < 3.0 * z.stderr,
+        "Z = {} ± {} vs {henderson}",
+        z.mean,
+        z.stderr
+    );
+    for (name, s) in [
+        ("xx − yy", block_average(&aniso)),
+        ("xy", block_average(&shear)),
+    ] {
+        assert!(
+            s.mean.abs() < 3.0 * s.stderr,
+            "{name}: {} ± {}",
+            s.mean,
+            s.stderr
+        );
     }
 }
 
 #[test]
 fn shear_work_equals_dissipation_in_steady_shear() {
     let n = 2000;
-    let (b, species, particles) = common::gas(n, 0.1, 1.0, 3, |size| LeesEdwards { size, shear_velocity: 8.0 });
+    let (b, species, particles) = common::gas(n, 0.1, 1.0, 3, |size| LeesEdwards {
+        size,
+        shear_velocity: 8.0,
+    });
     let (size, gamma) = (b.size, b.shear_rate());
-    let mut sim: Simulation<_, _> =
-        Simulation::new(b, ConstantRestitution { e: 0.8 }, &species, &particles, EngineOptions::default()).unwrap();
+    let mut sim: Simulation<_, _> = Simulation::new(
+        b,
+        ConstantRestitution { e: 0.8 },
+        &species,
+        &particles,
+        EngineOptions::default(),
+    )
+    .unwrap();
     sim.run_collisions(100_000, &mut ()).unwrap(); // to steady state
     let mut stats = CollisionStats::new(n, size, 10, false);
     let mut balance = vec![];
@@ -59,22 +82,44 @@ fn shear_work_equals_dissipation_in_steady_shear() {
         balance.push((-pxy * gamma - dissipation) / dissipation);
     }
     let b = block_average(&balance);
-    assert!(b.mean.abs() < 3.0 * b.stderr, "(work − dissipation)/dissipation = {} ± {}", b.mean, b.stderr);
-    assert!(b.stderr < 0.05, "balance too noisy to mean anything: ± {}", b.stderr);
+    assert!(
+        b.mean.abs() < 3.0 * b.stderr,
+        "(work − dissipation)/dissipation = {} ± {}",
+        b.mean,
+        b.stderr
+    );
+    assert!(
+        b.stderr < 0.05,
+        "balance too noisy to mean anything: ± {}",
+        b.stderr
+    );
 }
 
 #[test]
 fn kinetic_stress_uses_peculiar_velocities() {
-    let (b, species, particles) = common::gas(1000, 0.1, 1.0, 1, |size| LeesEdwards { size, shear_velocity: 30.0 });
-    let mut sim: Simulation<_, _> =
-        Simulation::new(b, ConstantRestitution { e: 0.9 }, &species, &particles, EngineOptions::default()).unwrap();
+    let (b, species, particles) = common::gas(1000, 0.1, 1.0, 1, |size| LeesEdwards {
+        size,
+        shear_velocity: 30.0,
+    });
+    let mut sim: Simulation<_, _> = Simulation::new(
+        b,
+        ConstantRestitution { e: 0.9 },
+        &species,
+        &particles,
+        EngineOptions::default(),
+    )
+    .unwrap();
     sim.run_collisions(20_000, &mut ()).unwrap();
     let k = granular_edmd::run::kinetic_stress(&sim);
     let t = common::temperature(&sim);
     // Trace = Σ m |c|² = 2 N T exactly, with c peculiar to the imposed profile ...
     assert!(((k[0] + k[2]) - 2.0 * 1000.0 * t).abs() < 1e-9 * k[0]);
     // ... whereas lab-frame velocities would add the streaming Σ u(y)² ≈ N (U²/12).
-    let lab: f64 = sim.particles().iter().map(|p| p.velocity[0].powi(2) + p.velocity[1].powi(2)).sum();
+    let lab: f64 = sim
+        .particles()
+        .iter()
+        .map(|p| p.velocity[0].powi(2) + p.velocity[1].powi(2))
+        .sum();
     assert!(lab - (k[0] + k[2]) > 0.5 * 1000.0 * 30.0f64.powi(2) / 12.0);
 }
 

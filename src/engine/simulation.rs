@@ -953,7 +953,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             solid += std::f64::consts::PI * s * s / 4.0;
         }
         let (t, sigma, nu) = (ke / n, sigma / n, solid / area);
-        let chi = (1.0 - 7.0 * nu / 16.0) / (1.0 - nu).powi(2);
+        let chi = crate::theory::chi(nu);
         let omega = 2.0 * std::f64::consts::PI.sqrt() * (n / area) * sigma * chi * t.sqrt();
         if omega > 0.0 {
             1.0 / omega

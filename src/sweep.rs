@@ -1,0 +1,200 @@
+//! Sweeps: one scene run over a list of values of one key, in parallel (rayon).
+
+use crate::error::{Error, Result};
+use crate::run::{Progress, RunSummary, run};
+use crate::scene::Scene;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// One run of a sweep.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct SweepRun {
+    /// The swept key's value, as written.
+    pub value: String,
+    /// The run's summary.
+    pub summary: RunSummary,
+}
+
+/// Resolves a key: dotted keys stand as they are; a bare name (`restitution`) is looked up
+/// among the scene's tables and must name exactly one key.
+pub fn resolve_key(scene_text: &str, key: &str) -> Result<String> {
+    if key.contains('.') {
+        return Ok(key.to_string());
+    }
+    let table: toml::Table = scene_text
+        .parse()
+        .map_err(|e: toml::de::Error| Error::Input(format!("scene: {e}")))?;
+    let mut found: Vec<String> = table
+        .iter()
+        .filter_map(|(name, v)| {
+            v.as_table()
+                .filter(|t| t.contains_key(key))
+                .map(|_| format!("{name}.{key}"))
+        })
+        .collect();
+    if table.contains_key(key) {
+        found.push(key.to_string());
+    }
+    match found.len() {
+        1 => Ok(found.remove(0)),
+        0 => Err(Error::scene(
+            "--param",
+            key,
+            "a key of the scene, e.g. collision.restitution",
+        )),
+        _ => Err(Error::scene(
+            "--param",
+            key,
+            format!("ambiguous: one of {}", found.join(", ")),
+        )),
+    }
+}
+
+/// What to sweep.
+#[derive(Clone, Debug)]
+pub struct SweepSpec {
+    /// Scene TOML text.
+    pub scene_text: String,
+    /// Its name for error messages.
+    pub source_name: String,
+    /// Overrides applied to every run before the swept key.
+    pub overrides: Vec<String>,
+    /// The swept key (dotted, or a bare name found in one table).
+    pub key: String,
+    /// Its values, as TOML literals.
+    pub values: Vec<String>,
+    /// Runs at a time.
+    pub jobs: usize,
+}
+
+/// Runs the scene once per value, `jobs` at a time, writing each run to
+/// `out/<key>=<value>/` and the combined table to `out/sweep.json` and `out/sweep.csv`.
+/// `progress` receives the run's index.
+pub fn sweep(
+    spec: &SweepSpec,
+    out: &Path,
+    progress: &(dyn Fn(usize, Progress) + Sync),
+) -> Result<Vec<SweepRun>> {
+    let SweepSpec {
+        scene_text,
+        source_name,
+        overrides,
+        key,
+        values,
+        jobs,
+    } = spec;
+    let jobs = *jobs;
+    if values.is_empty() {
+        return Err(Error::scene(
+            "--param",
+            key,
+            "at least one value: key=v1,v2,…",
+        ));
+    }
+    let key = resolve_key(scene_text, key)?;
+    // Validate every scene before running any.
+    let scenes: Vec<Scene> = values
+        .iter()
+        .map(|v| {
+            let mut o = overrides.to_vec();
+            o.push(format!("{key}={v}"));
+            Scene::parse(scene_text, source_name, &o)
+        })
+        .collect::<Result<_>>()?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| Error::Input(format!("thread pool: {e}")))?;
+    let runs: Vec<SweepRun> = pool.install(|| {
+        scenes
+            .par_iter()
+            .zip(values)
+            .enumerate()
+            .map(|(k, (scene, value))| {
+                let dir = out.join(format!("{key}={value}"));
+                std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+                let summary = run(scene, Some(&dir), &mut |p| progress(k, p))?;
+                let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
+                crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+                Ok(SweepRun {
+                    value: value.clone(),
+                    summary,
+                })
+            })
+            .collect::<Result<_>>()
+    })?;
+    let json = serde_json::to_string_pretty(&runs).expect("sweep serializes");
+    crate::io::write_atomic(&out.join("sweep.json"), json.as_bytes())?;
+    crate::io::write_atomic(&out.join("sweep.csv"), table(&key, &runs).as_bytes())?;
+    Ok(runs)
+}
+
+/// The sweep as CSV: the value, then each scalar with its standard error.
+pub fn table(key: &str, runs: &[SweepRun]) -> String {
+    let mut s = format!(
+        "{key},temperature,temperature_err,temperature_cell,temperature_cell_err,flatness,flatness_err,\
+         pressure,pressure_err,normal_stress_difference_ratio,nsd_err,shear_stress_ratio,ssr_err,\
+         collisions_per_particle,wall_seconds,collisions_per_second\n"
+    );
+    for r in runs {
+        let m = &r.summary;
+        let (tc, nsd, ssr) = match &m.measured {
+            Some(x) => (
+                x.temperature_cell
+                    .map_or((f64::NAN, f64::NAN), |e| (e.mean, e.stderr)),
+                (
+                    x.normal_stress_difference_ratio.mean,
+                    x.normal_stress_difference_ratio.stderr,
+                ),
+                (x.shear_stress_ratio.mean, x.shear_stress_ratio.stderr),
+            ),
+            None => (
+                (f64::NAN, f64::NAN),
+                (f64::NAN, f64::NAN),
+                (f64::NAN, f64::NAN),
+            ),
+        };
+        s += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.1}\n",
+            r.value,
+            m.temperature.mean,
+            m.temperature.stderr,
+            tc.0,
+            tc.1,
+            m.flatness.mean,
+            m.flatness.stderr,
+            m.pressure.mean,
+            m.pressure.stderr,
+            nsd.0,
+            nsd.1,
+            ssr.0,
+            ssr.1,
+            m.collisions_per_particle,
+            m.wall_seconds,
+            m.collisions_per_second
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bare_keys_resolve_to_their_table() {
+        let s = crate::scene::SYSTEM_I;
+        assert_eq!(
+            resolve_key(s, "restitution").unwrap(),
+            "collision.restitution"
+        );
+        assert_eq!(resolve_key(s, "collision.tc").unwrap(), "collision.tc");
+        assert!(
+            resolve_key(s, "nonsense")
+                .unwrap_err()
+                .to_string()
+                .contains("nonsense")
+        );
+    }
+}

@@ -1,0 +1,78 @@
+//! Closed-form kinetic theory used by checks, examples and plots (`PHYSICS.md` §4).
+
+use std::f64::consts::PI;
+
+/// Henderson's pair correlation at contact for disks, `χ = (1 − 7ν/16)/(1 − ν)²`.
+pub fn chi(nu: f64) -> f64 {
+    (1.0 - 7.0 * nu / 16.0) / (1.0 - nu).powi(2)
+}
+
+/// Enskog–Henderson compressibility factor of elastic disks, `Z = (1 + ν²/8)/(1 − ν)²`.
+pub fn henderson_z(nu: f64) -> f64 {
+    (1.0 + nu * nu / 8.0) / (1.0 - nu).powi(2)
+}
+
+/// 2D Sonine coefficient of the homogeneous cooling state (van Noije–Ernst).
+pub fn sonine_a2(e: f64) -> f64 {
+    16.0 * (1.0 - e) * (1.0 - 2.0 * e * e) / (57.0 - 25.0 * e + 30.0 * e * e * (1.0 - e))
+}
+
+/// Haff's law per collision: `d ln T / d(C/N) = −(1−e²)(1 + 3a₂/16)/(1 − a₂/16)`, with `C`
+/// the number of collisions; independent of density.
+pub fn haff_slope_per_collision(e: f64) -> f64 {
+    let a2 = sonine_a2(e);
+    -(1.0 - e * e) * (1.0 + 3.0 * a2 / 16.0) / (1.0 - a2 / 16.0)
+}
+
+/// Dilute simple shear, Grad / generalized-Gaussian closure (Jenkins & Richman's dilute
+/// limit, Goldhirsch & Tan Eq. 2): `T/(σγ)² = π(3+e) / [4ν²(1−e)(1+e)²(7−3e)²]`.
+pub fn dilute_shear_temperature(e: f64, nu: f64, sigma: f64, shear_rate: f64) -> f64 {
+    (sigma * shear_rate).powi(2) * PI * (3.0 + e)
+        / (4.0 * nu * nu * (1.0 - e) * (1.0 + e).powi(2) * (7.0 - 3.0 * e).powi(2))
+}
+
+/// Dilute Grad normal stress difference `(P_xx − P_yy)/p = 8(1−e)/(7−3e)`.
+pub fn dilute_normal_stress_difference(e: f64) -> f64 {
+    8.0 * (1.0 - e) / (7.0 - 3.0 * e)
+}
+
+/// Dilute shear stress ratio `P_xy/p = −2 √((1−e)(3+e)) / (7−3e)`, from the steady energy
+/// balance `−P_xy γ = ζ n T` with Haff's `ζ` and [`dilute_shear_temperature`] (derived
+/// here, not printed in the seeds; the sign is that of `−γ`).
+pub fn dilute_shear_stress_ratio(e: f64) -> f64 {
+    -2.0 * ((1.0 - e) * (3.0 + e)).sqrt() / (7.0 - 3.0 * e)
+}
+
+/// Goldhirsch & Tan's empirical fit (their Eq. 1 as printed, OCR): `T = A (γσ/ν)² [1/(1−e²) + B]`
+/// with `A = 0.080`, `B = −0.54`.
+pub fn goldhirsch_tan_fit(e: f64, nu: f64, sigma: f64, shear_rate: f64) -> f64 {
+    0.080 * (shear_rate * sigma / nu).powi(2) * (1.0 / (1.0 - e * e) - 0.54)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn limits_and_identities() {
+        // ν → 0: Z → 1, χ → 1; the two forms of Z agree: Z = 1 + 2νχ.
+        for nu in [0.0, 0.1, 0.3, 0.5] {
+            assert!((henderson_z(nu) - (1.0 + 2.0 * nu * chi(nu))).abs() < 1e-12);
+        }
+        // e → 1: T/(σγ)² → π/(32ν²(1−e²)).
+        let e = 0.999_999;
+        let t = dilute_shear_temperature(e, 0.05, 1.0, 1.0);
+        let limit = PI / (32.0 * 0.0025 * (1.0 - e * e));
+        assert!((t / limit - 1.0).abs() < 1e-5);
+        assert_eq!(dilute_normal_stress_difference(1.0), 0.0);
+        assert_eq!(sonine_a2(1.0), 0.0);
+        assert_eq!(haff_slope_per_collision(1.0), 0.0);
+        // P_xy/p from the energy balance: −P_xy γ = √π(1−e²) n σ √T · nT at the Grad T.
+        let (e, nu, sigma, gamma) = (0.6, 0.05, 1.0, 2.0);
+        let n = 4.0 * nu / (PI * sigma * sigma);
+        let t = dilute_shear_temperature(e, nu, sigma, gamma);
+        let zeta = PI.sqrt() * (1.0 - e * e) * n * sigma * t.sqrt();
+        let ratio = -zeta * n * t / gamma / (n * t);
+        assert!((ratio - dilute_shear_stress_ratio(e)).abs() < 1e-12);
+    }
+}

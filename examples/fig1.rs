@@ -113,7 +113,10 @@ fn main() {
         }));
     }
     let fit = |y: &[f64], s: &[f64]| {
-        let (a, c, cov, chi2) = linear_fit(&x, y, Some(s));
+        let (a, c, mut cov, chi2) = linear_fit(&x, y, Some(s));
+        // The law is not exactly linear (χ²/dof ≫ 1): scale the errors by √(χ²/dof).
+        let inflate = chi2.max(1.0);
+        cov.iter_mut().flatten().for_each(|v| *v *= inflate);
         // T/(γσ/ν)² = A x + A B: A = slope, B = intercept / slope.
         let b = c / a;
         let db = ((cov[1][1] / (a * a)) + (c * c / a.powi(4)) * cov[0][0]

@@ -5,7 +5,9 @@ use crate::geometry::Vec2;
 /// A boundary condition of the rectangular box `[0, Lx) × [0, Ly)`, periodic in x.
 ///
 /// The engine is generic over it, so an unsheared box compiles without any shear code.
-pub trait Boundary: Clone + std::fmt::Debug + Send + Sync + 'static {
+pub trait Boundary:
+    Clone + std::fmt::Debug + Send + Sync + serde::Serialize + serde::de::DeserializeOwned + 'static
+{
     /// Whether image rows slide (Lees–Edwards); enables sliding cell rows and row-slide events.
     const SHEARED: bool;
     /// Box size `[Lx, Ly]`.
@@ -27,7 +29,7 @@ pub trait Boundary: Clone + std::fmt::Debug + Send + Sync + 'static {
 }
 
 /// Fully periodic box.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Periodic {
     /// Box size `[Lx, Ly]`.
     pub size: Vec2,
@@ -44,7 +46,7 @@ impl Boundary for Periodic {
 }
 
 /// Lees–Edwards box: the image row above moves with `+U x̂` and is displaced by `Δ(t) = U t mod Lx`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LeesEdwards {
     /// Box size `[Lx, Ly]`.
     pub size: Vec2,

@@ -2,7 +2,9 @@
 
 /// The restitution rule of a collision. The engine is generic over it, so that laws that
 /// need no per-particle history (elastic, speed threshold) carry none.
-pub trait CollisionLaw: Clone + std::fmt::Debug + Send + Sync + 'static {
+pub trait CollisionLaw:
+    Clone + std::fmt::Debug + Send + Sync + serde::Serialize + serde::de::DeserializeOwned + 'static
+{
     /// Whether the law needs each particle's last collision time.
     const TRACKS_HISTORY: bool;
     /// Whether the law can produce an inelastic collapse (so the engine must watch for one).
@@ -17,7 +19,7 @@ pub trait CollisionLaw: Clone + std::fmt::Debug + Send + Sync + 'static {
 }
 
 /// `e = 1`: energy-conserving hard disks.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Elastic;
 
 impl CollisionLaw for Elastic {
@@ -36,7 +38,7 @@ impl CollisionLaw for Elastic {
 }
 
 /// Constant normal restitution `e` with no protection against inelastic collapse.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ConstantRestitution {
     /// Coefficient of normal restitution, `0 ≤ e ≤ 1`.
     pub e: f64,
@@ -58,7 +60,7 @@ impl CollisionLaw for ConstantRestitution {
 }
 
 /// TC model (Luding & McNamara 1998): elastic if either partner collided less than `tc` ago.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TcModel {
     /// Restitution of ordinary collisions.
     pub e: f64,
@@ -86,7 +88,7 @@ impl CollisionLaw for TcModel {
 }
 
 /// Restitution `e`, but elastic below the normal speed `g_min`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SpeedThreshold {
     /// Restitution of collisions with `g_n ≥ g_min`.
     pub e: f64,

@@ -59,6 +59,8 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
+    // Ctrl-C: stop at the next sample, write what there is (summary marked incomplete).
+    let _ = ctrlc::set_handler(granular_edmd::run::request_stop);
     let command = cli.command.unwrap_or(Command::Run {
         scene: None,
         out: None,
@@ -185,6 +187,12 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
         bar.set_message(p.phase);
     })?;
     bar.finish_and_clear();
+    if !summary.complete {
+        eprintln!(
+            "interrupted: writing the {} samples taken (summary marked incomplete)",
+            summary.samples
+        );
+    }
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     let path = out.join("summary.json");
     granular_edmd::io::write_atomic(&path, json.as_bytes())?;

@@ -14,6 +14,18 @@ use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
 
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Asks running scenes to stop at the next sample interval (e.g. from a Ctrl-C handler). A
+/// stopped run still returns, and writes, what it has: its summary says `complete: false`.
+pub fn request_stop() {
+    STOP.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+fn stop_requested() -> bool {
+    STOP.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Where a run is, for progress reporting.
 #[derive(Clone, Copy, Debug)]
 pub struct Progress {
@@ -43,7 +55,8 @@ pub struct PhaseSeconds {
 pub struct RunSummary {
     /// Scene name.
     pub scene: String,
-    /// Whether the run finished all its phases.
+    /// Whether the run finished all its phases (`false`: interrupted; the estimates cover
+    /// the samples taken).
     pub complete: bool,
     /// Number of disks.
     pub n_particles: usize,
@@ -224,7 +237,7 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
             sim.set_law(law.clone());
         }
         let target = sim.counts().collision + count;
-        while sim.counts().collision < target {
+        while sim.counts().collision < target && !stop_requested() {
             sim.run_collisions(interval.min(target - sim.counts().collision), &mut ())?;
             let (temp, flat) = temperature_and_flatness(&sim);
             timeseries.extend([2.0 * sim.counts().collision as f64 / n as f64, temp, flat]);
@@ -249,7 +262,12 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         .as_ref()
         .map(|m| CollisionStats::new(n, size, m.grid, recorder.is_some()));
     let (t_start, c_start) = (sim.time(), sim.counts().collision);
+    let mut taken = 0;
     for k in 0..samples {
+        if stop_requested() {
+            break;
+        }
+        taken += 1;
         let mut virial = Virial::default();
         let t0 = sim.time();
         match stats.as_mut() {
@@ -312,7 +330,7 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
     let loop_seconds = phases.elastic + phases.transient + phases.sampling;
     let mut summary = RunSummary {
         scene: scene.name.clone(),
-        complete: true,
+        complete: taken == samples,
         n_particles: n,
         area_fraction: scene.system.area_fraction,
         diameters: species.iter().map(|s| s.diameter).collect(),
@@ -328,7 +346,7 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         phase_seconds: phases,
         collisions_per_second: counts_now.collision as f64 / loop_seconds,
         time: sim.time(),
-        samples,
+        samples: taken,
         temperature: block_average(&series.temperature),
         flatness: block_average(&series.flatness),
         pressure: block_average(&series.pressure),

@@ -172,19 +172,16 @@ pub enum CalendarKind {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EngineSpec {
-    /// Cell side in units of the largest diameter (≥ 1).
-    #[serde(default = "default_cell_size")]
-    pub cell_size: f64,
+    /// Cell side in units of the largest diameter (≥ 1); absent: automatic (about 0.57
+    /// particles per cell).
+    #[serde(default)]
+    pub cell_size: Option<f64>,
     /// Event calendar.
     #[serde(default)]
     pub calendar: CalendarKind,
     /// Re-sort particles by cell at each clock rebase.
     #[serde(default = "yes")]
     pub reorder: bool,
-}
-
-fn default_cell_size() -> f64 {
-    crate::engine::EngineOptions::default().cell_size
 }
 
 fn yes() -> bool {
@@ -194,7 +191,7 @@ fn yes() -> bool {
 impl Default for EngineSpec {
     fn default() -> Self {
         Self {
-            cell_size: default_cell_size(),
+            cell_size: None,
             calendar: CalendarKind::default(),
             reorder: true,
         }
@@ -382,39 +379,23 @@ impl Scene {
             ));
         }
         let e = &self.engine;
-        if !(e.cell_size.is_finite() && (1.0..=100.0).contains(&e.cell_size)) {
+        if let Some(c) = e.cell_size
+            && !(c.is_finite() && (1.0..=100.0).contains(&c))
+        {
             return Err(Error::scene(
                 "engine.cell_size",
-                e.cell_size,
-                "a number from 1 to 100 (units of the largest diameter)",
+                c,
+                "a number from 1 to 100 (units of the largest diameter), or leave it out for automatic",
             ));
-        }
-        if let Some(m) = &self.measure {
-            if !(1..=2000).contains(&m.grid) {
-                return Err(Error::scene(
-                    "measure.grid",
-                    m.grid,
-                    "an integer from 1 to 2000",
-                ));
-            }
-            let samples = (r.sampling_collisions_per_particle / r.sample_interval).round() as usize;
-            if m.snapshots > samples.max(1) {
-                return Err(Error::scene(
-                    "measure.snapshots",
-                    m.snapshots,
-                    format!("at most the number of samples, {}", samples.max(1)),
-                ));
-            }
         }
         let (species, _) = self.species();
         let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
-        let cell = dmax * e.cell_size;
-        if s.box_size[0] < 3.0 * cell || s.box_size[1] < 3.0 * cell {
+        if s.box_size[0] < 3.0 * dmax || s.box_size[1] < 3.0 * dmax {
             return Err(Error::scene(
                 "system.box",
                 format!("{:?}", s.box_size),
                 format!(
-                    "at least 3 cells of {cell:.4e} (engine.cell_size × largest diameter) on each side; lower engine.cell_size, enlarge the box or add particles"
+                    "each side at least 3 × the largest diameter ({dmax:.4e}); enlarge the box, add particles or lower the area fraction"
                 ),
             ));
         }

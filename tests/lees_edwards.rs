@@ -53,7 +53,7 @@ fn every_touching_pair_is_scheduled_with_cells_of_one_diameter() {
     }];
     let particles = granular_edmd::init::particles(&b, &species, &[n], 1.0, 9).unwrap();
     let options = EngineOptions {
-        cell_size: 1.0,
+        cell_size: Some(1.0),
         ..EngineOptions::default()
     };
     let mut sim: Simulation<_, _> = Simulation::new(
@@ -102,17 +102,17 @@ fn temperatures(options: EngineOptions, seed: u64) -> Vec<f64> {
 fn results_do_not_depend_on_cell_size_or_particle_order() {
     let schemes = [
         EngineOptions {
-            cell_size: 1.0,
+            cell_size: Some(1.0),
             reorder: false,
             ..EngineOptions::default()
         },
         EngineOptions {
-            cell_size: 3.0,
+            cell_size: Some(3.0),
             reorder: true,
             ..EngineOptions::default()
         },
         EngineOptions {
-            cell_size: 6.0,
+            cell_size: Some(6.0),
             reorder: true,
             ..EngineOptions::default()
         },

@@ -103,7 +103,17 @@ fn wrong_types_unknown_keys_and_broken_files_are_errors() {
 }
 
 #[test]
-fn a_box_too_small_for_the_cells_is_an_error() {
-    let msg = bad("system.n_particles=4");
-    assert!(msg.contains("system.box") && msg.contains("cell"), "{msg}");
+fn a_box_too_small_for_three_diameters_is_an_error() {
+    // Two disks at ν = 0.5 in a unit box have σ = 0.56: the box is under 3σ.
+    let msg = Scene::system_i(&[
+        "system.n_particles=2".into(),
+        "system.area_fraction=0.5".into(),
+    ])
+    .unwrap_err()
+    .to_string();
+    assert!(
+        msg.contains("system.box") && msg.contains("3 × the largest diameter"),
+        "{msg}"
+    );
+    assert!(Scene::system_i(&["system.n_particles=20".into()]).is_ok());
 }

@@ -14,6 +14,8 @@ pub trait Calendar {
     fn set(&mut self, slot: usize, time: f64);
     /// The slot with the earliest pending time, and that time.
     fn first(&self) -> (usize, f64);
+    /// The pending time of `slot`.
+    fn get(&self, slot: usize) -> f64;
     /// Subtracts `dt` from every pending time (clock rebasing; keeps the order).
     fn shift(&mut self, dt: f64);
     /// Bytes held, for memory accounting.
@@ -76,6 +78,10 @@ impl Calendar for TournamentTree {
         (root.slot as usize, root.time)
     }
 
+    fn get(&self, slot: usize) -> f64 {
+        self.nodes[self.leaves + slot].time
+    }
+
     fn shift(&mut self, dt: f64) {
         for node in &mut self.nodes {
             node.time -= dt;
@@ -124,6 +130,12 @@ impl Calendar for IndexedHeap {
             .map_or((0, f64::INFINITY), |(&s, p)| (s, p.0.0.0))
     }
 
+    fn get(&self, slot: usize) -> f64 {
+        self.queue
+            .get_priority(&slot)
+            .map_or(f64::INFINITY, |p| p.0.0.0)
+    }
+
     fn shift(&mut self, dt: f64) {
         let entries: Vec<(usize, f64)> = self.queue.iter().map(|(&s, p)| (s, p.0.0.0)).collect();
         for (s, t) in entries {
@@ -157,6 +169,7 @@ mod tests {
             cal.set(slot, t);
             times[slot] = t;
             let (s, t) = cal.first();
+            assert_eq!(cal.get(slot), times[slot]);
             let best = times.iter().cloned().fold(f64::INFINITY, f64::min);
             assert_eq!(t, best);
             assert_eq!(times[s], best);

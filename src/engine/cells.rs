@@ -29,7 +29,7 @@ impl Window {
 }
 
 /// The sliding-row cell grid.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Grid {
     pub ncols: usize,
     pub nrows: usize,

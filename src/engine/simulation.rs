@@ -31,8 +31,10 @@ pub struct Particle {
 /// Engine settings that change cost, never physics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EngineOptions {
-    /// Cell side in units of the largest contact distance (≥ 1).
-    pub cell_size: f64,
+    /// Cell side in units of the largest diameter (≥ 1); `None`: chosen for about 0.57
+    /// particles per cell (3 diameters in System I), never below one diameter. Boxes too
+    /// small for three such cells a side get three smaller ones.
+    pub cell_size: Option<f64>,
     /// Rebase the clock (and re-sort particles by cell) every this many events per particle.
     pub rebase_every: f64,
     /// Re-sort particles in memory by cell at each rebase, for cache locality.
@@ -42,7 +44,7 @@ pub struct EngineOptions {
 impl Default for EngineOptions {
     fn default() -> Self {
         Self {
-            cell_size: 3.0,
+            cell_size: None,
             rebase_every: 20.0,
             reorder: true,
         }
@@ -50,7 +52,7 @@ impl Default for EngineOptions {
 }
 
 /// Event counts by kind.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct EventCounts {
     /// Binary collisions executed.
     pub collision: u64,
@@ -93,7 +95,7 @@ const CROSS_Y_MINUS: u8 = 3;
 
 /// Hot per-particle state, one cache line: all a pair test reads.
 #[repr(C, align(64))]
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct Disk {
     r: Vec2,
     v: Vec2,
@@ -109,7 +111,7 @@ struct Disk {
 }
 
 /// A particle's pending events: its best collision candidate and its next cell crossing.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct Plan {
     collision: f64,
     crossing: f64,
@@ -126,11 +128,14 @@ const NO_PLAN: Plan = Plan {
     crossing_kind: 0,
 };
 
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct SpeciesData {
     radius: f64,
     inv_mass: f64,
 }
+
+/// Particles per cell aimed at by the automatic cell size.
+const AUTO_PARTICLES_PER_CELL: f64 = 0.57;
 
 /// Consecutive rapid collisions of one particle that count as an inelastic collapse.
 const COLLAPSE_STREAK: u16 = 64;
@@ -188,7 +193,123 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree
     mean_collision_interval: f64,
 }
 
+/// Everything but the calendar, which is a function of the plans and slide times.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct State<B, L> {
+    format: u32,
+    boundary: B,
+    law: L,
+    species: Vec<SpeciesData>,
+    disks: Vec<Disk>,
+    plans: Vec<Plan>,
+    ids: Vec<u32>,
+    last_collision: Vec<f64>,
+    streak: Vec<u16>,
+    grid: Grid,
+    slide_times: Vec<f64>,
+    size: Vec2,
+    shear_velocity: f64,
+    all_images: bool,
+    now: f64,
+    epoch: f64,
+    shift0: f64,
+    counts: EventCounts,
+    events_since_rebase: u64,
+    rebase_interval: u64,
+    reorder: bool,
+    mean_collision_interval: f64,
+}
+
+const STATE_FORMAT: u32 = 1;
+
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
+    /// The complete state as bytes: a simulation restored from them with [`Self::restore`]
+    /// continues bit-identically (the calendar is rebuilt, and it is a function of the
+    /// pending times alone).
+    pub fn checkpoint(&self) -> Vec<u8> {
+        let n = self.disks.len();
+        let state = State {
+            format: STATE_FORMAT,
+            boundary: self.boundary.clone(),
+            law: self.law.clone(),
+            species: self.species.clone(),
+            disks: self.disks.clone(),
+            plans: self.plans.clone(),
+            ids: self.ids.clone(),
+            last_collision: self.last_collision.clone(),
+            streak: self.streak.clone(),
+            grid: self.grid.clone(),
+            slide_times: (0..self.grid.nrows)
+                .map(|r| self.calendar.get(n + r))
+                .collect(),
+            size: self.size,
+            shear_velocity: self.shear_velocity,
+            all_images: self.all_images,
+            now: self.now,
+            epoch: self.epoch,
+            shift0: self.shift0,
+            counts: self.counts,
+            events_since_rebase: self.events_since_rebase,
+            rebase_interval: self.rebase_interval,
+            reorder: self.reorder,
+            mean_collision_interval: self.mean_collision_interval,
+        };
+        postcard::to_allocvec(&state).expect("in-memory serialization cannot fail")
+    }
+
+    /// A simulation from [`Self::checkpoint`] bytes; corrupt or foreign bytes are an error.
+    pub fn restore(bytes: &[u8]) -> Result<Self> {
+        let s: State<B, L> = postcard::from_bytes(bytes).map_err(|e| {
+            Error::InvalidState(format!("not a checkpoint of this kind of simulation ({e})"))
+        })?;
+        if s.format != STATE_FORMAT {
+            return Err(Error::InvalidState(format!(
+                "checkpoint format {} (this build reads {STATE_FORMAT})",
+                s.format
+            )));
+        }
+        let n = s.disks.len();
+        let consistent = s.plans.len() == n
+            && s.ids.len() == n
+            && s.slide_times.len() == s.grid.nrows
+            && s.grid.head.len() == s.grid.ncols * s.grid.nrows;
+        if !consistent {
+            return Err(Error::InvalidState(
+                "checkpoint arrays do not agree in length".into(),
+            ));
+        }
+        let mut calendar = C::with_slots(n + s.grid.nrows);
+        for (i, p) in s.plans.iter().enumerate() {
+            calendar.set(i, p.collision.min(p.crossing));
+        }
+        for (r, &t) in s.slide_times.iter().enumerate() {
+            calendar.set(n + r, t);
+        }
+        Ok(Self {
+            boundary: s.boundary,
+            law: s.law,
+            calendar,
+            species: s.species,
+            disks: s.disks,
+            plans: s.plans,
+            ids: s.ids,
+            last_collision: s.last_collision,
+            streak: s.streak,
+            grid: s.grid,
+            size: s.size,
+            shear_velocity: s.shear_velocity,
+            all_images: s.all_images,
+            now: s.now,
+            epoch: s.epoch,
+            shift0: s.shift0,
+            counts: s.counts,
+            events_since_rebase: s.events_since_rebase,
+            rebase_interval: s.rebase_interval,
+            reorder: s.reorder,
+            mean_collision_interval: s.mean_collision_interval,
+        })
+    }
+
     /// Builds a simulation from explicit particles at time 0. Fails on non-finite values,
     /// particles outside the box or overlapping, unknown species, or a box narrower than
     /// three cells.
@@ -215,23 +336,27 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 )));
             }
         }
-        if !(options.cell_size >= 1.0 && options.cell_size.is_finite()) {
-            return Err(Error::scene(
-                "engine.cell_size",
-                options.cell_size,
-                "a finite number ≥ 1",
-            ));
+        if let Some(c) = options.cell_size
+            && !(c >= 1.0 && c.is_finite())
+        {
+            return Err(Error::scene("engine.cell_size", c, "a finite number ≥ 1"));
         }
         let max_diameter = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
-        let cell = max_diameter * options.cell_size;
-        let ncols = (size[0] / cell).floor() as usize;
-        let nrows = (size[1] / cell).floor() as usize;
-        if ncols < 3 || nrows < 3 {
+        if size[0] < 3.0 * max_diameter || size[1] < 3.0 * max_diameter {
             return Err(Error::InvalidState(format!(
-                "box {:?} is too small: it must be at least 3 cells of {cell} (cell_size × largest diameter) on each side",
-                size
+                "box {size:?} is too small: each side must be at least 3 × the largest diameter ({max_diameter})"
             )));
         }
+        let cell = match options.cell_size {
+            Some(c) => c * max_diameter,
+            // About 0.57 particles per cell: few pair tests per event, few crossings.
+            None => (AUTO_PARTICLES_PER_CELL * size[0] * size[1] / particles.len().max(1) as f64)
+                .sqrt()
+                .max(max_diameter),
+        };
+        // The cell size is a hint: never fewer than 3 cells a side (cells stay ≥ σ_max).
+        let ncols = ((size[0] / cell).floor() as usize).max(3);
+        let nrows = ((size[1] / cell).floor() as usize).max(3);
         if ncols as u64 * nrows as u64 >= NONE as u64 || particles.len() >= NONE as usize {
             return Err(Error::InvalidState(
                 "too many cells or particles for 32-bit indices".into(),
@@ -791,8 +916,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.remove(i);
         self.insert(i, new_row, new_col);
         let p = self.plans[i];
-        let candidate_valid =
-            p.partner == NONE || self.disks[p.partner as usize].counter == p.partner_counter;
+        // In a small box every image is a candidate, and which images are near changes as
+        // the particle moves: re-predict against everything at each crossing.
+        let candidate_valid = !self.all_images
+            && (p.partner == NONE || self.disks[p.partner as usize].counter == p.partner_counter);
         let best = if !candidate_valid {
             let window = self.grid.window(new_row, new_col);
             self.best_in(i, window.as_slice().iter().copied())
@@ -828,7 +955,19 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let wrap = if above == 0 { self.shear_velocity } else { 0.0 };
         let rel = self.grid.speed[above] + wrap - self.grid.speed[ifc];
         let dir = if rel > 0.0 { 1 } else { -1 };
-        let pairs: Vec<(u32, u32)> = self.grid.slide(ifc, dir).collect();
+        let mut pairs: Vec<(u32, u32)> = self.grid.slide(ifc, dir).collect();
+        if self.all_images {
+            // Small box: the rows' relative images move too; re-predict all pairs across.
+            let (ncols, above) = (self.grid.ncols, (ifc + 1) % self.grid.nrows);
+            pairs = (0..ncols * ncols)
+                .map(|k| {
+                    (
+                        self.grid.cell(ifc, k / ncols),
+                        self.grid.cell(above, k % ncols),
+                    )
+                })
+                .collect();
+        }
         for (lower, upper) in pairs {
             let mut a = self.grid.head[lower as usize];
             while a != NONE {
@@ -1077,6 +1216,28 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             }
         }
         Ok(())
+    }
+
+    /// Smallest relative gap `(|r| − σ)/σ` over neighbouring pairs now (negative: overlap),
+    /// in O(N) through the cells; `+∞` with fewer than two particles.
+    pub fn min_gap(&self) -> f64 {
+        let mut best = f64::INFINITY;
+        for (i, a) in self.disks.iter().enumerate() {
+            let window = self.grid.window(a.row as usize, a.col as usize);
+            for &cell in window.as_slice() {
+                let mut j = self.grid.head[cell as usize];
+                while j != NONE {
+                    let b = &self.disks[j as usize];
+                    if j as usize > i {
+                        let sigma = self.contact_distance(a, b);
+                        let (r, _) = self.nearest(a, b, self.now);
+                        best = best.min(((r[0] * r[0] + r[1] * r[1]).sqrt() - sigma) / sigma);
+                    }
+                    j = b.next;
+                }
+            }
+        }
+        best
     }
 
     /// Brute-force audit of the scheduling invariant, for tests. O(N²). Checks that

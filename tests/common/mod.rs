@@ -38,7 +38,8 @@ pub fn momentum<B: Boundary, L: CollisionLaw, C: Calendar>(sim: &Simulation<B, L
 /// Options with a given cell size.
 pub fn cells(cell_size: f64) -> EngineOptions {
     EngineOptions {
-        cell_size,
+        cell_size: Some(cell_size),
         ..EngineOptions::default()
     }
 }
+pub mod stability;

@@ -92,6 +92,7 @@ fn main() {
             len *= 2;
         }
         let mut per_obs: Vec<Vec<(f64, f64)>> = vec![vec![]; 5];
+        let mut converged = [false; 5];
         for &l in &lens {
             let mut row = vec![n as f64, l as f64, wall[l - 1]];
             for (k, obs) in per_obs.iter_mut().enumerate() {
@@ -99,6 +100,7 @@ fn main() {
                 let est = block_average(&x);
                 row.extend([est.mean, est.stderr]);
                 obs.push((wall[l - 1], (est.stderr / est.mean).abs()));
+                converged[k] = est.converged;
             }
             table.extend(row);
         }
@@ -106,11 +108,19 @@ fn main() {
             // Fit log(rel. error) = slope log(t) + c over the prefixes: the law says slope −½.
             let (lx, ly): (Vec<f64>, Vec<f64>) = obs.iter().map(|&(t, e)| (t.ln(), e.ln())).unzip();
             let (slope, _, _, _) = linear_fit(&lx, &ly, None);
-            let c = obs.iter().map(|&(t, e)| e * t.sqrt()).sum::<f64>() / obs.len() as f64;
+            // The longest series gives the most reliable error (short ones underestimate it
+            // until the blocks outgrow the correlation time): cost constant from it.
+            let &(t_last, e_last) = obs.last().unwrap();
+            let c = e_last * t_last.sqrt();
             let mean = rows.iter().map(|r| r[k]).sum::<f64>() / rows.len() as f64;
             println!(
-                "| {n} | {} | {mean:.4e} | {c:.3e} (slope {slope:.2}) | {:.3e} | {:.3e} |",
+                "| {n} | {} | {mean:.4e} | {c:.3e} (slope {slope:.2}{}) | {:.3e} | {:.3e} |",
                 NAMES[k],
+                if converged[k] {
+                    ""
+                } else {
+                    ", blocks not converged"
+                },
                 (c / 0.01).powi(2),
                 (c / 0.001).powi(2)
             );

@@ -98,7 +98,7 @@ pub struct RunSummary {
     /// Compressibility factor `Z = p A / (N T)`.
     pub compressibility: Estimate,
     /// Collisions per particle per unit time in the sampling phase.
-    pub collision_frequency: f64,
+    pub collision_frequency: Estimate,
     /// Total peculiar momentum `Σ m (v − u(y))` at the end.
     pub total_momentum: [f64; 2],
     /// Total peculiar kinetic energy `Σ ½ m |v − u(y)|²` at the end.
@@ -261,7 +261,7 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         .measure
         .as_ref()
         .map(|m| CollisionStats::new(n, size, m.grid, recorder.is_some()));
-    let (t_start, c_start) = (sim.time(), sim.counts().collision);
+    let t_start = sim.time();
     let mut taken = 0;
     for k in 0..samples {
         if stop_requested() {
@@ -282,6 +282,9 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         timeseries.extend([2.0 * sim.counts().collision as f64 / n as f64, temp, flat]);
         let p = (n as f64 * temp + virial.sum / (2.0 * dt)) / area;
         series.push(temp, flat, p, p * area / (n as f64 * temp));
+        series
+            .frequency
+            .push(2.0 * interval as f64 / (n as f64 * dt));
         if let Some(st) = &stats {
             let kin = kinetic_stress(&sim);
             let tensor = [0, 1, 2].map(|a| (kin[a] + st.stress[a] / dt) / area);
@@ -318,7 +321,6 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
     }
     phases.sampling = t.elapsed().as_secs_f64();
     let sampled_time = sim.time() - t_start;
-    let frequency = 2.0 * (sim.counts().collision - c_start) as f64 / (n as f64 * sampled_time);
 
     let (mut momentum, mut ke) = ([0.0; 2], 0.0);
     for (v, m) in sim.peculiar_velocities() {
@@ -351,7 +353,7 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         flatness: block_average(&series.flatness),
         pressure: block_average(&series.pressure),
         compressibility: block_average(&series.compressibility),
-        collision_frequency: frequency,
+        collision_frequency: block_average(&series.frequency),
         total_momentum: momentum,
         kinetic_energy: ke,
         bytes_per_particle: sim.memory_bytes() as f64 / n as f64,
@@ -386,6 +388,7 @@ struct Samples {
     flatness: Vec<f64>,
     pressure: Vec<f64>,
     compressibility: Vec<f64>,
+    frequency: Vec<f64>,
     stress: [Vec<f64>; 3],
     normal_difference_ratio: Vec<f64>,
     shear_ratio: Vec<f64>,

@@ -299,11 +299,11 @@ impl Scene {
             }
         }
         let b = &self.boundary;
-        if !b.shear_velocity.is_finite() {
+        if !(b.shear_velocity.is_finite() && b.shear_velocity.abs() <= ABSURD) {
             return Err(Error::scene(
                 "boundary.shear_velocity",
                 b.shear_velocity,
-                "a finite number",
+                "a finite number, at most 1e100 in size",
             ));
         }
         if b.kind == BoundaryKind::Periodic && b.shear_velocity != 0.0 {
@@ -403,11 +403,18 @@ impl Scene {
     }
 }
 
+/// Values beyond this overflow kinetic energies and squared distances in f64.
+const ABSURD: f64 = 1e100;
+
 fn positive_finite(key: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
+    if v.is_finite() && v > 0.0 && v <= ABSURD {
         Ok(())
     } else {
-        Err(Error::scene(key, v, "a finite number above 0"))
+        Err(Error::scene(
+            key,
+            v,
+            "a finite number above 0, at most 1e100",
+        ))
     }
 }
 

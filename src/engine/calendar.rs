@@ -93,6 +93,18 @@ impl Calendar for TournamentTree {
     }
 }
 
+impl Default for TournamentTree {
+    fn default() -> Self {
+        Self::with_slots(0)
+    }
+}
+
+impl Default for IndexedHeap {
+    fn default() -> Self {
+        Self::with_slots(0)
+    }
+}
+
 impl TournamentTree {
     fn rebuild(&mut self) {
         for i in (1..self.leaves).rev() {

@@ -163,10 +163,13 @@ const COLLAPSE_FRACTION: f64 = 1e-9;
 /// sim.run_collisions(500, &mut ()).unwrap();
 /// assert_eq!(sim.counts().collision, 500);
 /// ```
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(bound(serialize = "", deserialize = "C: Default"))]
 pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree> {
     boundary: B,
     law: L,
+    /// Not saved in checkpoints: it is a function of the pending times, rebuilt on restore.
+    #[serde(skip)]
     calendar: C,
     species: Vec<SpeciesData>,
     disks: Vec<Disk>,
@@ -193,121 +196,52 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree
     mean_collision_interval: f64,
 }
 
-/// Everything but the calendar, which is a function of the plans and slide times.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct State<B, L> {
-    format: u32,
-    boundary: B,
-    law: L,
-    species: Vec<SpeciesData>,
-    disks: Vec<Disk>,
-    plans: Vec<Plan>,
-    ids: Vec<u32>,
-    last_collision: Vec<f64>,
-    streak: Vec<u16>,
-    grid: Grid,
-    slide_times: Vec<f64>,
-    size: Vec2,
-    shear_velocity: f64,
-    all_images: bool,
-    now: f64,
-    epoch: f64,
-    shift0: f64,
-    counts: EventCounts,
-    events_since_rebase: u64,
-    rebase_interval: u64,
-    reorder: bool,
-    mean_collision_interval: f64,
-}
-
 const STATE_FORMAT: u32 = 1;
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// The complete state as bytes: a simulation restored from them with [`Self::restore`]
-    /// continues bit-identically (the calendar is rebuilt, and it is a function of the
+    /// continues bit-identically (the calendar is rebuilt; its order is a function of the
     /// pending times alone).
     pub fn checkpoint(&self) -> Vec<u8> {
         let n = self.disks.len();
-        let state = State {
-            format: STATE_FORMAT,
-            boundary: self.boundary.clone(),
-            law: self.law.clone(),
-            species: self.species.clone(),
-            disks: self.disks.clone(),
-            plans: self.plans.clone(),
-            ids: self.ids.clone(),
-            last_collision: self.last_collision.clone(),
-            streak: self.streak.clone(),
-            grid: self.grid.clone(),
-            slide_times: (0..self.grid.nrows)
-                .map(|r| self.calendar.get(n + r))
-                .collect(),
-            size: self.size,
-            shear_velocity: self.shear_velocity,
-            all_images: self.all_images,
-            now: self.now,
-            epoch: self.epoch,
-            shift0: self.shift0,
-            counts: self.counts,
-            events_since_rebase: self.events_since_rebase,
-            rebase_interval: self.rebase_interval,
-            reorder: self.reorder,
-            mean_collision_interval: self.mean_collision_interval,
-        };
-        postcard::to_allocvec(&state).expect("in-memory serialization cannot fail")
+        let slide_times: Vec<f64> = (0..self.grid.nrows)
+            .map(|r| self.calendar.get(n + r))
+            .collect();
+        postcard::to_allocvec(&(STATE_FORMAT, self, slide_times))
+            .expect("in-memory serialization cannot fail")
     }
 
     /// A simulation from [`Self::checkpoint`] bytes; corrupt or foreign bytes are an error.
-    pub fn restore(bytes: &[u8]) -> Result<Self> {
-        let s: State<B, L> = postcard::from_bytes(bytes).map_err(|e| {
-            Error::InvalidState(format!("not a checkpoint of this kind of simulation ({e})"))
-        })?;
-        if s.format != STATE_FORMAT {
-            return Err(Error::InvalidState(format!(
-                "checkpoint format {} (this build reads {STATE_FORMAT})",
-                s.format
+    pub fn restore(bytes: &[u8]) -> Result<Self>
+    where
+        C: Default,
+    {
+        let bad = |m: String| {
+            Error::InvalidState(format!("not a checkpoint of this kind of simulation ({m})"))
+        };
+        let (format, mut sim, slide_times): (u32, Self, Vec<f64>) =
+            postcard::from_bytes(bytes).map_err(|e| bad(e.to_string()))?;
+        if format != STATE_FORMAT {
+            return Err(bad(format!(
+                "format {format}, this build reads {STATE_FORMAT}"
             )));
         }
-        let n = s.disks.len();
-        let consistent = s.plans.len() == n
-            && s.ids.len() == n
-            && s.slide_times.len() == s.grid.nrows
-            && s.grid.head.len() == s.grid.ncols * s.grid.nrows;
+        let n = sim.disks.len();
+        let consistent = sim.plans.len() == n
+            && sim.ids.len() == n
+            && slide_times.len() == sim.grid.nrows
+            && sim.grid.head.len() == sim.grid.ncols * sim.grid.nrows;
         if !consistent {
-            return Err(Error::InvalidState(
-                "checkpoint arrays do not agree in length".into(),
-            ));
+            return Err(bad("arrays do not agree in length".into()));
         }
-        let mut calendar = C::with_slots(n + s.grid.nrows);
-        for (i, p) in s.plans.iter().enumerate() {
-            calendar.set(i, p.collision.min(p.crossing));
+        sim.calendar = C::with_slots(n + sim.grid.nrows);
+        for i in 0..n {
+            sim.schedule(i);
         }
-        for (r, &t) in s.slide_times.iter().enumerate() {
-            calendar.set(n + r, t);
+        for (r, &t) in slide_times.iter().enumerate() {
+            sim.calendar.set(n + r, t);
         }
-        Ok(Self {
-            boundary: s.boundary,
-            law: s.law,
-            calendar,
-            species: s.species,
-            disks: s.disks,
-            plans: s.plans,
-            ids: s.ids,
-            last_collision: s.last_collision,
-            streak: s.streak,
-            grid: s.grid,
-            size: s.size,
-            shear_velocity: s.shear_velocity,
-            all_images: s.all_images,
-            now: s.now,
-            epoch: s.epoch,
-            shift0: s.shift0,
-            counts: s.counts,
-            events_since_rebase: s.events_since_rebase,
-            rebase_interval: s.rebase_interval,
-            reorder: s.reorder,
-            mean_collision_interval: s.mean_collision_interval,
-        })
+        Ok(sim)
     }
 
     /// Builds a simulation from explicit particles at time 0. Fails on non-finite values,

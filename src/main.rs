@@ -33,6 +33,19 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Goldhirsch–Tan fit of a velocity distribution from an `(M, 2)` NPY array of
+    /// fluctuating velocities; writes `fit.json` and NPY tables.
+    Fit {
+        /// NPY file of fluctuating velocities, shape (M, 2), float32 or float64.
+        #[arg(long)]
+        velocities: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "out/fit")]
+        out: PathBuf,
+        /// Bootstrap replicates for the uncertainties.
+        #[arg(long, default_value_t = 16)]
+        bootstrap: usize,
+    },
     /// Run a scene once per value of one key, in parallel; one folder per value plus
     /// `sweep.json` and `sweep.csv`.
     Sweep {
@@ -87,6 +100,30 @@ fn dispatch(command: Command) -> Result<()> {
             };
             let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
             run_scene(&scene, &out, quiet)
+        }
+        Command::Fit {
+            velocities,
+            out,
+            bootstrap,
+        } => {
+            use granular_edmd::analysis::goldhirsch_tan as gt;
+            let c = gt::velocities_from_npy(&velocities)?;
+            let start = std::time::Instant::now();
+            let (fit, tables) = gt::fit_velocities(&c, gt::FitOptions { bootstrap, seed: 1 })?;
+            gt::write(&out, &fit, &tables)?;
+            println!(
+                "{} velocities fitted in {:.2} s: b0,0 = {:.4} ± {:.4}, b1,0 = {:.4} ± {:.4}, b2,0 = {:.4} ± {:.4}; wrote {}",
+                fit.particles,
+                start.elapsed().as_secs_f64(),
+                fit.b0[0],
+                fit.b0_err[0],
+                fit.b1[0],
+                fit.b1_err[0],
+                fit.b2[0],
+                fit.b2_err[0],
+                out.join("fit.json").display()
+            );
+            Ok(())
         }
         Command::Sweep {
             scene,

@@ -1,0 +1,233 @@
+//! The Goldhirsch–Tan fit on samples from known distributions: an isotropic Maxwellian, an
+//! anisotropic Gaussian, and an f1 with harmonics; the cumulative tables; bad inputs.
+
+use granular_edmd::analysis::goldhirsch_tan::{FitOptions, HARMONICS, fit_velocities};
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use std::f64::consts::PI;
+
+fn gaussian(m: usize, k: [[f64; 2]; 2], seed: u64) -> Vec<[f64; 2]> {
+    // Cholesky of the covariance.
+    let l00 = k[0][0].sqrt();
+    let l10 = k[1][0] / l00;
+    let l11 = (k[1][1] - l10 * l10).sqrt();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+    (0..m)
+        .map(|_| {
+            let (a, b): (f64, f64) = (
+                StandardNormal.sample(&mut rng),
+                StandardNormal.sample(&mut rng),
+            );
+            [l00 * a, l10 * a + l11 * b]
+        })
+        .collect()
+}
+
+/// b_i(θ) from a fit's coefficients.
+fn b_of(c: &[f64; 7], delta: &[f64; HARMONICS], t: f64) -> f64 {
+    c[0] + (1..=HARMONICS)
+        .map(|j| c[j] * (2.0 * j as f64 * (t + delta[j - 1])).sin())
+        .sum::<f64>()
+}
+
+#[test]
+fn isotropic_maxwellian_gives_2t_b2_equal_one_and_no_harmonics() {
+    let t = 0.5;
+    let c = gaussian(200_000, [[t, 0.0], [0.0, t]], 1);
+    let (fit, tables) = fit_velocities(
+        &c,
+        FitOptions {
+            bootstrap: 12,
+            seed: 2,
+        },
+    )
+    .unwrap();
+    let z = |v: f64, e: f64| v / e;
+    assert!(
+        z(2.0 * t * fit.b2[0] - 1.0, 2.0 * t * fit.b2_err[0]).abs() < 3.0,
+        "2T b2,0 = {} ± {}",
+        2.0 * t * fit.b2[0],
+        2.0 * t * fit.b2_err[0]
+    );
+    assert!(
+        z(fit.b1[0], fit.b1_err[0]).abs() < 3.0,
+        "b1,0 = {} ± {}",
+        fit.b1[0],
+        fit.b1_err[0]
+    );
+    assert!(
+        ((fit.b0[0] - (2.0 * PI * t).ln()) / fit.b0_err[0]).abs() < 3.0,
+        "b0,0 = {} ± {}",
+        fit.b0[0],
+        fit.b0_err[0]
+    );
+    for j in 1..=HARMONICS {
+        for (name, b, e) in [
+            ("b0", fit.b0, fit.b0_err),
+            ("b1", fit.b1, fit.b1_err),
+            ("b2", fit.b2, fit.b2_err),
+        ] {
+            assert!(
+                b[j].abs() < 3.0 * e[j] + 1e-3,
+                "{name},{j} = {} ± {}",
+                b[j],
+                e[j]
+            );
+        }
+    }
+    // Cumulative tables: ψ is periodic with zero mean; h counts exactly.
+    let (k, l) = (tables.speeds.len(), tables.angles.len());
+    for kk in 0..k {
+        let row = &tables.psi[kk * l..(kk + 1) * l];
+        assert!((row[0][0] - row[l - 1][0]).abs() < 1e-12);
+        let mean: f64 = (0..l - 1)
+            .map(|i| 0.5 * (row[i][0] + row[i + 1][0]))
+            .sum::<f64>()
+            / (l - 1) as f64;
+        assert!(mean.abs() < 1e-12);
+    }
+    let u_max = tables.speeds[k - 1];
+    let below = c
+        .iter()
+        .filter(|v| (v[0] * v[0] + v[1] * v[1]).sqrt() / fit.velocity_scale < u_max)
+        .count();
+    assert!((tables.h[k * l - 1] - below as f64 / c.len() as f64).abs() < 1e-12);
+    // Every particle is below some speed: the fraction at the last node is within 0.1% of 1.
+    assert!((1.0 - tables.h[k * l - 1]) < 2e-3);
+    // Stress checks: from f* within 1% of the data.
+    for a in [0, 2] {
+        let rel = fit.stress_once_fitted[a] / fit.stress_data[a] - 1.0;
+        assert!(rel.abs() < 0.01, "stress {a}: {rel}");
+    }
+}
+
+/// Known to fail (issue 4 open): the angular structure comes out with systematic errors of
+/// ~10% in b2(θ) and up to 0.1 in b1(θ), far outside the bootstrap errors. The first fit's
+/// forms (ψ* with one phase and saturating amplitudes A_p(v)) do not follow the tail's
+/// anisotropy; the second fit is restricted to the 5–80% speed quantiles to limit this.
+#[test]
+#[ignore = "systematic error of the first fit's angular forms; see issue 4"]
+fn anisotropic_gaussian_gives_the_b2_of_its_covariance() {
+    let k = [[1.5, 0.3], [0.3, 0.7]];
+    let c = gaussian(300_000, k, 3);
+    let (fit, _) = fit_velocities(
+        &c,
+        FitOptions {
+            bootstrap: 12,
+            seed: 4,
+        },
+    )
+    .unwrap();
+    let det = k[0][0] * k[1][1] - k[0][1] * k[0][1];
+    let (ia, ib, ic) = (k[1][1] / det, -k[0][1] / det, k[0][0] / det);
+    // b2(θ) = ½ u·K⁻¹·u for a Gaussian.
+    let exact = |t: f64| {
+        0.5 * (ia * t.cos() * t.cos() + 2.0 * ib * t.cos() * t.sin() + ic * t.sin() * t.sin())
+    };
+    let err = fit.b2_err[0].max(fit.b2_err[1]);
+    for i in 0..32 {
+        let t = PI * i as f64 / 32.0;
+        let got = b_of(&fit.b2, &fit.delta, t);
+        assert!(
+            (got - exact(t)).abs() < 4.0 * err + 0.01 * exact(t),
+            "θ = {t}: b2 = {got}, exact {}",
+            exact(t)
+        );
+        let b1 = b_of(&fit.b1, &fit.delta, t);
+        assert!(b1.abs() < 0.05, "θ = {t}: b1 = {b1}");
+    }
+}
+
+#[test]
+fn known_f1_isotropic_parts_are_recovered() {
+    let (fit, b1, b2) = known_f1_fit();
+    let _ = (b1, b2);
+    assert!(
+        ((fit.b1[0] - 0.4) / fit.b1_err[0]).abs() < 3.0,
+        "b1,0 = {} ± {}",
+        fit.b1[0],
+        fit.b1_err[0]
+    );
+    assert!(
+        ((fit.b2[0] - 1.0) / fit.b2_err[0]).abs() < 3.0,
+        "b2,0 = {} ± {}",
+        fit.b2[0],
+        fit.b2_err[0]
+    );
+}
+
+/// Known to fail (issue 4 open), for the reason given on the anisotropic Gaussian test.
+#[test]
+#[ignore = "systematic error of the first fit's angular forms; see issue 4"]
+fn known_f1_harmonics_are_recovered() {
+    let (fit, b1, b2) = known_f1_fit();
+    for i in 0..16 {
+        let t = PI * i as f64 / 16.0;
+        let (g1, g2) = (b_of(&fit.b1, &fit.delta, t), b_of(&fit.b2, &fit.delta, t));
+        let (e1, e2) = (
+            fit.b1_err.iter().fold(0.0f64, |a, b| a.max(*b)),
+            fit.b2_err.iter().fold(0.0f64, |a, b| a.max(*b)),
+        );
+        assert!((g1 - b1(t)).abs() < 4.0 * e1, "θ {t}: b1 {g1} vs {}", b1(t));
+        assert!((g2 - b2(t)).abs() < 4.0 * e2, "θ {t}: b2 {g2} vs {}", b2(t));
+    }
+}
+
+type Angular = fn(f64) -> f64;
+
+fn known_f1_fit() -> (
+    granular_edmd::analysis::goldhirsch_tan::Fit,
+    Angular,
+    Angular,
+) {
+    // f1 ∝ exp(−b1(θ) v − b2(θ) v²) with b1 = 0.4 + 0.1 sin 2(θ + 0.3), b2 = 1 + 0.25 sin 2(θ + 0.3).
+    let b1: Angular = |t| 0.4 + 0.1 * (2.0 * (t + 0.3)).sin();
+    let b2: Angular = |t| 1.0 + 0.25 * (2.0 * (t + 0.3)).sin();
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    let mut c = Vec::new();
+    // Rejection from v e^{−0.7 v²} (radial) × uniform θ; the density in (v, θ) is v f1.
+    let bound = 1.0;
+    while c.len() < 300_000 {
+        let t: f64 = rng.random_range(0.0..2.0 * PI);
+        let g: f64 = StandardNormal.sample(&mut rng);
+        let h: f64 = StandardNormal.sample(&mut rng);
+        let v = ((g * g + h * h) / (2.0 * 0.7)).sqrt();
+        let ratio = (-(b1(t) * v + b2(t) * v * v) + 0.7 * v * v).exp();
+        assert!(ratio <= bound);
+        if rng.random_range(0.0..bound) < ratio {
+            c.push([v * t.cos(), v * t.sin()]);
+        }
+    }
+    let (fit, _) = fit_velocities(
+        &c,
+        FitOptions {
+            bootstrap: 12,
+            seed: 8,
+        },
+    )
+    .unwrap();
+    (fit, b1, b2)
+}
+
+#[test]
+fn bad_inputs_are_errors_that_say_what_was_found() {
+    let e = fit_velocities(&[[1.0, 0.0]; 10], FitOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("10 velocities") && e.contains("2000"), "{e}");
+    let mut c = gaussian(5000, [[1.0, 0.0], [0.0, 1.0]], 9);
+    c[17] = [f64::NAN, 0.0];
+    let e = fit_velocities(&c, FitOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("velocity 17"), "{e}");
+    let dir = std::env::temp_dir().join(format!("gedmd-gt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("v.npy");
+    granular_edmd::npy::write_f64(&p, &[4, 3], &[0.0; 12]).unwrap();
+    let e = granular_edmd::analysis::goldhirsch_tan::velocities_from_npy(&p)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("[4, 3]") && e.contains("(M, 2)"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}

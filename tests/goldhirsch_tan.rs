@@ -140,8 +140,7 @@ fn anisotropic_gaussian_gives_the_b2_of_its_covariance() {
 
 #[test]
 fn known_f1_isotropic_parts_are_recovered() {
-    let (fit, b1, b2) = known_f1_fit();
-    let _ = (b1, b2);
+    let (fit, _, _) = known_f1_fit();
     assert!(
         ((fit.b1[0] - 0.4) / fit.b1_err[0]).abs() < 3.0,
         "b1,0 = {} ± {}",

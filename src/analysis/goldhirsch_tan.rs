@@ -342,13 +342,6 @@ fn fit_once(c: &[Vec2]) -> Result<(Fit, Tables)> {
             })
             .collect();
         let a_inf = amp[k_n - 4..].iter().sum::<f64>() / 4.0;
-        if std::env::var("GT_DEBUG").is_ok() {
-            eprintln!(
-                "p {} a_inf {a_inf:.5} noise {noise:.5} amp {:?}",
-                p + 1,
-                &amp[..8]
-            );
-        }
         if a_inf.abs() < noise {
             continue;
         }

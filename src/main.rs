@@ -37,8 +37,21 @@ enum Command {
     /// fluctuating velocities; writes `fit.json` and NPY tables.
     Fit {
         /// NPY file of fluctuating velocities, shape (M, 2), float32 or float64.
-        #[arg(long)]
-        velocities: PathBuf,
+        #[arg(long, conflicts_with = "run")]
+        velocities: Option<PathBuf>,
+        /// A measured run's folder (snapshots/ and summary.json, for the box): fit the cells
+        /// in the density and temperature windows.
+        #[arg(long, requires_all = ["density", "temperature"])]
+        run: Option<PathBuf>,
+        /// Density window CENTRE:HALF_WIDTH (number per unit area), e.g. 2.8e5:0.2e5.
+        #[arg(long, value_parser = window)]
+        density: Option<granular_edmd::analysis::goldhirsch_tan::Window>,
+        /// Temperature window CENTRE:HALF_WIDTH, e.g. 0.11:0.0075.
+        #[arg(long, value_parser = window)]
+        temperature: Option<granular_edmd::analysis::goldhirsch_tan::Window>,
+        /// Coarse-graining cells per side for the windows.
+        #[arg(long, default_value_t = 100)]
+        grid: usize,
         /// Output folder.
         #[arg(long, default_value = "out/fit")]
         out: PathBuf,
@@ -103,11 +116,35 @@ fn dispatch(command: Command) -> Result<()> {
         }
         Command::Fit {
             velocities,
+            run,
+            density,
+            temperature,
+            grid,
             out,
             bootstrap,
         } => {
             use granular_edmd::analysis::goldhirsch_tan as gt;
-            let c = gt::velocities_from_npy(&velocities)?;
+            let c = match (velocities, run, density, temperature) {
+                (Some(v), _, _, _) => gt::velocities_from_npy(&v)?,
+                (None, Some(dir), Some(d), Some(t)) => {
+                    let path = dir.join("summary.json");
+                    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+                    let summary: serde_json::Value = serde_json::from_str(&text)
+                        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+                    let size = [summary["box"][0].as_f64(), summary["box"][1].as_f64()];
+                    let [Some(lx), Some(ly)] = size else {
+                        return Err(Error::Input(format!("{}: no box size", path.display())));
+                    };
+                    let snaps = gt::read_snapshots(&dir)?;
+                    gt::window_velocities(&snaps, &[1.0], [lx, ly], grid, d, t)?
+                }
+                _ => {
+                    return Err(Error::Input(
+                        "give --velocities FILE, or --run DIR with --density and --temperature"
+                            .into(),
+                    ));
+                }
+            };
             let start = std::time::Instant::now();
             let (fit, tables) = gt::fit_velocities(&c, gt::FitOptions { bootstrap, seed: 1 })?;
             gt::write(&out, &fit, &tables)?;
@@ -202,6 +239,18 @@ fn dispatch(command: Command) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn window(s: &str) -> std::result::Result<granular_edmd::analysis::goldhirsch_tan::Window, String> {
+    let (c, h) = s
+        .split_once(':')
+        .ok_or("CENTRE:HALF_WIDTH, e.g. 0.11:0.0075")?;
+    let parse = |v: &str| v.trim().parse::<f64>().map_err(|e| format!("`{v}`: {e}"));
+    let (centre, half_width) = (parse(c)?, parse(h)?);
+    if !(centre.is_finite() && half_width.is_finite() && half_width > 0.0) {
+        return Err("finite centre and a positive half width".into());
+    }
+    Ok(granular_edmd::analysis::goldhirsch_tan::Window { centre, half_width })
 }
 
 fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {

@@ -230,3 +230,65 @@ fn bad_inputs_are_errors_that_say_what_was_found() {
     assert!(e.contains("[4, 3]") && e.contains("(M, 2)"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn windows_select_cells_and_explain_an_empty_selection() {
+    use granular_edmd::analysis::goldhirsch_tan::{Window, window_velocities};
+    use granular_edmd::engine::Particle;
+    // A 2×2 grid on a unit box: a dense, warm cell (0,0) of 3000 particles moving with
+    // mean (5, 0), and sparse cold cells elsewhere.
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+    let mut snap = Vec::new();
+    for _ in 0..3000 {
+        let (a, b): (f64, f64) = (
+            StandardNormal.sample(&mut rng),
+            StandardNormal.sample(&mut rng),
+        );
+        snap.push(Particle {
+            position: [rng.random_range(0.0..0.5), rng.random_range(0.0..0.5)],
+            velocity: [5.0 + a, b],
+            species: 0,
+        });
+    }
+    for k in 0..30 {
+        let x = 0.5 + 0.49 * (k as f64 / 30.0);
+        snap.push(Particle {
+            position: [x, 0.75],
+            velocity: [0.01 * k as f64, 0.0],
+            species: 0,
+        });
+    }
+    let snaps = vec![snap];
+    let dense = Window {
+        centre: 12_000.0,
+        half_width: 1000.0,
+    };
+    let warm = Window {
+        centre: 1.0,
+        half_width: 0.2,
+    };
+    let c = window_velocities(&snaps, &[1.0], [1.0, 1.0], 2, dense, warm).unwrap();
+    assert_eq!(c.len(), 3000);
+    let mean: f64 = c.iter().map(|v| v[0]).sum::<f64>() / 3000.0;
+    assert!(
+        mean.abs() < 1e-12,
+        "velocities are relative to the cell mean: {mean}"
+    );
+    let e = window_velocities(
+        &snaps,
+        &[1.0],
+        [1.0, 1.0],
+        2,
+        Window {
+            centre: 1e6,
+            half_width: 1.0,
+        },
+        warm,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("hold 0 cells and 0 particles") && e.contains("suggests density"),
+        "{e}"
+    );
+}

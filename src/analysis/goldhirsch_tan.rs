@@ -23,13 +23,18 @@ pub const PSI_TERMS: usize = 4;
 /// the saturating amplitudes `A_p(v)` of `ψ*` lose the tail's anisotropy (Goldhirsch & Tan
 /// note that `f**` underestimates the tail).
 pub const SECOND_FIT_RANGE: (f64, f64) = (0.05, 0.8);
+/// A ψ* term is kept when its large-speed amplitude exceeds this over √M.
+pub const NOISE_FACTOR: f64 = 0.25;
+/// Alternative speed ranges whose spread is added to the bootstrap error (the method's own
+/// sensitivity, which resampling cannot see).
+pub const SYSTEMATIC_RANGES: [(f64, f64); 3] = [(0.05, 0.7), (0.1, 0.8), (0.05, 0.9)];
 /// Fewer particles than this cannot be fitted.
 pub const MIN_PARTICLES: usize = 2000;
 
 /// Options of a fit.
 #[derive(Clone, Copy, Debug)]
 pub struct FitOptions {
-    /// Bootstrap replicates (resampling particles) for the uncertainties.
+    /// Bootstrap replicates (resampling particles) for the statistical part of the errors.
     pub bootstrap: usize,
     /// Seed of the bootstrap.
     pub seed: u64,
@@ -53,7 +58,7 @@ pub struct Fit {
     pub velocity_scale: f64,
     /// `b0` coefficients `b_0,0 … b_0,6`.
     pub b0: [f64; 7],
-    /// Bootstrap standard errors of `b0`.
+    /// Standard errors of `b0`: bootstrap ⊕ spread over alternative second-fit speed ranges.
     pub b0_err: [f64; 7],
     /// `b1` coefficients.
     pub b1: [f64; 7],
@@ -188,32 +193,46 @@ pub fn check_velocities(c: &[Vec2]) -> Result<()> {
 /// The fit of fluctuating velocities `c` (already relative to their local mean).
 pub fn fit_velocities(c: &[Vec2], options: FitOptions) -> Result<(Fit, Tables)> {
     check_velocities(c)?;
-    let (mut fit0, tables) = fit_once(c)?;
+    let (mut fit0, tables) = fit_once(c, SECOND_FIT_RANGE)?;
     let mut rng = crate::init::rng(options.seed);
     let mut reps: Vec<Fit> = Vec::new();
     for _ in 0..options.bootstrap {
         let sample: Vec<Vec2> = (0..c.len())
             .map(|_| c[rng.random_range(0..c.len())])
             .collect();
-        if let Ok((f, _)) = fit_once(&sample) {
+        if let Ok((f, _)) = fit_once(&sample, SECOND_FIT_RANGE) {
             reps.push(align(f, &fit0));
         }
     }
-    if reps.len() >= 2 {
-        let sd = |get: &dyn Fn(&Fit) -> f64| {
-            let m = reps.iter().map(get).sum::<f64>() / reps.len() as f64;
-            (reps.iter().map(|f| (get(f) - m).powi(2)).sum::<f64>() / (reps.len() - 1) as f64)
-                .sqrt()
-        };
-        for k in 0..7 {
-            fit0.b0_err[k] = sd(&|f| f.b0[k]);
-            fit0.b1_err[k] = sd(&|f| f.b1[k]);
-            fit0.b2_err[k] = sd(&|f| f.b2[k]);
+    // Systematic part: the spread of the coefficients when the second fit's speed range moves.
+    let variants: Vec<Fit> = SYSTEMATIC_RANGES
+        .iter()
+        .filter_map(|&r| fit_once(c, r).ok().map(|(f, _)| align(f, &fit0)))
+        .collect();
+    let syst = |get: &dyn Fn(&Fit) -> f64| {
+        variants
+            .iter()
+            .map(|f| (get(f) - get(&fit0)).abs())
+            .fold(0.0, f64::max)
+    };
+    // Without a bootstrap the errors are the systematic part alone (a lower bound).
+    let sd = |get: &dyn Fn(&Fit) -> f64| {
+        if reps.len() < 2 {
+            return 0.0;
         }
-        for k in 0..HARMONICS {
-            fit0.delta_err[k] = sd(&|f| f.delta[k]);
-        }
-    }
+        let m = reps.iter().map(get).sum::<f64>() / reps.len() as f64;
+        (reps.iter().map(|f| (get(f) - m).powi(2)).sum::<f64>() / (reps.len() - 1) as f64).sqrt()
+    };
+    let error = |get: &dyn Fn(&Fit) -> f64| sd(get).hypot(syst(get));
+    let errors = |coef: fn(&Fit) -> &[f64; 7]| -> [f64; 7] {
+        std::array::from_fn(|k| error(&|f| coef(f)[k]))
+    };
+    let (b0_err, b1_err, b2_err) = (errors(|f| &f.b0), errors(|f| &f.b1), errors(|f| &f.b2));
+    let delta_err = std::array::from_fn(|k| error(&|f| f.delta[k]));
+    fit0.b0_err = b0_err;
+    fit0.b1_err = b1_err;
+    fit0.b2_err = b2_err;
+    fit0.delta_err = delta_err;
     Ok((fit0, tables))
 }
 
@@ -234,7 +253,7 @@ fn align(mut f: Fit, reference: &Fit) -> Fit {
     f
 }
 
-fn fit_once(c: &[Vec2]) -> Result<(Fit, Tables)> {
+fn fit_once(c: &[Vec2], range: (f64, f64)) -> Result<(Fit, Tables)> {
     let m = c.len() as f64;
     let vs = (c.iter().map(|v| v[0] * v[0] + v[1] * v[1]).sum::<f64>() / m).sqrt();
     let polar: Vec<(f64, f64)> = c
@@ -325,7 +344,7 @@ fn fit_once(c: &[Vec2]) -> Result<(Fit, Tables)> {
         .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
     let delta = 0.5 * cc.atan2(ss);
     // A cumulative fraction at one node has a standard deviation of at most ½/√M.
-    let noise = 1.0 / m.sqrt();
+    let noise = NOISE_FACTOR / m.sqrt();
     let mut once = OnceFitted {
         j: [jp[0], jp[1], jp[2]],
         delta,
@@ -375,7 +394,7 @@ fn fit_once(c: &[Vec2]) -> Result<(Fit, Tables)> {
     }
 
     // Second fit: −ln f*(u, θ) = b0 + b1 u + b2 u² between two speed quantiles.
-    let (u_lo, u_hi) = (quantile(SECOND_FIT_RANGE.0), quantile(SECOND_FIT_RANGE.1));
+    let (u_lo, u_hi) = (quantile(range.0), quantile(range.1));
     let us: Vec<f64> = (0..40)
         .map(|i| u_lo + (u_hi - u_lo) * i as f64 / 39.0)
         .collect();

@@ -124,6 +124,7 @@ fn dispatch(command: Command) -> Result<()> {
             bootstrap,
         } => {
             use granular_edmd::analysis::goldhirsch_tan as gt;
+            let window = density.zip(temperature).map(|(d, t)| [d, t]);
             let c = match (velocities, run, density, temperature) {
                 (Some(v), _, _, _) => gt::velocities_from_npy(&v)?,
                 (None, Some(dir), Some(d), Some(t)) => {
@@ -146,8 +147,10 @@ fn dispatch(command: Command) -> Result<()> {
                 }
             };
             let start = std::time::Instant::now();
-            let (fit, tables) = gt::fit_velocities(&c, gt::FitOptions { bootstrap, seed: 1 })?;
+            let (mut fit, tables) = gt::fit_velocities(&c, gt::FitOptions { bootstrap, seed: 1 })?;
+            fit.window = window;
             gt::write(&out, &fit, &tables)?;
+            gt::plots(&out, &fit, &tables)?;
             println!(
                 "{} velocities fitted in {:.2} s: b0,0 = {:.4} ± {:.4}, b1,0 = {:.4} ± {:.4}, b2,0 = {:.4} ± {:.4}; wrote {}",
                 fit.particles,

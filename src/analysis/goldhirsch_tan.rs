@@ -54,6 +54,8 @@ impl Default for FitOptions {
 pub struct Fit {
     /// Particles in the window.
     pub particles: usize,
+    /// The density and temperature windows the velocities came from (`None` for a plain array).
+    pub window: Option<[Window; 2]>,
     /// Velocity scale `v_s = √⟨|c|²⟩` used internally.
     pub velocity_scale: f64,
     /// `b0` coefficients `b_0,0 … b_0,6`.
@@ -545,6 +547,7 @@ fn fit_once(c: &[Vec2], range: (f64, f64)) -> Result<(Fit, Tables)> {
     };
     let fit = Fit {
         particles: c.len(),
+        window: None,
         velocity_scale: vs,
         b0,
         b0_err: [f64::NAN; 7],
@@ -728,6 +731,184 @@ pub fn velocities_from_npy(path: &std::path::Path) -> Result<Vec<Vec2>> {
         )));
     }
     Ok(a.data.chunks_exact(2).map(|v| [v[0], v[1]]).collect())
+}
+
+/// `f**(v, θ) = exp(−b0(θ) − b1(θ) v − b2(θ) v²)` of a fit, in input units.
+pub fn twice_fitted(fit: &Fit, v: f64, theta: f64) -> f64 {
+    let b = |c: &[f64; 7]| {
+        c[0] + (1..=HARMONICS)
+            .map(|j| c[j] * (2.0 * j as f64 * (theta + fit.delta[j - 1])).sin())
+            .sum::<f64>()
+    };
+    (-(b(&fit.b0) + b(&fit.b1) * v + b(&fit.b2) * v * v)).exp()
+}
+
+/// The generalized Gaussian `f_R` with the data's second moment, in input units.
+pub fn generalized_gaussian(fit: &Fit, v: f64, theta: f64) -> f64 {
+    let k = fit.stress_data;
+    let det = k[0] * k[2] - k[1] * k[1];
+    let (x, y) = (v * theta.cos(), v * theta.sin());
+    (-(0.5 * (k[2] * x * x - 2.0 * k[1] * x * y + k[0] * y * y) / det)).exp()
+        / (2.0 * PI * det.sqrt())
+}
+
+/// PNG plots of Goldhirsch & Tan's Figs. 7, 8, 9, 11, 13, 16 and 17 from a fit, in `dir`.
+pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables) -> Result<()> {
+    use crate::plot::{Series, lines};
+    let vs = fit.velocity_scale;
+    let (k, l) = (t.speeds.len(), t.angles.len());
+    let v: Vec<f64> = t.speeds.iter().map(|u| u * vs).collect();
+    let fig7: Vec<Series> = (1..=8)
+        .map(|n| {
+            let li = n * (l - 1) / 8;
+            Series::line(
+                &format!("θ = {n}π/4"),
+                (0..k).map(|kk| (v[kk], t.h[kk * l + li])).collect(),
+            )
+        })
+        .collect();
+    lines(
+        &dir.join("fig7_h.png"),
+        "Fig. 7: cumulative h(v, θ)",
+        "v",
+        "h",
+        &fig7,
+    )?;
+    let jdata: Vec<(f64, f64)> = (0..k)
+        .filter(|&kk| 2.0 * PI * t.phi[kk][0] < 0.999)
+        .map(|kk| (v[kk], -(1.0 - 2.0 * PI * t.phi[kk][0]).ln()))
+        .collect();
+    let jfit: Vec<(f64, f64)> = (0..k)
+        .map(|kk| (v[kk], -(1.0 - 2.0 * PI * t.phi[kk][1]).ln()))
+        .collect();
+    lines(
+        &dir.join("fig8_j.png"),
+        "Fig. 8: J(v) = −ln(1 − 2πφ) and its fit",
+        "v",
+        "J",
+        &[
+            Series::points("data", jdata, None),
+            Series::line("fit", jfit),
+        ],
+    )?;
+    let mut fig9 = vec![];
+    for frac in [0.1, 0.2, 0.3, 0.4, 0.6, 0.9] {
+        let kk = ((k as f64 * frac) as usize).min(k - 1);
+        let row = &t.psi[kk * l..(kk + 1) * l];
+        fig9.push(Series::points(
+            &format!("v = {:.3}", v[kk]),
+            (0..l).map(|li| (t.angles[li], row[li][0])).collect(),
+            None,
+        ));
+        fig9.push(Series::line(
+            &format!("fit, v = {:.3}", v[kk]),
+            (0..l).map(|li| (t.angles[li], row[li][1])).collect(),
+        ));
+    }
+    lines(
+        &dir.join("fig9_psi.png"),
+        "Fig. 9: periodic part ψ(v, θ) and ψ*",
+        "θ",
+        "ψ",
+        &fig9,
+    )?;
+    let mut fig11 = vec![];
+    for (i, name) in ["b0", "b1·v_s", "b2·v_s²"].iter().enumerate() {
+        let pts = |c: usize| {
+            (0..l - 1)
+                .map(|li| (t.angles[li], t.b_theta[li][i][c]))
+                .collect()
+        };
+        fig11.push(Series::points(name, pts(0), None));
+        fig11.push(Series::line(&format!("{name} harmonic fit"), pts(1)));
+    }
+    lines(
+        &dir.join("fig11_b.png"),
+        "Fig. 11: b_i(θ) (scaled speeds) and Eq. 21 fits",
+        "θ",
+        "b_i",
+        &fig11,
+    )?;
+    let tr = |s: [f64; 3]| s[0] + s[2];
+    lines(
+        &dir.join("fig13_stress.png"),
+        "Fig. 13: Tr τ from data (1), f* (2), f** (3)",
+        "source",
+        "Tr ⟨c c⟩",
+        &[Series::points(
+            "Tr τ",
+            vec![
+                (1.0, tr(fit.stress_data)),
+                (2.0, tr(fit.stress_once_fitted)),
+                (3.0, tr(fit.stress_twice_fitted)),
+            ],
+            None,
+        )],
+    )?;
+    let ln = |x: f64| if x > 0.0 { x.ln() } else { f64::NAN };
+    let mut fig16 = vec![];
+    for n in [0usize, 2] {
+        let li = n * (l - 1) / 8;
+        let th = t.angles[li];
+        let once = (0..k)
+            .map(|kk| (v[kk], ln(t.f_once[kk * (l - 1) + li] / (vs * vs))))
+            .collect();
+        fig16.push(Series::points(&format!("ln f*, θ = {n}π/4"), once, None));
+        fig16.push(Series::line(
+            &format!("ln f**, θ = {n}π/4"),
+            v.iter()
+                .map(|&x| (x, ln(twice_fitted(fit, x, th))))
+                .collect(),
+        ));
+        fig16.push(Series::line(
+            &format!("ln f_R, θ = {n}π/4"),
+            v.iter()
+                .map(|&x| (x, ln(generalized_gaussian(fit, x, th))))
+                .collect(),
+        ));
+    }
+    lines(
+        &dir.join("fig16_ln_f_v.png"),
+        "Fig. 16: ln f against v at fixed θ",
+        "v",
+        "ln f",
+        &fig16,
+    )?;
+    let kk = (k * 6 / 10).min(k - 1);
+    let v0 = v[kk];
+    let fig17 = vec![
+        Series::points(
+            "ln f*",
+            (0..l - 1)
+                .map(|li| (t.angles[li], ln(t.f_once[kk * (l - 1) + li] / (vs * vs))))
+                .collect(),
+            None,
+        ),
+        Series::line(
+            "ln f**",
+            (0..l - 1)
+                .map(|li| (t.angles[li], ln(twice_fitted(fit, v0, t.angles[li]))))
+                .collect(),
+        ),
+        Series::line(
+            "ln f_R",
+            (0..l - 1)
+                .map(|li| {
+                    (
+                        t.angles[li],
+                        ln(generalized_gaussian(fit, v0, t.angles[li])),
+                    )
+                })
+                .collect(),
+        ),
+    ];
+    lines(
+        &dir.join("fig17_ln_f_theta.png"),
+        &format!("Fig. 17: ln f against θ at v = {v0:.3}"),
+        "θ",
+        "ln f",
+        &fig17,
+    )
 }
 
 /// Writes `fit.json` and the NPY tables into `dir`.

@@ -76,8 +76,12 @@ pub struct Fit {
     pub delta_err: [f64; HARMONICS],
     /// Phase `δ` of the first fit's `ψ*`.
     pub psi_phase: f64,
-    /// `ψ*` terms kept (amplitudes significant against counting noise), and `J` degree 4.
+    /// `ψ*` terms used: the fewest meeting Goldhirsch–Tan's tolerance (1% at speeds above
+    /// the median, 5% below) among those whose amplitude exceeds the counting noise.
     pub psi_terms: usize,
+    /// Largest `|ψ* − ψ|` relative to `max_θ |ψ|` below and above the median speed (the
+    /// tolerance is met when these are ≤ 0.05 and ≤ 0.01).
+    pub psi_residual: [f64; 2],
     /// Kinetic stress `⟨c_a c_b⟩` of the data, `[xx, xy, yy]`.
     pub stress_data: [f64; 3],
     /// The same from `f*` (once-fitted).
@@ -394,6 +398,39 @@ fn fit_once(c: &[Vec2], range: (f64, f64)) -> Result<(Fit, Tables)> {
         once.d[p] = [q[1], q[2], q[3], q[4], q[5]];
         once.terms = once.terms.max(p + 1);
     }
+    // Goldhirsch–Tan's rule: the fewest terms with ψ* within 1% of ψ at large speeds and 5%
+    // at small ones (relative to each speed's largest |ψ|); all fitted terms if none meets it.
+    let median = quantile(0.5);
+    let candidate = once.clone();
+    let residuals = |terms: usize| -> [f64; 2] {
+        let trial = OnceFitted {
+            terms,
+            ..candidate.clone()
+        };
+        let mut worst = [0.0f64; 2];
+        for k in 0..k_n {
+            let row = &psi[k * (l_n + 1)..(k + 1) * (l_n + 1)];
+            let scale = row.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            if scale <= noise {
+                continue;
+            }
+            let r = (0..=l_n)
+                .map(|l| (trial.psi(grid_t[l], grid_u[k]) - row[l]).abs())
+                .fold(0.0f64, f64::max)
+                / scale;
+            let side = usize::from(grid_u[k] > median);
+            worst[side] = worst[side].max(r);
+        }
+        worst
+    };
+    let fitted = once.terms;
+    once.terms = (1..=fitted)
+        .find(|&t| {
+            let r = residuals(t);
+            r[0] <= 0.05 && r[1] <= 0.01
+        })
+        .unwrap_or(fitted);
+    let psi_residual = residuals(once.terms);
 
     // Second fit: −ln f*(u, θ) = b0 + b1 u + b2 u² between two speed quantiles.
     let (u_lo, u_hi) = (quantile(range.0), quantile(range.1));
@@ -559,6 +596,7 @@ fn fit_once(c: &[Vec2], range: (f64, f64)) -> Result<(Fit, Tables)> {
         delta_err: [f64::NAN; HARMONICS],
         psi_phase: delta,
         psi_terms: once.terms,
+        psi_residual,
         stress_data: data,
         stress_once_fitted: stress_once,
         stress_twice_fitted: stress_twice,

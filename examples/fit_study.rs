@@ -75,11 +75,11 @@ fn main() {
     for &t in &ts {
         if let Some(f) = fit_window(&snaps, 2.8e5, t, rel) {
             let nd = nondim(&f, t);
-            for i in 0..3 {
-                fig12[i].push((t, nd[i].0, nd[i].1));
+            for (series, v) in fig12.iter_mut().zip(nd) {
+                series.push((t, v.0, v.1));
             }
-            for j in 0..6 {
-                fig10[j].push((t, f.delta[j], f.delta_err[j]));
+            for (j, series) in fig10.iter_mut().enumerate() {
+                series.push((t, f.delta[j], f.delta_err[j]));
             }
             println!(
                 "| ρ 2.8e5, T {t} | {} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} |",
@@ -101,8 +101,8 @@ fn main() {
     for &rho in &rhos {
         if let Some(f) = fit_window(&snaps, rho, 0.11, rel) {
             let nd = nondim(&f, 0.11);
-            for i in 0..3 {
-                fig14[i].push((rho, nd[i].0, nd[i].1));
+            for (series, v) in fig14.iter_mut().zip(nd) {
+                series.push((rho, v.0, v.1));
             }
             println!(
                 "| ρ {rho:.1e}, T 0.11 | {} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} |",

@@ -20,10 +20,7 @@ fn series(n: usize, samples: usize) -> (Vec<[f64; 5]>, Vec<f64>) {
     let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let size = scene.system.box_size;
-    let b = LeesEdwards {
-        size,
-        shear_velocity: scene.boundary.shear_velocity,
-    };
+    let b = scene.lees_edwards();
     let e = scene.collision.restitution;
     let t0 = granular_edmd::theory::dilute_shear_temperature(
         e,

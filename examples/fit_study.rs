@@ -57,6 +57,22 @@ fn nondim(f: &Fit, t: f64) -> [(f64, f64); 3] {
     ]
 }
 
+/// One Markdown row of a window's fit.
+fn row(label: &str, f: &Fit, nd: &[(f64, f64); 3]) {
+    println!(
+        "| {label} | {} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} |",
+        f.particles,
+        nd[0].0,
+        nd[0].1,
+        nd[1].0,
+        nd[1].1,
+        nd[2].0,
+        nd[2].1,
+        f.delta[0],
+        f.delta_err[0]
+    );
+}
+
 fn main() {
     let out = Path::new("out/fit_study");
     std::fs::create_dir_all(out).unwrap();
@@ -81,18 +97,7 @@ fn main() {
             for (j, series) in fig10.iter_mut().enumerate() {
                 series.push((t, f.delta[j], f.delta_err[j]));
             }
-            println!(
-                "| ρ 2.8e5, T {t} | {} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} |",
-                f.particles,
-                nd[0].0,
-                nd[0].1,
-                nd[1].0,
-                nd[1].1,
-                nd[2].0,
-                nd[2].1,
-                f.delta[0],
-                f.delta_err[0]
-            );
+            row(&format!("ρ 2.8e5, T {t}"), &f, &nd);
         }
     }
     // Fig. 14: against ρ at T = 0.11.
@@ -104,18 +109,7 @@ fn main() {
             for (series, v) in fig14.iter_mut().zip(nd) {
                 series.push((rho, v.0, v.1));
             }
-            println!(
-                "| ρ {rho:.1e}, T 0.11 | {} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} |",
-                f.particles,
-                nd[0].0,
-                nd[0].1,
-                nd[1].0,
-                nd[1].1,
-                nd[2].0,
-                nd[2].1,
-                f.delta[0],
-                f.delta_err[0]
-            );
+            row(&format!("ρ {rho:.1e}, T 0.11"), &f, &nd);
         }
     }
     let mut report = serde_json::Map::new();

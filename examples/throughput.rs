@@ -26,10 +26,7 @@ fn peak_rss_mib() -> f64 {
 fn measure<C: Calendar>(n: usize, cpp: f64, label: &str) {
     let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
-    let b = LeesEdwards {
-        size: scene.system.box_size,
-        shear_velocity: scene.boundary.shear_velocity,
-    };
+    let b = scene.lees_edwards();
     let particles =
         granular_edmd::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
             .unwrap();
@@ -74,10 +71,7 @@ fn overhead(n: usize, blocks: usize) {
     let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let size = scene.system.box_size;
-    let b = LeesEdwards {
-        size,
-        shear_velocity: scene.boundary.shear_velocity,
-    };
+    let b = scene.lees_edwards();
     let particles = granular_edmd::init::particles(&b, &species, &counts, 0.11, 1).unwrap();
     let law = ConstantRestitution {
         e: scene.collision.restitution,

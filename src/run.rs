@@ -1,6 +1,6 @@
 //! Running a scene: initial condition, elastic phase, transient, sampling, summary.
 
-use crate::boundary::{Boundary, LeesEdwards, Periodic};
+use crate::boundary::{Boundary, Periodic};
 use crate::engine::calendar::{Calendar, IndexedHeap, TournamentTree};
 use crate::engine::observer::Virial;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
@@ -126,13 +126,7 @@ pub fn run(
     };
     match scene.boundary.kind {
         BoundaryKind::Periodic => with_law(ctx, Periodic { size: [lx, ly] }),
-        BoundaryKind::LeesEdwards => with_law(
-            ctx,
-            LeesEdwards {
-                size: [lx, ly],
-                shear_velocity: scene.boundary.shear_velocity,
-            },
-        ),
+        BoundaryKind::LeesEdwards => with_law(ctx, scene.lees_edwards()),
     }
 }
 

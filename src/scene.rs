@@ -230,6 +230,14 @@ impl Scene {
         Self::parse(SYSTEM_I, "<bundled system_i.toml>", overrides)
     }
 
+    /// The scene's box as a Lees–Edwards boundary (shear velocity 0 if periodic).
+    pub fn lees_edwards(&self) -> crate::boundary::LeesEdwards {
+        crate::boundary::LeesEdwards {
+            size: self.system.box_size,
+            shear_velocity: self.boundary.shear_velocity,
+        }
+    }
+
     /// Species counts, diameters and masses, scaled to the area fraction.
     pub fn species(&self) -> (Vec<crate::engine::Species>, Vec<usize>) {
         let specs = if self.species.is_empty() {

@@ -49,9 +49,46 @@ pub fn goldhirsch_tan_fit(e: f64, nu: f64, sigma: f64, shear_rate: f64) -> f64 {
     0.080 * (shear_rate * sigma / nu).powi(2) * (1.0 / (1.0 - e * e) - 0.54)
 }
 
+/// Babic's zeroth-order (ε → 0) energy balance for Couette flow between bumpy walls
+/// (`PHYSICS.md` §6, [R]): `dw0/dt̃ = A² u_w² − B² w0²` in the scaled units of the paper.
+pub fn babic_zeroth_order_rate(w0: f64, wall_speed: f64, a: f64, b: f64) -> f64 {
+    a * a * wall_speed * wall_speed - b * b * w0 * w0
+}
+
+/// Babic's zeroth-order constants for cases I–III (`b = σ/L = 0.2`): `A = 0.764`, `B = 1.967`.
+pub const BABIC_A: f64 = 0.764;
+/// See [`BABIC_A`].
+pub const BABIC_B: f64 = 1.967;
+
+/// Transient of the zeroth-order solution after a wall-speed jump at `t̃ = 0`:
+/// `w0/w0∞ = (1 − C e^{−2ABt̃}) / (1 + C e^{−2ABt̃})`; `C = 1/3` for the jump from half the
+/// final speed (`w0` starts at half its final value).
+pub fn babic_transient(t: f64, a: f64, b: f64, c: f64) -> f64 {
+    let x = c * (-2.0 * a * b * t).exp();
+    (1.0 - x) / (1.0 + x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn babic_transient_solves_the_zeroth_order_equation() {
+        let (a, b, c) = (BABIC_A, BABIC_B, 1.0 / 3.0);
+        let w_inf = a / b; // steady state of dw/dt = A² − B² w² at u_w = 1
+        assert!((w_inf - 0.388).abs() < 1e-3);
+        assert!((babic_transient(0.0, a, b, c) - 0.5).abs() < 1e-15);
+        assert!((babic_transient(50.0, a, b, c) - 1.0).abs() < 1e-12);
+        for t in [0.0, 0.1, 0.5, 1.0, 2.0] {
+            let h = 1e-6;
+            let w = |t: f64| w_inf * babic_transient(t, a, b, c);
+            let dw = (w(t + h) - w(t - h)) / (2.0 * h);
+            assert!(
+                (dw - babic_zeroth_order_rate(w(t), 1.0, a, b)).abs() < 1e-8,
+                "t = {t}"
+            );
+        }
+    }
 
     #[test]
     fn limits_and_identities() {

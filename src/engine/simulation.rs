@@ -134,6 +134,24 @@ struct SpeciesData {
     inv_mass: f64,
 }
 
+/// Last collision times, allocated only for laws that track them.
+fn history<L: CollisionLaw>(n: usize) -> Vec<f64> {
+    if L::TRACKS_HISTORY {
+        vec![f64::NEG_INFINITY; n]
+    } else {
+        Vec::new()
+    }
+}
+
+/// Rapid-collision streaks, allocated only for laws that can collapse.
+fn collapse_streaks<L: CollisionLaw>(n: usize) -> Vec<u16> {
+    if L::CAN_COLLAPSE {
+        vec![0; n]
+    } else {
+        Vec::new()
+    }
+}
+
 /// Particles per cell aimed at by the automatic cell size.
 const AUTO_PARTICLES_PER_CELL: f64 = 0.57;
 
@@ -348,16 +366,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             disks,
             plans: vec![NO_PLAN; n],
             ids: (0..n as u32).collect(),
-            last_collision: if L::TRACKS_HISTORY {
-                vec![f64::NEG_INFINITY; n]
-            } else {
-                Vec::new()
-            },
-            streak: if L::CAN_COLLAPSE {
-                vec![0; n]
-            } else {
-                Vec::new()
-            },
+            last_collision: history::<L>(n),
+            streak: collapse_streaks::<L>(n),
             grid,
             size,
             all_images,
@@ -428,16 +438,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             disks: self.disks,
             plans: self.plans,
             ids: self.ids,
-            last_collision: if L2::TRACKS_HISTORY {
-                vec![f64::NEG_INFINITY; n]
-            } else {
-                Vec::new()
-            },
-            streak: if L2::CAN_COLLAPSE {
-                vec![0; n]
-            } else {
-                Vec::new()
-            },
+            last_collision: history::<L2>(n),
+            streak: collapse_streaks::<L2>(n),
             grid: self.grid,
             size: self.size,
             shear_velocity: self.shear_velocity,

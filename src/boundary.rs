@@ -10,10 +10,23 @@ pub trait Boundary:
 {
     /// Whether image rows slide (Lees–Edwards); enables sliding cell rows and row-slide events.
     const SHEARED: bool;
+    /// Whether the box has walls at `y = 0` and `y = Ly` instead of being periodic in y;
+    /// enables wall events. Boxes without walls compile without any wall code.
+    const WALLS: bool = false;
     /// Box size `[Lx, Ly]`.
     fn size(&self) -> Vec2;
     /// Velocity `U` of the image row above the box relative to the box (0 if unsheared).
     fn shear_velocity(&self) -> f64;
+    /// The bottom and top walls (empty without walls).
+    fn walls(&self) -> &[crate::wall::Wall] {
+        &[]
+    }
+    /// The band `[y_lo, y_hi]` where centres of disks up to `max_radius` can be placed at
+    /// the start without touching a wall.
+    fn placement_band(&self, max_radius: f64) -> [f64; 2] {
+        let _ = max_radius;
+        [0.0, self.size()[1]]
+    }
     /// Shear rate `γ = U / Ly`.
     fn shear_rate(&self) -> f64 {
         self.shear_velocity() / self.size()[1]

@@ -225,7 +225,21 @@ pub fn particles<B: Boundary>(
         .map(|&s| species[s as usize].diameter)
         .collect();
     let masses: Vec<f64> = kinds.iter().map(|&s| species[s as usize].mass).collect();
-    let pos = positions(&diameters, boundary.size(), &mut rng)?;
+    // With walls, place centres in the band that keeps every disk clear of them (the band is
+    // treated as periodic, which is stricter than needed).
+    let max_radius = 0.5 * diameters.iter().cloned().fold(0.0, f64::max);
+    let [lo, hi] = boundary.placement_band(max_radius);
+    let size = boundary.size();
+    if hi - lo < 2.0 * max_radius || hi.is_nan() || lo.is_nan() {
+        return Err(Error::InfeasiblePacking(format!(
+            "the walls leave a band [{lo}, {hi}] too narrow for disks of diameter {}",
+            2.0 * max_radius
+        )));
+    }
+    let mut pos = positions(&diameters, [size[0], hi - lo], &mut rng)?;
+    for p in &mut pos {
+        p[1] += lo;
+    }
     let vel = velocities(boundary, &pos, &masses, t0, &mut rng);
     Ok(pos
         .into_iter()

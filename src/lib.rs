@@ -17,6 +17,7 @@ pub mod scene;
 pub mod stats;
 pub mod sweep;
 pub mod theory;
+pub mod wall;
 
 /// The types most programs need.
 pub mod prelude {
@@ -26,4 +27,5 @@ pub mod prelude {
     pub use crate::engine::{EngineOptions, EventCounts, EventKind, Particle, Simulation, Species};
     pub use crate::error::{Error, Result};
     pub use crate::law::{CollisionLaw, ConstantRestitution, Elastic, SpeedThreshold, TcModel};
+    pub use crate::wall::{Bumps, Wall, WallRecord, WallSpeed, Walls};
 }

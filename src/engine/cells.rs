@@ -38,6 +38,8 @@ pub(crate) struct Grid {
     pub h: f64,
     lx: f64,
     sheared: bool,
+    /// Rows wrap in y (no walls).
+    wrap: bool,
     /// Row x-offset at clock zero and row velocity: `x_r(t) = phase_r + speed_r t`.
     pub phase: Vec<f64>,
     pub speed: Vec<f64>,
@@ -49,12 +51,29 @@ pub(crate) struct Grid {
 
 impl Grid {
     /// A grid of `ncols × nrows` cells on the box; rows at rest unless `shear_rate != 0`.
+    /// Rows wrap in y (periodic and Lees–Edwards boxes).
     pub(crate) fn new(size: [f64; 2], ncols: usize, nrows: usize, shear_rate: f64) -> Self {
+        let h = size[1] / nrows as f64;
+        let speeds = (shear_rate != 0.0).then(|| {
+            (0..nrows)
+                .map(|r| shear_rate * ((r as f64 + 0.5) * h - 0.5 * size[1]))
+                .collect()
+        });
+        Self::with_rows(size, ncols, nrows, speeds, true)
+    }
+
+    /// A grid whose rows move at `speeds` (`None`: at rest, never sliding), wrapping in y or
+    /// not (walls at the bottom and top).
+    pub(crate) fn with_rows(
+        size: [f64; 2],
+        ncols: usize,
+        nrows: usize,
+        speeds: Option<Vec<f64>>,
+        wrap: bool,
+    ) -> Self {
         let (w, h) = (size[0] / ncols as f64, size[1] / nrows as f64);
-        let sheared = shear_rate != 0.0;
-        let speed: Vec<f64> = (0..nrows)
-            .map(|r| shear_rate * ((r as f64 + 0.5) * h - 0.5 * size[1]))
-            .collect();
+        let sheared = speeds.is_some();
+        let speed = speeds.unwrap_or_else(|| vec![0.0; nrows]);
         // Stagger the interfaces' phases (differences of triangular multiples of the golden
         // ratio are spread over [0, 1)) so that their slide events do not fall together.
         let golden = 0.618_033_988_749_894_9;
@@ -75,10 +94,34 @@ impl Grid {
             h,
             lx: size[0],
             sheared,
+            wrap,
             phase,
             speed,
             offset: vec![0; nrows],
-            head: vec![NONE; ncols * nrows],
+            // One more cell that stays empty: the stand-in for a row beyond a wall.
+            head: vec![NONE; ncols * nrows + 1],
+        }
+    }
+
+    /// The always-empty cell.
+    #[inline(always)]
+    pub(crate) fn empty_cell(&self) -> u32 {
+        (self.ncols * self.nrows) as u32
+    }
+
+    /// Whether interface `ifc` (between rows `ifc` and `ifc + 1`) exists: the wrap interface
+    /// does not in a box with walls.
+    #[inline(always)]
+    pub(crate) fn has_interface(&self, ifc: usize) -> bool {
+        self.wrap || ifc + 1 < self.nrows
+    }
+
+    /// Sets new row speeds from time `t` on, keeping every row's position continuous.
+    pub(crate) fn set_speeds(&mut self, t: f64, speeds: &[f64]) {
+        for (r, &s) in speeds.iter().enumerate() {
+            let x = self.row_x(r, t);
+            self.speed[r] = s;
+            self.phase[r] = x - s * t;
         }
     }
 
@@ -141,11 +184,15 @@ impl Grid {
         let ca = self.wrap_col(c - self.offset[r] as i64) as i64;
         let cb = self.wrap_col(c + self.offset[below] as i64 - n) as i64;
         let (lo, hi) = if self.sheared { (-2, 1) } else { (-1, 1) };
-        for d in lo..=hi {
-            push(above, ca + d);
+        if self.has_interface(r) {
+            for d in lo..=hi {
+                push(above, ca + d);
+            }
         }
-        for d in -hi..=-lo {
-            push(below, cb + d);
+        if self.has_interface(below) {
+            for d in -hi..=-lo {
+                push(below, cb + d);
+            }
         }
         win
     }
@@ -168,8 +215,16 @@ impl Grid {
         };
         [
             self.cell(r, self.wrap_col(own)),
-            self.cell(above, self.wrap_col(up)),
-            self.cell(below, self.wrap_col(down)),
+            if self.has_interface(r) {
+                self.cell(above, self.wrap_col(up))
+            } else {
+                self.empty_cell()
+            },
+            if self.has_interface(below) {
+                self.cell(below, self.wrap_col(down))
+            } else {
+                self.empty_cell()
+            },
         ]
     }
 

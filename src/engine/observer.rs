@@ -1,6 +1,7 @@
 //! Observers: code that sees every collision without touching the event loop.
 
 use crate::geometry::{Impulse, Vec2};
+use crate::wall::WallRecord;
 
 /// One executed binary collision.
 #[derive(Clone, Copy, Debug)]
@@ -26,6 +27,8 @@ pub struct CollisionRecord {
 pub trait Observer {
     /// Called after every collision.
     fn collision(&mut self, _record: &CollisionRecord) {}
+    /// Called after every disk–wall contact.
+    fn wall(&mut self, _record: &WallRecord) {}
 }
 
 impl Observer for () {}
@@ -37,12 +40,21 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.collision(record);
         self.1.collision(record);
     }
+    #[inline]
+    fn wall(&mut self, record: &WallRecord) {
+        self.0.wall(record);
+        self.1.wall(record);
+    }
 }
 
 impl<O: Observer> Observer for &mut O {
     #[inline]
     fn collision(&mut self, record: &CollisionRecord) {
         (**self).collision(record);
+    }
+    #[inline]
+    fn wall(&mut self, record: &WallRecord) {
+        (**self).wall(record);
     }
 }
 

@@ -7,6 +7,7 @@ use crate::boundary::{Boundary, fold, fold_centered};
 use crate::error::{Error, Result};
 use crate::geometry::{Vec2, collide, contact_time};
 use crate::law::CollisionLaw;
+use crate::wall::{Wall, WallRecord, reflect};
 
 /// A disk species.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,12 +65,28 @@ pub struct EventCounts {
     pub stale: u64,
     /// Clock rebases.
     pub rebase: u64,
+    /// Disk–wall contacts (flat surface or bump).
+    #[serde(default)]
+    pub wall: u64,
+    /// Re-predictions of a disk's wall contact after it moved along the bumps.
+    #[serde(default)]
+    pub wall_recheck: u64,
+    /// Changes of a wall's speed (steps and the harmonic program's updates).
+    #[serde(default)]
+    pub wall_update: u64,
 }
 
 impl EventCounts {
     /// All events.
     pub fn total(&self) -> u64 {
-        self.collision + self.cell_crossing + self.row_slide + self.stale + self.rebase
+        self.collision
+            + self.cell_crossing
+            + self.row_slide
+            + self.stale
+            + self.rebase
+            + self.wall
+            + self.wall_recheck
+            + self.wall_update
     }
 }
 
@@ -86,12 +103,21 @@ pub enum EventKind {
     Stale,
     /// The clock was rebased.
     Rebase,
+    /// A disk touched a wall or a bump.
+    Wall,
+    /// A disk's wall contact was re-predicted.
+    WallRecheck,
+    /// A wall changed speed.
+    WallUpdate,
 }
 
 const CROSS_X_PLUS: u8 = 0;
 const CROSS_X_MINUS: u8 = 1;
 const CROSS_Y_PLUS: u8 = 2;
 const CROSS_Y_MINUS: u8 = 3;
+/// Pending contact with wall 0 (bottom) or 1 (top): `WALL_HIT + wall`.
+const WALL_HIT: u8 = 4;
+const WALL_RECHECK: u8 = 6;
 
 /// Hot per-particle state, one cache line: all a pair test reads.
 #[repr(C, align(64))]
@@ -117,6 +143,8 @@ struct Plan {
     crossing: f64,
     partner: u32,
     partner_counter: u32,
+    /// Bump hit by a pending wall contact (`NONE`: the flat surface).
+    wall_target: u32,
     crossing_kind: u8,
 }
 
@@ -125,8 +153,55 @@ const NO_PLAN: Plan = Plan {
     crossing: f64::INFINITY,
     partner: NONE,
     partner_counter: 0,
+    wall_target: NONE,
     crossing_kind: 0,
 };
+
+/// A wall's motion: its configuration and where its piecewise-constant program stands.
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+struct WallState {
+    wall: Wall,
+    /// The wall line's height and its unit normal's y component (into the flow).
+    y: f64,
+    normal: f64,
+    /// Tangential displacement `x` at clock `since`, and the current speed.
+    x: f64,
+    since: f64,
+    speed: f64,
+    /// Current segment of the speed program and its absolute end time.
+    segment: u64,
+    end: f64,
+    /// Bump count, pitch and radius (count 0: flat).
+    bumps: u32,
+    pitch: f64,
+    bump_radius: f64,
+}
+
+impl WallState {
+    fn new(wall: Wall, y: f64, normal: f64, lx: f64) -> Self {
+        let (speed, end) = wall.speed.segment(0);
+        let (bumps, pitch) = wall.bump_count(lx).unwrap_or((0, lx));
+        Self {
+            wall,
+            y,
+            normal,
+            x: wall.bumps.map_or(0.0, |b| b.offset),
+            since: 0.0,
+            speed,
+            segment: 0,
+            end,
+            bumps,
+            pitch,
+            bump_radius: wall.bumps.map_or(0.0, |b| 0.5 * b.diameter),
+        }
+    }
+
+    /// x of bump 0 at clock `t`.
+    #[inline(always)]
+    fn displacement(&self, t: f64) -> f64 {
+        self.x + self.speed * (t - self.since)
+    }
+}
 
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct SpeciesData {
@@ -150,6 +225,14 @@ fn collapse_streaks<L: CollisionLaw>(n: usize) -> Vec<u16> {
     } else {
         Vec::new()
     }
+}
+
+/// Row speeds of the linear profile between the walls' current speeds.
+fn wall_profile(walls: &[WallState], nrows: usize) -> Vec<f64> {
+    let (ub, ut) = (walls[0].speed, walls[1].speed);
+    (0..nrows)
+        .map(|r| ub + (ut - ub) * (r as f64 + 0.5) / nrows as f64)
+        .collect()
 }
 
 /// Particles per cell aimed at by the automatic cell size.
@@ -212,9 +295,17 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree
     rebase_interval: u64,
     reorder: bool,
     mean_collision_interval: f64,
+    /// Wall motions (empty without walls).
+    walls: Vec<WallState>,
+    /// Per row: bit `w` set if a disk in the row can reach wall `w`.
+    wall_rows: Vec<u8>,
+    /// Rows move with the linear profile between the walls (re-set when a wall steps).
+    rows_follow_walls: bool,
+    /// Relative x travel along a bumpy wall after which a wall contact is re-predicted.
+    bump_margin: f64,
 }
 
-const STATE_FORMAT: u32 = 1;
+const STATE_FORMAT: u32 = 2;
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// The complete state as bytes: a simulation restored from them with [`Self::restore`]
@@ -222,7 +313,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// pending times alone).
     pub fn checkpoint(&self) -> Vec<u8> {
         let n = self.disks.len();
-        let slide_times: Vec<f64> = (0..self.grid.nrows)
+        let slide_times: Vec<f64> = (0..self.global_slots())
             .map(|r| self.calendar.get(n + r))
             .collect();
         postcard::to_allocvec(&(STATE_FORMAT, self, slide_times))
@@ -247,12 +338,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let n = sim.disks.len();
         let consistent = sim.plans.len() == n
             && sim.ids.len() == n
-            && slide_times.len() == sim.grid.nrows
-            && sim.grid.head.len() == sim.grid.ncols * sim.grid.nrows;
+            && slide_times.len() == sim.global_slots()
+            && sim.grid.head.len() == sim.grid.ncols * sim.grid.nrows + 1;
         if !consistent {
             return Err(bad("arrays do not agree in length".into()));
         }
-        sim.calendar = C::with_slots(n + sim.grid.nrows);
+        sim.calendar = C::with_slots(n + sim.global_slots());
         for i in 0..n {
             sim.schedule(i);
         }
@@ -314,7 +405,50 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 "too many cells or particles for 32-bit indices".into(),
             ));
         }
-        let grid = Grid::new(size, ncols, nrows, boundary.shear_rate());
+        let walls: Vec<WallState> = boundary
+            .walls()
+            .iter()
+            .enumerate()
+            .map(|(w, &wall)| {
+                wall.validate(
+                    if w == 0 {
+                        "boundary.bottom"
+                    } else {
+                        "boundary.top"
+                    },
+                    size[0],
+                )?;
+                let (y, normal) = if w == 0 { (0.0, 1.0) } else { (size[1], -1.0) };
+                Ok(WallState::new(wall, y, normal, size[0]))
+            })
+            .collect::<Result<_>>()?;
+        let rows_follow_walls = B::WALLS && walls.iter().all(|w| !w.wall.speed.oscillates());
+        let grid = if B::WALLS {
+            let speeds = rows_follow_walls.then(|| wall_profile(&walls, nrows));
+            Grid::with_rows(size, ncols, nrows, speeds, false)
+        } else {
+            Grid::new(size, ncols, nrows, boundary.shear_rate())
+        };
+        let max_radius = 0.5 * max_diameter;
+        let wall_rows: Vec<u8> = (0..nrows)
+            .map(|r| {
+                let (lo, hi) = (r as f64 * grid.h, (r + 1) as f64 * grid.h);
+                let mut bits = 0;
+                for (w, s) in walls.iter().enumerate() {
+                    let reach = s.wall.reach(max_radius);
+                    let near = if w == 0 {
+                        lo < reach
+                    } else {
+                        hi > size[1] - reach
+                    };
+                    if near {
+                        bits |= 1 << w;
+                    }
+                }
+                bits
+            })
+            .collect();
+        let bump_margin = walls.iter().map(|w| w.pitch).fold(grid.w, f64::max);
         let mut disks = Vec::with_capacity(particles.len());
         for (i, p) in particles.iter().enumerate() {
             let [x, y] = p.position;
@@ -361,7 +495,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             shear_velocity: boundary.shear_velocity(),
             boundary,
             law,
-            calendar: C::with_slots(n + nrows),
+            calendar: C::with_slots(n + nrows + usize::from(B::WALLS)),
             species: species_data,
             disks,
             plans: vec![NO_PLAN; n],
@@ -379,6 +513,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             rebase_interval,
             reorder: options.reorder,
             mean_collision_interval: f64::INFINITY,
+            walls,
+            wall_rows,
+            rows_follow_walls,
+            bump_margin,
         };
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
@@ -452,6 +590,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             rebase_interval: self.rebase_interval,
             reorder: self.reorder,
             mean_collision_interval: self.mean_collision_interval,
+            walls: self.walls,
+            wall_rows: self.wall_rows,
+            rows_follow_walls: self.rows_follow_walls,
+            bump_margin: self.bump_margin,
         }
     }
 
@@ -559,6 +701,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         self.now = t;
         let n = self.disks.len();
+        if slot >= n + self.grid.nrows {
+            self.update_walls();
+            self.counts.wall_update += 1;
+            return Ok(EventKind::WallUpdate);
+        }
         if slot >= n {
             self.slide(slot - n);
             self.counts.row_slide += 1;
@@ -566,9 +713,20 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         let plan = self.plans[slot];
         if plan.crossing <= plan.collision {
-            self.cross(slot);
-            self.counts.cell_crossing += 1;
-            Ok(EventKind::CellCrossing)
+            if !B::WALLS || plan.crossing_kind < WALL_HIT {
+                self.cross(slot);
+                self.counts.cell_crossing += 1;
+                Ok(EventKind::CellCrossing)
+            } else if plan.crossing_kind == WALL_RECHECK {
+                self.update_crossing(slot);
+                self.counts.wall_recheck += 1;
+                Ok(EventKind::WallRecheck)
+            } else {
+                let wall = (plan.crossing_kind - WALL_HIT) as usize;
+                self.hit_wall(slot, wall, plan.wall_target, observer);
+                self.counts.wall += 1;
+                Ok(EventKind::Wall)
+            }
         } else if self.disks[plan.partner as usize].counter != plan.partner_counter {
             self.rescan(slot);
             self.counts.stale += 1;
@@ -597,7 +755,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         ];
         let mut v = [b.v[0] - a.v[0], b.v[1] - a.v[1]];
         let ly = self.size[1];
-        if r[1] > 0.5 * ly {
+        if B::WALLS {
+            // No image in y.
+        } else if r[1] > 0.5 * ly {
             r[1] -= ly;
             if B::SHEARED {
                 r[0] -= self.shift_at(t);
@@ -618,7 +778,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// only in small boxes, where every image is a candidate).
     fn nearest(&self, a: &Disk, b: &Disk, t: f64) -> (Vec2, Vec2) {
         let (r, v) = self.relative(a, b, t);
-        if !self.all_images {
+        if !self.all_images || B::WALLS {
             return (r, v);
         }
         let [lx, ly] = self.size;
@@ -644,7 +804,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let [lx, ly] = self.size;
         let shift = self.shift_at(self.now);
         let mut best = f64::INFINITY;
-        for sy in -1..=1 {
+        let images_y = if B::WALLS { 0 } else { 1 };
+        for sy in -images_y..=images_y {
             let sy = sy as f64;
             let x = fold_centered(r[0] + sy * shift, lx);
             for sx in -1..=1 {
@@ -665,8 +826,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         (row, self.grid.col_of(row, d.r[0], d.t))
     }
 
-    /// Next cell crossing of particle `i`: (absolute time, kind).
-    fn predict_crossing(&self, i: usize) -> (f64, u8) {
+    /// Next cell crossing of particle `i`: (absolute time, kind, no bump).
+    fn predict_crossing(&self, i: usize) -> (f64, u8, u32) {
         let d = &self.disks[i];
         let (row, col) = (d.row as usize, d.col as usize);
         let (w, h) = (self.grid.w, self.grid.h);
@@ -683,15 +844,67 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         } else {
             (f64::INFINITY, CROSS_X_PLUS)
         };
-        let (ty, ky) = if d.v[1] > 0.0 {
+        let (mut ty, ky) = if d.v[1] > 0.0 {
             ((h - yi) / d.v[1], CROSS_Y_PLUS)
         } else if d.v[1] < 0.0 {
             (yi / -d.v[1], CROSS_Y_MINUS)
         } else {
             (f64::INFINITY, CROSS_Y_PLUS)
         };
+        if B::WALLS {
+            // Walls stop a disk before it could leave the grid.
+            let out = if ky == CROSS_Y_PLUS {
+                row + 1 == self.grid.nrows
+            } else {
+                row == 0
+            };
+            if out {
+                ty = f64::INFINITY;
+            }
+        }
         let (dt, kind) = if tx <= ty { (tx, kx) } else { (ty, ky) };
-        (d.t + dt.max(0.0), kind)
+        (d.t + dt.max(0.0), kind, NONE)
+    }
+
+    /// Next contact of particle `i` with wall `w` (or the time to re-predict it):
+    /// (absolute time, kind, bump).
+    fn predict_wall(&self, i: usize, w: usize) -> (f64, u8, u32) {
+        let d = &self.disks[i];
+        let s = &self.walls[w];
+        let radius = self.species[d.species as usize].radius;
+        let kind = WALL_HIT + w as u8;
+        let mut best = (f64::INFINITY, kind, NONE);
+        let vn = s.normal * d.v[1];
+        if vn < 0.0 {
+            let gap = s.normal * (d.r[1] - s.y) - radius;
+            best.0 = d.t + (gap / -vn).max(0.0);
+        }
+        if s.bumps == 0 {
+            return best;
+        }
+        let t = self.now;
+        let dt = t - d.t;
+        let (x, y) = (d.r[0] + d.v[0] * dt, d.r[1] + d.v[1] * dt);
+        let lx = self.size[0];
+        let xr = fold(x - s.displacement(t), lx);
+        let reach = radius + s.bump_radius;
+        let k0 = (xr / s.pitch).floor() as i64;
+        let span = ((reach + self.bump_margin) / s.pitch).ceil() as i64;
+        let v = [s.speed - d.v[0], -d.v[1]];
+        for k in (k0 - span)..=(k0 + 1 + span) {
+            let r = [k as f64 * s.pitch - xr, s.y - y];
+            if let Some(dt) = contact_time(r, v, reach)
+                && t + dt < best.0
+            {
+                best = (t + dt, kind, k.rem_euclid(s.bumps as i64) as u32);
+            }
+        }
+        // Past the examined bumps after a relative travel of the margin: look again then.
+        let recheck = t + self.bump_margin / v[0].abs();
+        if recheck < best.0 {
+            best = (recheck, WALL_RECHECK, NONE);
+        }
+        best
     }
 
     // ---- cell lists -------------------------------------------------------------------
@@ -775,11 +988,22 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.update_crossing(i);
     }
 
+    /// Re-predicts `i`'s next crossing, or its next wall contact if that comes first.
     fn update_crossing(&mut self, i: usize) {
-        let (t, kind) = self.predict_crossing(i);
+        let mut next = self.predict_crossing(i);
+        if B::WALLS {
+            let bits = self.wall_rows[self.disks[i].row as usize];
+            for w in 0..2 {
+                if bits & (1 << w) != 0 {
+                    let c = self.predict_wall(i, w);
+                    if c.0 < next.0 {
+                        next = c;
+                    }
+                }
+            }
+        }
         let p = &mut self.plans[i];
-        p.crossing = t;
-        p.crossing_kind = kind;
+        (p.crossing, p.crossing_kind, p.wall_target) = next;
         self.schedule(i);
     }
 
@@ -787,6 +1011,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         for i in 0..self.disks.len() {
             self.rescan(i);
         }
+        self.schedule_slides();
+        if B::WALLS {
+            self.schedule_wall_update();
+        }
+    }
+
+    fn schedule_slides(&mut self) {
         let shift = self.shift_at(self.now);
         for ifc in 0..self.grid.nrows {
             let t = self.next_slide(ifc, shift);
@@ -794,8 +1025,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
     }
 
+    /// Calendar slots after the particles': one per row interface, one for the walls.
+    fn global_slots(&self) -> usize {
+        self.grid.nrows + usize::from(B::WALLS)
+    }
+
     fn next_slide(&self, ifc: usize, shift: f64) -> f64 {
-        if !B::SHEARED {
+        let rows_move = B::SHEARED || (B::WALLS && self.rows_follow_walls);
+        if !rows_move || !self.grid.has_interface(ifc) {
             return f64::INFINITY;
         }
         let above = (ifc + 1) % self.grid.nrows;
@@ -976,6 +1213,172 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         Ok(())
     }
 
+    /// Vector from bump `k` of wall `w` to particle `i` at clock `t` (nearest image in x).
+    fn bump_to_disk(&self, i: usize, w: usize, k: u32, t: f64) -> Vec2 {
+        let (d, s) = (&self.disks[i], &self.walls[w]);
+        let dt = t - d.t;
+        let bx = s.displacement(t) + k as f64 * s.pitch;
+        [
+            fold_centered(d.r[0] + d.v[0] * dt - bx, self.size[0]),
+            d.r[1] + d.v[1] * dt - s.y,
+        ]
+    }
+
+    fn hit_wall<O: Observer>(&mut self, i: usize, w: usize, bump: u32, observer: &mut O) {
+        let t = self.now;
+        self.advance(i, t);
+        let d = self.disks[i];
+        let s = self.walls[w];
+        let radius = self.species[d.species as usize].radius;
+        let (n, beta) = if bump == NONE {
+            ([0.0, s.normal], s.wall.tangential)
+        } else {
+            let r = self.bump_to_disk(i, w, bump, t);
+            let len = (r[0] * r[0] + r[1] * r[1]).sqrt();
+            ([r[0] / len, r[1] / len], -1.0)
+        };
+        // The rule uses the exact prescribed speed (the piecewise-constant one moves the
+        // bumps) unless that would leave the disk approaching the moving bump, which only a
+        // coarse update interval allows: then the bump's own speed.
+        let exact = s.wall.speed.exact(self.epoch + t);
+        let e = s.wall.restitution;
+        let receding = |v: Vec2| (v[0] - s.speed) * n[0] + v[1] * n[1] >= 0.0;
+        let (u, v) = match reflect(d.v, n, exact, e, beta) {
+            Some(v) if receding(v) => (exact, Some(v)),
+            _ => (s.speed, reflect(d.v, n, s.speed, e, beta)),
+        };
+        if let Some(v) = v {
+            let m = 1.0 / self.species[d.species as usize].inv_mass;
+            let (g0, g1) = ([d.v[0] - u, d.v[1]], [v[0] - u, v[1]]);
+            let energy_lost =
+                0.5 * m * (g0[0] * g0[0] + g0[1] * g0[1] - g1[0] * g1[0] - g1[1] * g1[1]);
+            self.disks[i].v = v;
+            observer.wall(&WallRecord {
+                time: self.epoch + t,
+                particle: self.ids[i],
+                wall: w as u8,
+                bump: (bump != NONE).then_some(bump),
+                position: d.r,
+                to_contact: [-radius * n[0], -radius * n[1]],
+                velocity_before: d.v,
+                impulse: [m * (v[0] - d.v[0]), m * (v[1] - d.v[1])],
+                energy_lost,
+            });
+        }
+        self.disks[i].counter = self.disks[i].counter.wrapping_add(1);
+        self.rescan(i);
+    }
+
+    /// A wall's speed changes: moves the walls' programs on, then re-predicts what depends
+    /// on the speeds (all crossings and slides if the rows follow the walls, else only the
+    /// wall contacts of disks near the walls).
+    fn update_walls(&mut self) {
+        let t = self.now;
+        let abs = self.epoch + t;
+        for s in &mut self.walls {
+            if s.end <= abs {
+                s.x = s.displacement(t);
+                s.since = t;
+                s.segment += 1;
+                (s.speed, s.end) = s.wall.speed.segment(s.segment);
+            }
+        }
+        if self.rows_follow_walls {
+            let speeds = wall_profile(&self.walls, self.grid.nrows);
+            self.grid.set_speeds(t, &speeds);
+            for i in 0..self.disks.len() {
+                self.update_crossing(i);
+            }
+            self.schedule_slides();
+        } else {
+            for r in 0..self.grid.nrows {
+                if self.wall_rows[r] == 0 {
+                    continue;
+                }
+                for c in 0..self.grid.ncols {
+                    let mut j = self.grid.head[self.grid.cell(r, c) as usize];
+                    while j != NONE {
+                        self.update_crossing(j as usize);
+                        j = self.disks[j as usize].next;
+                    }
+                }
+            }
+        }
+        self.schedule_wall_update();
+    }
+
+    fn schedule_wall_update(&mut self) {
+        let end = self
+            .walls
+            .iter()
+            .map(|s| s.end)
+            .fold(f64::INFINITY, f64::min);
+        let slot = self.disks.len() + self.grid.nrows;
+        self.calendar.set(slot, end - self.epoch);
+    }
+
+    /// Current speeds of the bottom and top wall (`[0, 0]` without walls).
+    pub fn wall_speeds(&self) -> [f64; 2] {
+        let mut u = [0.0; 2];
+        for (w, s) in self.walls.iter().enumerate() {
+            u[w] = s.speed;
+        }
+        u
+    }
+
+    /// Tangential displacements of the bottom and top wall since time 0.
+    pub fn wall_displacements(&self) -> [f64; 2] {
+        let mut x = [0.0; 2];
+        for (w, s) in self.walls.iter().enumerate() {
+            x[w] = s.displacement(self.now) - s.wall.bumps.map_or(0.0, |b| b.offset);
+        }
+        x
+    }
+
+    /// Smallest gap `distance − reach` between any disk and wall `w` now, by brute force
+    /// over every bump (negative: the disk is inside the wall).
+    fn wall_gap(&self, i: usize, w: usize) -> f64 {
+        let (d, s) = (&self.disks[i], &self.walls[w]);
+        let radius = self.species[d.species as usize].radius;
+        let y = d.r[1] + d.v[1] * (self.now - d.t);
+        let mut gap = s.normal * (y - s.y) - radius;
+        if gap > 2.0 * s.bump_radius {
+            // Too far above the bumps' tops to touch one.
+            return gap - s.bump_radius;
+        }
+        for k in 0..s.bumps {
+            let r = self.bump_to_disk(i, w, k, self.now);
+            gap = gap.min((r[0] * r[0] + r[1] * r[1]).sqrt() - radius - s.bump_radius);
+        }
+        gap
+    }
+
+    /// Earliest contact of `i` with wall `w` on its current path, by brute force over every
+    /// bump and the wall's present speed (for the audit).
+    fn wall_contact_brute_force(&self, i: usize, w: usize) -> f64 {
+        let (d, s) = (&self.disks[i], &self.walls[w]);
+        let radius = self.species[d.species as usize].radius;
+        let mut best = f64::INFINITY;
+        let vn = s.normal * d.v[1];
+        if vn < 0.0 {
+            let gap = s.normal * (d.r[1] - s.y) - radius;
+            best = d.t + (gap / -vn).max(0.0);
+        }
+        let v = [s.speed - d.v[0], -d.v[1]];
+        for k in 0..s.bumps {
+            let r = self.bump_to_disk(i, w, k, self.now);
+            let r = [-r[0], -r[1]];
+            // Every image of the bump along x that the disk can reach.
+            for m in -2..=2 {
+                let ri = [r[0] + m as f64 * self.size[0], r[1]];
+                if let Some(dt) = contact_time(ri, v, radius + s.bump_radius) {
+                    best = best.min(self.now + dt);
+                }
+            }
+        }
+        best
+    }
+
     fn watch_collapse(&mut self, i: usize, j: usize, since_i: f64, since_j: f64) -> Result<()> {
         let rapid = COLLAPSE_FRACTION * self.mean_collision_interval;
         for (p, since) in [(i, since_i), (j, since_j)] {
@@ -1051,6 +1454,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         for l in &mut self.last_collision {
             *l -= t;
+        }
+        for s in &mut self.walls {
+            s.x = fold(s.displacement(t), self.size[0]);
+            s.since = 0.0;
         }
         self.grid.rebase(t);
         self.shift0 = self.shift_at(t);
@@ -1129,6 +1536,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     fn check_no_overlap(&self) -> Result<()> {
         for i in 0..self.disks.len() {
+            for w in 0..self.walls.len() {
+                let gap = self.wall_gap(i, w);
+                if gap < -1e-12 * self.species[self.disks[i].species as usize].radius {
+                    return Err(Error::InvalidState(format!(
+                        "particle {} overlaps the {} wall by {:.6e}",
+                        self.ids[i],
+                        if w == 0 { "bottom" } else { "top" },
+                        -gap
+                    )));
+                }
+            }
             let a = &self.disks[i];
             let window = self.grid.window(a.row as usize, a.col as usize);
             for &cell in window.as_slice() {
@@ -1193,6 +1611,26 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let cell_side = self.grid.w.min(self.grid.h);
         let mut min_gap = f64::INFINITY;
         for i in 0..n {
+            for w in 0..self.walls.len() {
+                let id = self.ids[i];
+                let reach = self.walls[w]
+                    .wall
+                    .reach(self.species[self.disks[i].species as usize].radius);
+                let gap = self.wall_gap(i, w) / reach;
+                min_gap = min_gap.min(gap);
+                if gap < -overlap_tolerance {
+                    return Err(format!("id {id} is inside wall {w} by {:.3e}", -gap));
+                }
+                let t = self.wall_contact_brute_force(i, w);
+                let slack = 1e-9 * (1.0 + self.now.abs());
+                if t < pending(i) - slack {
+                    return Err(format!(
+                        "id {id} touches wall {w} at {t} but its pending event is at {} (now {})",
+                        pending(i),
+                        self.now
+                    ));
+                }
+            }
             let a = &self.disks[i];
             let window = self.grid.window(a.row as usize, a.col as usize);
             for j in (i + 1)..n {

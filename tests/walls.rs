@@ -121,10 +121,10 @@ fn audit_run<L: CollisionLaw>(mut sim: Simulation<Walls, L>, events: u64) -> Sim
     let mut log = WallLog::default();
     for k in 0..events {
         sim.step(&mut log).unwrap();
-        if k % 997 == 0 {
-            if let Err(e) = sim.audit(1e-9) {
-                panic!("after {k} events: {e}");
-            }
+        if k % 997 == 0
+            && let Err(e) = sim.audit(1e-9)
+        {
+            panic!("after {k} events: {e}");
         }
     }
     let c = sim.counts();
@@ -349,8 +349,7 @@ fn bad_walls_are_clear_errors() {
             species: 0,
         }];
         let err = Simulation::<_, _>::new(b, Elastic, &UNIT, &p, EngineOptions::default())
-            .err()
-            .expect("invalid wall accepted");
+            .expect_err("invalid wall accepted");
         assert!(err.to_string().contains("boundary."), "{err}");
     }
     // A disk inside a wall.

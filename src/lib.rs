@@ -3,6 +3,7 @@
 
 pub mod analysis;
 pub mod boundary;
+pub mod couette;
 pub mod engine;
 pub mod error;
 pub mod geometry;

@@ -1,6 +1,7 @@
 //! The `granular-edmd` command line: run scenes and write their summaries.
 
 use clap::{Parser, Subcommand};
+use granular_edmd::couette::CouetteScene;
 use granular_edmd::error::{Error, Result};
 use granular_edmd::run::{Progress, run};
 use granular_edmd::scene::Scene;
@@ -19,7 +20,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run a scene (default: the bundled System I) and write `summary.json`.
+    /// Run a scene (default: the bundled System I) and write `summary.json`. A scene with a
+    /// `[channel]` table is a wall-driven Couette flow (e.g. `data/scenes/babic_case_i.toml`).
     Run {
         /// Scene TOML file; omitted: the bundled `data/scenes/system_i.toml`.
         scene: Option<PathBuf>,
@@ -107,6 +109,15 @@ fn dispatch(command: Command) -> Result<()> {
             overrides,
             quiet,
         } => {
+            if let Some(path) = &scene {
+                let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+                if CouetteScene::is_couette(&text) {
+                    let scene =
+                        CouetteScene::parse(&text, &path.display().to_string(), &overrides)?;
+                    let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
+                    return run_couette(&scene, &out, quiet);
+                }
+            }
             let scene = match &scene {
                 Some(path) => Scene::load(path, &overrides)?,
                 None => Scene::system_i(&overrides)?,
@@ -305,6 +316,54 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
         summary.pressure.mean,
         summary.pressure.stderr,
         path.display()
+    );
+    Ok(())
+}
+
+fn run_couette(scene: &CouetteScene, out: &Path, quiet: bool) -> Result<()> {
+    use granular_edmd::couette;
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(1000)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}%  eta {eta}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    let result = couette::run(scene, &mut |done, total| {
+        bar.set_position((1000.0 * done / total) as u64);
+        bar.set_message(format!("{done:.1}/{total} t_r"));
+    })?;
+    bar.finish_and_clear();
+    couette::write(&result, out, true)?;
+    let s = &result.summary;
+    if !s.complete {
+        eprintln!("interrupted: the summary covers the samples taken (marked incomplete)");
+    }
+    println!(
+        "{}: N = {}, {:.1} t_r in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
+        s.scene,
+        s.n_particles,
+        s.time,
+        s.wall_seconds,
+        s.collisions_per_second,
+        s.events_per_collision
+    );
+    println!(
+        "w/w_s = {:.4} ± {:.4}, S_yx* = {:.4} ± {:.4} (wall {:.4} ± {:.4}), S_yy* = {:.4} ± {:.4}, c centre {:.4} wall {:.4}; wrote {}",
+        s.w.mean,
+        s.w.stderr,
+        s.shear_stress.mean,
+        s.shear_stress.stderr,
+        s.wall_shear_stress.mean,
+        s.wall_shear_stress.stderr,
+        s.normal_stress.mean,
+        s.normal_stress.stderr,
+        s.concentration_centre.mean,
+        s.concentration_wall.mean,
+        out.display()
     );
     Ok(())
 }

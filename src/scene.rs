@@ -427,7 +427,7 @@ fn positive_finite(key: &str, v: f64) -> Result<()> {
 }
 
 /// Sets `key=value` in a TOML table; the value is read as TOML (a bare word is a string).
-fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
+pub(crate) fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
     let Some((key, raw)) = assignment.split_once('=') else {
         return Err(Error::scene(
             "--set",

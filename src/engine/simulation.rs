@@ -618,6 +618,22 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Particles at the current time, in id order: positions folded into the box.
     pub fn particles(&self) -> Vec<Particle> {
+        self.particles_at(self.time())
+    }
+
+    /// Executes every event up to absolute time `t` (none after it), so that
+    /// [`Self::particles_at`] can then report the state at exactly `t`.
+    pub fn run_until<O: Observer>(&mut self, t: f64, observer: &mut O) -> Result<()> {
+        while self.epoch + self.calendar.first().1 <= t {
+            self.step(observer)?;
+        }
+        Ok(())
+    }
+
+    /// Particles at absolute time `t` between now and the next event (straight paths), in id
+    /// order, positions folded into the box: sampling at uniform times after [`Self::run_until`].
+    pub fn particles_at(&self, t: f64) -> Vec<Particle> {
+        let now = t - self.epoch;
         let mut out = vec![
             Particle {
                 position: [0.0; 2],
@@ -627,17 +643,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.disks.len()
         ];
         for (d, &id) in self.disks.iter().zip(&self.ids) {
-            let dt = self.now - d.t;
+            let dt = now - d.t;
             let mut r = [d.r[0] + d.v[0] * dt, d.r[1] + d.v[1] * dt];
             let mut v = d.v;
             // A particle exactly at its wrap time is still on the old side; report it inside.
             if B::SHEARED && r[1] >= self.size[1] {
                 r[1] -= self.size[1];
-                r[0] -= self.shift();
+                r[0] -= self.shift_at(now);
                 v[0] -= self.shear_velocity;
             } else if B::SHEARED && r[1] < 0.0 {
                 r[1] += self.size[1];
-                r[0] += self.shift();
+                r[0] += self.shift_at(now);
                 v[0] += self.shear_velocity;
             } else {
                 r[1] = fold(r[1], self.size[1]);
@@ -1274,9 +1290,15 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// wall contacts of disks near the walls).
     fn update_walls(&mut self) {
         let t = self.now;
-        let abs = self.epoch + t;
+        // The event is the earliest segment end (compared as is: the clock's round-off
+        // must not postpone it).
+        let due = self
+            .walls
+            .iter()
+            .map(|s| s.end)
+            .fold(f64::INFINITY, f64::min);
         for s in &mut self.walls {
-            if s.end <= abs {
+            if s.end <= due {
                 s.x = s.displacement(t);
                 s.since = t;
                 s.segment += 1;

@@ -1,7 +1,10 @@
-//! Measurements of Goldhirsch & Tan §II B: collisional stress, coarse-grained fields, profiles.
+//! Measurements: collisional stress, coarse-grained fields and profiles (Goldhirsch & Tan
+//! §II B), strip averages across a channel (Babic's Eqs. 16–19).
 
 pub mod collisions;
 pub mod fields;
+pub mod strips;
 
 pub use collisions::CollisionStats;
 pub use fields::{Fields, Snapshot};
+pub use strips::{KineticStrips, StripFlux, Strips};

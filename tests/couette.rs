@@ -1,0 +1,103 @@
+//! Couette flows between bumpy walls: conservation checks on the strip averages, momentum
+//! balance against the wall forces, Haff's scaling with absorbing walls.
+
+use granular_edmd::couette::{self, CouetteScene};
+use granular_edmd::measure::{KineticStrips, Strips};
+use granular_edmd::prelude::*;
+
+fn scene(overrides: &[&str]) -> CouetteScene {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    CouetteScene::parse(couette::CASE_I, "case I", &o).unwrap()
+}
+
+#[test]
+fn strip_averages_integrate_back_to_the_particle_count_and_momentum() {
+    let sc = scene(&["run.duration=2.0", "run.profile_window=[1.0, 2.0]"]);
+    let walls = sc.boundary();
+    let (species, counts) = sc.species();
+    let p = granular_edmd::init::particles(&walls, &species, &counts, 1.0, 4).unwrap();
+    let mut sim: Simulation<_, _> = Simulation::new(
+        walls,
+        ConstantRestitution { e: 0.99 },
+        &species,
+        &p,
+        EngineOptions::default(),
+    )
+    .unwrap();
+    sim.run_collisions(20_000, &mut ()).unwrap();
+    let parts = sim.particles();
+    let ly = walls.size[1];
+    let strips = Strips {
+        y0: 0.0,
+        dy: 0.25,
+        count: (ly / 0.25).ceil() as usize,
+        lx: walls.size[0],
+    };
+    let k = KineticStrips::compute(&strips, &parts, &species);
+    let area: f64 = k.solid.iter().sum();
+    let n = area / std::f64::consts::FRAC_PI_4;
+    assert!((n - parts.len() as f64).abs() < 1e-9 * n, "{n} vs {}", parts.len());
+    let px: f64 = parts.iter().map(|p| p.velocity[0]).sum();
+    let py: f64 = parts.iter().map(|p| p.velocity[1]).sum();
+    let (sx, sy) = k
+        .momentum
+        .iter()
+        .fold((0.0, 0.0), |a, m| (a.0 + m[0], a.1 + m[1]));
+    let scale = parts.iter().map(|p| p.velocity[0].abs()).sum::<f64>();
+    assert!((sx - px).abs() < 1e-12 * scale && (sy - py).abs() < 1e-12 * scale);
+}
+
+#[test]
+fn the_channel_shear_stress_equals_the_force_on_the_walls_in_steady_flow() {
+    // Steady case I at full speed: x momentum put in by the top wall per unit length and
+    // time must cross the channel (S_yx from the strips, kinetic + collisional) unchanged.
+    let sc = scene(&[
+        "wall_speed={kind=\"constant\", speed=1.0}",
+        "run.duration=16.0",
+        "run.profile_window=[6.0, 16.0]",
+        "run.tracers=0",
+    ]);
+    let out = couette::run(&sc, &mut |_, _| {}).unwrap();
+    let s = &out.summary;
+    let (a, b) = (s.shear_stress, s.wall_shear_stress);
+    let sigma = (a.stderr.powi(2) + b.stderr.powi(2)).sqrt();
+    assert!(
+        (a.mean - b.mean).abs() < 3.0 * sigma,
+        "strips {a:?} vs wall {b:?}"
+    );
+    // In a steady state the walls' power is dissipated.
+    let (p, d) = (s.wall_power, s.dissipation_rate);
+    eprintln!("S_yx strips {a:?} wall {b:?}; power {p} dissipation {d}");
+    assert!(p > 0.0 && d > 0.0);
+    // Energy balance over the window up to the change of the kinetic energy, which is
+    // bounded by the temperature's fluctuation: loose but not tunable (20% of a noisy
+    // steady state measured over 10 t_r is many standard errors of the mean).
+    assert!((p - d).abs() < 0.2 * d, "power {p} vs dissipation {d}");
+}
+
+#[test]
+fn haff_scaling_with_absorbing_walls_stresses_grow_as_u_squared() {
+    // Hard disks have no time scale of their own: at wall speed 3U every stress is 9× the
+    // one at U (S* is scaled by u_s²), and S_yx/S_yy does not depend on U. Runs differ in
+    // round-off from the start, so they are statistically independent samples.
+    let run = |u: f64| {
+        let sc = scene(&[
+            &format!("wall_speed={{kind=\"constant\", speed={u}}}"),
+            "channel.restitution=0.9",
+            "channel.wall_restitution=0.8",
+            "run.duration=14.0",
+            "run.profile_window=[4.0, 14.0]",
+            "run.tracers=0",
+            "run.seed=2",
+        ]);
+        couette::run(&sc, &mut |_, _| {}).unwrap().summary
+    };
+    let (a, b) = (run(1.0), run(3.0));
+    let close = |x: granular_edmd::stats::Estimate, y: granular_edmd::stats::Estimate, what: &str| {
+        let sigma = (x.stderr.powi(2) + y.stderr.powi(2)).sqrt();
+        assert!((x.mean - y.mean).abs() < 3.0 * sigma, "{what}: {x:?} vs {y:?}");
+    };
+    close(a.normal_stress, b.normal_stress, "S_yy / (ρ w_s²)");
+    close(a.shear_stress, b.shear_stress, "S_yx / (ρ w_s u_s b)");
+    close(a.w, b.w, "w / w_s");
+}

@@ -69,10 +69,10 @@ fn the_channel_shear_stress_equals_the_force_on_the_walls_in_steady_flow() {
     let (p, d) = (s.wall_power, s.dissipation_rate);
     eprintln!("S_yx strips {a:?} wall {b:?}; power {p} dissipation {d}");
     assert!(p > 0.0 && d > 0.0);
-    // Energy balance over the window up to the change of the kinetic energy, which is
-    // bounded by the temperature's fluctuation: loose but not tunable (20% of a noisy
-    // steady state measured over 10 t_r is many standard errors of the mean).
-    assert!((p - d).abs() < 0.2 * d, "power {p} vs dissipation {d}");
+    // Energy balance: power − dissipation = dE/dt averaged over the window, and the
+    // kinetic energy (≈ N T ≈ 400 here) fluctuates by a few per cent, so over 10 t_r = 500
+    // time units |dE/dt| ≲ 0.05 against d ≈ 21: a 2% bound has a margin of ten.
+    assert!((p - d).abs() < 0.02 * d, "power {p} vs dissipation {d}");
 }
 
 #[test]

@@ -68,6 +68,15 @@ pub fn babic_transient(t: f64, a: f64, b: f64, c: f64) -> f64 {
     (1.0 - x) / (1.0 + x)
 }
 
+/// Babic's steady solutions of the full 1D nearly-elastic kinetic theory (`PHYSICS.md` §6,
+/// [R]), cases I–IV: mean `w/w_s`, `S_yx*`, `S_yy*`, `c` at the centre line, `c` at the wall.
+pub const BABIC_STEADY: [[f64; 5]; 4] = [
+    [0.3875, 0.2254, 0.3096, 0.5018, 0.4965],
+    [0.3848, 0.2214, 0.3054, 0.5071, 0.4861],
+    [0.3751, 0.2057, 0.2887, 0.5304, 0.4443],
+    [0.4327, 0.3002, 0.3854, 0.5184, 0.4653],
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;

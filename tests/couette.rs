@@ -36,7 +36,11 @@ fn strip_averages_integrate_back_to_the_particle_count_and_momentum() {
     let k = KineticStrips::compute(&strips, &parts, &species);
     let area: f64 = k.solid.iter().sum();
     let n = area / std::f64::consts::FRAC_PI_4;
-    assert!((n - parts.len() as f64).abs() < 1e-9 * n, "{n} vs {}", parts.len());
+    assert!(
+        (n - parts.len() as f64).abs() < 1e-9 * n,
+        "{n} vs {}",
+        parts.len()
+    );
     let px: f64 = parts.iter().map(|p| p.velocity[0]).sum();
     let py: f64 = parts.iter().map(|p| p.velocity[1]).sum();
     let (sx, sy) = k
@@ -93,10 +97,14 @@ fn haff_scaling_with_absorbing_walls_stresses_grow_as_u_squared() {
         couette::run(&sc, &mut |_, _| {}).unwrap().summary
     };
     let (a, b) = (run(1.0), run(3.0));
-    let close = |x: granular_edmd::stats::Estimate, y: granular_edmd::stats::Estimate, what: &str| {
-        let sigma = (x.stderr.powi(2) + y.stderr.powi(2)).sqrt();
-        assert!((x.mean - y.mean).abs() < 3.0 * sigma, "{what}: {x:?} vs {y:?}");
-    };
+    let close =
+        |x: granular_edmd::stats::Estimate, y: granular_edmd::stats::Estimate, what: &str| {
+            let sigma = (x.stderr.powi(2) + y.stderr.powi(2)).sqrt();
+            assert!(
+                (x.mean - y.mean).abs() < 3.0 * sigma,
+                "{what}: {x:?} vs {y:?}"
+            );
+        };
     close(a.normal_stress, b.normal_stress, "S_yy / (ρ w_s²)");
     close(a.shear_stress, b.shear_stress, "S_yx / (ρ w_s u_s b)");
     close(a.w, b.w, "w / w_s");

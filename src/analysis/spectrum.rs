@@ -19,7 +19,12 @@ pub fn power_spectrum(x: &[f64], dt: f64) -> Vec<(f64, f64)> {
         .collect();
     FftPlanner::new().plan_fft_forward(n).process(&mut buf);
     (1..=n / 2)
-        .map(|k| (k as f64 / (n as f64 * dt), buf[k].norm_sqr() * dt / n as f64))
+        .map(|k| {
+            (
+                k as f64 / (n as f64 * dt),
+                buf[k].norm_sqr() * dt / n as f64,
+            )
+        })
         .collect()
 }
 
@@ -94,7 +99,13 @@ mod tests {
         let fmax = 0.5 / dt;
         let (b_walk, e_walk) = log_slope(&mean_spectrum(&walks, dt), fmax / 300.0, fmax / 5.0);
         let (b_noise, e_noise) = log_slope(&mean_spectrum(&noises, dt), fmax / 300.0, fmax);
-        assert!((b_walk + 2.0).abs() < 0.1 + 3.0 * e_walk, "walk slope {b_walk} ± {e_walk}");
-        assert!(b_noise.abs() < 0.05 + 3.0 * e_noise, "noise slope {b_noise} ± {e_noise}");
+        assert!(
+            (b_walk + 2.0).abs() < 0.1 + 3.0 * e_walk,
+            "walk slope {b_walk} ± {e_walk}"
+        );
+        assert!(
+            b_noise.abs() < 0.05 + 3.0 * e_noise,
+            "noise slope {b_noise} ± {e_noise}"
+        );
     }
 }

@@ -8,7 +8,7 @@
 
 use crate::engine::{EngineOptions, Particle, Simulation, Species};
 use crate::error::{Error, Result};
-use crate::law::ConstantRestitution;
+use crate::law::{CollisionLaw, ConstantRestitution, TcModel};
 use crate::measure::{KineticStrips, StripFlux, Strips};
 use crate::stats::{Estimate, block_average};
 use crate::wall::{Bumps, Wall, WallSpeed, Walls};
@@ -63,6 +63,9 @@ pub struct Channel {
     /// Tangential restitution of flat walls (−1 smooth … +1 bounce-back).
     #[serde(default = "smooth")]
     pub tangential: f64,
+    /// TC model duration `t_c` (absolute time) against inelastic collapse; absent: none.
+    #[serde(default)]
+    pub tc: Option<f64>,
 }
 
 fn smooth() -> f64 {
@@ -248,6 +251,9 @@ impl CouetteScene {
         pos("run.sample_interval", r.sample_interval)?;
         pos("run.strip", r.strip)?;
         pos("run.temperature", r.temperature)?;
+        if let Some(tc) = c.tc {
+            pos("channel.tc", tc)?;
+        }
         let [a, b] = r.profile_window;
         if !(a >= 0.0 && b > a && b <= r.duration) {
             return Err(Error::scene(
@@ -543,6 +549,18 @@ pub struct CouetteRunOutput {
 /// Runs a Couette scene; `progress(done, total)` in `t_r`.
 pub fn run(scene: &CouetteScene, progress: &mut dyn FnMut(f64, f64)) -> Result<CouetteRunOutput> {
     scene.validate()?;
+    let e = scene.channel.restitution;
+    match scene.channel.tc {
+        Some(tc) => run_with(scene, TcModel { e, tc }, progress),
+        None => run_with(scene, ConstantRestitution { e }, progress),
+    }
+}
+
+fn run_with<L: CollisionLaw>(
+    scene: &CouetteScene,
+    law: L,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<CouetteRunOutput> {
     let start = Instant::now();
     let walls = scene.boundary();
     let sc = scene.scales();
@@ -553,14 +571,7 @@ pub fn run(scene: &CouetteScene, progress: &mut dyn FnMut(f64, f64)) -> Result<C
         reorder: scene.engine.reorder,
         ..EngineOptions::default()
     };
-    let e = scene.channel.restitution;
-    let mut sim: Simulation<Walls, ConstantRestitution> = Simulation::new(
-        walls,
-        ConstantRestitution { e },
-        &species,
-        &particles,
-        options,
-    )?;
+    let mut sim: Simulation<Walls, L> = Simulation::new(walls, law, &species, &particles, options)?;
     let n = particles.len();
     let (l, lx, ly) = (scene.channel.half_width, walls.size[0], walls.size[1]);
     let mid = 0.5 * ly;

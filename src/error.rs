@@ -33,8 +33,8 @@ pub enum Error {
     #[error(
         "inelastic collapse at t = {time:.6e}: particles {particles:?} collided {collisions} times \
          in a row less than {interval:.3e} apart. Hard disks with constant restitution {restitution} \
-         collapse here; protect the run with the TC model (`collision.tc`, e.g. {suggested_tc:.3e}) \
-         or a speed threshold (`collision.g_min`)"
+         collapse here; protect the run with the TC model (`collision.tc`, in a Couette scene \
+         `channel.tc`, e.g. {suggested_tc:.3e}) or a speed threshold (`collision.g_min`)"
     )]
     Collapse {
         /// Time of the collision that tripped the detector.

@@ -109,3 +109,76 @@ fn haff_scaling_with_absorbing_walls_stresses_grow_as_u_squared() {
     close(a.shear_stress, b.shear_stress, "S_yx / (ρ w_s u_s b)");
     close(a.w, b.w, "w / w_s");
 }
+
+#[test]
+fn extreme_channels_run_or_stop_with_a_clear_error() {
+    let base = [
+        "run.duration=3.0",
+        "run.profile_window=[1.0, 3.0]",
+        "run.tracers=0",
+    ];
+    let run = |extra: &[&str]| {
+        let mut o: Vec<&str> = base.to_vec();
+        o.extend_from_slice(extra);
+        couette::run(&scene(&o), &mut |_, _| {})
+    };
+    // Absorbing walls with very inelastic disks collapse, and say how to protect the run;
+    // with the TC model (which also covers wall contacts) the channel runs.
+    for e in ["0.0", "0.1"] {
+        let r = run(&[
+            &format!("channel.restitution={e}"),
+            "channel.wall_restitution=0.0",
+        ]);
+        match r {
+            Err(Error::Collapse { .. }) => {
+                assert!(r.unwrap_err().to_string().contains("channel.tc"));
+            }
+            other => panic!(
+                "e = {e}: expected a collapse error, got {:?}",
+                other.map(|o| o.summary)
+            ),
+        }
+    }
+    // (At e = 0 the protected run goes on too, but sticky clusters collide ~10³ times more
+    // often: too long for the suite.)
+    let protected = run(&[
+        "channel.restitution=0.1",
+        "channel.wall_restitution=0.0",
+        "channel.tc=1e-4",
+    ])
+    .unwrap();
+    assert!(protected.summary.complete && protected.summary.w.mean > 0.0);
+    // Dense, nearly elastic; a Mach-10⁴ start; three disks; rough flat walls; tiny bumps
+    // with wide gaps (the backing plane is reached).
+    for extra in [
+        vec!["channel.area_fraction=0.75"],
+        vec![
+            "wall_speed={kind=\"constant\", speed=1e4}",
+            "run.temperature=1e-8",
+            "run.duration=40.0",
+        ],
+        vec!["channel.area_fraction=0.002"],
+        vec!["channel.bump_diameter=0.0", "channel.tangential=1.0"],
+        vec!["channel.bump_diameter=0.2", "channel.bump_gap=1.8"],
+    ] {
+        let r = run(&extra).unwrap_or_else(|e| panic!("{extra:?}: {e}"));
+        assert!(r.summary.complete, "{extra:?}");
+        assert!(
+            r.summary.collisions > 0 || r.summary.n_particles < 10,
+            "{extra:?}"
+        );
+    }
+    // Bad values name their key.
+    for (bad, key) in [
+        ("channel.restitution=1.0", "channel.restitution"),
+        ("channel.area_fraction=0.9", "channel.area_fraction"),
+        ("channel.bump_gap=0.3", "bump_gap"),
+        ("run.profile_window=[5.0, 1.0]", "run.profile_window"),
+        ("intruder={diameter_ratio=6.0}", "intruder.diameter_ratio"),
+        ("channel.tc=-1.0", "channel.tc"),
+    ] {
+        let o: Vec<String> = [bad].iter().map(|s| s.to_string()).collect();
+        let err = CouetteScene::parse(couette::CASE_I, "case I", &o).unwrap_err();
+        assert!(err.to_string().contains(key), "{bad}: {err}");
+    }
+}

@@ -1257,12 +1257,42 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         // bumps) unless that would leave the disk approaching the moving bump, which only a
         // coarse update interval allows: then the bump's own speed.
         let exact = s.wall.speed.exact(self.epoch + t);
-        let e = s.wall.restitution;
+        // A law's protection against collapse (TC model, speed threshold) covers wall
+        // contacts too: where it would make a binary collision elastic, the contact is.
+        let mut e = s.wall.restitution;
+        if L::TRACKS_HISTORY || self.law.nominal() < 1.0 {
+            let since = if L::TRACKS_HISTORY {
+                t - self.last_collision[i]
+            } else {
+                f64::INFINITY
+            };
+            let g_n = -((d.v[0] - exact) * n[0] + d.v[1] * n[1]);
+            if self.law.nominal() < 1.0 && self.law.restitution(g_n, since, f64::INFINITY) == 1.0 {
+                e = 1.0;
+            }
+            if L::TRACKS_HISTORY {
+                self.last_collision[i] = t;
+            }
+        }
         let receding = |v: Vec2| (v[0] - s.speed) * n[0] + v[1] * n[1] >= 0.0;
         let (u, v) = match reflect(d.v, n, exact, e, beta) {
             Some(v) if receding(v) => (exact, Some(v)),
             _ => (s.speed, reflect(d.v, n, s.speed, e, beta)),
         };
+        // Leave with at least a round-off-proof normal speed relative to the moving surface
+        // (10⁻⁹ of the approach speed; matters only for e_w ≈ 0): otherwise the next
+        // prediction, made from slightly different arithmetic, could find the disk still
+        // touching and approaching and hit it again and again at the same instant.
+        let v = v.map(|mut v| {
+            let g_n = (v[0] - s.speed) * n[0] + v[1] * n[1];
+            let g_in = ((d.v[0] - s.speed) * n[0] + d.v[1] * n[1]).abs();
+            let floor = 1e-9 * g_in;
+            if g_n < floor {
+                v[0] += (floor - g_n) * n[0];
+                v[1] += (floor - g_n) * n[1];
+            }
+            v
+        });
         if let Some(v) = v {
             let m = 1.0 / self.species[d.species as usize].inv_mass;
             let (g0, g1) = ([d.v[0] - u, d.v[1]], [v[0] - u, v[1]]);

@@ -177,19 +177,7 @@ pub struct Scales {
 impl CouetteScene {
     /// Parses and validates a scene with `key=value` overrides.
     pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
-        let syntax = |message: String| Error::SceneSyntax {
-            source_name: source_name.into(),
-            message,
-        };
-        let mut table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| syntax(e.to_string()))?;
-        for o in overrides {
-            crate::scene::apply_override(&mut table, o)?;
-        }
-        let scene: Self = table
-            .try_into()
-            .map_err(|e: toml::de::Error| syntax(e.to_string()))?;
+        let scene: Self = crate::scene::parse_toml(text, source_name, overrides)?;
         scene.validate()?;
         Ok(scene)
     }

@@ -202,19 +202,7 @@ impl Scene {
     /// Parses and validates a scene; `overrides` are `key=value` pairs applied first
     /// (`collision.restitution=0.9`, `system.box=[2.0, 1.0]`, `name="x"`).
     pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
-        let syntax = |message: String| Error::SceneSyntax {
-            source_name: source_name.into(),
-            message,
-        };
-        let mut table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| syntax(e.to_string()))?;
-        for o in overrides {
-            apply_override(&mut table, o)?;
-        }
-        let scene: Scene = table
-            .try_into()
-            .map_err(|e: toml::de::Error| syntax(e.to_string()))?;
+        let scene: Scene = parse_toml(text, source_name, overrides)?;
         scene.validate()?;
         Ok(scene)
     }
@@ -426,8 +414,30 @@ fn positive_finite(key: &str, v: f64) -> Result<()> {
     }
 }
 
+/// Deserializes TOML text after applying `key=value` overrides; syntax and type errors name
+/// the source.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+    source_name: &str,
+    overrides: &[String],
+) -> Result<T> {
+    let syntax = |message: String| Error::SceneSyntax {
+        source_name: source_name.into(),
+        message,
+    };
+    let mut table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| syntax(e.to_string()))?;
+    for o in overrides {
+        apply_override(&mut table, o)?;
+    }
+    table
+        .try_into()
+        .map_err(|e: toml::de::Error| syntax(e.to_string()))
+}
+
 /// Sets `key=value` in a TOML table; the value is read as TOML (a bare word is a string).
-pub(crate) fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
     let Some((key, raw)) = assignment.split_once('=') else {
         return Err(Error::scene(
             "--set",

@@ -369,3 +369,52 @@ fn bad_walls_are_clear_errors() {
             .contains("overlaps the bottom wall")
     );
 }
+
+#[test]
+fn a_big_intruder_stays_out_of_the_cells_and_is_never_missed() {
+    // One disk of diameter 4 among unit disks: cells stay sized for the unit disks and the
+    // intruder tests every particle; the brute-force audit (every pair, every bump) holds.
+    let species = [
+        Species {
+            diameter: 1.0,
+            mass: 1.0,
+        },
+        Species {
+            diameter: 4.0,
+            mass: 16.0,
+        },
+    ];
+    let walls = Walls {
+        size: [30.0, 16.0],
+        walls: [Wall::bumpy(0.9, 1.0, -1.0), Wall::bumpy(0.9, 1.0, 1.0)],
+    };
+    let le = LeesEdwards {
+        size: [30.0, 30.0],
+        shear_velocity: 3.0,
+    };
+    let opts = EngineOptions {
+        cell_size: Some(1.0),
+        ..EngineOptions::default()
+    };
+    let p = init::particles(&walls, &species, &[120, 1], 1.0, 9).unwrap();
+    let mut sim: Simulation<_, _> =
+        Simulation::new(walls, ConstantRestitution { e: 0.9 }, &species, &p, opts).unwrap();
+    assert_eq!(sim.grid_shape(), (30, 16), "cells of one small diameter");
+    audit_steps(&mut sim);
+    let p = init::particles(&le, &species, &[200, 1], 1.0, 9).unwrap();
+    let mut sim: Simulation<_, _> =
+        Simulation::new(le, ConstantRestitution { e: 0.9 }, &species, &p, opts).unwrap();
+    assert_eq!(sim.grid_shape(), (30, 30));
+    audit_steps(&mut sim);
+}
+
+fn audit_steps<B: Boundary>(sim: &mut Simulation<B, ConstantRestitution>) {
+    for k in 0..120_000u64 {
+        sim.step(&mut ()).unwrap();
+        if k % 997 == 0
+            && let Err(e) = sim.audit(1e-9)
+        {
+            panic!("after {k} events: {e}");
+        }
+    }
+}

@@ -235,6 +235,11 @@ fn wall_profile(walls: &[WallState], nrows: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Species with at most this many disks, larger than every more numerous species, are kept
+/// out of the cells ("loose"): each of their events tests every particle, and every other
+/// particle's full re-prediction tests them, so that one big intruder does not force big cells.
+const LOOSE_LIMIT: usize = 8;
+
 /// Particles per cell aimed at by the automatic cell size.
 const AUTO_PARTICLES_PER_CELL: f64 = 0.57;
 
@@ -303,6 +308,8 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree
     rows_follow_walls: bool,
     /// Relative x travel along a bumpy wall after which a wall contact is re-predicted.
     bump_margin: f64,
+    /// Particles kept out of the cells (see [`LOOSE_LIMIT`]); their `row` is `NONE`.
+    loose: Vec<u32>,
 }
 
 const STATE_FORMAT: u32 = 2;
@@ -390,12 +397,33 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 "box {size:?} is too small: each side must be at least 3 × the largest diameter ({max_diameter})"
             )));
         }
+        // A few disks much larger than the rest (an intruder) stay out of the cells, which are
+        // then sized for the others.
+        let mut per_species = vec![0usize; species.len()];
+        for p in particles {
+            if let Some(c) = per_species.get_mut(p.species as usize) {
+                *c += 1;
+            }
+        }
+        let populous = |s: usize| per_species[s] > LOOSE_LIMIT;
+        let cell_diameter = (0..species.len())
+            .filter(|&s| populous(s))
+            .map(|s| species[s].diameter)
+            .fold(0.0, f64::max);
+        let cell_diameter = if cell_diameter > 0.0 {
+            cell_diameter
+        } else {
+            max_diameter
+        };
+        let is_loose: Vec<bool> = (0..species.len())
+            .map(|s| !populous(s) && species[s].diameter > cell_diameter)
+            .collect();
         let cell = match options.cell_size {
-            Some(c) => c * max_diameter,
+            Some(c) => c * cell_diameter,
             // About 0.57 particles per cell: few pair tests per event, few crossings.
             None => (AUTO_PARTICLES_PER_CELL * size[0] * size[1] / particles.len().max(1) as f64)
                 .sqrt()
-                .max(max_diameter),
+                .max(cell_diameter),
         };
         // The cell size is a hint: never fewer than 3 cells a side (cells stay ≥ σ_max).
         let ncols = ((size[0] / cell).floor() as usize).max(3);
@@ -517,9 +545,16 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             wall_rows,
             rows_follow_walls,
             bump_margin,
+            loose: (0..n as u32)
+                .filter(|&i| is_loose[particles[i as usize].species as usize])
+                .collect(),
         };
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
+            if sim.loose.contains(&(i as u32)) {
+                sim.disks[i].row = NONE;
+                continue;
+            }
             let (row, col) = sim.locate(i);
             sim.insert(i, row, col);
         }
@@ -594,6 +629,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             wall_rows: self.wall_rows,
             rows_follow_walls: self.rows_follow_walls,
             bump_margin: self.bump_margin,
+            loose: self.loose,
         }
     }
 
@@ -845,6 +881,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Next cell crossing of particle `i`: (absolute time, kind, no bump).
     fn predict_crossing(&self, i: usize) -> (f64, u8, u32) {
         let d = &self.disks[i];
+        if d.row == NONE {
+            return (f64::INFINITY, CROSS_X_PLUS, NONE);
+        }
         let (row, col) = (d.row as usize, d.col as usize);
         let (w, h) = (self.grid.w, self.grid.h);
         let xi = fold_centered(
@@ -969,7 +1008,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     #[inline]
     fn best_in(&self, i: usize, cells: impl Iterator<Item = u32>) -> (f64, u32) {
         let a = &self.disks[i];
-        let mut best = (f64::INFINITY, NONE);
+        let mut best = self.best_of(i, self.loose.iter().copied());
         for cell in cells {
             let mut j = self.grid.head[cell as usize];
             while j != NONE {
@@ -998,17 +1037,41 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Full re-prediction of `i` against its whole neighbourhood, plus its next crossing.
     fn rescan(&mut self, i: usize) {
         let d = &self.disks[i];
-        let window = self.grid.window(d.row as usize, d.col as usize);
-        let best = self.best_in(i, window.as_slice().iter().copied());
+        let best = if d.row == NONE {
+            self.best_of(i, 0..self.disks.len() as u32)
+        } else {
+            let window = self.grid.window(d.row as usize, d.col as usize);
+            self.best_in(i, window.as_slice().iter().copied())
+        };
         self.set_candidate(i, best);
         self.update_crossing(i);
+    }
+
+    /// Earliest collision of `i` with the particles `others` (excluding itself).
+    fn best_of(&self, i: usize, others: impl Iterator<Item = u32>) -> (f64, u32) {
+        let a = &self.disks[i];
+        let mut best = (f64::INFINITY, NONE);
+        for j in others {
+            if j as usize != i {
+                let t = self.predict_pair(a, &self.disks[j as usize]);
+                if t < best.0 {
+                    best = (t, j);
+                }
+            }
+        }
+        best
     }
 
     /// Re-predicts `i`'s next crossing, or its next wall contact if that comes first.
     fn update_crossing(&mut self, i: usize) {
         let mut next = self.predict_crossing(i);
         if B::WALLS {
-            let bits = self.wall_rows[self.disks[i].row as usize];
+            let row = self.disks[i].row;
+            let bits = if row == NONE {
+                0b11
+            } else {
+                self.wall_rows[row as usize]
+            };
             for w in 0..2 {
                 if bits & (1 << w) != 0 {
                     let c = self.predict_wall(i, w);
@@ -1343,6 +1406,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             }
             self.schedule_slides();
         } else {
+            for k in 0..self.loose.len() {
+                self.update_crossing(self.loose[k] as usize);
+            }
             for r in 0..self.grid.nrows {
                 if self.wall_rows[r] == 0 {
                     continue;
@@ -1444,10 +1510,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if worst < COLLAPSE_STREAK {
             return Ok(());
         }
-        let d = &self.disks[i];
-        let window = self.grid.window(d.row as usize, d.col as usize);
+        let d = &self.disks[if self.disks[i].row == NONE { j } else { i }];
         let mut particles = vec![self.ids[i], self.ids[j]];
-        for &cell in window.as_slice() {
+        let window = if d.row == NONE {
+            None
+        } else {
+            Some(self.grid.window(d.row as usize, d.col as usize))
+        };
+        for &cell in window.as_ref().map_or(&[][..], |w| w.as_slice()) {
             let mut k = self.grid.head[cell as usize];
             while k != NONE {
                 let d = &self.disks[k as usize];
@@ -1538,6 +1608,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 j = self.disks[j as usize].next;
             }
         }
+        order.extend_from_slice(&self.loose);
         let mut new_index = vec![0u32; n];
         for (new, &old) in order.iter().enumerate() {
             new_index[old as usize] = new as u32;
@@ -1568,6 +1639,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             .collect();
         for h in &mut self.grid.head {
             *h = remap(*h);
+        }
+        for l in &mut self.loose {
+            *l = remap(*l);
         }
         if L::TRACKS_HISTORY {
             self.last_collision = order
@@ -1600,28 +1674,42 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 }
             }
             let a = &self.disks[i];
-            let window = self.grid.window(a.row as usize, a.col as usize);
-            for &cell in window.as_slice() {
-                let mut j = self.grid.head[cell as usize];
-                while j != NONE {
-                    let b = &self.disks[j as usize];
-                    if (j as usize) > i {
-                        let (r, _) = self.nearest(a, b, self.now);
-                        let sigma = self.contact_distance(a, b);
-                        if r[0] * r[0] + r[1] * r[1] < sigma * sigma * (1.0 - 1e-12) {
-                            return Err(Error::InvalidState(format!(
-                                "particles {} and {} overlap (distance {:.6e} < contact {sigma:.6e})",
-                                self.ids[i],
-                                self.ids[j as usize],
-                                (r[0] * r[0] + r[1] * r[1]).sqrt()
-                            )));
-                        }
+            for j in self.neighbours(i) {
+                let b = &self.disks[j as usize];
+                if (j as usize) > i {
+                    let (r, _) = self.nearest(a, b, self.now);
+                    let sigma = self.contact_distance(a, b);
+                    if r[0] * r[0] + r[1] * r[1] < sigma * sigma * (1.0 - 1e-12) {
+                        return Err(Error::InvalidState(format!(
+                            "particles {} and {} overlap (distance {:.6e} < contact {sigma:.6e})",
+                            self.ids[i],
+                            self.ids[j as usize],
+                            (r[0] * r[0] + r[1] * r[1]).sqrt()
+                        )));
                     }
-                    j = b.next;
                 }
             }
         }
         Ok(())
+    }
+
+    /// Every particle that can touch `i` without either crossing a cell: its window's and
+    /// the loose ones (all particles for a loose `i`). For diagnostics.
+    fn neighbours(&self, i: usize) -> Vec<u32> {
+        let a = &self.disks[i];
+        if a.row == NONE {
+            return (0..self.disks.len() as u32).collect();
+        }
+        let mut out = self.loose.clone();
+        let window = self.grid.window(a.row as usize, a.col as usize);
+        for &cell in window.as_slice() {
+            let mut j = self.grid.head[cell as usize];
+            while j != NONE {
+                out.push(j);
+                j = self.disks[j as usize].next;
+            }
+        }
+        out
     }
 
     /// Smallest relative gap `(|r| − σ)/σ` over neighbouring pairs now (negative: overlap),
@@ -1629,17 +1717,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     pub fn min_gap(&self) -> f64 {
         let mut best = f64::INFINITY;
         for (i, a) in self.disks.iter().enumerate() {
-            let window = self.grid.window(a.row as usize, a.col as usize);
-            for &cell in window.as_slice() {
-                let mut j = self.grid.head[cell as usize];
-                while j != NONE {
-                    let b = &self.disks[j as usize];
-                    if j as usize > i {
-                        let sigma = self.contact_distance(a, b);
-                        let (r, _) = self.nearest(a, b, self.now);
-                        best = best.min(((r[0] * r[0] + r[1] * r[1]).sqrt() - sigma) / sigma);
-                    }
-                    j = b.next;
+            for j in self.neighbours(i) {
+                let b = &self.disks[j as usize];
+                if j as usize > i {
+                    let sigma = self.contact_distance(a, b);
+                    let (r, _) = self.nearest(a, b, self.now);
+                    best = best.min(((r[0] * r[0] + r[1] * r[1]).sqrt() - sigma) / sigma);
                 }
             }
         }
@@ -1684,7 +1767,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 }
             }
             let a = &self.disks[i];
-            let window = self.grid.window(a.row as usize, a.col as usize);
+            let window = (a.row != NONE).then(|| self.grid.window(a.row as usize, a.col as usize));
             for j in (i + 1)..n {
                 let b = &self.disks[j];
                 let (id_a, id_b) = (self.ids[i], self.ids[j]);
@@ -1696,7 +1779,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 if gap < -overlap_tolerance {
                     return Err(format!("ids {id_a} and {id_b} overlap by {:.3e} σ", -gap));
                 }
-                let neighbours = window.contains(self.grid.cell(b.row as usize, b.col as usize));
+                let neighbours = match &window {
+                    Some(w) if b.row != NONE => {
+                        w.contains(self.grid.cell(b.row as usize, b.col as usize))
+                    }
+                    _ => true, // a loose particle is every particle's neighbour
+                };
                 if !neighbours {
                     if dist < cell_side * (1.0 - 1e-9) {
                         return Err(format!(

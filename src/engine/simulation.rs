@@ -32,9 +32,10 @@ pub struct Particle {
 /// Engine settings that change cost, never physics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EngineOptions {
-    /// Cell side in units of the largest diameter (≥ 1); `None`: chosen for about 0.57
-    /// particles per cell (3 diameters in System I), never below one diameter. Boxes too
-    /// small for three such cells a side get three smaller ones.
+    /// Cell side in units of the largest diameter of the disks kept in cells (≥ 1; a few
+    /// much larger disks stay out of the cells, see the README); `None`: chosen for about
+    /// 0.57 particles per cell (3 diameters in System I), never below that diameter. Boxes
+    /// too small for three such cells a side get three smaller ones.
     pub cell_size: Option<f64>,
     /// Rebase the clock (and re-sort particles by cell) every this many events per particle.
     pub rebase_every: f64,

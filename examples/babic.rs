@@ -6,6 +6,10 @@
 //! `babic_case_i_profile.png`, `babic_transients.png`, `babic_cycles.png`, and prints
 //! Markdown tables.
 
+#[path = "common/args.rs"]
+mod args;
+use args::arg;
+
 use granular_edmd::couette::{self, CouetteRunOutput, CouetteScene, SpeedSpec};
 use granular_edmd::plot::{self, Series};
 use granular_edmd::theory::{BABIC_A, BABIC_B, BABIC_STEADY, babic_transient};
@@ -13,14 +17,6 @@ use rayon::prelude::*;
 use std::path::PathBuf;
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let arg = |flag: &str, default: &str| {
-        args.iter()
-            .position(|a| a == flag)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
-            .unwrap_or_else(|| default.to_string())
-    };
     let out = PathBuf::from(arg("--out", "out/babic"));
     let img = PathBuf::from(arg("--img", "out/babic"));
     std::fs::create_dir_all(&img).unwrap();

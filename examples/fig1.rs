@@ -6,6 +6,10 @@
 //! Runs the sweep in parallel (one run per core), then writes `fig1.npy`, `fig1.png`,
 //! `fig1_stress.png`, `fig1.json` and prints a Markdown table.
 
+#[path = "common/args.rs"]
+mod args;
+use args::arg;
+
 use granular_edmd::plot::{self, Series};
 use granular_edmd::run::{RunSummary, run};
 use granular_edmd::scene::Scene;
@@ -15,14 +19,6 @@ use rayon::prelude::*;
 use std::path::PathBuf;
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let arg = |flag: &str, default: &str| {
-        args.iter()
-            .position(|a| a == flag)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
-            .unwrap_or_else(|| default.to_string())
-    };
     let n = arg("--n", "200000");
     let out = PathBuf::from(arg("--out", "out/fig1"));
     let restitutions = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99];

@@ -5,6 +5,10 @@
 //!
 //! `cargo run --release --example intruder [-- --out out/intruder --img out/intruder --duration 400]`
 
+#[path = "common/args.rs"]
+mod args;
+use args::arg;
+
 use granular_edmd::analysis::spectrum::{log_slope, mean_spectrum};
 use granular_edmd::couette::{self, CouetteScene};
 use granular_edmd::plot::{self, Series};
@@ -17,14 +21,6 @@ use std::path::PathBuf;
 const FIT_RANGE: (f64, f64) = (0.5, 5.0);
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let arg = |flag: &str, default: &str| {
-        args.iter()
-            .position(|a| a == flag)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
-            .unwrap_or_else(|| default.to_string())
-    };
     let out = PathBuf::from(arg("--out", "out/intruder"));
     let img = PathBuf::from(arg("--img", "out/intruder"));
     let duration: f64 = arg("--duration", "400").parse().unwrap();

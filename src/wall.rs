@@ -22,7 +22,6 @@ pub struct Bumps {
 
 /// Tangential speed of a wall as a function of time.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum WallSpeed {
     /// `u_w(t) = speed`.
     Constant {

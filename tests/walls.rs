@@ -418,3 +418,37 @@ fn audit_steps<B: Boundary>(sim: &mut Simulation<B, ConstantRestitution>) {
         }
     }
 }
+
+#[test]
+fn a_restored_channel_continues_bit_identically() {
+    let mut top = Wall::bumpy(0.9, 1.0, 0.0);
+    top.speed = WallSpeed::Harmonic {
+        amplitude: 2.0,
+        omega: 0.3,
+        interval: 0.1,
+    };
+    let (b, p) = channel(
+        [Wall::bumpy(0.8, 1.0, -1.0), top],
+        [20.0, 12.0],
+        80,
+        1.0,
+        11,
+    );
+    let mut sim: Simulation<_, _> = Simulation::new(
+        b,
+        TcModel { e: 0.7, tc: 1e-3 },
+        &UNIT,
+        &p,
+        EngineOptions::default(),
+    )
+    .unwrap();
+    sim.run_collisions(20_000, &mut ()).unwrap();
+    let bytes = sim.checkpoint();
+    let mut copy: Simulation<Walls, TcModel> = Simulation::restore(&bytes).unwrap();
+    sim.run_collisions(50_000, &mut ()).unwrap();
+    copy.run_collisions(50_000, &mut ()).unwrap();
+    assert_eq!(sim.particles(), copy.particles());
+    assert_eq!(sim.counts(), copy.counts());
+    assert_eq!(sim.wall_displacements(), copy.wall_displacements());
+    assert!(sim.counts().wall_update > 0);
+}

@@ -1,0 +1,428 @@
+//! Couette scenes: the channel, its walls and speed program, an intruder, in Babic's units.
+
+use crate::engine::{Particle, Species};
+use crate::error::{Error, Result};
+use crate::wall::{Bumps, Wall, WallSpeed, Walls};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Babic's case I (steady at half speed, then the jump), bundled.
+pub const CASE_I: &str = include_str!("../../data/scenes/babic_case_i.toml");
+
+/// A Couette scene. Every key is documented in `data/scenes/babic_case_i.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouetteScene {
+    /// Short name, used for the output folder.
+    pub name: String,
+    /// The channel and its walls.
+    pub channel: Channel,
+    /// Speed program of the top wall (the bottom wall moves opposite).
+    pub wall_speed: SpeedSpec,
+    /// A single large disk, if any.
+    #[serde(default)]
+    pub intruder: Option<IntruderSpec>,
+    /// Duration and sampling.
+    pub run: CouetteRun,
+    /// Engine tuning (cost only).
+    #[serde(default)]
+    pub engine: crate::scene::EngineSpec,
+}
+
+/// The channel: half-width, length, packing, restitutions, walls.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Channel {
+    /// Half-width `L` (in σ).
+    pub half_width: f64,
+    /// Period in x, `Lx` (in σ).
+    pub length: f64,
+    /// Area fraction of the flow disks (and intruder) in the `2L × Lx` channel.
+    pub area_fraction: f64,
+    /// Disk–disk restitution `e` (< 1: it sets the scales).
+    pub restitution: f64,
+    /// Disk–wall restitution `e_w` (default `e`).
+    #[serde(default)]
+    pub wall_restitution: Option<f64>,
+    /// Bump diameter `d` (0: flat walls).
+    #[serde(default)]
+    pub bump_diameter: f64,
+    /// Gap between bumps.
+    #[serde(default)]
+    pub bump_gap: f64,
+    /// Tangential restitution of flat walls (−1 smooth … +1 bounce-back).
+    #[serde(default = "smooth")]
+    pub tangential: f64,
+    /// TC model duration `t_c` (absolute time) against inelastic collapse; absent: none.
+    #[serde(default)]
+    pub tc: Option<f64>,
+}
+
+fn smooth() -> f64 {
+    -1.0
+}
+
+/// Top-wall speed program in the scene's units (times in `t_r`, frequency as `Ω t_d`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SpeedSpec {
+    /// Constant speed `u_s`.
+    Constant {
+        /// The speed.
+        speed: f64,
+    },
+    /// `before` until `at` (in `t_r`), then `after` (= `u_s`).
+    Step {
+        /// Speed before.
+        before: f64,
+        /// Speed after.
+        after: f64,
+        /// Step time in `t_r`.
+        at: f64,
+    },
+    /// `√2 u_rms cos(Ω t)` with `Ω = omega_td / t_d`, updated `updates_per_period` times a period.
+    Harmonic {
+        /// rms speed `u_s`.
+        u_rms: f64,
+        /// `Ω t_d` (Babic's groups: 0.5, 2, 8).
+        omega_td: f64,
+        /// Piecewise-constant updates per period.
+        #[serde(default = "default_updates")]
+        updates_per_period: f64,
+    },
+}
+
+fn default_updates() -> f64 {
+    400.0
+}
+
+/// A single large disk.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntruderSpec {
+    /// Diameter ratio `φ = D/σ`.
+    pub diameter_ratio: f64,
+    /// Mass ratio `M/m` (default `φ²`: the same material).
+    #[serde(default)]
+    pub mass_ratio: Option<f64>,
+    /// Starting height `y/L` of its centre (0: mid-plane; near ±1: next to a wall).
+    #[serde(default)]
+    pub height: f64,
+}
+
+/// Duration and sampling, in `t_r`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouetteRun {
+    /// Total simulated time.
+    pub duration: f64,
+    /// Interval between samples (width-averaged series, tracers, intruder).
+    pub sample_interval: f64,
+    /// Window `[start, end]` over which the strip profiles and the summary are averaged.
+    pub profile_window: [f64; 2],
+    /// Strip thickness `Δy` (σ).
+    #[serde(default = "default_strip")]
+    pub strip: f64,
+    /// Number of tracer disks whose trajectories are written.
+    #[serde(default)]
+    pub tracers: usize,
+    /// Phase bins for cyclic flows' limit cycles (0: none).
+    #[serde(default)]
+    pub phase_bins: usize,
+    /// Initial temperature in units of `w_s²`.
+    #[serde(default = "one")]
+    pub temperature: f64,
+    /// Random seed.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn default_strip() -> f64 {
+    0.25
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Babic's scales of a scene.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Scales {
+    /// Wall-speed scale `u_s`.
+    pub u_s: f64,
+    /// `w_s = σ u_s/(L√η)`.
+    pub w_s: f64,
+    /// `t_r = L/(√η u_s)`.
+    pub t_r: f64,
+    /// `t_d = L³√η/(σ² u_s)`.
+    pub t_d: f64,
+    /// `ε = (1 − e)(L/σ)²`.
+    pub epsilon: f64,
+    /// Shear-stress scale `ρ_s w_s u_s σ/L` (`ρ_s = 4m/(πσ²)`).
+    pub stress: f64,
+    /// Normal-stress scale `ρ_s w_s²`.
+    pub normal_stress: f64,
+}
+
+impl CouetteScene {
+    /// Parses and validates a scene with `key=value` overrides.
+    pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
+        let scene: Self = crate::scene::parse_toml(text, source_name, overrides)?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Reads a scene file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&text, &path.display().to_string(), overrides)
+    }
+
+    /// Whether a TOML text is a Couette scene (has a `[channel]` table).
+    pub fn is_couette(text: &str) -> bool {
+        text.parse::<toml::Table>()
+            .is_ok_and(|t| t.contains_key("channel"))
+    }
+
+    /// Checks every value; errors name the key.
+    pub fn validate(&self) -> Result<()> {
+        let c = &self.channel;
+        let pos = |k: &str, v: f64| {
+            if v.is_finite() && v > 0.0 && v < 1e100 {
+                Ok(())
+            } else {
+                Err(Error::scene(k, v, "a finite number > 0"))
+            }
+        };
+        pos("channel.half_width", c.half_width)?;
+        pos("channel.length", c.length)?;
+        if c.half_width < 1.0 || c.length < 3.0 {
+            return Err(Error::scene(
+                "channel",
+                format!("L {} Lx {}", c.half_width, c.length),
+                "L ≥ 1 and Lx ≥ 3 diameters",
+            ));
+        }
+        if !(c.area_fraction > 0.0 && c.area_fraction < 0.8) {
+            return Err(Error::scene(
+                "channel.area_fraction",
+                c.area_fraction,
+                "a number in (0, 0.8)",
+            ));
+        }
+        if !(c.restitution >= 0.0 && c.restitution < 1.0) {
+            return Err(Error::scene(
+                "channel.restitution",
+                c.restitution,
+                "a number in [0, 1) (Babic's scales need e < 1)",
+            ));
+        }
+        if !(c.bump_diameter.is_finite() && c.bump_diameter >= 0.0) {
+            return Err(Error::scene(
+                "channel.bump_diameter",
+                c.bump_diameter,
+                "a number ≥ 0",
+            ));
+        }
+        let r = &self.run;
+        pos("run.duration", r.duration)?;
+        pos("run.sample_interval", r.sample_interval)?;
+        pos("run.strip", r.strip)?;
+        pos("run.temperature", r.temperature)?;
+        if let Some(tc) = c.tc {
+            pos("channel.tc", tc)?;
+        }
+        let [a, b] = r.profile_window;
+        if !(a >= 0.0 && b > a && b <= r.duration) {
+            return Err(Error::scene(
+                "run.profile_window",
+                format!("[{a}, {b}]"),
+                "[start, end] with 0 ≤ start < end ≤ duration",
+            ));
+        }
+        if r.duration / r.sample_interval > 1e7 {
+            return Err(Error::scene(
+                "run.sample_interval",
+                r.sample_interval,
+                "at most 1e7 samples per run",
+            ));
+        }
+        if let Some(i) = &self.intruder {
+            pos("intruder.diameter_ratio", i.diameter_ratio)?;
+            if i.diameter_ratio >= c.half_width {
+                return Err(Error::scene(
+                    "intruder.diameter_ratio",
+                    i.diameter_ratio,
+                    "below the half-width L",
+                ));
+            }
+            if let Some(m) = i.mass_ratio {
+                pos("intruder.mass_ratio", m)?;
+            }
+            if i.height.is_nan() || i.height.abs() > 1.0 {
+                return Err(Error::scene("intruder.height", i.height, "in [-1, 1]"));
+            }
+        }
+        if let SpeedSpec::Harmonic {
+            updates_per_period, ..
+        } = self.wall_speed
+            && (updates_per_period.is_nan() || updates_per_period < 2.0 * std::f64::consts::PI)
+        {
+            return Err(Error::scene(
+                "wall_speed.updates_per_period",
+                updates_per_period,
+                "at least 2π",
+            ));
+        }
+        self.boundary().validate()
+    }
+
+    /// The scales `u_s`, `w_s`, `t_r`, `t_d`.
+    pub fn scales(&self) -> Scales {
+        let c = &self.channel;
+        let u_s = match self.wall_speed {
+            SpeedSpec::Constant { speed } => speed,
+            SpeedSpec::Step { after, .. } => after,
+            SpeedSpec::Harmonic { u_rms, .. } => u_rms,
+        }
+        .abs();
+        let (l, eta) = (c.half_width, 1.0 - c.restitution);
+        let w_s = u_s / (l * eta.sqrt());
+        Scales {
+            u_s,
+            w_s,
+            t_r: l / (eta.sqrt() * u_s),
+            t_d: l.powi(3) * eta.sqrt() / u_s,
+            epsilon: eta * l * l,
+            stress: 4.0 / std::f64::consts::PI * w_s * u_s / l,
+            normal_stress: 4.0 / std::f64::consts::PI * w_s * w_s,
+        }
+    }
+
+    /// Height of the box between the walls' lines: `2L + σ + d`.
+    pub fn box_height(&self) -> f64 {
+        2.0 * self.channel.half_width + 1.0 + self.channel.bump_diameter
+    }
+
+    /// The walls as an engine boundary.
+    pub fn boundary(&self) -> Walls {
+        let c = &self.channel;
+        let sc = self.scales();
+        let program = |sign: f64| match self.wall_speed {
+            SpeedSpec::Constant { speed } => WallSpeed::Constant {
+                speed: sign * speed,
+            },
+            SpeedSpec::Step { before, after, at } => WallSpeed::Step {
+                before: sign * before,
+                after: sign * after,
+                at: at * sc.t_r,
+            },
+            SpeedSpec::Harmonic {
+                u_rms,
+                omega_td,
+                updates_per_period,
+            } => {
+                let omega = omega_td / sc.t_d;
+                WallSpeed::Harmonic {
+                    amplitude: sign * std::f64::consts::SQRT_2 * u_rms,
+                    omega,
+                    interval: 2.0 * std::f64::consts::PI / (omega * updates_per_period),
+                }
+            }
+        };
+        let wall = |sign: f64| Wall {
+            restitution: c.wall_restitution.unwrap_or(c.restitution),
+            tangential: c.tangential,
+            bumps: (c.bump_diameter > 0.0).then_some(Bumps {
+                diameter: c.bump_diameter,
+                gap: c.bump_gap,
+                offset: 0.0,
+            }),
+            speed: program(sign),
+        };
+        Walls {
+            size: [c.length, self.box_height()],
+            walls: [wall(-1.0), wall(1.0)],
+        }
+    }
+
+    /// Species (flow disks, then the intruder) and their counts.
+    pub fn species(&self) -> (Vec<Species>, Vec<usize>) {
+        let c = &self.channel;
+        let solid = c.area_fraction * 2.0 * c.half_width * c.length;
+        let disk = std::f64::consts::FRAC_PI_4;
+        let mut species = vec![Species {
+            diameter: 1.0,
+            mass: 1.0,
+        }];
+        match &self.intruder {
+            None => (species, vec![(solid / disk).round() as usize]),
+            Some(i) => {
+                let d = i.diameter_ratio;
+                species.push(Species {
+                    diameter: d,
+                    mass: i.mass_ratio.unwrap_or(d * d),
+                });
+                let small = ((solid - disk * d * d) / disk).round().max(0.0) as usize;
+                (species, vec![small, 1])
+            }
+        }
+    }
+}
+
+/// Initial particles: flow disks (lattice or random), the intruder at its height with the
+/// overlapping flow disks removed; velocities Gaussian at `T0` with zero momentum.
+pub(crate) fn initial_particles(scene: &CouetteScene, walls: &Walls) -> Result<Vec<Particle>> {
+    let (species, counts) = scene.species();
+    let Some(intruder) = &scene.intruder else {
+        let t0 = scene.run.temperature * scene.scales().w_s.powi(2);
+        return crate::init::particles(walls, &species, &counts, t0, scene.run.seed);
+    };
+    let mut rng = crate::init::rng(scene.run.seed);
+    let d = intruder.diameter_ratio;
+    let ly = walls.size[1];
+    let band = crate::boundary::Boundary::placement_band(walls, 0.5);
+    let centre = [
+        0.5 * walls.size[0],
+        (0.5 * ly + intruder.height * scene.channel.half_width).clamp(
+            crate::boundary::Boundary::placement_band(walls, 0.5 * d)[0],
+            crate::boundary::Boundary::placement_band(walls, 0.5 * d)[1],
+        ),
+    ];
+    // Extra flow disks for the intruder's area (and its excluded shell), then dropped.
+    let shell = std::f64::consts::PI * (0.5 * d + 0.5).powi(2);
+    let density = counts[0] as f64 / (walls.size[0] * (band[1] - band[0]));
+    let extra = (1.5 * shell * density).ceil() as usize + 4;
+    let sizes = vec![1.0; counts[0] + extra];
+    let mut pos = crate::init::positions(&sizes, [walls.size[0], band[1] - band[0]], &mut rng)?;
+    for p in &mut pos {
+        p[1] += band[0];
+    }
+    pos.retain(|p| {
+        let dx = crate::boundary::fold_centered(p[0] - centre[0], walls.size[0]);
+        (dx * dx + (p[1] - centre[1]).powi(2)).sqrt() >= 0.5 * (d + 1.0) * (1.0 + 1e-9)
+    });
+    if pos.len() < counts[0] {
+        return Err(Error::InfeasiblePacking(format!(
+            "could not place {} flow disks around the intruder",
+            counts[0]
+        )));
+    }
+    pos.truncate(counts[0]);
+    pos.push(centre);
+    let masses: Vec<f64> = (0..pos.len())
+        .map(|i| species[usize::from(i == counts[0])].mass)
+        .collect();
+    let t0 = scene.run.temperature * scene.scales().w_s.powi(2);
+    let vel = crate::init::velocities(walls, &pos, &masses, t0, &mut rng);
+    Ok(pos
+        .into_iter()
+        .zip(vel)
+        .enumerate()
+        .map(|(i, (position, velocity))| Particle {
+            position,
+            velocity,
+            species: u32::from(i == counts[0]),
+        })
+        .collect())
+}

@@ -21,8 +21,8 @@ pub fn rng(seed: u64) -> Pcg64 {
 
 /// Positions for disks of the given diameters (one per particle) in the box, without overlap.
 ///
-/// Random sequential addition when the area fraction allows, otherwise (equal disks only)
-/// a hexagonal lattice with vacancies at random sites; infeasible requests are errors.
+/// Random sequential addition when the area fraction allows, otherwise a hexagonal lattice
+/// (spaced for the largest disk) with vacancies at random sites; infeasible requests are errors.
 pub fn positions(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Result<Vec<Vec2>> {
     let area = size[0] * size[1];
     let nu: f64 = diameters
@@ -37,9 +37,17 @@ pub fn positions(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Result<Vec<V
         return Ok(p);
     }
     if !equal {
-        return Err(Error::InfeasiblePacking(format!(
-            "area fraction {nu:.4} with unequal disks: random placement works up to {RANDOM_PLACEMENT_LIMIT}"
-        )));
+        // Unequal disks above the random-placement limit: a hexagonal lattice spaced for the
+        // largest one, sites shuffled, so the species are mixed at random.
+        let d_max = diameters.iter().cloned().fold(0.0, f64::max);
+        return hexagonal(diameters.len(), d_max, size, rng).map_err(|_| {
+            Error::InfeasiblePacking(format!(
+                "area fraction {nu:.4} with unequal disks: random placement works up to \
+                 {RANDOM_PLACEMENT_LIMIT}, and a lattice spaced for the largest diameter \
+                 ({d_max:.4}) does not hold {} disks in this box",
+                diameters.len()
+            ))
+        });
     }
     hexagonal(
         diameters.len(),

@@ -182,3 +182,40 @@ fn extreme_channels_run_or_stop_with_a_clear_error() {
         assert!(err.to_string().contains(key), "{bad}: {err}");
     }
 }
+
+#[test]
+fn a_binary_mixture_by_area_share_has_the_asked_areas_and_runs() {
+    let sc = scene(&[
+        "mixture={diameter_ratio=1.4, area_share=0.3}",
+        "run.duration=3.0",
+        "run.profile_window=[1.0, 3.0]",
+    ]);
+    let (species, counts) = sc.species();
+    let area =
+        |k: usize| counts[k] as f64 * std::f64::consts::FRAC_PI_4 * species[k].diameter.powi(2);
+    let solid = 0.5 * 2.0 * 5.0 * 100.0;
+    // Counts are rounded: each area is within half a disk of its share.
+    assert!((area(1) - 0.3 * solid).abs() <= 0.5 * area(1) / counts[1] as f64 + 1e-9);
+    assert!((area(0) - 0.7 * solid).abs() <= 0.5 * area(0) / counts[0] as f64 + 1e-9);
+    assert_eq!(species[1].mass, 1.4 * 1.4);
+    let out = couette::run(&sc, &mut |_, _| {}).unwrap();
+    assert!(out.summary.complete && out.summary.collisions > 0);
+    for (bad, key) in [
+        (
+            "mixture={diameter_ratio=1.4, area_share=1.0}",
+            "mixture.area_share",
+        ),
+        (
+            "mixture={diameter_ratio=0.0, area_share=0.5}",
+            "mixture.diameter_ratio",
+        ),
+    ] {
+        let err = CouetteScene::parse(couette::CASE_I, "case I", &[bad.to_string()]).unwrap_err();
+        assert!(err.to_string().contains(key), "{bad}: {err}");
+    }
+    let both = [
+        "mixture={diameter_ratio=1.4, area_share=0.5}".to_string(),
+        "intruder={diameter_ratio=3.0}".to_string(),
+    ];
+    assert!(CouetteScene::parse(couette::CASE_I, "case I", &both).is_err());
+}

@@ -10,4 +10,6 @@ mod run;
 mod scene;
 
 pub use run::{CouetteRunOutput, CouetteSummary, Profile, WidthAverage, run, write};
-pub use scene::{CASE_I, Channel, CouetteRun, CouetteScene, IntruderSpec, Scales, SpeedSpec};
+pub use scene::{
+    CASE_I, Channel, CouetteRun, CouetteScene, IntruderSpec, MixtureSpec, Scales, SpeedSpec,
+};

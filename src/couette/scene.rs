@@ -19,6 +19,9 @@ pub struct CouetteScene {
     pub channel: Channel,
     /// Speed program of the top wall (the bottom wall moves opposite).
     pub wall_speed: SpeedSpec,
+    /// A second species of flow disks (a binary mixture by area share), if any.
+    #[serde(default)]
+    pub mixture: Option<MixtureSpec>,
     /// A single large disk, if any.
     #[serde(default)]
     pub intruder: Option<IntruderSpec>,
@@ -94,6 +97,19 @@ pub enum SpeedSpec {
 
 fn default_updates() -> f64 {
     400.0
+}
+
+/// The second species of a binary mixture.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MixtureSpec {
+    /// Its diameter over the first species' (`σ = 1`).
+    pub diameter_ratio: f64,
+    /// Its share of the flow disks' solid area, in (0, 1).
+    pub area_share: f64,
+    /// Its mass ratio (default `diameter_ratio²`: the same material).
+    #[serde(default)]
+    pub mass_ratio: Option<f64>,
 }
 
 /// A single large disk.
@@ -247,6 +263,33 @@ impl CouetteScene {
                 "at most 1e7 samples per run",
             ));
         }
+        if let Some(m) = &self.mixture {
+            pos("mixture.diameter_ratio", m.diameter_ratio)?;
+            if !(m.area_share > 0.0 && m.area_share < 1.0) {
+                return Err(Error::scene(
+                    "mixture.area_share",
+                    m.area_share,
+                    "in (0, 1)",
+                ));
+            }
+            if let Some(r) = m.mass_ratio {
+                pos("mixture.mass_ratio", r)?;
+            }
+            if m.diameter_ratio >= c.half_width {
+                return Err(Error::scene(
+                    "mixture.diameter_ratio",
+                    m.diameter_ratio,
+                    "below the half-width L",
+                ));
+            }
+        }
+        if self.mixture.is_some() && self.intruder.is_some() {
+            return Err(Error::scene(
+                "intruder",
+                "with [mixture]",
+                "an intruder in a one-species channel (a mixture with an intruder is not supported)",
+            ));
+        }
         if let Some(i) = &self.intruder {
             pos("intruder.diameter_ratio", i.diameter_ratio)?;
             if i.diameter_ratio >= c.half_width {
@@ -346,27 +389,43 @@ impl CouetteScene {
         }
     }
 
-    /// Species (flow disks, then the intruder) and their counts.
+    /// Species (flow disks — one or two kinds — then the intruder) and their counts.
     pub fn species(&self) -> (Vec<Species>, Vec<usize>) {
         let c = &self.channel;
-        let solid = c.area_fraction * 2.0 * c.half_width * c.length;
-        let disk = std::f64::consts::FRAC_PI_4;
-        let mut species = vec![Species {
-            diameter: 1.0,
-            mass: 1.0,
-        }];
-        match &self.intruder {
-            None => (species, vec![(solid / disk).round() as usize]),
-            Some(i) => {
-                let d = i.diameter_ratio;
-                species.push(Species {
+        let disk = |d: f64| std::f64::consts::FRAC_PI_4 * d * d;
+        let mut solid = c.area_fraction * 2.0 * c.half_width * c.length;
+        let mut species = Vec::new();
+        let mut counts = Vec::new();
+        let intruder = self.intruder.map(|i| {
+            let d = i.diameter_ratio;
+            solid -= disk(d);
+            (
+                Species {
                     diameter: d,
                     mass: i.mass_ratio.unwrap_or(d * d),
-                });
-                let small = ((solid - disk * d * d) / disk).round().max(0.0) as usize;
-                (species, vec![small, 1])
-            }
+                },
+                1,
+            )
+        });
+        let share = self.mixture.map_or(0.0, |m| m.area_share);
+        species.push(Species {
+            diameter: 1.0,
+            mass: 1.0,
+        });
+        counts.push(((1.0 - share) * solid / disk(1.0)).round().max(0.0) as usize);
+        if let Some(m) = self.mixture {
+            let d = m.diameter_ratio;
+            species.push(Species {
+                diameter: d,
+                mass: m.mass_ratio.unwrap_or(d * d),
+            });
+            counts.push((share * solid / disk(d)).round().max(0.0) as usize);
         }
+        if let Some((s, n)) = intruder {
+            species.push(s);
+            counts.push(n);
+        }
+        (species, counts)
     }
 }
 

@@ -402,7 +402,7 @@ impl Scene {
 /// Values beyond this overflow kinetic energies and squared distances in f64.
 const ABSURD: f64 = 1e100;
 
-fn positive_finite(key: &str, v: f64) -> Result<()> {
+pub(crate) fn positive_finite(key: &str, v: f64) -> Result<()> {
     if v.is_finite() && v > 0.0 && v <= ABSURD {
         Ok(())
     } else {

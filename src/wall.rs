@@ -106,17 +106,7 @@ impl WallSpeed {
                 Err(Error::scene(&format!("{key}.{k}"), v, "a finite number"))
             }
         };
-        let positive = |k: &str, v: f64| {
-            if v.is_finite() && v > 0.0 && v < 1e100 {
-                Ok(())
-            } else {
-                Err(Error::scene(
-                    &format!("{key}.{k}"),
-                    v,
-                    "a finite number > 0",
-                ))
-            }
-        };
+        let positive = |k: &str, v: f64| crate::scene::positive_finite(&format!("{key}.{k}"), v);
         match *self {
             WallSpeed::Constant { speed } => finite("speed", speed),
             WallSpeed::Step { before, after, at } => {

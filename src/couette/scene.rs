@@ -203,13 +203,7 @@ impl CouetteScene {
     /// Checks every value; errors name the key.
     pub fn validate(&self) -> Result<()> {
         let c = &self.channel;
-        let pos = |k: &str, v: f64| {
-            if v.is_finite() && v > 0.0 && v < 1e100 {
-                Ok(())
-            } else {
-                Err(Error::scene(k, v, "a finite number > 0"))
-            }
-        };
+        let pos = crate::scene::positive_finite;
         pos("channel.half_width", c.half_width)?;
         pos("channel.length", c.length)?;
         if c.half_width < 1.0 || c.length < 3.0 {

@@ -6,7 +6,8 @@
 //! `cargo run --release --example fig1` (`out/fig1/e=*`) first; then
 //! `cargo run --release --example fit_study` writes `out/fit_study/`.
 
-use granular_edmd::analysis::goldhirsch_tan::{self as gt, Fit, FitOptions, Window};
+use granular_edmd::analysis::goldhirsch_tan::{self as gt, Fit, FitOptions};
+use granular_edmd::analysis::velocities::{self as vel, Window};
 use granular_edmd::engine::Particle;
 use granular_edmd::plot::{Series, lines};
 use granular_edmd::stats::linear_fit;
@@ -21,7 +22,7 @@ fn summary(dir: &Path) -> serde_json::Value {
 }
 
 fn fit_window(snaps: &[Vec<Particle>], rho: f64, t: f64, rel_t: f64) -> Option<Fit> {
-    let c = gt::window_velocities(
+    let c = vel::window_velocities(
         snaps,
         &[1.0],
         [1.0, 1.0],
@@ -77,7 +78,7 @@ fn main() {
     let out = Path::new("out/fit_study");
     std::fs::create_dir_all(out).unwrap();
     let si = Path::new("out/system_i");
-    let snaps = gt::read_snapshots(si).expect("run `cargo run --release` first");
+    let snaps = vel::read_snapshots(si).expect("run `cargo run --release` first");
     let rel = 0.0075 / 0.11;
     let names = ["b0,0", "√(2T) b1,0", "2T b2,0"];
 
@@ -173,7 +174,7 @@ fn main() {
     println!("\n| e | mean T_cell | (b1,0)²/b2,0 at ρ = 1.6, 2.0, 2.4, 2.8 ×10⁵ |\n|---|---|---|");
     for &e in &es {
         let dir = Path::new("out/fig1").join(format!("e={e}"));
-        let Ok(snaps) = gt::read_snapshots(&dir) else {
+        let Ok(snaps) = vel::read_snapshots(&dir) else {
             continue;
         };
         let t = summary(&dir)["measured"]["temperature_cell"]["mean"]
@@ -233,7 +234,7 @@ fn main() {
         serde_json::to_string(&s_small).unwrap(),
     )
     .unwrap();
-    let small_snaps = gt::read_snapshots(&small_dir).unwrap();
+    let small_snaps = vel::read_snapshots(&small_dir).unwrap();
     let small_t = s_small
         .measured
         .as_ref()
@@ -250,7 +251,7 @@ fn main() {
             let sub = &all[..count.min(all.len())];
             let start = Instant::now();
             // N = 2e4 has ten times fewer particles per cell: scale the density window.
-            let c = gt::window_velocities(
+            let c = vel::window_velocities(
                 sub,
                 &[1.0],
                 [1.0, 1.0],

@@ -47,10 +47,10 @@ enum Command {
         run: Option<PathBuf>,
         /// Density window CENTRE:HALF_WIDTH (number per unit area), e.g. 2.8e5:0.2e5.
         #[arg(long, value_parser = window)]
-        density: Option<granular_edmd::analysis::goldhirsch_tan::Window>,
+        density: Option<granular_edmd::analysis::velocities::Window>,
         /// Temperature window CENTRE:HALF_WIDTH, e.g. 0.11:0.0075.
         #[arg(long, value_parser = window)]
-        temperature: Option<granular_edmd::analysis::goldhirsch_tan::Window>,
+        temperature: Option<granular_edmd::analysis::velocities::Window>,
         /// Coarse-graining cells per side for the windows.
         #[arg(long, default_value_t = 100)]
         grid: usize,
@@ -137,7 +137,7 @@ fn dispatch(command: Command) -> Result<()> {
             use granular_edmd::analysis::goldhirsch_tan as gt;
             let window = density.zip(temperature).map(|(d, t)| [d, t]);
             let c = match (velocities, run, density, temperature) {
-                (Some(v), _, _, _) => gt::velocities_from_npy(&v)?,
+                (Some(v), _, _, _) => granular_edmd::analysis::velocities::velocities_from_npy(&v)?,
                 (None, Some(dir), Some(d), Some(t)) => {
                     let path = dir.join("summary.json");
                     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
@@ -147,8 +147,8 @@ fn dispatch(command: Command) -> Result<()> {
                     let [Some(lx), Some(ly)] = size else {
                         return Err(Error::Input(format!("{}: no box size", path.display())));
                     };
-                    let snaps = gt::read_snapshots(&dir)?;
-                    gt::window_velocities(&snaps, &[1.0], [lx, ly], grid, d, t)?
+                    let snaps = granular_edmd::analysis::velocities::read_snapshots(&dir)?;
+                    granular_edmd::analysis::velocities::window_velocities(&snaps, &[1.0], [lx, ly], grid, d, t)?
                 }
                 _ => {
                     return Err(Error::Input(
@@ -255,7 +255,7 @@ fn dispatch(command: Command) -> Result<()> {
     }
 }
 
-fn window(s: &str) -> std::result::Result<granular_edmd::analysis::goldhirsch_tan::Window, String> {
+fn window(s: &str) -> std::result::Result<granular_edmd::analysis::velocities::Window, String> {
     let (c, h) = s
         .split_once(':')
         .ok_or("CENTRE:HALF_WIDTH, e.g. 0.11:0.0075")?;
@@ -264,7 +264,7 @@ fn window(s: &str) -> std::result::Result<granular_edmd::analysis::goldhirsch_ta
     if !(centre.is_finite() && half_width.is_finite() && half_width > 0.0) {
         return Err("finite centre and a positive half width".into());
     }
-    Ok(granular_edmd::analysis::goldhirsch_tan::Window { centre, half_width })
+    Ok(granular_edmd::analysis::velocities::Window { centre, half_width })
 }
 
 fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {

@@ -233,7 +233,7 @@ fn bad_inputs_are_errors_that_say_what_was_found() {
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("v.npy");
     granular_edmd::npy::write_f64(&p, &[4, 3], &[0.0; 12]).unwrap();
-    let e = granular_edmd::analysis::goldhirsch_tan::velocities_from_npy(&p)
+    let e = granular_edmd::analysis::velocities::velocities_from_npy(&p)
         .unwrap_err()
         .to_string();
     assert!(e.contains("[4, 3]") && e.contains("(M, 2)"), "{e}");
@@ -242,7 +242,7 @@ fn bad_inputs_are_errors_that_say_what_was_found() {
 
 #[test]
 fn windows_select_cells_and_explain_an_empty_selection() {
-    use granular_edmd::analysis::goldhirsch_tan::{Window, window_velocities};
+    use granular_edmd::analysis::velocities::{Window, window_velocities};
     use granular_edmd::engine::Particle;
     // A 2×2 grid on a unit box: a dense, warm cell (0,0) of 3000 particles moving with
     // mean (5, 0), and sparse cold cells elsewhere.

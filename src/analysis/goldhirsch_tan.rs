@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use rand::RngExt;
 use serde::Serialize;
+use super::velocities::Window;
 use std::f64::consts::PI;
 
 /// Speed nodes of the cumulative grid.
@@ -16,7 +17,7 @@ pub const SPEED_NODES: usize = 48;
 /// Angle intervals of the cumulative grid (nodes at `2π l / L`, `l = 0..=L`).
 pub const ANGLE_NODES: usize = 64;
 /// Harmonics of the second fit, `b_i(θ) = b_i0 + Σ_{j≤6} b_ij sin 2j(θ + δ_j)`.
-pub const HARMONICS: usize = 6;
+pub use super::f1_form::HARMONICS;
 /// At most this many `ψ*` terms `A_p(v) sin 2p(θ + δ)`.
 pub const PSI_TERMS: usize = 4;
 /// Speed quantiles between which the second fit is made: `f*` is reliable there; beyond,
@@ -28,8 +29,6 @@ pub const NOISE_FACTOR: f64 = 0.25;
 /// Alternative speed ranges whose spread is added to the bootstrap error (the method's own
 /// sensitivity, which resampling cannot see).
 pub const SYSTEMATIC_RANGES: [(f64, f64); 3] = [(0.05, 0.7), (0.1, 0.8), (0.05, 0.9)];
-/// Fewer particles than this cannot be fitted.
-pub const MIN_PARTICLES: usize = 2000;
 
 /// Options of a fit.
 #[derive(Clone, Copy, Debug)]
@@ -173,32 +172,9 @@ fn amplitude_model(p: &[f64], u: f64) -> f64 {
     p[0] * (1.0 - (-qpoly(&[p[1], p[2], p[3], p[4], p[5]], u)).exp())
 }
 
-/// Checks a `(M, 2)` array of fluctuating velocities.
-pub fn check_velocities(c: &[Vec2]) -> Result<()> {
-    if c.len() < MIN_PARTICLES {
-        return Err(Error::Input(format!(
-            "{} velocities: the fit needs at least {MIN_PARTICLES} (Goldhirsch–Tan used ~10⁵ per window)",
-            c.len()
-        )));
-    }
-    if let Some(i) = c
-        .iter()
-        .position(|v| !(v[0].is_finite() && v[1].is_finite()))
-    {
-        return Err(Error::Input(format!(
-            "velocity {i} is not finite: {:?}",
-            c[i]
-        )));
-    }
-    if c.iter().all(|v| v[0] == 0.0 && v[1] == 0.0) {
-        return Err(Error::Input("all velocities are zero".into()));
-    }
-    Ok(())
-}
-
 /// The fit of fluctuating velocities `c` (already relative to their local mean).
 pub fn fit_velocities(c: &[Vec2], options: FitOptions) -> Result<(Fit, Tables)> {
-    check_velocities(c)?;
+    super::velocities::check(c, super::velocities::MIN_PARTICLES)?;
     let (mut fit0, tables) = fit_once(c, SECOND_FIT_RANGE)?;
     let mut rng = crate::init::rng(options.seed);
     let mut reps: Vec<Fit> = Vec::new();
@@ -261,7 +237,7 @@ fn align(mut f: Fit, reference: &Fit) -> Fit {
 
 fn fit_once(c: &[Vec2], range: (f64, f64)) -> Result<(Fit, Tables)> {
     let m = c.len() as f64;
-    let vs = (c.iter().map(|v| v[0] * v[0] + v[1] * v[1]).sum::<f64>() / m).sqrt();
+    let vs = super::velocities::scale(c);
     let polar: Vec<(f64, f64)> = c
         .iter()
         .map(|v| {
@@ -605,170 +581,6 @@ fn fit_once(c: &[Vec2], range: (f64, f64)) -> Result<(Fit, Tables)> {
         speed_range: [u_lo * vs, u_hi * vs],
     };
     Ok((fit, tables))
-}
-
-/// A density or temperature window `centre ± half_width`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Window {
-    /// Centre.
-    pub centre: f64,
-    /// Half width.
-    pub half_width: f64,
-}
-
-impl Window {
-    fn contains(&self, x: f64) -> bool {
-        (x - self.centre).abs() <= self.half_width
-    }
-}
-
-/// Steps 1–3 of the algorithm on snapshots: coarse-grain each on a `grid × grid` partition
-/// of the box, keep the cells whose number density and temperature fall in the windows, and
-/// return the fluctuating velocities `c = v − V_cell` of their particles, over all snapshots.
-/// An empty or too small selection is an error that says how many cells and particles fell
-/// in and suggests windows around the most populated density–temperature bin.
-pub fn window_velocities(
-    snapshots: &[Vec<crate::engine::Particle>],
-    masses: &[f64],
-    size: Vec2,
-    grid: usize,
-    density: Window,
-    temperature: Window,
-) -> Result<Vec<Vec2>> {
-    let cw = [size[0] / grid as f64, size[1] / grid as f64];
-    let cell_of = |r: Vec2| {
-        ((r[1] / cw[1]) as usize).min(grid - 1) * grid + ((r[0] / cw[0]) as usize).min(grid - 1)
-    };
-    let (mut out, mut cells, mut seen) = (Vec::new(), 0usize, Vec::new());
-    for snap in snapshots {
-        let fields = crate::measure::Fields::compute(snap, masses, size, grid, None);
-        let keep: Vec<bool> = (0..grid * grid)
-            .map(|c| {
-                let (rho, t) = (fields.density[c], fields.temperature[c]);
-                if t.is_finite() {
-                    seen.push((rho, t));
-                }
-                t.is_finite() && density.contains(rho) && temperature.contains(t)
-            })
-            .collect();
-        cells += keep.iter().filter(|k| **k).count();
-        for p in snap {
-            let c = cell_of(p.position);
-            if keep[c] {
-                let v = fields.velocity[c];
-                out.push([p.velocity[0] - v[0], p.velocity[1] - v[1]]);
-            }
-        }
-    }
-    if out.len() < MIN_PARTICLES {
-        return Err(Error::Input(format!(
-            "the windows density {} ± {} and temperature {} ± {} hold {cells} cells and {} particles over {} snapshots (the fit needs {MIN_PARTICLES}); {}",
-            density.centre,
-            density.half_width,
-            temperature.centre,
-            temperature.half_width,
-            out.len(),
-            snapshots.len(),
-            suggest(&seen)
-        )));
-    }
-    Ok(out)
-}
-
-/// Suggests windows around the most populated bin of a 10 × 10 density–temperature histogram.
-fn suggest(cells: &[(f64, f64)]) -> String {
-    if cells.is_empty() {
-        return "no cell has two or more particles: use a coarser grid".into();
-    }
-    let range = |f: &dyn Fn(&(f64, f64)) -> f64| {
-        cells
-            .iter()
-            .map(f)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(v), b.max(v))
-            })
-    };
-    let ((r0, r1), (t0, t1)) = (range(&|c| c.0), range(&|c| c.1));
-    let bins = 10usize;
-    let idx = |v: f64, lo: f64, hi: f64| {
-        if hi > lo {
-            (((v - lo) / (hi - lo)) * bins as f64) as usize
-        } else {
-            0
-        }
-        .min(bins - 1)
-    };
-    let mut hist = vec![0usize; bins * bins];
-    for c in cells {
-        hist[idx(c.0, r0, r1) * bins + idx(c.1, t0, t1)] += 1;
-    }
-    let (best, count) = hist
-        .iter()
-        .enumerate()
-        .max_by_key(|(_, n)| **n)
-        .map(|(i, n)| (i, *n))
-        .unwrap_or((0, 0));
-    let (dr, dt) = ((r1 - r0) / bins as f64, (t1 - t0) / bins as f64);
-    let (rc, tc) = (
-        r0 + (best / bins) as f64 * dr + 0.5 * dr,
-        t0 + (best % bins) as f64 * dt + 0.5 * dt,
-    );
-    format!(
-        "the cells span density {r0:.4e}…{r1:.4e} and temperature {t0:.4e}…{t1:.4e}; the most populated bin ({count} cells) suggests density {rc:.4e} ± {:.4e} and temperature {tc:.4e} ± {:.4e}",
-        0.5 * dr,
-        0.5 * dt
-    )
-}
-
-/// Reads the snapshots a measured run wrote (`DIR/snapshots/NNN_{positions,velocities,species}.npy`).
-pub fn read_snapshots(dir: &std::path::Path) -> Result<Vec<Vec<crate::engine::Particle>>> {
-    let mut out = Vec::new();
-    for k in 0.. {
-        let base = dir.join("snapshots");
-        let pos = base.join(format!("{k:03}_positions.npy"));
-        if !pos.exists() {
-            break;
-        }
-        let r = velocities_from_npy(&pos)?;
-        let v = velocities_from_npy(&base.join(format!("{k:03}_velocities.npy")))?;
-        if r.len() != v.len() {
-            return Err(Error::Input(format!(
-                "snapshot {k}: {} positions but {} velocities",
-                r.len(),
-                v.len()
-            )));
-        }
-        out.push(
-            r.into_iter()
-                .zip(v)
-                .map(|(position, velocity)| crate::engine::Particle {
-                    position,
-                    velocity,
-                    species: 0,
-                })
-                .collect(),
-        );
-    }
-    if out.is_empty() {
-        return Err(Error::Input(format!(
-            "{}: no snapshots/000_positions.npy",
-            dir.display()
-        )));
-    }
-    Ok(out)
-}
-
-/// Velocities from an NPY array of shape `(M, 2)` (float32 or float64, C or Fortran order).
-pub fn velocities_from_npy(path: &std::path::Path) -> Result<Vec<Vec2>> {
-    let a = crate::npy::read_f64(path)?;
-    if a.shape.len() != 2 || a.shape[1] != 2 {
-        return Err(Error::Input(format!(
-            "{}: shape {:?}; expected (M, 2) fluctuating velocities",
-            path.display(),
-            a.shape
-        )));
-    }
-    Ok(a.data.chunks_exact(2).map(|v| [v[0], v[1]]).collect())
 }
 
 /// `f**(v, θ) = exp(−b0(θ) − b1(θ) v − b2(θ) v²)` of a fit, in input units.

@@ -1,6 +1,10 @@
-//! Analysis of simulation output: the Goldhirsch–Tan fit of the velocity distribution,
-//! power spectra of trajectories.
+//! Analysis of simulation output: the single-particle velocity distribution f1 (its form,
+//! the maximum-likelihood and Goldhirsch–Tan estimators), power spectra of trajectories.
 
+pub mod f1_form;
+pub mod f1_likelihood;
 pub mod goldhirsch_tan;
 pub mod least_squares;
+pub mod quadrature;
 pub mod spectrum;
+pub mod velocities;

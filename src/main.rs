@@ -35,8 +35,9 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Goldhirsch–Tan fit of a velocity distribution from an `(M, 2)` NPY array of
-    /// fluctuating velocities; writes `fit.json` and NPY tables.
+    /// Fit the velocity distribution f1 = exp(−b0 − b1 v − b2 v²) (maximum likelihood and
+    /// Goldhirsch–Tan) to an `(M, 2)` NPY array of fluctuating velocities or to a run's
+    /// windows; writes `fit.json`, NPY tables and plots.
     Fit {
         /// NPY file of fluctuating velocities, shape (M, 2), float32 or float64.
         #[arg(long, conflicts_with = "run")]
@@ -57,9 +58,18 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "out/fit")]
         out: PathBuf,
-        /// Bootstrap replicates for the uncertainties.
+        /// Bootstrap replicates for the Goldhirsch–Tan uncertainties.
         #[arg(long, default_value_t = 16)]
         bootstrap: usize,
+        /// Estimators: gt, mle or both.
+        #[arg(long, default_value = "both")]
+        method: granular_edmd::analysis::f1_report::Method,
+        /// Harmonics J of the likelihood fit (default: chosen by BIC among 0..=6).
+        #[arg(long)]
+        harmonics: Option<usize>,
+        /// Speed window of the likelihood fit, VMIN:VMAX (truncated likelihood), e.g. 0.05:0.6.
+        #[arg(long, value_parser = speed_window)]
+        speed_window: Option<[f64; 2]>,
     },
     /// Run a scene once per value of one key, in parallel; one folder per value plus
     /// `sweep.json` and `sweep.csv`.
@@ -133,6 +143,9 @@ fn dispatch(command: Command) -> Result<()> {
             grid,
             out,
             bootstrap,
+            method,
+            harmonics,
+            speed_window,
         } => {
             use granular_edmd::analysis::goldhirsch_tan as gt;
             let window = density.zip(temperature).map(|(d, t)| [d, t]);
@@ -148,7 +161,14 @@ fn dispatch(command: Command) -> Result<()> {
                         return Err(Error::Input(format!("{}: no box size", path.display())));
                     };
                     let snaps = granular_edmd::analysis::velocities::read_snapshots(&dir)?;
-                    granular_edmd::analysis::velocities::window_velocities(&snaps, &[1.0], [lx, ly], grid, d, t)?
+                    granular_edmd::analysis::velocities::window_velocities(
+                        &snaps,
+                        &[1.0],
+                        [lx, ly],
+                        grid,
+                        d,
+                        t,
+                    )?
                 }
                 _ => {
                     return Err(Error::Input(
@@ -157,21 +177,23 @@ fn dispatch(command: Command) -> Result<()> {
                     ));
                 }
             };
-            let start = std::time::Instant::now();
-            let (mut fit, tables) = gt::fit_velocities(&c, gt::FitOptions { bootstrap, seed: 1 })?;
-            fit.window = window;
-            gt::write(&out, &fit, &tables)?;
-            gt::plots(&out, &fit, &tables)?;
+            use granular_edmd::analysis::f1_report as report;
+            let mle_options = granular_edmd::analysis::f1_likelihood::LikelihoodOptions {
+                harmonics,
+                speed_window: speed_window.unwrap_or([0.0, f64::INFINITY]),
+            };
+            let (mut rep, tables) = report::fit(
+                &c,
+                method,
+                gt::FitOptions { bootstrap, seed: 1 },
+                &mle_options,
+            )?;
+            rep.window = window;
+            report::write(&out, &rep, tables.as_ref())?;
             println!(
-                "{} velocities fitted in {:.2} s: b0,0 = {:.4} ± {:.4}, b1,0 = {:.4} ± {:.4}, b2,0 = {:.4} ± {:.4}; wrote {}",
-                fit.particles,
-                start.elapsed().as_secs_f64(),
-                fit.b0[0],
-                fit.b0_err[0],
-                fit.b1[0],
-                fit.b1_err[0],
-                fit.b2[0],
-                fit.b2_err[0],
+                "{}
+wrote {}",
+                report::summary_line(&rep),
                 out.join("fit.json").display()
             );
             Ok(())
@@ -253,6 +275,22 @@ fn dispatch(command: Command) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn speed_window(s: &str) -> std::result::Result<[f64; 2], String> {
+    let (a, b) = s
+        .split_once(':')
+        .ok_or_else(|| format!("`{s}`: expected VMIN:VMAX"))?;
+    let parse = |x: &str| {
+        x.trim()
+            .parse::<f64>()
+            .map_err(|e| format!("`{x}` in `{s}`: {e}"))
+    };
+    let (a, b) = (parse(a)?, parse(b)?);
+    if !(a >= 0.0 && b > a) {
+        return Err(format!("`{s}`: need 0 ≤ VMIN < VMAX"));
+    }
+    Ok([a, b])
 }
 
 fn window(s: &str) -> std::result::Result<granular_edmd::analysis::velocities::Window, String> {

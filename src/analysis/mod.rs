@@ -3,6 +3,7 @@
 
 pub mod f1_form;
 pub mod f1_likelihood;
+pub mod f1_report;
 pub mod goldhirsch_tan;
 pub mod least_squares;
 pub mod quadrature;

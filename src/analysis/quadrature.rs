@@ -23,7 +23,10 @@ pub fn gauss_legendre(a: f64, b: f64, panels: usize) -> impl Iterator<Item = (f6
     (0..panels).flat_map(move |p| {
         let mid = a + (p as f64 + 0.5) * h;
         GL8.iter().flat_map(move |&(x, w)| {
-            [(mid - 0.5 * h * x, 0.5 * h * w), (mid + 0.5 * h * x, 0.5 * h * w)]
+            [
+                (mid - 0.5 * h * x, 0.5 * h * w),
+                (mid + 0.5 * h * x, 0.5 * h * w),
+            ]
         })
     })
 }
@@ -82,9 +85,13 @@ mod tests {
 
     #[test]
     fn gauss_legendre_integrates_polynomials_of_degree_15() {
-        let s: f64 = gauss_legendre(0.0, 1.0, 1).map(|(x, w)| w * x.powi(15)).sum();
+        let s: f64 = gauss_legendre(0.0, 1.0, 1)
+            .map(|(x, w)| w * x.powi(15))
+            .sum();
         assert!((s - 1.0 / 16.0).abs() < 1e-15, "{s}");
-        let s: f64 = gauss_legendre(-1.0, 2.0, 3).map(|(x, w)| w * x.powi(14)).sum();
+        let s: f64 = gauss_legendre(-1.0, 2.0, 3)
+            .map(|(x, w)| w * x.powi(14))
+            .sum();
         assert!((s - (2f64.powi(15) + 1.0) / 15.0).abs() < 1e-10, "{s}");
     }
 

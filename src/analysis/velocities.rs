@@ -33,7 +33,6 @@ pub fn check(c: &[Vec2], min: usize) -> Result<()> {
     Ok(())
 }
 
-
 /// The velocity scale `√⟨|c|²⟩`, computed without overflow or underflow for any finite
 /// magnitudes.
 pub fn scale(c: &[Vec2]) -> f64 {
@@ -215,4 +214,3 @@ pub fn velocities_from_npy(path: &std::path::Path) -> Result<Vec<Vec2>> {
     }
     Ok(a.data.chunks_exact(2).map(|v| [v[0], v[1]]).collect())
 }
-

@@ -248,7 +248,10 @@ mod tests {
                     .sum::<f64>()
                     / 50.0;
                 let got = m.mean2(ia + ib, ha, hb);
-                assert!((got - direct).abs() < 1e-12, "{ha:?} {hb:?}: {got} {direct}");
+                assert!(
+                    (got - direct).abs() < 1e-12,
+                    "{ha:?} {hb:?}: {got} {direct}"
+                );
             }
         }
     }

@@ -144,13 +144,7 @@ struct Solution {
     iterations: usize,
 }
 
-fn newton(
-    basis: Basis,
-    data: &Moments,
-    mut beta: Vec<f64>,
-    lo: f64,
-    hi: f64,
-) -> Result<Solution> {
+fn newton(basis: Basis, data: &Moments, mut beta: Vec<f64>, lo: f64, hi: f64) -> Result<Solution> {
     let tbar = basis.means(data);
     let p = basis.len();
     let eval = |b: &[f64]| {
@@ -214,7 +208,11 @@ fn inverse(a: &[f64], p: usize, what: &str) -> Result<DMatrix<f64>> {
     DMatrix::from_row_slice(p, p, a)
         .cholesky()
         .map(|c| c.inverse())
-        .ok_or_else(|| Error::Input(format!("{what} is singular: the data do not fix the f1 form")))
+        .ok_or_else(|| {
+            Error::Input(format!(
+                "{what} is singular: the data do not fix the f1 form"
+            ))
+        })
 }
 
 /// The maximum-likelihood fit of fluctuating velocities `c`.
@@ -260,7 +258,11 @@ pub fn fit(c: &[Vec2], options: &LikelihoodOptions) -> Result<LikelihoodFit> {
         None => (0..=largest).collect(),
     };
     // Start: the Gaussian of the data's second moments (isotropic part for J = 0).
-    let (kxx, kxy, kyy) = (data.cos[2][0] + data.cos[2][1], data.sin[2][1], data.cos[2][0] - data.cos[2][1]);
+    let (kxx, kxy, kyy) = (
+        data.cos[2][0] + data.cos[2][1],
+        data.sin[2][1],
+        data.cos[2][0] - data.cos[2][1],
+    );
     let det = 0.25 * (kxx * kyy - kxy * kxy);
     if !(det > 1e-12) {
         return Err(Error::Input(
@@ -323,7 +325,11 @@ pub fn fit(c: &[Vec2], options: &LikelihoodOptions) -> Result<LikelihoodFit> {
     // b0,0 = ln Z: its gradient is −E[T].
     let mean = s.basis.means(&s.model);
     let b00_var: f64 = (0..p)
-        .map(|a| (0..p).map(|b| mean[a] * cov[a * p + b] * mean[b]).sum::<f64>())
+        .map(|a| {
+            (0..p)
+                .map(|b| mean[a] * cov[a * p + b] * mean[b])
+                .sum::<f64>()
+        })
         .sum();
     free[0].cos[0] = s.ln_z + 2.0 * vs.ln();
     free[0].cos_err[0] = b00_var.sqrt();

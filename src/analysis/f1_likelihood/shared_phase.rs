@@ -40,7 +40,11 @@ fn jacobian(basis: &Basis, gamma: &[f64]) -> DMatrix<f64> {
                 let (b, phi) = (gamma[o + i], gamma[o + 3]);
                 let is_cos = matches!(h, Harmonic::Cos(_));
                 jac[(r, o + i)] = if is_cos { phi.sin() } else { phi.cos() };
-                jac[(r, o + 3)] = if is_cos { b * phi.cos() } else { -b * phi.sin() };
+                jac[(r, o + 3)] = if is_cos {
+                    b * phi.cos()
+                } else {
+                    -b * phi.sin()
+                };
             }
         }
     }
@@ -69,7 +73,11 @@ pub fn project(basis: &Basis, beta: &[f64], cov: &[f64]) -> Projection {
         .clone()
         .cholesky()
         .map(|ch| ch.inverse())
-        .unwrap_or_else(|| c.clone().pseudo_inverse(1e-300).unwrap_or(DMatrix::identity(p, p)));
+        .unwrap_or_else(|| {
+            c.clone()
+                .pseudo_inverse(1e-300)
+                .unwrap_or(DMatrix::identity(p, p))
+        });
     let b = DVector::from_column_slice(beta);
     let chi2_of = |g: &[f64]| {
         let r = &b - DVector::from_vec(free_of(basis, g));
@@ -90,7 +98,11 @@ pub fn project(basis: &Basis, beta: &[f64], cov: &[f64]) -> Projection {
         let mut t = 1.0;
         let mut improved = false;
         while t > 1e-6 {
-            let trial: Vec<f64> = gamma.iter().zip(step.iter()).map(|(g, s)| g + t * s).collect();
+            let trial: Vec<f64> = gamma
+                .iter()
+                .zip(step.iter())
+                .map(|(g, s)| g + t * s)
+                .collect();
             let c2 = chi2_of(&trial);
             if c2 <= chi2 {
                 let done = chi2 - c2 <= 1e-12 * (1.0 + chi2);

@@ -1,0 +1,164 @@
+//! Both f1 estimators on one set of velocities, and their output: `fit.json` (GT's
+//! coefficients at the top level, the likelihood fit under `"mle"`), NPY tables and plots.
+
+use super::f1_likelihood::{self as mle, LikelihoodFit, LikelihoodOptions};
+use super::goldhirsch_tan::{self as gt, Fit, FitOptions, Tables};
+use super::velocities::Window;
+use crate::error::{Error, Result};
+use crate::geometry::Vec2;
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+
+/// Which estimators to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Goldhirsch–Tan's cumulative-distribution fit.
+    Gt,
+    /// The maximum-likelihood fit.
+    Mle,
+    /// Both (the default).
+    Both,
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "gt" => Ok(Method::Gt),
+            "mle" => Ok(Method::Mle),
+            "both" => Ok(Method::Both),
+            _ => Err(format!("method `{s}`: use gt, mle or both")),
+        }
+    }
+}
+
+/// Wall times of the estimators, seconds.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Seconds {
+    /// Goldhirsch–Tan, bootstrap included.
+    pub gt: Option<f64>,
+    /// Likelihood fit.
+    pub mle: Option<f64>,
+}
+
+/// What `fit.json` holds.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// The estimator the summary and the plots lead with: the likelihood fit when it ran
+    /// (its error on known f1 is the smaller, see the README), else GT.
+    pub lead: &'static str,
+    /// Density and temperature windows the velocities came from (`null` for a plain array).
+    pub window: Option<[Window; 2]>,
+    /// Goldhirsch–Tan's fit, flattened into the top level.
+    #[serde(flatten)]
+    pub gt: Option<Fit>,
+    /// The likelihood fit.
+    pub mle: Option<LikelihoodFit>,
+    /// Wall times.
+    pub seconds: Seconds,
+}
+
+/// Runs the chosen estimators on fluctuating velocities `c`.
+pub fn fit(
+    c: &[Vec2],
+    method: Method,
+    gt_options: FitOptions,
+    mle_options: &LikelihoodOptions,
+) -> Result<(Report, Option<Tables>)> {
+    let mut seconds = Seconds::default();
+    let (gt_fit, tables) = if method != Method::Mle {
+        let t = Instant::now();
+        let (f, tables) = gt::fit_velocities(c, gt_options)?;
+        seconds.gt = Some(t.elapsed().as_secs_f64());
+        (Some(f), Some(tables))
+    } else {
+        (None, None)
+    };
+    let mle_fit = if method != Method::Gt {
+        let t = Instant::now();
+        let f = mle::fit(c, mle_options)?;
+        seconds.mle = Some(t.elapsed().as_secs_f64());
+        Some(f)
+    } else {
+        None
+    };
+    let report = Report {
+        lead: if mle_fit.is_some() { "mle" } else { "gt" },
+        window: None,
+        gt: gt_fit,
+        mle: mle_fit,
+        seconds,
+    };
+    Ok((report, tables))
+}
+
+/// Writes `fit.json`, the NPY tables and the plots into `dir`. Everything is computed before
+/// the first file is written, and each file is written atomically.
+pub fn write(dir: &Path, report: &Report, tables: Option<&Tables>) -> Result<()> {
+    let json = serde_json::to_string_pretty(report)
+        .map_err(|e| Error::Input(format!("fit.json could not be serialized: {e}")))?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    crate::io::write_atomic(&dir.join("fit.json"), json.as_bytes())?;
+    let form = report.mle.as_ref().map(LikelihoodFit::form);
+    if let Some(m) = &form {
+        let coef: Vec<f64> = m.b0.iter().chain(&m.b1).chain(&m.b2).copied().collect();
+        crate::npy::write_f64(&dir.join("mle_coefficients.npy"), &[3, 7], &coef)?;
+        crate::npy::write_f64(&dir.join("mle_delta.npy"), &[gt::HARMONICS], &m.delta)?;
+    }
+    if let (Some(f), Some(t)) = (&report.gt, tables) {
+        gt::write(dir, f, t)?;
+        gt::plots(dir, f, t, form.as_ref())?;
+    } else if let Some(m) = &form {
+        let n = 128;
+        let series: Vec<crate::plot::Series> = ["b0", "b1", "b2"]
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                crate::plot::Series::line(
+                    name,
+                    (0..=n)
+                        .map(|k| {
+                            let t = std::f64::consts::TAU * k as f64 / n as f64;
+                            (t, m.b(i, t))
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        crate::plot::lines(
+            &dir.join("mle_b_theta.png"),
+            "b_i(θ), maximum likelihood (input units)",
+            "θ",
+            "b_i",
+            &series,
+        )?;
+    }
+    Ok(())
+}
+
+/// One line for the terminal: the leading estimator's isotropic coefficients.
+pub fn summary_line(report: &Report) -> String {
+    let line = |name: &str, n: usize, b: [&[f64; 7]; 6]| {
+        format!(
+            "{name} ({n} velocities): b0,0 = {:.4} ± {:.4}, b1,0 = {:.4} ± {:.4}, b2,0 = {:.4} ± {:.4}",
+            b[0][0], b[1][0], b[2][0], b[3][0], b[4][0], b[5][0]
+        )
+    };
+    let mut parts = Vec::new();
+    if let Some(m) = &report.mle {
+        parts.push(line(
+            &format!("likelihood, J = {}", m.harmonics),
+            m.particles,
+            [&m.b0, &m.b0_err, &m.b1, &m.b1_err, &m.b2, &m.b2_err],
+        ));
+    }
+    if let Some(f) = &report.gt {
+        parts.push(line(
+            "Goldhirsch–Tan",
+            f.particles,
+            [&f.b0, &f.b0_err, &f.b1, &f.b1_err, &f.b2, &f.b2_err],
+        ));
+    }
+    parts.join("\n")
+}

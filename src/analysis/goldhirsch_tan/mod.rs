@@ -1,0 +1,284 @@
+//! Goldhirsch & Tan's cumulative-distribution fit of the single-particle velocity
+//! distribution `f1 = exp(−b0 − b1 v − b2 v²)` with Fourier harmonics (`PHYSICS.md` §5).
+//!
+//! Velocities are scaled by `v_s = √⟨|c|²⟩` for the numerics; every coefficient is reported
+//! in the units of the input (`b0` carries the normalization `∫ f d²c = 1`).
+
+mod checks;
+mod cumulative;
+mod first_fit;
+mod output;
+mod second_fit;
+
+pub use output::{generalized_gaussian, plots, twice_fitted, write};
+
+use super::f1_form::GtForm;
+use crate::error::Result;
+use crate::geometry::Vec2;
+use cumulative::Cumulative;
+use rand::RngExt;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// Speed nodes of the cumulative grid.
+pub const SPEED_NODES: usize = 48;
+/// Angle intervals of the cumulative grid (nodes at `2π l / L`, `l = 0..=L`).
+pub const ANGLE_NODES: usize = 64;
+/// Harmonics of the second fit, `b_i(θ) = b_i0 + Σ_{j≤6} b_ij sin 2j(θ + δ_j)`.
+pub use super::f1_form::HARMONICS;
+/// At most this many `ψ*` terms `A_p(v) sin 2p(θ + δ)`.
+pub const PSI_TERMS: usize = 4;
+/// Speed quantiles between which the second fit is made: `f*` is reliable there; beyond,
+/// the saturating amplitudes `A_p(v)` of `ψ*` lose the tail's anisotropy (Goldhirsch & Tan
+/// note that `f**` underestimates the tail).
+pub const SECOND_FIT_RANGE: (f64, f64) = (0.05, 0.8);
+/// A ψ* term is kept when its large-speed amplitude exceeds this over √M.
+pub const NOISE_FACTOR: f64 = 0.25;
+
+/// Options of a fit.
+#[derive(Clone, Copy, Debug)]
+pub struct FitOptions {
+    /// Bootstrap replicates (resampling particles) for the statistical part of the errors.
+    pub bootstrap: usize,
+    /// Seed of the bootstrap.
+    pub seed: u64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            bootstrap: 16,
+            seed: 1,
+        }
+    }
+}
+
+/// The fitted distribution and its checks; `fit.json` is this, serialized.
+#[derive(Clone, Debug, Serialize)]
+pub struct Fit {
+    /// Particles in the window.
+    pub particles: usize,
+    /// Velocity scale `v_s = √⟨|c|²⟩` used internally.
+    pub velocity_scale: f64,
+    /// `b0` coefficients `b_0,0 … b_0,6`.
+    pub b0: [f64; 7],
+    /// Standard errors of `b0`: the bootstrap spread (NaN without a bootstrap).
+    pub b0_err: [f64; 7],
+    /// `b1` coefficients.
+    pub b1: [f64; 7],
+    /// Errors of `b1`.
+    pub b1_err: [f64; 7],
+    /// `b2` coefficients.
+    pub b2: [f64; 7],
+    /// Errors of `b2`.
+    pub b2_err: [f64; 7],
+    /// Shared phases `δ_1 … δ_6` of the harmonics.
+    pub delta: [f64; HARMONICS],
+    /// Errors of the phases.
+    pub delta_err: [f64; HARMONICS],
+    /// Phases `δ_p` of the first fit's `ψ*` harmonics `p = 1…4`.
+    pub psi_phases: [f64; PSI_TERMS],
+    /// `ψ*` terms used: the fewest meeting Goldhirsch–Tan's tolerance (1% at speeds above
+    /// the median, 5% below) among those whose amplitude exceeds the counting noise (each
+    /// harmonic contributes an in-phase and, if significant, a quadrature term).
+    pub psi_terms: usize,
+    /// Largest `|ψ* − ψ|` relative to `max_θ |ψ|` below and above the median speed (the
+    /// tolerance is met when these are ≤ 0.05 and ≤ 0.01).
+    pub psi_residual: [f64; 2],
+    /// Kinetic stress `⟨c_a c_b⟩` of the data, `[xx, xy, yy]`.
+    pub stress_data: [f64; 3],
+    /// The same from `f*` (once-fitted).
+    pub stress_once_fitted: [f64; 3],
+    /// The same from `f**` (twice-fitted).
+    pub stress_twice_fitted: [f64; 3],
+    /// rms of `ln f* − ln f_R` over the fitted speeds and all angles (generalized Gaussian).
+    pub rms_ln_once_minus_gaussian: f64,
+    /// rms of `ln f* − ln f_M` (isotropic Maxwellian at the data's temperature).
+    pub rms_ln_once_minus_maxwellian: f64,
+    /// Speed range `[v_lo, v_hi]` of the second fit (input units).
+    pub speed_range: [f64; 2],
+}
+
+/// Intermediate arrays of a fit, for output and plots (scaled speeds `u = v / v_s`).
+#[derive(Clone, Debug, Default)]
+pub struct Tables {
+    /// Speed nodes `u_k`, `k = 1..=K`.
+    pub speeds: Vec<f64>,
+    /// Angle nodes `θ_l`, `l = 0..=L`.
+    pub angles: Vec<f64>,
+    /// `h(u_k, θ_l)`, `(K, L+1)` row-major.
+    pub h: Vec<f64>,
+    /// `φ(u_k)` data and fit.
+    pub phi: Vec<[f64; 2]>,
+    /// `ψ(θ_l, u_k)` data and fit, `(K, L+1)`.
+    pub psi: Vec<[f64; 2]>,
+    /// `f*(u_k, θ_l)`, `(K, L)` (scaled units).
+    pub f_once: Vec<f64>,
+    /// `b_i(θ_l)` data and harmonic fit, `(L, 3, 2)`.
+    pub b_theta: Vec<[[f64; 2]; 3]>,
+}
+
+/// The fit of fluctuating velocities `c` (already relative to their local mean).
+pub fn fit_velocities(c: &[Vec2], options: FitOptions) -> Result<(Fit, Tables)> {
+    super::velocities::check(c, super::velocities::MIN_PARTICLES)?;
+    let (mut fit0, tables) = fit_once(c, SECOND_FIT_RANGE)?;
+    let mut rng = crate::init::rng(options.seed);
+    let mut reps: Vec<Fit> = Vec::new();
+    for _ in 0..options.bootstrap {
+        let sample: Vec<Vec2> = (0..c.len())
+            .map(|_| c[rng.random_range(0..c.len())])
+            .collect();
+        if let Ok((f, _)) = fit_once(&sample, SECOND_FIT_RANGE) {
+            reps.push(align(f, &fit0));
+        }
+    }
+    // The spread over replicates; without a bootstrap the errors are unknown (NaN).
+    let error = |get: &dyn Fn(&Fit) -> f64| {
+        if reps.len() < 2 {
+            return f64::NAN;
+        }
+        // Relative to the largest replicate, so that no magnitude overflows.
+        let top = reps.iter().map(|f| get(f).abs()).fold(0.0, f64::max);
+        if top == 0.0 {
+            return 0.0;
+        }
+        let m = reps.iter().map(|f| get(f) / top).sum::<f64>() / reps.len() as f64;
+        let var =
+            reps.iter().map(|f| (get(f) / top - m).powi(2)).sum::<f64>() / (reps.len() - 1) as f64;
+        top * var.sqrt()
+    };
+    let errors = |coef: fn(&Fit) -> &[f64; 7]| -> [f64; 7] {
+        std::array::from_fn(|k| error(&|f| coef(f)[k]))
+    };
+    let (b0_err, b1_err, b2_err) = (errors(|f| &f.b0), errors(|f| &f.b1), errors(|f| &f.b2));
+    let delta_err = std::array::from_fn(|k| error(&|f| f.delta[k]));
+    fit0.b0_err = b0_err;
+    fit0.b1_err = b1_err;
+    fit0.b2_err = b2_err;
+    fit0.delta_err = delta_err;
+    Ok((fit0, tables))
+}
+
+/// Expresses a replicate's harmonics in the reference's phase convention, so that bootstrap
+/// spreads are not inflated by equivalent representations: `b sin 2j(θ + δ)` equals
+/// `(−1)^k b sin 2j(θ + δ + kπ/2j)`.
+fn align(mut f: Fit, reference: &Fit) -> Fit {
+    for j in 0..HARMONICS {
+        let step = PI / (2.0 * (j + 1) as f64);
+        let k = ((reference.delta[j] - f.delta[j]) / step).round();
+        f.delta[j] += k * step;
+        if (k as i64).rem_euclid(2) == 1 {
+            f.b0[j + 1] = -f.b0[j + 1];
+            f.b1[j + 1] = -f.b1[j + 1];
+            f.b2[j + 1] = -f.b2[j + 1];
+        }
+    }
+    f
+}
+
+fn fit_once(c: &[Vec2], range: (f64, f64)) -> Result<(Fit, Tables)> {
+    let m = c.len() as f64;
+    let vs = super::velocities::scale(c);
+    let polar: Vec<(f64, f64)> = c
+        .iter()
+        .map(|v| {
+            let (x, y) = (v[0] / vs, v[1] / vs);
+            ((x * x + y * y).sqrt(), y.atan2(x).rem_euclid(2.0 * PI))
+        })
+        .collect();
+    let cum = Cumulative::count(&polar);
+    let (once, psi_residual) = first_fit::once_fitted(&cum, m)?;
+    let (u_lo, u_hi) = (cum.quantile(range.0), cum.quantile(range.1));
+    let angles = &cum.grid_t[..ANGLE_NODES];
+    let b_theta = second_fit::b_theta(&once, angles, u_lo, u_hi)?;
+    let (coef, deltas) = second_fit::harmonics(&b_theta, angles);
+    let scaled = GtForm {
+        b0: coef[0],
+        b1: coef[1],
+        b2: coef[2],
+        delta: deltas,
+    };
+    // Back to input units: f(c) = f̃(c/v_s)/v_s².
+    let form = scaled.scaled(vs);
+
+    let data = checks::data_stress(c);
+    let u_top = cum.grid_u[SPEED_NODES - 1];
+    let stress_once = checks::model_stress(&|u, t| once.density(u, t), u_top, vs);
+    let twice = |u: f64, t: f64| (-scaled.minus_ln_density(u, t)).exp();
+    let stress_twice = checks::model_stress(&twice, 3.0 * u_top, vs);
+    let k = data.map(|x| x / (vs * vs));
+    let temp = 0.5 * (k[0] + k[2]);
+    let us: Vec<f64> = (0..40)
+        .map(|i| u_lo + (u_hi - u_lo) * i as f64 / 39.0)
+        .collect();
+    let f_once = |u: f64, t: f64| once.density(u, t);
+    let rms_gauss = checks::rms_ln(&f_once, &|u, t| checks::gaussian(k, u, t), &us, angles);
+    let rms_maxwell = checks::rms_ln(
+        &f_once,
+        &|u, _| (-(u * u) / (2.0 * temp)).exp() / (2.0 * PI * temp),
+        &us,
+        angles,
+    );
+
+    let (k_n, l_n) = (SPEED_NODES, ANGLE_NODES);
+    let grid_t = &cum.grid_t;
+    let grid_u = &cum.grid_u;
+    let tables = Tables {
+        speeds: grid_u.clone(),
+        angles: grid_t.clone(),
+        h: cum.h.clone(),
+        phi: (0..k_n)
+            .map(|k| [cum.phi[k], once.phi(grid_u[k])])
+            .collect(),
+        psi: (0..k_n * (l_n + 1))
+            .map(|i| {
+                [
+                    cum.psi[i],
+                    once.psi(grid_t[i % (l_n + 1)], grid_u[i / (l_n + 1)]),
+                ]
+            })
+            .collect(),
+        f_once: (0..k_n * l_n)
+            .map(|i| once.density(grid_u[i / l_n], grid_t[i % l_n]))
+            .collect(),
+        b_theta: b_theta
+            .iter()
+            .zip(angles)
+            .map(|(b, &t)| std::array::from_fn(|i| [b[i], scaled.b(i, t)]))
+            .collect(),
+    };
+    let fit = Fit {
+        particles: c.len(),
+        velocity_scale: vs,
+        b0: form.b0,
+        b0_err: [f64::NAN; 7],
+        b1: form.b1,
+        b1_err: [f64::NAN; 7],
+        b2: form.b2,
+        b2_err: [f64::NAN; 7],
+        delta: form.delta,
+        delta_err: [f64::NAN; HARMONICS],
+        psi_phases: once.phases,
+        psi_terms: once.terms(),
+        psi_residual,
+        stress_data: data,
+        stress_once_fitted: stress_once,
+        stress_twice_fitted: stress_twice,
+        rms_ln_once_minus_gaussian: rms_gauss,
+        rms_ln_once_minus_maxwellian: rms_maxwell,
+        speed_range: [u_lo * vs, u_hi * vs],
+    };
+    Ok((fit, tables))
+}
+
+impl Fit {
+    /// The twice-fitted distribution as a [`GtForm`] (input units).
+    pub fn form(&self) -> GtForm {
+        GtForm {
+            b0: self.b0,
+            b1: self.b1,
+            b2: self.b2,
+            delta: self.delta,
+        }
+    }
+}

@@ -37,6 +37,22 @@ impl GtForm {
             .sum::<f64>()
     }
 
+    /// The same f1 with each phase in Goldhirsch–Tan's range `(−π/4j, π/4j]` (the range both
+    /// fits report in): `b sin 2j(θ + δ)` is `−b sin 2j(θ + δ + π/2j)`.
+    pub fn canonical(mut self) -> Self {
+        for j in 1..=HARMONICS {
+            let step = PI / (2.0 * j as f64);
+            let turns = ((self.delta[j - 1] - step / 2.0) / step).ceil();
+            self.delta[j - 1] -= turns * step;
+            if (turns as i64).rem_euclid(2) == 1 {
+                self.b0[j] = -self.b0[j];
+                self.b1[j] = -self.b1[j];
+                self.b2[j] = -self.b2[j];
+            }
+        }
+        self
+    }
+
     /// `−ln f(v, θ)`.
     pub fn minus_ln_density(&self, v: f64, theta: f64) -> f64 {
         self.b(0, theta) + self.b(1, theta) * v + self.b(2, theta) * v * v
@@ -108,7 +124,8 @@ impl GtForm {
         Ok(out)
     }
 
-    /// rms over θ of `b_i(θ) − other.b_i(θ)`, relative to the rms of `other.b_i(θ)`.
+    /// rms over θ of `b_i(θ) − other.b_i(θ)`, relative to the rms of `other.b_i(θ)` (absolute
+    /// where that is zero).
     pub fn rms_relative_error(&self, other: &GtForm, i: usize) -> f64 {
         let (nodes, _) = angles(256);
         let (mut d, mut n) = (0.0, 0.0);
@@ -116,7 +133,11 @@ impl GtForm {
             d += (self.b(i, t) - other.b(i, t)).powi(2);
             n += other.b(i, t).powi(2);
         }
-        (d / n).sqrt()
+        if n > 0.0 {
+            (d / n).sqrt()
+        } else {
+            (d / nodes.len() as f64).sqrt()
+        }
     }
 
     /// The same distribution expressed for velocities multiplied by `s`:

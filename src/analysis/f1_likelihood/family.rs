@@ -159,6 +159,15 @@ impl Basis {
         self.terms.iter().position(|&t| t == (i, h))
     }
 
+    /// `[b0 − b0,0, b1, b2](θ)` at coefficients `beta`.
+    pub fn b_at(&self, beta: &[f64], theta: f64) -> [f64; 3] {
+        let mut b = [0.0; 3];
+        for (&(i, h), &x) in self.terms.iter().zip(beta) {
+            b[i] += x * h.at(theta);
+        }
+        b
+    }
+
     /// Means of the features.
     pub fn means(&self, m: &Moments) -> Vec<f64> {
         self.terms.iter().map(|&(i, h)| m.mean(i, h)).collect()
@@ -185,10 +194,7 @@ pub fn normalization(basis: &Basis, beta: &[f64], lo: f64, hi: f64) -> Option<(f
     let kmax = 2 * basis.j;
     let mut per_node = Vec::with_capacity(nodes.len());
     for &t in &nodes {
-        let mut b = [0.0; 3];
-        for (&(i, h), &x) in basis.terms.iter().zip(beta) {
-            b[i] += x * h.at(t);
-        }
+        let b = basis.b_at(beta, t);
         let (r, e_min) = speed_moments(b[1], b[2], lo, hi)?;
         per_node.push((t, r, w.ln() - e_min - b[0]));
     }

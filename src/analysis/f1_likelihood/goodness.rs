@@ -55,19 +55,12 @@ pub fn pearson(
         observed[s * ANGLE_BINS + a] += 1.0;
     }
     let m = c.len() as f64;
-    let b_at = |t: f64| {
-        let mut b = [0.0; 3];
-        for (&(i, h), &x) in basis.terms.iter().zip(beta) {
-            b[i] += x * h.at(t);
-        }
-        b
-    };
     let mut chi2 = 0.0;
     let width = 2.0 * PI / ANGLE_BINS as f64;
     for a in 0..ANGLE_BINS {
         let mut expected = [0.0; SPEED_BINS];
         for (t, w) in gauss_legendre(a as f64 * width, (a + 1) as f64 * width, 2) {
-            let b = b_at(t);
+            let b = basis.b_at(beta, t);
             for (s, e) in expected.iter_mut().enumerate() {
                 if let Some((r, e_min)) = speed_moments(b[1], b[2], edges[s], edges[s + 1]) {
                     *e += w * r[0] * (-e_min - b[0] - ln_z).exp();

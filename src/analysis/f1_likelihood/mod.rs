@@ -159,7 +159,17 @@ fn newton(basis: Basis, data: &Moments, mut beta: Vec<f64>, lo: f64, hi: f64) ->
     let (mut nll, mut ln_z, mut model) = eval(&beta).ok_or_else(|| {
         Error::Input("the likelihood fit's starting point cannot be normalized".into())
     })?;
-    let no_maximum = || {
+    let no_maximum_at = |beta: &[f64]| {
+        let b2_min = (0..64)
+            .map(|q| basis.b_at(beta, std::f64::consts::PI * q as f64 / 64.0)[2])
+            .fold(f64::INFINITY, f64::min);
+        let b2_mean = basis.index(2, Harmonic::Cos(0)).map_or(1.0, |x| beta[x]);
+        if hi.is_infinite() && b2_min < 1e-3 * b2_mean.abs() {
+            return Error::Input(format!(
+                "the likelihood of the f1 form with J = {} has its maximum on the boundary                  b2(θ) → 0: the velocities' tail is heavier than exp(−b2 v²) allows; fit a                  speed window (e.g. --speed-window 0:V below the tail)",
+                basis.j
+            ));
+        }
         Error::Input(format!(
             "the likelihood of the f1 form with J = {} has no maximum for these velocities \
              (degenerate data: a line, a few distinct values, or a speed window they hardly fill)",
@@ -167,6 +177,7 @@ fn newton(basis: Basis, data: &Moments, mut beta: Vec<f64>, lo: f64, hi: f64) ->
         ))
     };
     for it in 1..=100 {
+        let no_maximum = || no_maximum_at(&beta);
         let mean = basis.means(&model);
         let g = DVector::from_iterator(p, tbar.iter().zip(&mean).map(|(t, m)| t - m));
         let h = DMatrix::from_row_slice(p, p, &basis.covariance(&model));
@@ -192,15 +203,15 @@ fn newton(basis: Basis, data: &Moments, mut beta: Vec<f64>, lo: f64, hi: f64) ->
                     (beta, nll, ln_z, model) = (trial, n, l, m);
                     break;
                 }
-                _ if t < 1e-10 => return Err(no_maximum()),
+                _ if t < 1e-10 => return Err(no_maximum_at(&beta)),
                 _ => t *= 0.5,
             }
         }
         if beta.iter().any(|b| !b.is_finite() || b.abs() > 1e12) {
-            return Err(no_maximum());
+            return Err(no_maximum_at(&beta));
         }
     }
-    Err(no_maximum())
+    Err(no_maximum_at(&beta))
 }
 
 /// Inverse of a symmetric positive-definite matrix (row-major), or an error naming `what`.

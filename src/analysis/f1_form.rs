@@ -87,7 +87,7 @@ impl GtForm {
             .iter()
             .map(|&t| self.b(2, t))
             .fold(f64::INFINITY, f64::min);
-        if !(b2_min > 0.0) {
+        if b2_min.is_nan() || b2_min <= 0.0 {
             return Err(Error::Input(format!(
                 "min b2(θ) = {b2_min:.4e} ≤ 0: f1 cannot be sampled over all speeds"
             )));

@@ -209,9 +209,9 @@ pub fn normalization(basis: &Basis, beta: &[f64], lo: f64, hi: f64) -> Option<(f
         z += g * r[0];
         for k in 0..=kmax {
             let (c, s) = ((2.0 * k as f64 * t).cos(), (2.0 * k as f64 * t).sin());
-            for n in 0..5 {
-                m.cos[n][k] += g * r[n] * c;
-                m.sin[n][k] += g * r[n] * s;
+            for (n, rn) in r.iter().enumerate() {
+                m.cos[n][k] += g * rn * c;
+                m.sin[n][k] += g * rn * s;
             }
         }
     }

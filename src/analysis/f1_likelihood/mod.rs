@@ -275,7 +275,7 @@ pub fn fit(c: &[Vec2], options: &LikelihoodOptions) -> Result<LikelihoodFit> {
         data.cos[2][0] - data.cos[2][1],
     );
     let det = 0.25 * (kxx * kyy - kxy * kxy);
-    if !(det > 1e-12) {
+    if det.is_nan() || det <= 1e-12 {
         return Err(Error::Input(
             "the velocities lie (nearly) on a line: their covariance is singular".into(),
         ));

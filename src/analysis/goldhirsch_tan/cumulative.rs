@@ -59,9 +59,10 @@ impl Cumulative {
         }
         let mut fourier = shells.clone();
         for k in 1..k_n {
-            for p in 0..PSI_TERMS {
-                fourier[k][p].0 += fourier[k - 1][p].0;
-                fourier[k][p].1 += fourier[k - 1][p].1;
+            let below = fourier[k - 1];
+            for (f, b) in fourier[k].iter_mut().zip(below) {
+                f.0 += b.0;
+                f.1 += b.1;
             }
         }
         let mut h = vec![0.0; k_n * (l_n + 1)];

@@ -103,9 +103,20 @@ fn isotropic_maxwellian_gives_2t_b2_equal_one_and_no_harmonics() {
     assert!((tables.h[k * l - 1] - below as f64 / c.len() as f64).abs() < 1e-12);
     // Every particle is below some speed: the fraction at the last node is within 0.1% of 1.
     assert!((1.0 - tables.h[k * l - 1]) < 2e-3);
-    // Stress checks: from f* within 1% of the data.
+    // Stress checks: from f* (integrated up to the last speed node, the 99.9% quantile)
+    // within 1% of the data's over the same speeds (the tail beyond holds ~0.8% of ⟨v²⟩).
+    let inside: Vec<[f64; 2]> = c
+        .iter()
+        .copied()
+        .filter(|v| (v[0] * v[0] + v[1] * v[1]).sqrt() / fit.velocity_scale < u_max)
+        .collect();
+    let data = [
+        inside.iter().map(|v| v[0] * v[0]).sum::<f64>() / c.len() as f64,
+        0.0,
+        inside.iter().map(|v| v[1] * v[1]).sum::<f64>() / c.len() as f64,
+    ];
     for a in [0, 2] {
-        let rel = fit.stress_once_fitted[a] / fit.stress_data[a] - 1.0;
+        let rel = fit.stress_once_fitted[a] / data[a] - 1.0;
         assert!(rel.abs() < 0.01, "stress {a}: {rel}");
     }
 }

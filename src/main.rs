@@ -189,7 +189,7 @@ fn dispatch(command: Command) -> Result<()> {
                 &mle_options,
             )?;
             rep.window = window;
-            report::write(&out, &rep, tables.as_ref())?;
+            warn(&report::write(&out, &rep, tables.as_ref())?);
             println!(
                 "{}
 wrote {}",
@@ -305,6 +305,13 @@ fn window(s: &str) -> std::result::Result<granular_edmd::analysis::velocities::W
     Ok(granular_edmd::analysis::velocities::Window { centre, half_width })
 }
 
+/// Prints a run's or a fit's warnings to standard error.
+fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}
+
 fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let bar = if quiet {
@@ -331,6 +338,7 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
             summary.samples
         );
     }
+    warn(&summary.warnings);
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     let path = out.join("summary.json");
     granular_edmd::io::write_atomic(&path, json.as_bytes())?;
@@ -375,7 +383,7 @@ fn run_couette(scene: &CouetteScene, out: &Path, quiet: bool) -> Result<()> {
         bar.set_message(format!("{done:.1}/{total} t_r"));
     })?;
     bar.finish_and_clear();
-    couette::write(&result, out, true)?;
+    warn(&couette::write(&result, out, true)?);
     let s = &result.summary;
     if !s.complete {
         eprintln!("interrupted: the summary covers the samples taken (marked incomplete)");

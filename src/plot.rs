@@ -72,46 +72,72 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(23, 190, 207),
 ];
 
-/// A line plot of `series` on linear axes, written as PNG (800×560).
+/// What a plot left out: `None` when every point was drawn, else a sentence for the log
+/// (non-finite points are skipped; with none finite the panel is drawn empty with a note).
+pub type PlotNote = Option<String>;
+
+/// Finite `(lo, hi)` of `values`, or `None` when no value is finite.
+fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    values.filter(|v| v.is_finite()).fold(None, |r, v| match r {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((v.min(lo), v.max(hi))),
+    })
+}
+
+/// An axis range around `[a, b]` with 5% padding; a point gets a unit-relative width, and
+/// ranges whose width overflows are clamped to the largest finite span.
+fn padded((a, b): (f64, f64)) -> std::ops::Range<f64> {
+    let half = f64::MAX / 4.0;
+    let (a, b) = (a.clamp(-half, half), b.clamp(-half, half));
+    let pad = if b > a {
+        0.05 * (b - a)
+    } else {
+        0.5 * a.abs().max(1e-12)
+    };
+    (a - pad)..(b + pad)
+}
+
+/// A line plot of `series` on linear axes, written as PNG (800×560). Points or error bars
+/// that are not finite are left out and counted in the returned note.
 pub fn lines(
     path: &Path,
     title: &str,
     x_label: &str,
     y_label: &str,
     series: &[Series],
-) -> Result<()> {
+) -> Result<PlotNote> {
     font();
-    let finite = |v: f64| v.is_finite();
-    let mut xs = series
+    let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let total: usize = series.iter().map(|s| s.points.len()).sum();
+    let drawn: usize = series
         .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.0))
-        .filter(|v| finite(*v));
-    let first = xs
-        .next()
-        .ok_or_else(|| plot_error(path, "no finite points"))?;
-    let (mut x0, mut x1) = (first, first);
-    for x in xs {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-    }
-    let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
-    for s in series {
-        for (k, p) in s.points.iter().enumerate() {
-            let e = s.errors.as_ref().map_or(0.0, |e| e[k]);
-            if finite(p.1) {
-                y0 = y0.min(p.1 - e.max(0.0));
-                y1 = y1.max(p.1 + e.max(0.0));
-            }
-        }
-    }
-    let pad = |a: f64, b: f64| {
-        if b > a {
-            0.05 * (b - a)
-        } else {
-            0.5 * a.abs().max(1e-12)
-        }
+        .map(|s| s.points.iter().filter(|p| finite(p)).count())
+        .sum();
+    let error = |s: &Series, k: usize| {
+        s.errors
+            .as_ref()
+            .and_then(|e| e.get(k).copied())
+            .filter(|e| e.is_finite())
+            .map_or(0.0, f64::abs)
     };
-    let (px, py) = (pad(x0, x1), pad(y0, y1));
+    let ys = series.iter().flat_map(|s| {
+        s.points
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| finite(p))
+            .flat_map(move |(k, p)| [p.1 - error(s, k), p.1 + error(s, k)])
+    });
+    let x_range = finite_range(
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| finite(p))
+            .map(|p| p.0),
+    );
+    let (x_range, y_range) = match (x_range, finite_range(ys)) {
+        (Some(x), Some(y)) => (padded(x), padded(y)),
+        _ => (0.0..1.0, 0.0..1.0),
+    };
     let root = BitMapBackend::new(path, (800, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
     let mut chart = ChartBuilder::on(&root)
@@ -119,7 +145,7 @@ pub fn lines(
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(75)
-        .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
+        .build_cartesian_2d(x_range, y_range)
         .map_err(|e| plot_error(path, e))?;
     chart
         .configure_mesh()
@@ -128,14 +154,26 @@ pub fn lines(
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(|e| plot_error(path, e))?;
+    let note = (drawn < total).then(|| {
+        format!(
+            "{}: {} of {total} points not finite, left out",
+            path.display(),
+            total - drawn
+        )
+    });
+    if drawn == 0 {
+        root.draw(&Text::new(
+            "no finite values to draw",
+            (300, 270),
+            ("sans-serif", 20),
+        ))
+        .map_err(|e| plot_error(path, e))?;
+        root.present().map_err(|e| plot_error(path, e))?;
+        return Ok(note);
+    }
     for (k, s) in series.iter().enumerate() {
         let color = COLORS[k % COLORS.len()];
-        let pts: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .copied()
-            .filter(|p| finite(p.0) && finite(p.1))
-            .collect();
+        let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(finite).collect();
         let legend = move |(x, y): (i32, i32)| {
             PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
         };
@@ -148,18 +186,17 @@ pub fn lines(
                     .legend(legend);
             }
             Style::Points => {
-                if let Some(err) = &s.errors {
-                    let bars = s
-                        .points
-                        .iter()
-                        .zip(err)
-                        .filter(|(p, e)| finite(p.1) && e.is_finite());
-                    chart
-                        .draw_series(bars.map(|(&(x, y), &e)| {
-                            PathElement::new(vec![(x, y - e), (x, y + e)], color.stroke_width(1))
-                        }))
-                        .map_err(|e| plot_error(path, e))?;
-                }
+                let bars = s
+                    .points
+                    .iter()
+                    .enumerate()
+                    .filter(|(k, p)| finite(p) && error(s, *k) > 0.0);
+                chart
+                    .draw_series(bars.map(|(k, &(x, y))| {
+                        let e = error(s, k);
+                        PathElement::new(vec![(x, y - e), (x, y + e)], color.stroke_width(1))
+                    }))
+                    .map_err(|e| plot_error(path, e))?;
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))
                     .map_err(|e| plot_error(path, e))?
@@ -175,12 +212,25 @@ pub fn lines(
         .border_style(BLACK)
         .draw()
         .map_err(|e| plot_error(path, e))?;
-    root.present().map_err(|e| plot_error(path, e))
+    root.present().map_err(|e| plot_error(path, e))?;
+    Ok(note)
 }
+
+/// Largest field drawn (cells per side): one pixel per cell, so a bigger grid would be an
+/// image of more than 2000 × 2000 pixels.
+pub const MAX_FIELD_GRID: usize = 2000;
 
 /// A grid×grid field as grey shades (lighter = higher, Goldhirsch–Tan's convention), the
 /// shades spanning the 2nd to 98th percentile; row 0 at the bottom; `NaN` cells in red.
-pub fn field(path: &Path, title: &str, grid: usize, values: &[f64]) -> Result<()> {
+/// Grids above [`MAX_FIELD_GRID`] are not drawn (the note says so).
+pub fn field(path: &Path, title: &str, grid: usize, values: &[f64]) -> Result<PlotNote> {
+    if grid == 0 || grid > MAX_FIELD_GRID || values.len() != grid * grid {
+        return Ok(Some(format!(
+            "{}: not drawn ({grid}×{grid} grid, {} values; at most {MAX_FIELD_GRID} a side)",
+            path.display(),
+            values.len()
+        )));
+    }
     font();
     let mut sorted: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
     sorted.sort_by(f64::total_cmp);
@@ -220,5 +270,7 @@ pub fn field(path: &Path, title: &str, grid: usize, values: &[f64]) -> Result<()
                 .map_err(|e| plot_error(path, e))?;
         }
     }
-    root.present().map_err(|e| plot_error(path, e))
+    root.present().map_err(|e| plot_error(path, e))?;
+    let bad = values.iter().filter(|v| !v.is_finite()).count();
+    Ok((bad > 0).then(|| format!("{}: {bad} cells not finite, drawn red", path.display())))
 }

@@ -108,6 +108,10 @@ pub struct RunSummary {
     /// Stresses, `T_cell` and the energy balance, when the scene has a `[measure]` table.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub measured: Option<Measured>,
+    /// What the run or its outputs could not do as asked (non-finite points left out of a
+    /// plot, …); empty when all went as asked.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// Runs a scene to the end, reporting progress. With `out`, the measurements of the
@@ -352,12 +356,14 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         kinetic_energy: ke,
         bytes_per_particle: sim.memory_bytes() as f64 / n as f64,
         measured: None,
+        warnings: Vec::new(),
     };
     if stats.is_some() {
         summary.measured = Some(series.measured());
     }
     if let Some(rec) = recorder {
-        rec.finish(&summary, &timeseries, sampled_time, n)?;
+        let notes = rec.finish(&summary, &timeseries, sampled_time, n)?;
+        summary.warnings.extend(notes);
     }
     Ok(summary)
 }
@@ -512,7 +518,7 @@ impl Recorder {
         timeseries: &[f64],
         sampled_time: f64,
         n: usize,
-    ) -> Result<()> {
+    ) -> Result<Vec<String>> {
         self.size = summary.box_size;
         let d = &self.dir;
         npy::write_f64(
@@ -522,7 +528,7 @@ impl Recorder {
         )?;
         let (s, g) = (self.fields.len(), self.grid);
         if s == 0 {
-            return Ok(());
+            return Ok(Vec::new());
         }
         npy::write_f64(
             &d.join("snapshots").join("collisions_per_particle.npy"),
@@ -638,64 +644,69 @@ impl Recorder {
                 .as_bytes(),
         )?;
         if self.plots {
-            self.plot(&cols, timeseries)?;
+            return self.plot(&cols, timeseries);
         }
-        Ok(())
+        Ok(Vec::new())
     }
 
-    fn plot(&self, cols: &[(&str, Vec<f64>)], ts: &[f64]) -> Result<()> {
+    /// Field, profile and series plots from the last snapshot; returns the plots' notes.
+    fn plot(&self, cols: &[(&str, Vec<f64>)], ts: &[f64]) -> Result<Vec<String>> {
         let d = &self.dir;
-        let last = self.fields.last().expect("at least one snapshot");
-        plot::field(
+        let mut notes = Vec::new();
+        // `finish` calls this only with at least one snapshot.
+        let Some(last) = self.fields.last() else {
+            return Ok(notes);
+        };
+        notes.extend(plot::field(
             &d.join("density.png"),
             "number density (Fig. 3)",
             self.grid,
             &last.density,
-        )?;
+        )?);
         let pc: Vec<f64> = last
             .collisional_stress
             .iter()
             .map(|s| 0.5 * (s[0] + s[2]))
             .collect();
-        plot::field(
+        notes.extend(plot::field(
             &d.join("collisional_pressure.png"),
             "collisional pressure (Fig. 5)",
             self.grid,
             &pc,
-        )?;
+        )?);
         let pk: Vec<f64> = last
             .kinetic_stress
             .iter()
             .map(|s| 0.5 * (s[0] + s[2]))
             .collect();
-        plot::field(
+        notes.extend(plot::field(
             &d.join("kinetic_pressure.png"),
             "kinetic pressure (Fig. 6)",
             self.grid,
             &pk,
-        )?;
+        )?);
         let y = &cols[0].1;
         for (name, values) in &cols[1..] {
             let pts = values.iter().zip(y).map(|(&v, &y)| (y, v)).collect();
-            plot::lines(
+            notes.extend(plot::lines(
                 &d.join(format!("profile_{name}.png")),
                 &format!("{name} across the box (Fig. 4)"),
                 "y",
                 name,
                 &[plot::Series::line(name, pts)],
-            )?;
+            )?);
         }
         let rows: Vec<&[f64]> = ts.chunks_exact(3).collect();
         for (k, name) in [(1, "temperature"), (2, "flatness")] {
             let pts = rows.iter().map(|r| (r[0], r[k])).collect();
-            plot::lines(
+            notes.extend(plot::lines(
                 &d.join(format!("{name}.png")),
                 &format!("{name} against collisions per particle (Fig. 2)"),
                 "collisions per particle",
                 name,
                 &[plot::Series::line(name, pts)],
-            )?;
+            )?);
         }
-        Ok(())
+        Ok(notes)
     }
 }

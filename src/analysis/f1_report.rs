@@ -94,8 +94,9 @@ pub fn fit(
 }
 
 /// Writes `fit.json`, the NPY tables and the plots into `dir`. Everything is computed before
-/// the first file is written, and each file is written atomically.
-pub fn write(dir: &Path, report: &Report, tables: Option<&Tables>) -> Result<()> {
+/// the first file is written, and each file is written atomically. Returns the plots' notes
+/// on points left out (for the log).
+pub fn write(dir: &Path, report: &Report, tables: Option<&Tables>) -> Result<Vec<String>> {
     let json = serde_json::to_string_pretty(report)
         .map_err(|e| Error::Input(format!("fit.json could not be serialized: {e}")))?;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
@@ -108,7 +109,7 @@ pub fn write(dir: &Path, report: &Report, tables: Option<&Tables>) -> Result<()>
     }
     if let (Some(f), Some(t)) = (&report.gt, tables) {
         gt::write(dir, f, t)?;
-        gt::plots(dir, f, t, form.as_ref())?;
+        return gt::plots(dir, f, t, form.as_ref());
     } else if let Some(m) = &form {
         let n = 128;
         let series: Vec<crate::plot::Series> = ["b0", "b1", "b2"]
@@ -126,15 +127,16 @@ pub fn write(dir: &Path, report: &Report, tables: Option<&Tables>) -> Result<()>
                 )
             })
             .collect();
-        crate::plot::lines(
+        let note = crate::plot::lines(
             &dir.join("mle_b_theta.png"),
             "b_i(θ), maximum likelihood (input units)",
             "θ",
             "b_i",
             &series,
         )?;
+        return Ok(note.into_iter().collect());
     }
-    Ok(())
+    Ok(Vec::new())
 }
 
 /// One line for the terminal: the leading estimator's isotropic coefficients.

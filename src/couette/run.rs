@@ -89,6 +89,10 @@ pub struct CouetteSummary {
     /// Intruder: mean height `y/L`, its rms transverse velocity `/w_s`, rms force `/(m w_s²/σ)`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub intruder: Option<[Estimate; 3]>,
+    /// What the run or its outputs could not do as asked (non-finite points left out of a
+    /// plot, …); empty when all went as asked.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// Everything a Couette run produced.
@@ -355,6 +359,7 @@ fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSumma
         dissipation_rate: 0.0,
         wall_power: 0.0,
         intruder: None,
+        warnings: Vec::new(),
     }
 }
 
@@ -405,11 +410,10 @@ fn phase_average(window: &[WidthAverage], omega: f64, bins: usize) -> Vec<[f64; 
 
 /// Writes `summary.json`, `series.npy` (`[t/t_r, w/w_s, S_yx*, S_yy*, wall S_yx*, u_w/u_s]`),
 /// `profile.json`, `tracers.npy`, `intruder.npy`, `cycle.npy` and PNG plots into `dir`.
-pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<()> {
+pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let json = |name: &str, v: String| crate::io::write_atomic(&dir.join(name), v.as_bytes());
     let pretty = |v: &dyn ErasedJson| v.pretty();
-    json("summary.json", pretty(&out.summary))?;
     json("profile.json", pretty(&out.profile))?;
     let rows: Vec<f64> = out
         .series
@@ -439,18 +443,19 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<()> {
         let flat: Vec<f64> = out.cycle.iter().flatten().copied().collect();
         crate::npy::write_f64(&dir.join("cycle.npy"), &[out.cycle.len(), 4], &flat)?;
     }
+    let mut notes = Vec::new();
     if plots {
         use crate::plot::{Series, lines};
         let p = &out.profile;
         let pts = |v: &[Estimate]| p.y.iter().zip(v).map(|(y, e)| (*y, e.mean)).collect();
-        lines(
+        notes.extend(lines(
             &dir.join("profile_w.png"),
             "steady strip profile",
             "y / L",
             "w / w_s",
             &[Series::line("w/w_s", pts(&p.w))],
-        )?;
-        lines(
+        )?);
+        notes.extend(lines(
             &dir.join("profile_c_u.png"),
             "steady strip profile",
             "y / L",
@@ -459,9 +464,9 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<()> {
                 Series::line("c", pts(&p.concentration)),
                 Series::line("u/u_s", pts(&p.velocity)),
             ],
-        )?;
+        )?);
         let s = |f: fn(&WidthAverage) -> f64| out.series.iter().map(|r| (r.time, f(r))).collect();
-        lines(
+        notes.extend(lines(
             &dir.join("series.png"),
             "width averages",
             "t / t_r",
@@ -471,9 +476,12 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<()> {
                 Series::line("S_yx*", s(|r| r.shear_stress)),
                 Series::line("S_yy*", s(|r| r.normal_stress)),
             ],
-        )?;
+        )?);
     }
-    Ok(())
+    let mut summary = out.summary.clone();
+    summary.warnings.extend(notes.iter().cloned());
+    json("summary.json", pretty(&summary))?;
+    Ok(notes)
 }
 
 /// Pretty JSON of plain data (object-safe, so one closure serves every type).

@@ -18,8 +18,15 @@ pub fn generalized_gaussian(fit: &Fit, v: f64, theta: f64) -> f64 {
 
 /// PNG plots of Goldhirsch & Tan's Figs. 7, 8, 9, 11, 13, 16 and 17 from a fit, in `dir`,
 /// with the maximum-likelihood f1 (input units) overlaid on Figs. 11, 16 and 17 when given.
-pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables, mle: Option<&GtForm>) -> Result<()> {
+/// Returns the plots' notes on points left out.
+pub fn plots(
+    dir: &std::path::Path,
+    fit: &Fit,
+    t: &Tables,
+    mle: Option<&GtForm>,
+) -> Result<Vec<String>> {
     use crate::plot::{Series, lines};
+    let mut notes = Vec::new();
     let vs = fit.velocity_scale;
     let (k, l) = (t.speeds.len(), t.angles.len());
     let v: Vec<f64> = t.speeds.iter().map(|u| u * vs).collect();
@@ -32,13 +39,13 @@ pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables, mle: Option<&GtForm>)
             )
         })
         .collect();
-    lines(
+    notes.extend(lines(
         &dir.join("fig7_h.png"),
         "Fig. 7: cumulative h(v, θ)",
         "v",
         "h",
         &fig7,
-    )?;
+    )?);
     let jdata: Vec<(f64, f64)> = (0..k)
         .filter(|&kk| 2.0 * PI * t.phi[kk][0] < 0.999)
         .map(|kk| (v[kk], -(1.0 - 2.0 * PI * t.phi[kk][0]).ln()))
@@ -46,7 +53,7 @@ pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables, mle: Option<&GtForm>)
     let jfit: Vec<(f64, f64)> = (0..k)
         .map(|kk| (v[kk], -(1.0 - 2.0 * PI * t.phi[kk][1]).ln()))
         .collect();
-    lines(
+    notes.extend(lines(
         &dir.join("fig8_j.png"),
         "Fig. 8: J(v) = −ln(1 − 2πφ) and its fit",
         "v",
@@ -55,7 +62,7 @@ pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables, mle: Option<&GtForm>)
             Series::points("data", jdata, None),
             Series::line("fit", jfit),
         ],
-    )?;
+    )?);
     let mut fig9 = vec![];
     for frac in [0.1, 0.2, 0.3, 0.4, 0.6, 0.9] {
         let kk = ((k as f64 * frac) as usize).min(k - 1);
@@ -70,13 +77,13 @@ pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables, mle: Option<&GtForm>)
             (0..l).map(|li| (t.angles[li], row[li][1])).collect(),
         ));
     }
-    lines(
+    notes.extend(lines(
         &dir.join("fig9_psi.png"),
         "Fig. 9: periodic part ψ(v, θ) and ψ*",
         "θ",
         "ψ",
         &fig9,
-    )?;
+    )?);
     let mut fig11 = vec![];
     for (i, name) in ["b0", "b1·v_s", "b2·v_s²"].iter().enumerate() {
         let pts = |c: usize| {
@@ -101,15 +108,15 @@ pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables, mle: Option<&GtForm>)
             ));
         }
     }
-    lines(
+    notes.extend(lines(
         &dir.join("fig11_b.png"),
         "Fig. 11: b_i(θ) (scaled speeds) and Eq. 21 fits",
         "θ",
         "b_i",
         &fig11,
-    )?;
+    )?);
     let tr = |s: [f64; 3]| s[0] + s[2];
-    lines(
+    notes.extend(lines(
         &dir.join("fig13_stress.png"),
         "Fig. 13: Tr τ from data (1), f* (2), f** (3)",
         "source",
@@ -123,7 +130,7 @@ pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables, mle: Option<&GtForm>)
             ],
             None,
         )],
-    )?;
+    )?);
     let ln = |x: f64| if x > 0.0 { x.ln() } else { f64::NAN };
     let mut fig16 = vec![];
     for n in [0usize, 2] {
@@ -152,13 +159,13 @@ pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables, mle: Option<&GtForm>)
             ));
         }
     }
-    lines(
+    notes.extend(lines(
         &dir.join("fig16_ln_f_v.png"),
         "Fig. 16: ln f against v at fixed θ",
         "v",
         "ln f",
         &fig16,
-    )?;
+    )?);
     let kk = (k * 6 / 10).min(k - 1);
     let v0 = v[kk];
     let mut fig17 = vec![
@@ -195,13 +202,14 @@ pub fn plots(dir: &std::path::Path, fit: &Fit, t: &Tables, mle: Option<&GtForm>)
                 .collect(),
         ));
     }
-    lines(
+    notes.extend(lines(
         &dir.join("fig17_ln_f_theta.png"),
         &format!("Fig. 17: ln f against θ at v = {v0:.3}"),
         "θ",
         "ln f",
         &fig17,
-    )
+    )?);
+    Ok(notes)
 }
 
 /// Writes the NPY tables into `dir`.

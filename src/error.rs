@@ -50,6 +50,27 @@ pub enum Error {
         /// A TC duration of about 1e-4 mean free times.
         suggested_tc: f64,
     },
+    /// Simulated time stopped advancing while events went on (see
+    /// [`crate::engine::stall`]).
+    #[error(
+        "simulation stalled at t = {time:.6e}: {events} events advanced the time by only \
+         {ratio:.1e} of what the state's collision, crossing and wall time scales predict \
+         (twice in a row below 1e-4); most active particles {particles:?}{place}. {advice}"
+    )]
+    Stall {
+        /// Time at which the watchdog fired.
+        time: f64,
+        /// Particle events in the last window.
+        events: u64,
+        /// Simulated over predicted time in that window.
+        ratio: f64,
+        /// Ids of the particles whose velocity changed most often.
+        particles: Vec<u32>,
+        /// Where the most active particle is (and its wall, if any).
+        place: String,
+        /// What to change in the scene, naming its keys.
+        advice: String,
+    },
     /// The calendar is empty: no particle will ever have another event.
     #[error("no future events: every particle is at rest relative to its cell and neighbours")]
     NoEvents,

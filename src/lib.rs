@@ -13,6 +13,7 @@ pub mod law;
 pub mod measure;
 pub mod npy;
 pub mod plot;
+pub mod resources;
 pub mod run;
 pub mod scene;
 pub mod stats;

@@ -313,6 +313,9 @@ fn warn(warnings: &[String]) {
 }
 
 fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
+    scene.validate()?;
+    scene.check_memory()?;
+    warn(&scene.warnings());
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let bar = if quiet {
         ProgressBar::hidden()
@@ -338,7 +341,7 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
             summary.samples
         );
     }
-    warn(&summary.warnings);
+    warn(&summary.warnings[scene.warnings().len().min(summary.warnings.len())..]);
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     let path = out.join("summary.json");
     granular_edmd::io::write_atomic(&path, json.as_bytes())?;

@@ -105,11 +105,15 @@ pub struct RunSummary {
     pub kinetic_energy: f64,
     /// Engine memory, bytes per particle.
     pub bytes_per_particle: f64,
+    /// Smallest ratio of simulated time to the time the state's time scales predict over the
+    /// stall watchdog's windows (`null` if none was judged); the run stops when it falls
+    /// below 1e-4 twice in a row (see `engine::stall`).
+    pub slowest_progress: f64,
     /// Stresses, `T_cell` and the energy balance, when the scene has a `[measure]` table.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub measured: Option<Measured>,
-    /// What the run or its outputs could not do as asked (non-finite points left out of a
-    /// plot, …); empty when all went as asked.
+    /// The scene's warnings ([`Scene::warnings`]), then what the outputs could not do as
+    /// asked (non-finite points left out of a plot, …); empty when all went as asked.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
 }
@@ -122,6 +126,7 @@ pub fn run(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunSummary> {
     scene.validate()?;
+    scene.check_memory()?;
     let [lx, ly] = scene.system.box_size;
     let ctx = Context {
         scene,
@@ -355,8 +360,9 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         total_momentum: momentum,
         kinetic_energy: ke,
         bytes_per_particle: sim.memory_bytes() as f64 / n as f64,
+        slowest_progress: sim.slowest_progress(),
         measured: None,
-        warnings: Vec::new(),
+        warnings: scene.warnings(),
     };
     if stats.is_some() {
         summary.measured = Some(series.measured());

@@ -182,6 +182,10 @@ pub struct EngineSpec {
     /// Re-sort particles by cell at each clock rebase.
     #[serde(default = "yes")]
     pub reorder: bool,
+    /// Memory the run may hold, GiB; absent: half the physical memory. Runs estimated to
+    /// need more are refused before they start (see [`crate::resources`]).
+    #[serde(default)]
+    pub memory_limit_gib: Option<f64>,
 }
 
 fn yes() -> bool {
@@ -194,6 +198,7 @@ impl Default for EngineSpec {
             cell_size: None,
             calendar: CalendarKind::default(),
             reorder: true,
+            memory_limit_gib: None,
         }
     }
 }
@@ -384,6 +389,22 @@ impl Scene {
                 "a number from 1 to 100 (units of the largest diameter), or leave it out for automatic",
             ));
         }
+        crate::resources::validate_limit(e.memory_limit_gib)?;
+        if let Some(m) = &self.measure {
+            // A cell side below a tenth of the mean spacing of the disks: > 100 cells a disk.
+            if m.grid == 0 || (m.grid as f64).powi(2) > 100.0 * s.n_particles as f64 {
+                return Err(Error::scene(
+                    "measure.grid",
+                    m.grid,
+                    format!(
+                        "from 1 to {} cells a side for {} disks: finer cells than a tenth of the \
+                         mean spacing of the disks hold no statistics",
+                        (100.0 * s.n_particles as f64).sqrt().floor(),
+                        s.n_particles
+                    ),
+                ));
+            }
+        }
         let (species, _) = self.species();
         let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
         if s.box_size[0] < 3.0 * dmax || s.box_size[1] < 3.0 * dmax {
@@ -396,6 +417,75 @@ impl Scene {
             ));
         }
         Ok(())
+    }
+}
+
+impl Scene {
+    /// What the run will hold in memory, by the key that sizes it.
+    pub fn memory(&self) -> Vec<crate::resources::Item> {
+        use crate::resources::{Item, cells, engine};
+        let n = self.system.n_particles;
+        let (species, _) = self.species();
+        let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+        let (cells, rows) = cells(self.system.box_size, n, dmax, self.engine.cell_size);
+        let r = &self.run;
+        let samples = (r.elastic_collisions_per_particle
+            + r.transient_collisions_per_particle
+            + r.sampling_collisions_per_particle)
+            / r.sample_interval;
+        let mut items = vec![
+            engine(("system.n_particles", n), n, cells, rows),
+            Item::new(
+                ("system.n_particles", n),
+                "particle copies per sample",
+                n as f64,
+                64.0,
+            ),
+            Item::new(
+                ("run.sample_interval", r.sample_interval),
+                "per-sample series",
+                samples,
+                120.0,
+            ),
+        ];
+        if let Some(m) = &self.measure {
+            let g2 = (m.grid as f64).powi(2);
+            // 12 numbers a cell per kept snapshot, plus the collision stresses and one
+            // snapshot's working copy.
+            let per_cell = 100.0 * (m.snapshots as f64 + 1.0) + 24.0;
+            items.push(Item::new(
+                ("measure.grid", m.grid),
+                "coarse-graining fields",
+                g2,
+                per_cell,
+            ));
+        }
+        items
+    }
+
+    /// Refuses the scene if its run would hold more memory than `engine.memory_limit_gib`.
+    pub fn check_memory(&self) -> Result<()> {
+        crate::resources::check(
+            &self.memory(),
+            crate::resources::limit(self.engine.memory_limit_gib),
+        )
+    }
+
+    /// Accepted settings that make little sense, with the reason (printed before a run and
+    /// kept in its summary).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if let Some(m) = &self.measure {
+            let per_cell = self.system.n_particles as f64 / (m.grid as f64).powi(2);
+            if per_cell < 1.0 {
+                w.push(format!(
+                    "measure.grid = {}: {per_cell:.2} disks per cell on average; most cells are \
+                     empty and their fields NaN",
+                    m.grid
+                ));
+            }
+        }
+        w
     }
 }
 

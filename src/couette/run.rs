@@ -68,6 +68,10 @@ pub struct CouetteSummary {
     pub collisions_per_second: f64,
     /// Wall-clock seconds.
     pub wall_seconds: f64,
+    /// Smallest ratio of simulated time to the time the state's time scales predict over the
+    /// stall watchdog's windows (`null` if none was judged); the run stops when it falls
+    /// below 1e-4 twice in a row (see `engine::stall`).
+    pub slowest_progress: f64,
     /// Over the profile window: `w̄/w_s`.
     pub w: Estimate,
     /// `S_yx*` (channel average).
@@ -115,6 +119,7 @@ pub struct CouetteRunOutput {
 /// Runs a Couette scene; `progress(done, total)` in `t_r`.
 pub fn run(scene: &CouetteScene, progress: &mut dyn FnMut(f64, f64)) -> Result<CouetteRunOutput> {
     scene.validate()?;
+    scene.check_memory()?;
     let e = scene.channel.restitution;
     match scene.channel.tc {
         Some(tc) => run_with(scene, TcModel { e, tc }, progress),
@@ -312,6 +317,7 @@ fn run_with<L: CollisionLaw>(
         events_per_collision: (c.total() - c.collision) as f64 / c.collision.max(1) as f64,
         collisions_per_second: c.collision as f64 / loop_seconds,
         wall_seconds: start.elapsed().as_secs_f64(),
+        slowest_progress: sim.slowest_progress(),
         w: col(|r| r.w),
         shear_stress: col(|r| r.shear_stress),
         normal_stress: col(|r| r.normal_stress),
@@ -350,6 +356,7 @@ fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSumma
         events_per_collision: 0.0,
         collisions_per_second: 0.0,
         wall_seconds: 0.0,
+        slowest_progress: f64::INFINITY,
         w: nan,
         shear_stress: nan,
         normal_stress: nan,

@@ -311,7 +311,109 @@ impl CouetteScene {
                 "at least 2π",
             ));
         }
-        self.boundary().validate()
+        if r.strip > 2.0 * c.half_width {
+            return Err(Error::scene(
+                "run.strip",
+                r.strip,
+                format!("at most the channel width 2L = {}", 2.0 * c.half_width),
+            ));
+        }
+        if r.strip < 0.01 {
+            return Err(Error::scene(
+                "run.strip",
+                r.strip,
+                "at least 0.01 σ: thinner strips than a hundredth of a diameter hold no statistics",
+            ));
+        }
+        if c.bump_diameter > 0.0 {
+            if c.length <= 3.0 * c.bump_diameter {
+                return Err(Error::scene(
+                    "channel.length",
+                    c.length,
+                    format!(
+                        "more than 3 bump diameters (channel.bump_diameter = {})",
+                        c.bump_diameter
+                    ),
+                ));
+            }
+            let pitches = c.length / (c.bump_diameter + c.bump_gap);
+            if c.bump_gap.is_finite() && (pitches - pitches.round()).abs() > 1e-6 * pitches {
+                return Err(Error::scene(
+                    "channel.length",
+                    c.length,
+                    format!(
+                        "a whole number of bump pitches, channel.bump_diameter + channel.bump_gap = {}",
+                        c.bump_diameter + c.bump_gap
+                    ),
+                ));
+            }
+        }
+        crate::resources::validate_limit(self.engine.memory_limit_gib)?;
+        let (_, counts) = self.species();
+        if counts[0] < 2 {
+            return Err(Error::scene(
+                "channel.area_fraction",
+                c.area_fraction,
+                format!(
+                    "enough for at least two flow disks in the {} × {} channel (this gives {})",
+                    2.0 * c.half_width,
+                    c.length,
+                    counts[0]
+                ),
+            ));
+        }
+        self.boundary().validate().map_err(user_keys)
+    }
+
+    /// What the run will hold in memory, by the key that sizes it.
+    pub fn memory(&self) -> Vec<crate::resources::Item> {
+        use crate::resources::{Item, cells, engine};
+        let (species, counts) = self.species();
+        let n: usize = counts.iter().sum();
+        let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+        let walls = self.boundary();
+        let (cells, rows) = cells(walls.size, n, dmax, self.engine.cell_size);
+        let r = &self.run;
+        let samples = r.duration / r.sample_interval;
+        let window = (r.profile_window[1] - r.profile_window[0]) / r.sample_interval + 1.0;
+        let strips = (2.0 * self.channel.half_width + 2.0) / r.strip;
+        let af = ("channel.area_fraction", self.channel.area_fraction);
+        vec![
+            engine(af, n, cells, rows),
+            Item::new(af, "particle copies per sample", n as f64, 96.0),
+            Item::new(
+                ("run.strip", r.strip),
+                "strip samples",
+                strips,
+                56.0 * window + 200.0,
+            ),
+            Item::new(
+                ("run.tracers", r.tracers),
+                "tracer trajectories",
+                (r.tracers.min(counts[0])) as f64 * samples,
+                16.0,
+            ),
+            Item::new(
+                ("run.sample_interval", r.sample_interval),
+                "per-sample series",
+                samples,
+                110.0,
+            ),
+            Item::new(
+                ("run.phase_bins", r.phase_bins),
+                "phase bins",
+                r.phase_bins as f64,
+                64.0,
+            ),
+        ]
+    }
+
+    /// Refuses the scene if its run would hold more memory than `engine.memory_limit_gib`.
+    pub fn check_memory(&self) -> Result<()> {
+        crate::resources::check(
+            &self.memory(),
+            crate::resources::limit(self.engine.memory_limit_gib),
+        )
     }
 
     /// The scales `u_s`, `w_s`, `t_r`, `t_d`.
@@ -420,6 +522,41 @@ impl CouetteScene {
             counts.push(n);
         }
         (species, counts)
+    }
+}
+
+/// The Couette scene's key for a wall key the engine names (`boundary.top.restitution`,
+/// `boundary.bottom.speed.before`, …): errors speak the user's words.
+fn user_keys(e: Error) -> Error {
+    let Error::Scene {
+        key,
+        value,
+        allowed,
+    } = e
+    else {
+        return e;
+    };
+    let leaf = key
+        .trim_start_matches("boundary.top.")
+        .trim_start_matches("boundary.bottom.");
+    let user = match leaf {
+        "restitution" => "channel.wall_restitution",
+        "tangential" => "channel.tangential",
+        "bump_diameter" => "channel.bump_diameter",
+        "bump_gap" => "channel.bump_gap",
+        "speed.speed" => "wall_speed.speed",
+        "speed.before" => "wall_speed.before",
+        "speed.after" => "wall_speed.after",
+        "speed.at" => "wall_speed.at",
+        "speed.amplitude" => "wall_speed.u_rms",
+        "speed.omega" => "wall_speed.omega_td",
+        "speed.interval" => "wall_speed.updates_per_period",
+        _ => "channel",
+    };
+    Error::Scene {
+        key: user.to_string(),
+        value,
+        allowed,
     }
 }
 

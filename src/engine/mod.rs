@@ -4,5 +4,6 @@ pub mod calendar;
 mod cells;
 pub mod observer;
 mod simulation;
+pub mod stall;
 
 pub use simulation::{EngineOptions, EventCounts, EventKind, Particle, Simulation, Species};

@@ -3,6 +3,7 @@
 use super::calendar::{Calendar, TournamentTree};
 use super::cells::{Grid, NONE};
 use super::observer::{CollisionRecord, Observer};
+use super::stall::{StallWatch, Verdict};
 use crate::boundary::{Boundary, fold, fold_centered};
 use crate::error::{Error, Result};
 use crate::geometry::{Vec2, collide, contact_time};
@@ -250,6 +251,25 @@ const COLLAPSE_STREAK: u16 = 64;
 /// of the mean time between collisions.
 const COLLAPSE_FRACTION: f64 = 1e-9;
 
+/// Time scales of the current state.
+struct TimeScales {
+    /// Enskog collisions per particle per unit time.
+    collision_frequency: f64,
+    /// Upper bound on the rate of particle events of a healthy run (see [`super::stall`]).
+    event_rate_bound: f64,
+}
+
+impl TimeScales {
+    /// Mean time between a particle's collisions (`∞` at rest).
+    fn collision_interval(&self) -> f64 {
+        if self.collision_frequency > 0.0 {
+            1.0 / self.collision_frequency
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
 /// An event-driven simulation of hard disks in a box with boundary `B`, collision law `L`,
 /// and event calendar `C`.
 ///
@@ -311,9 +331,11 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree
     bump_margin: f64,
     /// Particles kept out of the cells (see [`LOOSE_LIMIT`]); their `row` is `NONE`.
     loose: Vec<u32>,
+    /// The stall watchdog (see [`super::stall`]).
+    stall: StallWatch,
 }
 
-const STATE_FORMAT: u32 = 2;
+const STATE_FORMAT: u32 = 3;
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// The complete state as bytes: a simulation restored from them with [`Self::restore`]
@@ -549,6 +571,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             loose: (0..n as u32)
                 .filter(|&i| is_loose[particles[i as usize].species as usize])
                 .collect(),
+            stall: StallWatch::default(),
         };
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
@@ -560,7 +583,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             sim.insert(i, row, col);
         }
         sim.check_no_overlap()?;
-        sim.mean_collision_interval = sim.enskog_collision_interval();
+        let scales = sim.time_scales();
+        sim.mean_collision_interval = scales.collision_interval();
+        sim.stall = StallWatch::start(0, scales.event_rate_bound);
         sim.predict_all();
         Ok(sim)
     }
@@ -631,6 +656,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             rows_follow_walls: self.rows_follow_walls,
             bump_margin: self.bump_margin,
             loose: self.loose,
+            stall: self.stall,
         }
     }
 
@@ -744,6 +770,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Executes the next event.
     pub fn step<O: Observer>(&mut self, observer: &mut O) -> Result<EventKind> {
         if self.events_since_rebase >= self.rebase_interval {
+            self.watch_stall()?;
             self.rebase();
             return Ok(EventKind::Rebase);
         }
@@ -1540,27 +1567,140 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         })
     }
 
-    /// Mean time between a particle's collisions from Enskog theory at the current state.
-    fn enskog_collision_interval(&self) -> f64 {
+    /// The state's time scales: Enskog's collision frequency and the bound on the rate of
+    /// particle events used by the stall watchdog (see [`super::stall`]).
+    fn time_scales(&self) -> TimeScales {
         let n = self.disks.len() as f64;
         let area = self.size[0] * self.size[1];
-        let (mut ke, mut sigma, mut solid) = (0.0, 0.0, 0.0);
+        let (mut ke, mut speed) = (0.0, [0.0; 2]);
         for (v, m) in self.peculiar_velocities() {
             ke += 0.5 * m * (v[0] * v[0] + v[1] * v[1]);
+            speed[0] += v[0].abs();
+            speed[1] += v[1].abs();
         }
+        let (mut sigma, mut solid) = (0.0, 0.0);
         for d in &self.disks {
             let s = 2.0 * self.species[d.species as usize].radius;
             sigma += s;
             solid += std::f64::consts::PI * s * s / 4.0;
         }
         let (t, sigma, nu) = (ke / n, sigma / n, solid / area);
-        let chi = crate::theory::chi(nu);
-        let omega = 2.0 * std::f64::consts::PI.sqrt() * (n / area) * sigma * chi * t.sqrt();
-        if omega > 0.0 {
-            1.0 / omega
-        } else {
-            f64::INFINITY
+        let collision_rate = |t: f64| {
+            2.0 * std::f64::consts::PI.sqrt()
+                * (n / area)
+                * sigma
+                * crate::theory::chi(nu)
+                * t.sqrt()
+        };
+        // Fastest imposed frame speed and the shear rate it implies.
+        let wall_speed = self.walls.iter().map(|w| w.speed.abs()).fold(0.0, f64::max);
+        let frame = self.shear_velocity.abs().max(wall_speed);
+        let shear = frame / self.size[1];
+        let speed = speed.map(|s| s / n);
+        TimeScales {
+            collision_frequency: collision_rate(t),
+            event_rate_bound: n
+                * (3.0 * collision_rate(t + (shear * sigma).powi(2))
+                    + 2.0 * (speed[0] + frame) / self.grid.w
+                    + speed[1] / self.grid.h),
         }
+    }
+
+    /// Particle events so far (the clock's own slides, wall updates and rebases excluded).
+    fn particle_events(&self) -> u64 {
+        let c = &self.counts;
+        c.collision + c.cell_crossing + c.stale + c.wall + c.wall_recheck
+    }
+
+    /// The stall watchdog's check at the end of a rebase window (see [`super::stall`]).
+    fn watch_stall(&mut self) -> Result<()> {
+        let rate = self.time_scales().event_rate_bound;
+        match self.stall.judge(self.particle_events(), self.now, rate) {
+            Verdict::Fine => Ok(()),
+            Verdict::Suspect => {
+                let counters = self.disks.iter().map(|d| d.counter).collect();
+                self.stall.suspect(counters);
+                Ok(())
+            }
+            Verdict::Stalled {
+                counters,
+                events,
+                ratio,
+            } => Err(self.stall_error(&counters, events, ratio)),
+        }
+    }
+
+    /// Where a stall is: the particles whose velocity changed most often since `counters`
+    /// were recorded, and the wall they sit at, if any.
+    fn stall_error(&self, counters: &[u32], events: u64, ratio: f64) -> Error {
+        let mut active: Vec<(u32, usize)> = self
+            .disks
+            .iter()
+            .zip(counters)
+            .enumerate()
+            .map(|(i, (d, &c))| (d.counter.wrapping_sub(c), i))
+            .filter(|&(k, _)| k > 0)
+            .collect();
+        active.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        active.truncate(12);
+        let (mut place, mut at_wall) = (String::new(), false);
+        if let Some(&(_, i)) = active.first() {
+            let d = &self.disks[i];
+            let y = d.r[1] + d.v[1] * (self.now - d.t);
+            let x = fold(d.r[0] + d.v[0] * (self.now - d.t), self.size[0]);
+            place = format!(" around (x, y) = ({x:.4}, {y:.4})");
+            let gap = |w: usize| (self.wall_gap(i, w), w);
+            if let Some((g, w)) = (0..self.walls.len())
+                .map(gap)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                && g < self.species[d.species as usize].radius
+            {
+                at_wall = true;
+                place.push_str(if w == 0 {
+                    ", at the bottom wall"
+                } else {
+                    ", at the top wall"
+                });
+            }
+        }
+        let mut particles: Vec<u32> = active.iter().map(|&(_, i)| self.ids[i]).collect();
+        particles.sort_unstable();
+        let e = self.law.nominal();
+        let mut advice = if L::CAN_COLLAPSE {
+            format!(
+                "Hard disks with constant restitution {e} stall here: protect the run with the TC \
+                 model (`collision.tc`, in a Couette scene `channel.tc`, e.g. {:.3e}) or a speed \
+                 threshold (`collision.g_min`)",
+                1e-4 * self.mean_collision_interval
+            )
+        } else if L::TRACKS_HISTORY {
+            format!(
+                "The TC model in force does not break it at restitution {e}: lengthen its \
+                 duration (`collision.tc`, `channel.tc`) or raise the restitution"
+            )
+        } else {
+            format!("Raise the restitution ({e}) or the speed threshold (`collision.g_min`)")
+        };
+        if at_wall {
+            advice.push_str(
+                "; at a wall, a wall restitution above 0 (`channel.wall_restitution`) lets disks leave it",
+            );
+        }
+        Error::Stall {
+            time: self.time(),
+            events,
+            ratio,
+            particles,
+            place,
+            advice,
+        }
+    }
+
+    /// Smallest ratio of simulated time to the time the state's time scales predict, over
+    /// the stall watchdog's windows so far (`∞` before the first; the run stops below
+    /// [`super::stall::STALL_RATIO`] twice in a row).
+    pub fn slowest_progress(&self) -> f64 {
+        self.stall.slowest()
     }
 
     /// Advances every particle to now and restarts the clock at zero, so that time-stamps

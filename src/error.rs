@@ -71,6 +71,13 @@ pub enum Error {
         /// What to change in the scene, naming its keys.
         advice: String,
     },
+    /// The event limit set with `Simulation::set_event_limit` (scene key
+    /// `engine.max_events`) was reached; run drivers end the run there, marked incomplete.
+    #[error("event limit reached after {events} events (`engine.max_events`)")]
+    EventLimit {
+        /// Events executed.
+        events: u64,
+    },
     /// The calendar is empty: no particle will ever have another event.
     #[error("no future events: every particle is at rest relative to its cell and neighbours")]
     NoEvents,

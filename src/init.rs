@@ -60,8 +60,11 @@ pub fn positions(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Result<Vec<V
 fn random_sequential(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Option<Vec<Vec2>> {
     const NONE: u32 = u32::MAX;
     let max_d = diameters.iter().cloned().fold(0.0, f64::max);
-    let nx = ((size[0] / max_d).floor() as usize).max(1);
-    let ny = ((size[1] / max_d).floor() as usize).max(1);
+    // Cells at least a diameter wide (contacts stay within neighbouring cells) and about four
+    // per disk, so that a dilute gas does not allocate a cell per diameter² of its box.
+    let side = max_d.max((size[0] * size[1] / (4.0 * diameters.len().max(1) as f64)).sqrt());
+    let nx = ((size[0] / side).floor() as usize).max(1);
+    let ny = ((size[1] / side).floor() as usize).max(1);
     let (cw, ch) = (size[0] / nx as f64, size[1] / ny as f64);
     let mut head = vec![NONE; nx * ny];
     let mut next = vec![NONE; diameters.len()];

@@ -189,6 +189,7 @@ fn dispatch(command: Command) -> Result<()> {
                 &mle_options,
             )?;
             rep.window = window;
+            warn(&rep.warnings);
             warn(&report::write(&out, &rep, tables.as_ref())?);
             println!(
                 "{}
@@ -337,7 +338,7 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
     bar.finish_and_clear();
     if !summary.complete {
         eprintln!(
-            "interrupted: writing the {} samples taken (summary marked incomplete)",
+            "stopped early (interrupt or engine.max_events): writing the {} samples taken (summary marked incomplete)",
             summary.samples
         );
     }
@@ -389,7 +390,9 @@ fn run_couette(scene: &CouetteScene, out: &Path, quiet: bool) -> Result<()> {
     warn(&couette::write(&result, out, true)?);
     let s = &result.summary;
     if !s.complete {
-        eprintln!("interrupted: the summary covers the samples taken (marked incomplete)");
+        eprintln!(
+            "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete)"
+        );
     }
     println!(
         "{}: N = {}, {:.1} t_r in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",

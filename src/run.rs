@@ -26,6 +26,15 @@ pub(crate) fn stop_requested() -> bool {
     STOP.load(std::sync::atomic::Ordering::Relaxed)
 }
 
+/// `Ok(false)` when the engine's event limit (`engine.max_events`) ended the stretch.
+pub(crate) fn within_budget(r: Result<()>) -> Result<bool> {
+    match r {
+        Ok(()) => Ok(true),
+        Err(crate::error::Error::EventLimit { .. }) => Ok(false),
+        Err(e) => Err(e),
+    }
+}
+
 /// Where a run is, for progress reporting.
 #[derive(Clone, Copy, Debug)]
 pub struct Progress {
@@ -210,6 +219,9 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         &particles,
         options,
     )?;
+    if let Some(limit) = scene.engine.max_events {
+        sim.set_event_limit(limit);
+    }
     let n = particles.len();
     let size = scene.system.box_size;
     let area = size[0] * size[1];
@@ -230,9 +242,11 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
     let masses: Vec<f64> = species.iter().map(|s| s.mass).collect();
     let mut recorder = out
         .zip(scene.measure.as_ref())
-        .map(|(dir, m)| Recorder::new(dir, m, samples));
+        .map(|(dir, m)| Recorder::new(dir, m, samples))
+        .transpose()?;
     let mut timeseries = Vec::new();
 
+    let mut out_of_budget = false;
     // Elastic and transient phases: T and flatness every sample interval (Fig. 2).
     for (phase, count) in [("elastic", elastic), ("transient", transient)] {
         let t = Instant::now();
@@ -240,8 +254,13 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
             sim.set_law(law.clone());
         }
         let target = sim.counts().collision + count;
-        while sim.counts().collision < target && !stop_requested() {
-            sim.run_collisions(interval.min(target - sim.counts().collision), &mut ())?;
+        while sim.counts().collision < target && !stop_requested() && !out_of_budget {
+            let stretch =
+                sim.run_collisions(interval.min(target - sim.counts().collision), &mut ());
+            if !within_budget(stretch)? {
+                out_of_budget = true;
+                break;
+            }
             let (temp, flat) = temperature_and_flatness(&sim);
             timeseries.extend([2.0 * sim.counts().collision as f64 / n as f64, temp, flat]);
             progress(Progress {
@@ -267,19 +286,22 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
     let t_start = sim.time();
     let mut taken = 0;
     for k in 0..samples {
-        if stop_requested() {
+        if stop_requested() || out_of_budget {
+            break;
+        }
+        let mut virial = Virial::default();
+        let t0 = sim.time();
+        let stretch = match stats.as_mut() {
+            Some(st) => {
+                st.reset();
+                sim.run_collisions(interval, &mut (&mut virial, st))
+            }
+            None => sim.run_collisions(interval, &mut virial),
+        };
+        if !within_budget(stretch)? {
             break;
         }
         taken += 1;
-        let mut virial = Virial::default();
-        let t0 = sim.time();
-        match stats.as_mut() {
-            Some(st) => {
-                st.reset();
-                sim.run_collisions(interval, &mut (&mut virial, st))?
-            }
-            None => sim.run_collisions(interval, &mut virial)?,
-        }
         let dt = sim.time() - t0;
         let (temp, flat) = temperature_and_flatness(&sim);
         timeseries.extend([2.0 * sim.counts().collision as f64 / n as f64, temp, flat]);
@@ -474,8 +496,10 @@ struct Recorder {
 }
 
 impl Recorder {
-    fn new(dir: &Path, m: &crate::scene::MeasureSpec, samples: usize) -> Self {
-        Self {
+    /// Creates `dir` up front, so that a bad output folder fails before the run, not after.
+    fn new(dir: &Path, m: &crate::scene::MeasureSpec, samples: usize) -> Result<Self> {
+        std::fs::create_dir_all(dir).map_err(|e| crate::error::Error::io(dir, e))?;
+        Ok(Self {
             dir: dir.to_path_buf(),
             grid: m.grid,
             snapshots: m.snapshots.min(samples),
@@ -486,7 +510,7 @@ impl Recorder {
             strip_collisions: vec![0; m.grid],
             strip_free_path: vec![0.0; m.grid],
             strip_free_paths: vec![0; m.grid],
-        }
+        })
     }
 
     fn strips(&mut self, st: &CollisionStats) {

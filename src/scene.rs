@@ -186,6 +186,11 @@ pub struct EngineSpec {
     /// need more are refused before they start (see [`crate::resources`]).
     #[serde(default)]
     pub memory_limit_gib: Option<f64>,
+    /// Stop after about this many engine events (all kinds; checked every 20 events per
+    /// particle): a budget, e.g. for tests or shared machines. The run ends as if
+    /// interrupted: outputs written, summary marked incomplete. Absent: no limit.
+    #[serde(default)]
+    pub max_events: Option<u64>,
 }
 
 fn yes() -> bool {
@@ -199,6 +204,7 @@ impl Default for EngineSpec {
             calendar: CalendarKind::default(),
             reorder: true,
             memory_limit_gib: None,
+            max_events: None,
         }
     }
 }
@@ -390,20 +396,14 @@ impl Scene {
             ));
         }
         crate::resources::validate_limit(e.memory_limit_gib)?;
-        if let Some(m) = &self.measure {
-            // A cell side below a tenth of the mean spacing of the disks: > 100 cells a disk.
-            if m.grid == 0 || (m.grid as f64).powi(2) > 100.0 * s.n_particles as f64 {
-                return Err(Error::scene(
-                    "measure.grid",
-                    m.grid,
-                    format!(
-                        "from 1 to {} cells a side for {} disks: finer cells than a tenth of the \
-                         mean spacing of the disks hold no statistics",
-                        (100.0 * s.n_particles as f64).sqrt().floor(),
-                        s.n_particles
-                    ),
-                ));
-            }
+        if let Some(m) = &self.measure
+            && m.grid == 0
+        {
+            return Err(Error::scene(
+                "measure.grid",
+                m.grid,
+                "at least 1 cell a side",
+            ));
         }
         let (species, _) = self.species();
         let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
@@ -477,7 +477,16 @@ impl Scene {
         let mut w = Vec::new();
         if let Some(m) = &self.measure {
             let per_cell = self.system.n_particles as f64 / (m.grid as f64).powi(2);
-            if per_cell < 1.0 {
+            if per_cell < 0.01 {
+                w.push(format!(
+                    "measure.grid = {}: cells finer than a tenth of the mean spacing of the disks \
+                     ({per_cell:.1e} disks per cell) hold no statistics; at most {} cells a side \
+                     make sense for {} disks",
+                    m.grid,
+                    (100.0 * self.system.n_particles as f64).sqrt().floor(),
+                    self.system.n_particles
+                ));
+            } else if per_cell < 1.0 {
                 w.push(format!(
                     "measure.grid = {}: {per_cell:.2} disks per cell on average; most cells are \
                      empty and their fields NaN",

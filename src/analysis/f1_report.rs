@@ -57,6 +57,9 @@ pub struct Report {
     pub mle: Option<LikelihoodFit>,
     /// Wall times.
     pub seconds: Seconds,
+    /// With `both`: the estimator that failed and why (the other one's result stands).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 /// Runs the chosen estimators on fluctuating velocities `c`.
@@ -67,21 +70,39 @@ pub fn fit(
     mle_options: &LikelihoodOptions,
 ) -> Result<(Report, Option<Tables>)> {
     let mut seconds = Seconds::default();
-    let (gt_fit, tables) = if method != Method::Mle {
+    let gt_result = (method != Method::Mle).then(|| {
         let t = Instant::now();
-        let (f, tables) = gt::fit_velocities(c, gt_options)?;
+        let r = gt::fit_velocities(c, gt_options);
         seconds.gt = Some(t.elapsed().as_secs_f64());
-        (Some(f), Some(tables))
-    } else {
-        (None, None)
-    };
-    let mle_fit = if method != Method::Gt {
+        r
+    });
+    let mle_result = (method != Method::Gt).then(|| {
         let t = Instant::now();
-        let f = mle::fit(c, mle_options)?;
+        let r = mle::fit(c, mle_options);
         seconds.mle = Some(t.elapsed().as_secs_f64());
-        Some(f)
-    } else {
-        None
+        r
+    });
+    // With both, one estimator failing leaves the other's result, with a warning; an
+    // estimator asked for alone, or both failing, is an error.
+    let mut warnings = Vec::new();
+    let (gt_fit, tables, mle_fit) = match (gt_result, mle_result) {
+        (Some(Err(g)), Some(Err(m))) => {
+            return Err(Error::Input(format!(
+                "neither estimator could fit: Goldhirsch–Tan: {g}; likelihood: {m}"
+            )));
+        }
+        (Some(Err(g)), Some(Ok(m))) => {
+            warnings.push(format!("Goldhirsch–Tan fit failed: {g}"));
+            (None, None, Some(m))
+        }
+        (Some(Ok((f, t))), Some(Err(m))) => {
+            warnings.push(format!("likelihood fit failed: {m}"));
+            (Some(f), Some(t), None)
+        }
+        (g, m) => {
+            let (f, t) = g.transpose()?.unzip();
+            (f, t, m.transpose()?)
+        }
     };
     let report = Report {
         lead: if mle_fit.is_some() { "mle" } else { "gt" },
@@ -89,6 +110,7 @@ pub fn fit(
         gt: gt_fit,
         mle: mle_fit,
         seconds,
+        warnings,
     };
     Ok((report, tables))
 }

@@ -143,6 +143,9 @@ fn run_with<L: CollisionLaw>(
         ..EngineOptions::default()
     };
     let mut sim: Simulation<Walls, L> = Simulation::new(walls, law, &species, &particles, options)?;
+    if let Some(limit) = scene.engine.max_events {
+        sim.set_event_limit(limit);
+    }
     let n = particles.len();
     let (l, lx, ly) = (scene.channel.half_width, walls.size[0], walls.size[1]);
     let mid = 0.5 * ly;
@@ -188,7 +191,10 @@ fn run_with<L: CollisionLaw>(
         let t = k as f64 * dt;
         let u_top = sim.wall_speeds()[1];
         let x_before = sim.wall_displacements();
-        sim.run_until(t, &mut flux)?;
+        if !crate::run::within_budget(sim.run_until(t, &mut flux))? {
+            complete = false;
+            break;
+        }
         let x_after = sim.wall_displacements();
         let parts = sim.particles_at(t);
         // Unwrapped x for tracers and the intruder.

@@ -269,13 +269,7 @@ impl CouetteScene {
             if let Some(r) = m.mass_ratio {
                 pos("mixture.mass_ratio", r)?;
             }
-            if m.diameter_ratio >= c.half_width {
-                return Err(Error::scene(
-                    "mixture.diameter_ratio",
-                    m.diameter_ratio,
-                    "below the half-width L",
-                ));
-            }
+            self.fits("mixture.diameter_ratio", m.diameter_ratio)?;
         }
         if self.mixture.is_some() && self.intruder.is_some() {
             return Err(Error::scene(
@@ -286,13 +280,7 @@ impl CouetteScene {
         }
         if let Some(i) = &self.intruder {
             pos("intruder.diameter_ratio", i.diameter_ratio)?;
-            if i.diameter_ratio >= c.half_width {
-                return Err(Error::scene(
-                    "intruder.diameter_ratio",
-                    i.diameter_ratio,
-                    "below the half-width L",
-                ));
-            }
+            self.fits("intruder.diameter_ratio", i.diameter_ratio)?;
             if let Some(m) = i.mass_ratio {
                 pos("intruder.mass_ratio", m)?;
             }
@@ -363,6 +351,25 @@ impl CouetteScene {
             ));
         }
         self.boundary().validate().map_err(user_keys)
+    }
+
+    /// A disk of diameter `d` (σ) fits the channel: below the half-width, and at most a third
+    /// of the box's height and length (the engine's cells need three across).
+    fn fits(&self, key: &str, d: f64) -> Result<()> {
+        let c = &self.channel;
+        let most = (self.box_height() / 3.0).min(c.length / 3.0);
+        if d < c.half_width && d <= most {
+            return Ok(());
+        }
+        Err(Error::scene(
+            key,
+            d,
+            format!(
+                "below the half-width L = {} and at most a third of the box, {most:.4} \
+                 (height 2L + 1 + bump diameter, length channel.length)",
+                c.half_width
+            ),
+        ))
     }
 
     /// What the run will hold in memory, by the key that sizes it.

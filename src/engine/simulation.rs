@@ -333,6 +333,14 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree
     loose: Vec<u32>,
     /// The stall watchdog (see [`super::stall`]).
     stall: StallWatch,
+    /// Events after which [`Self::step`] stops with [`Error::EventLimit`] (a run setting, not
+    /// state: not saved in checkpoints).
+    #[serde(skip, default = "no_limit")]
+    event_limit: u64,
+}
+
+fn no_limit() -> u64 {
+    u64::MAX
 }
 
 const STATE_FORMAT: u32 = 3;
@@ -572,6 +580,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 .filter(|&i| is_loose[particles[i as usize].species as usize])
                 .collect(),
             stall: StallWatch::default(),
+            event_limit: u64::MAX,
         };
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
@@ -657,6 +666,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             bump_margin: self.bump_margin,
             loose: self.loose,
             stall: self.stall,
+            event_limit: self.event_limit,
         }
     }
 
@@ -770,6 +780,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Executes the next event.
     pub fn step<O: Observer>(&mut self, observer: &mut O) -> Result<EventKind> {
         if self.events_since_rebase >= self.rebase_interval {
+            if self.counts.total() >= self.event_limit {
+                return Err(Error::EventLimit {
+                    events: self.counts.total(),
+                });
+            }
             self.watch_stall()?;
             self.rebase();
             return Ok(EventKind::Rebase);
@@ -1694,6 +1709,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             place,
             advice,
         }
+    }
+
+    /// Stops the run with [`Error::EventLimit`] once `limit` events (all kinds) have been
+    /// executed; checked at clock rebases, so up to `20 N` (at least 1000) events late.
+    /// `u64::MAX` (the default) never stops.
+    pub fn set_event_limit(&mut self, limit: u64) {
+        self.event_limit = limit;
     }
 
     /// Smallest ratio of simulated time to the time the state's time scales predict, over

@@ -14,7 +14,7 @@ use super::PSI_TERMS;
 use super::cumulative::Cumulative;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
-use statrs::function::gamma::{gamma, gamma_lr};
+use statrs::function::gamma::{checked_gamma_lr, gamma};
 
 /// Basis functions per fitted component (on known f1 at M = 10⁶, 5, 6 and 8 functions
 /// give the same accuracy within the noise; 10 starts fitting the noise).
@@ -32,8 +32,16 @@ pub struct Series {
 }
 
 impl Series {
+    /// `P(m/2 + 1, a u²)`: 0 at `u = 0`, 1 for `a u² = ∞`, `NaN` outside its domain.
     fn basis(a: f64, m: usize, u: f64) -> f64 {
-        gamma_lr(m as f64 / 2.0 + 1.0, a * u * u)
+        let x = a * u * u;
+        if x == 0.0 {
+            0.0
+        } else if x == f64::INFINITY {
+            1.0
+        } else {
+            checked_gamma_lr(m as f64 / 2.0 + 1.0, x).unwrap_or(f64::NAN)
+        }
     }
 
     /// `d/du P(m/2 + 1, a u²) = 2a u (√a u)^m e^{−a u²} / Γ(m/2 + 1)` for `m < DEGREE`.
@@ -49,6 +57,14 @@ impl Series {
 
     fn fit(a: f64, u: &[f64], y: &[f64]) -> Result<Self> {
         let x = DMatrix::from_fn(u.len(), DEGREE, |i, m| Self::basis(a, m, u[i]));
+        // nalgebra's SVD panics on an empty matrix and need not converge on non-finite ones.
+        if u.len() < DEGREE || u.len() != y.len() || x.iter().chain(y).any(|v| !v.is_finite()) {
+            return Err(Error::Input(
+                "the cumulative distribution could not be fitted (too few distinct speeds, or \
+                 speeds out of range)"
+                    .into(),
+            ));
+        }
         let c = x
             .svd(true, true)
             .solve(&DVector::from_column_slice(y), 1e-13)

@@ -343,6 +343,7 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
         );
     }
     warn(&summary.warnings[scene.warnings().len().min(summary.warnings.len())..]);
+    // Plain structs with string keys (NaN becomes null): cannot fail.
     let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     let path = out.join("summary.json");
     granular_edmd::io::write_atomic(&path, json.as_bytes())?;

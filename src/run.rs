@@ -669,8 +669,9 @@ impl Recorder {
         let meta = serde_json::json!({ "profiles.npy columns": names, "timeseries.npy columns": ["collisions_per_particle", "temperature", "flatness"], "particles": n });
         crate::io::write_atomic(
             &d.join("columns.json"),
+            // A literal of strings and numbers: serialization cannot fail.
             serde_json::to_string_pretty(&meta)
-                .expect("json")
+                .expect("columns.json is plain data")
                 .as_bytes(),
         )?;
         if self.plots {

@@ -504,6 +504,7 @@ trait ErasedJson {
 
 impl<T: Serialize> ErasedJson for T {
     fn pretty(&self) -> String {
+        // Only called on plain structs with string keys (NaN becomes null): cannot fail.
         serde_json::to_string_pretty(self).expect("plain data serializes")
     }
 }

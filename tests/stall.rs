@@ -1,0 +1,88 @@
+//! The stall watchdog: runs whose simulated time stops while events go on end with
+//! `Error::Stall` naming where; no bundled scene comes near its threshold.
+
+use granular_edmd::couette::{self, CouetteScene};
+use granular_edmd::engine::stall::STALL_RATIO;
+use granular_edmd::error::Error;
+use granular_edmd::scene::Scene;
+
+#[test]
+fn sticky_pairs_under_the_tc_model_stall_with_an_error() {
+    // e = 0 leaves pairs touching at zero normal speed; the TC model cannot help, and the
+    // clock stops at one instant while collisions go on (issue 15's second plot case).
+    let scene = Scene::system_i(&[
+        "system.n_particles=2000".into(),
+        "collision.restitution=0".into(),
+        "collision.tc=1e-3".into(),
+    ])
+    .unwrap();
+    match granular_edmd::run::run(&scene, None, &mut |_| {}) {
+        Err(Error::Stall {
+            particles, advice, ..
+        }) => {
+            assert!(!particles.is_empty());
+            assert!(advice.contains("collision.tc"), "{advice}");
+        }
+        other => panic!("expected a stall, got {other:?}"),
+    }
+}
+
+#[test]
+fn an_absorbing_wall_stall_names_the_wall() {
+    // Babic's case I at e = 0.3 with absorbing walls: the Zeno sequence sits at a wall.
+    let scene = CouetteScene::parse(
+        couette::CASE_I,
+        "case I",
+        &[
+            "channel.restitution=0.3".into(),
+            "channel.wall_restitution=0".into(),
+        ],
+    )
+    .unwrap();
+    match couette::run(&scene, &mut |_, _| {}) {
+        Err(Error::Stall { place, advice, .. }) => {
+            assert!(place.contains("wall"), "{place}");
+            assert!(advice.contains("channel.wall_restitution"), "{advice}");
+        }
+        other => panic!("expected a stall, got {:?}", other.map(|o| o.summary)),
+    }
+}
+
+/// The smallest progress ratio a healthy run may show: a hundred times the threshold.
+const MARGIN: f64 = 100.0 * STALL_RATIO;
+
+#[test]
+fn bundled_scenes_stay_far_from_the_threshold() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
+    let mut judged = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let budget = "engine.max_events=2000000".to_string();
+        let slowest = if CouetteScene::is_couette(&text) {
+            let scene = CouetteScene::parse(&text, "bundled", &[budget]).unwrap();
+            couette::run(&scene, &mut |_, _| {})
+                .unwrap()
+                .summary
+                .slowest_progress
+        } else {
+            // System I at a tenth of its size, so that the budget spans several windows.
+            let scene = Scene::parse(
+                &text,
+                "bundled",
+                &[budget, "system.n_particles=20000".into()],
+            )
+            .unwrap();
+            granular_edmd::run::run(&scene, None, &mut |_| {})
+                .unwrap()
+                .slowest_progress
+        };
+        assert!(
+            slowest > MARGIN,
+            "{}: slowest progress {slowest:e}",
+            path.display()
+        );
+        judged += slowest.is_finite() as usize;
+    }
+    assert!(judged >= 10, "only {judged} scenes had a judged window");
+}

@@ -101,6 +101,34 @@ pub fn sweep(
             Scene::parse(scene_text, source_name, &o)
         })
         .collect::<Result<_>>()?;
+    // Memory: the `jobs` costliest runs at once must fit the limit together.
+    for scene in &scenes {
+        scene.validate()?;
+    }
+    let mut costs: Vec<(f64, &Scene)> = scenes
+        .iter()
+        .map(|s| (s.memory().iter().map(|i| i.bytes).sum(), s))
+        .collect();
+    costs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    if let Some((_, worst)) = costs.first() {
+        let concurrent: Vec<crate::resources::Item> = costs
+            .iter()
+            .take(jobs.max(1))
+            .flat_map(|(_, s)| s.memory())
+            .collect();
+        crate::resources::check(
+            &concurrent,
+            crate::resources::limit(worst.engine.memory_limit_gib),
+        )
+        .map_err(|e| match e {
+            Error::Scene { key, value, allowed } => Error::Scene {
+                key,
+                value,
+                allowed: format!("{allowed} (with {jobs} runs at a time: lower --jobs)"),
+            },
+            e => e,
+        })?;
+    }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))

@@ -121,7 +121,11 @@ pub fn sweep(
             crate::resources::limit(worst.engine.memory_limit_gib),
         )
         .map_err(|e| match e {
-            Error::Scene { key, value, allowed } => Error::Scene {
+            Error::Scene {
+                key,
+                value,
+                allowed,
+            } => Error::Scene {
                 key,
                 value,
                 allowed: format!("{allowed} (with {jobs} runs at a time: lower --jobs)"),

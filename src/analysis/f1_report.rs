@@ -69,6 +69,24 @@ pub fn fit(
     gt_options: FitOptions,
     mle_options: &LikelihoodOptions,
 ) -> Result<(Report, Option<Tables>)> {
+    // Options are checked before any fitting: a bad option is the user's error, not a
+    // failure of one estimator to fall back from.
+    if method != Method::Mle && gt_options.bootstrap < 2 {
+        return Err(Error::Input(format!(
+            "--bootstrap {}: the Goldhirsch–Tan uncertainties need at least 2 replicates",
+            gt_options.bootstrap
+        )));
+    }
+    if method != Method::Gt
+        && let Some(j) = mle_options
+            .harmonics
+            .filter(|&j| j > super::f1_form::HARMONICS)
+    {
+        return Err(Error::Input(format!(
+            "--harmonics {j}: at most {}",
+            super::f1_form::HARMONICS
+        )));
+    }
     let mut seconds = Seconds::default();
     let gt_result = (method != Method::Mle).then(|| {
         let t = Instant::now();

@@ -79,6 +79,21 @@ pub fn window_velocities(
     density: Window,
     temperature: Window,
 ) -> Result<Vec<Vec2>> {
+    // Cells finer than a tenth of the mean spacing hold no statistics (and a grid of 10⁸ a
+    // side would not fit in memory).
+    let particles = snapshots.iter().map(Vec::len).max().unwrap_or(0);
+    if grid == 0 || (grid as f64).powi(2) > 100.0 * particles.max(1) as f64 {
+        return Err(Error::Input(format!(
+            "--grid {grid}: from 1 to {} cells a side for {particles} particles (finer cells \
+             than a tenth of the mean spacing hold no statistics)",
+            (100.0 * particles.max(1) as f64).sqrt().floor()
+        )));
+    }
+    if !(size[0] > 0.0 && size[1] > 0.0 && size[0].is_finite() && size[1].is_finite()) {
+        return Err(Error::Input(format!(
+            "box {size:?}: sides must be positive and finite"
+        )));
+    }
     let cw = [size[0] / grid as f64, size[1] / grid as f64];
     let cell_of = |r: Vec2| {
         ((r[1] / cw[1]) as usize).min(grid - 1) * grid + ((r[0] / cw[0]) as usize).min(grid - 1)

@@ -13,7 +13,7 @@ mod second_fit;
 pub use output::{generalized_gaussian, plots, twice_fitted, write};
 
 use super::f1_form::GtForm;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use cumulative::Cumulative;
 use rand::RngExt;
@@ -120,6 +120,12 @@ pub struct Tables {
 
 /// The fit of fluctuating velocities `c` (already relative to their local mean).
 pub fn fit_velocities(c: &[Vec2], options: FitOptions) -> Result<(Fit, Tables)> {
+    if options.bootstrap < 2 {
+        return Err(Error::Input(format!(
+            "{} bootstrap replicates (--bootstrap): the uncertainties need at least 2 (16 by default)",
+            options.bootstrap
+        )));
+    }
     super::velocities::check(c, super::velocities::MIN_PARTICLES)?;
     let (mut fit0, tables) = fit_once(c, SECOND_FIT_RANGE)?;
     let mut rng = crate::init::rng(options.seed);

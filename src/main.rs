@@ -71,6 +71,18 @@ enum Command {
         #[arg(long, value_parser = speed_window)]
         speed_window: Option<[f64; 2]>,
     },
+    /// Babic's steady kinetic theory for a Couette scene, without running it: mean w/w_s,
+    /// S_yx*, S_yy*, c at the centre line and at the wall (and `--json` for the profiles).
+    Theory {
+        /// Couette scene TOML file (with a `[channel]` table).
+        scene: PathBuf,
+        /// Override a scene key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Print the whole solution (profiles included) as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Run a scene once per value of one key, in parallel; one folder per value plus
     /// `sweep.json` and `sweep.csv`.
     Sweep {
@@ -197,6 +209,34 @@ wrote {}",
                 report::summary_line(&rep),
                 out.join("fit.json").display()
             );
+            Ok(())
+        }
+        Command::Theory {
+            scene,
+            overrides,
+            json,
+        } => {
+            let text = std::fs::read_to_string(&scene).map_err(|e| Error::io(&scene, e))?;
+            if !CouetteScene::is_couette(&text) {
+                return Err(Error::Input(format!(
+                    "{}: Babic's theory is for Couette scenes (with a [channel] table)",
+                    scene.display()
+                )));
+            }
+            let scene = CouetteScene::parse(&text, &scene.display().to_string(), &overrides)?;
+            scene.validate()?;
+            let t = std::time::Instant::now();
+            let s = scene.theory()?;
+            let ms = 1e3 * t.elapsed().as_secs_f64();
+            if json {
+                // Plain data (NaN becomes null): cannot fail.
+                println!("{}", serde_json::to_string_pretty(&s).expect("plain data"));
+            } else {
+                println!(
+                    "{}: Babic's steady theory: w/w_s = {:.4}, S_yx* = {:.4}, S_yy* = {:.4}, c centre {:.4}, c wall {:.4}, slip {:.4} ({ms:.1} ms)",
+                    scene.name, s.w_over_ws, s.s_yx, s.s_yy, s.c_centre, s.c_wall, s.slip
+                );
+            }
             Ok(())
         }
         Command::Sweep {

@@ -1,5 +1,7 @@
 //! Closed-form kinetic theory used by checks, examples and plots (`PHYSICS.md` §4).
 
+pub mod babic;
+
 use std::f64::consts::PI;
 
 /// Henderson's pair correlation at contact for disks, `χ = (1 − 7ν/16)/(1 − ν)²`.

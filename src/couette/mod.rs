@@ -9,7 +9,10 @@
 mod run;
 mod scene;
 
-pub use run::{CouetteRunOutput, CouetteSummary, Profile, WidthAverage, run, write};
+pub use run::{
+    CouetteRunOutput, CouetteSummary, Profile, TheoryNumbers, TheoryProfile, WidthAverage, run,
+    write,
+};
 pub use scene::{
     CASE_I, Channel, CouetteRun, CouetteScene, IntruderSpec, MixtureSpec, Scales, SpeedSpec,
 };

@@ -43,6 +43,9 @@ pub struct Profile {
     pub w: Vec<Estimate>,
     /// `S_xx*`, `S_yx*`, `S_yy*` (kinetic + collisional, scales and signs as in [`WidthAverage`]).
     pub stress: [Vec<Estimate>; 3],
+    /// Babic's steady theory across the channel, where it applies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub theory: Option<TheoryProfile>,
 }
 
 /// What a Couette run measured and cost.
@@ -93,10 +96,72 @@ pub struct CouetteSummary {
     /// Intruder: mean height `y/L`, its rms transverse velocity `/w_s`, rms force `/(m w_s²/σ)`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub intruder: Option<[Estimate; 3]>,
+    /// Babic's steady kinetic theory for this scene's parameters (`theory::babic`), in the
+    /// same scales; `null` where it does not apply (the warnings say why).
+    pub theory: Option<TheoryNumbers>,
     /// What the run or its outputs could not do as asked (non-finite points left out of a
-    /// plot, …); empty when all went as asked.
+    /// plot, the theory not applying, …); empty when all went as asked.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
+}
+
+/// Babic's table numbers for a scene: steady theory in Babic's scales.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TheoryNumbers {
+    /// Width mean of `w/w_s`.
+    pub w_over_ws: f64,
+    /// `S_yx*`.
+    pub s_yx: f64,
+    /// `S_yy*`.
+    pub s_yy: f64,
+    /// Concentration at the centre line.
+    pub c_centre: f64,
+    /// Concentration at the wall.
+    pub c_wall: f64,
+}
+
+impl From<&crate::theory::babic::Solution> for TheoryNumbers {
+    fn from(s: &crate::theory::babic::Solution) -> Self {
+        Self {
+            w_over_ws: s.w_over_ws,
+            s_yx: s.s_yx,
+            s_yy: s.s_yy,
+            c_centre: s.c_centre,
+            c_wall: s.c_wall,
+        }
+    }
+}
+
+/// The theory's profiles across the whole channel (mirrored from the half it solves).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct TheoryProfile {
+    /// `y/L` from −1 to 1.
+    pub y: Vec<f64>,
+    /// Concentration.
+    pub concentration: Vec<f64>,
+    /// `u/u_s`.
+    pub velocity: Vec<f64>,
+    /// `w/w_s`.
+    pub w: Vec<f64>,
+}
+
+impl From<&crate::theory::babic::Solution> for TheoryProfile {
+    fn from(s: &crate::theory::babic::Solution) -> Self {
+        let n = s.y.len();
+        // Bottom half (mirrored, u odd) then the top half without repeating y = 0.
+        let order = (1..n)
+            .rev()
+            .map(|k| (k, -1.0))
+            .chain((0..n).map(|k| (k, 1.0)));
+        let mut p = Self::default();
+        for (k, sign) in order {
+            p.y.push(sign * s.y[k]);
+            p.concentration.push(s.c[k]);
+            p.velocity.push(sign * s.u[k]);
+            p.w.push(s.w[k]);
+        }
+        p
+    }
 }
 
 /// Everything a Couette run produced.
@@ -346,6 +411,16 @@ fn run_with<L: CollisionLaw>(
         }),
         ..out.summary
     };
+    match scene.theory() {
+        Ok(t) => {
+            out.summary.theory = Some(TheoryNumbers::from(&t));
+            out.profile.theory = Some(TheoryProfile::from(&t));
+        }
+        Err(e) => out
+            .summary
+            .warnings
+            .push(format!("no theory beside this run: {e}")),
+    }
     Ok(out)
 }
 
@@ -372,6 +447,7 @@ fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSumma
         dissipation_rate: 0.0,
         wall_power: 0.0,
         intruder: None,
+        theory: None,
         warnings: Vec::new(),
     }
 }
@@ -461,12 +537,23 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<Stri
         use crate::plot::{Series, lines};
         let p = &out.profile;
         let pts = |v: &[Estimate]| p.y.iter().zip(v).map(|(y, e)| (*y, e.mean)).collect();
+        let errs = |v: &[Estimate]| v.iter().map(|e| e.stderr).collect();
+        let theory = |f: fn(&TheoryProfile) -> &Vec<f64>, name: &str| {
+            p.theory.as_ref().map(|t| {
+                Series::line(
+                    name,
+                    t.y.iter().copied().zip(f(t).iter().copied()).collect(),
+                )
+            })
+        };
+        let mut w = vec![Series::points("w/w_s", pts(&p.w), Some(errs(&p.w)))];
+        w.extend(theory(|t| &t.w, "w/w_s, Babic's theory"));
         notes.extend(lines(
             &dir.join("profile_w.png"),
             "steady strip profile",
             "y / L",
             "w / w_s",
-            &[Series::line("w/w_s", pts(&p.w))],
+            &w,
         )?);
         notes.extend(lines(
             &dir.join("profile_c_u.png"),
@@ -474,9 +561,13 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<Stri
             "y / L",
             "c, u/u_s",
             &[
-                Series::line("c", pts(&p.concentration)),
-                Series::line("u/u_s", pts(&p.velocity)),
-            ],
+                Series::points("c", pts(&p.concentration), Some(errs(&p.concentration))),
+                Series::points("u/u_s", pts(&p.velocity), Some(errs(&p.velocity))),
+            ]
+            .into_iter()
+            .chain(theory(|t| &t.concentration, "c, theory"))
+            .chain(theory(|t| &t.velocity, "u/u_s, theory"))
+            .collect::<Vec<_>>(),
         )?);
         let s = |f: fn(&WidthAverage) -> f64| out.series.iter().map(|r| (r.time, f(r))).collect();
         notes.extend(lines(

@@ -372,6 +372,29 @@ impl CouetteScene {
         ))
     }
 
+    /// Babic's steady kinetic theory for this channel (`theory::babic`), at the final (or
+    /// constant) wall speed. Errors say why it does not apply: a cyclic wall program, a
+    /// mixture or an intruder, flat walls, or no solution.
+    pub fn theory(&self) -> Result<crate::theory::babic::Solution> {
+        let why = |m: &str| Err(Error::Input(format!("Babic's steady theory: {m}")));
+        if matches!(self.wall_speed, SpeedSpec::Harmonic { .. }) {
+            return why("a cyclic wall program has no steady state");
+        }
+        if self.mixture.is_some() || self.intruder.is_some() {
+            return why("the theory is for one species of disks (no mixture, no intruder)");
+        }
+        let c = &self.channel;
+        crate::theory::babic::Problem {
+            area_fraction: c.area_fraction,
+            restitution: c.restitution,
+            wall_restitution: c.wall_restitution.unwrap_or(c.restitution),
+            half_width: c.half_width,
+            bump_diameter: c.bump_diameter,
+            bump_gap: c.bump_gap,
+        }
+        .solve()
+    }
+
     /// What the run will hold in memory, by the key that sizes it.
     pub fn memory(&self) -> Vec<crate::resources::Item> {
         use crate::resources::{Item, cells, engine};

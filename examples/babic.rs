@@ -277,6 +277,8 @@ fn sweep(root: &std::path::Path, out: &std::path::Path, img: &std::path::Path) {
             cases.push((e, l));
         }
     }
+    // L/σ = 40 (40000 disks): the nearly elastic end only, where the theory applies.
+    cases.extend([(0.99, 40.0), (0.96, 40.0)]);
     let rows: Vec<_> = cases
         .par_iter()
         .map(|&(e, l)| {
@@ -288,6 +290,8 @@ fn sweep(root: &std::path::Path, out: &std::path::Path, img: &std::path::Path) {
                 "wall_speed={kind = \"constant\", speed = 1.0}".to_string(),
                 "run.duration=20.0".into(),
                 "run.profile_window=[10.0, 20.0]".into(),
+                // Against inelastic collapse at e = 0.8 and L = 20 (1e-5 of a collision time).
+                "channel.tc=1e-5".into(),
             ];
             let scene = CouetteScene::load(&root.join("babic_case_i.toml"), &o).unwrap();
             let r = couette::run(&scene, &mut |_, _| {}).unwrap();
@@ -303,6 +307,7 @@ fn sweep(root: &std::path::Path, out: &std::path::Path, img: &std::path::Path) {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     let mut ratio: [Vec<(f64, f64)>; 3] = Default::default();
+    let mut by_l: [Vec<(f64, f64, f64)>; 2] = Default::default();
     for (e, l, s, t2) in &rows {
         let eps = (1.0 - e) * l * l;
         let Some(t) = s.theory else {
@@ -341,7 +346,34 @@ fn sweep(root: &std::path::Path, out: &std::path::Path, img: &std::path::Path) {
         ratio[0].push((eps, s.w.mean / t.w_over_ws));
         ratio[1].push((eps, s.shear_stress.mean / t.s_yx));
         ratio[2].push((eps, s.normal_stress.mean / t.s_yy));
+        if let Some(t2) = t2 {
+            by_l[0].push((*l, s.shear_stress.mean / t2.s_yx, *e));
+            by_l[1].push((*l, s.normal_stress.mean / t2.s_yy, *e));
+        }
     }
+    // Against L/σ, one series per e, with the theory given the mass inside |y| < L.
+    let mut series = Vec::new();
+    for e in [0.99, 0.96, 0.9, 0.8] {
+        for (k, name) in ["S_yx*", "S_yy*"].iter().enumerate() {
+            series.push(Series::points(
+                &format!("{name}, e = {e}"),
+                by_l[k]
+                    .iter()
+                    .filter(|p| p.2 == e)
+                    .map(|p| (p.0, p.1))
+                    .collect(),
+                None,
+            ));
+        }
+    }
+    plot::lines(
+        &img.join("babic_ratio_l.png"),
+        "simulation / theory at the channel's inside mass, against L/σ",
+        "L / σ",
+        "ratio",
+        &series,
+    )
+    .unwrap();
     for r in &mut ratio {
         r.sort_by(|a, b| a.0.total_cmp(&b.0));
     }

@@ -63,13 +63,15 @@ fn plot_error(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::Input(format!("plot {}: {e}", path.display()))
 }
 
-const COLORS: [RGBColor; 6] = [
+const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(255, 127, 14),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(127, 127, 127),
 ];
 
 /// What a plot left out: `None` when every point was drawn, else a sentence for the log

@@ -7,7 +7,7 @@
 //! between the walls' contact lines (bump centres at `±[L + (σ + d)/2]`).
 
 mod run;
-mod scene;
+pub(crate) mod scene;
 
 pub use run::{
     CouetteRunOutput, CouetteSummary, Profile, TheoryNumbers, TheoryProfile, WidthAverage, run,

@@ -2,6 +2,8 @@
 
 pub mod calendar;
 mod cells;
+#[cfg(test)]
+mod digest;
 pub mod observer;
 mod simulation;
 pub mod stall;

@@ -1,0 +1,131 @@
+//! Fingerprints of the engine's event sequence, so that refactoring the engine can prove it
+//! changed nothing: the first 10⁵ events of three scenes hashed bit for bit.
+
+use super::observer::{CollisionRecord, Observer};
+use crate::wall::WallRecord;
+
+/// FNV-1a over 64-bit words: fixed across platforms and Rust versions (std's hasher is not).
+#[derive(Clone, Copy, Debug)]
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+    fn word(&mut self, w: u64) {
+        for b in w.to_le_bytes() {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn f(&mut self, x: f64) {
+        self.word(x.to_bits());
+    }
+}
+
+/// Hashes every collision and wall contact an engine reports.
+struct Recorder(Fnv);
+
+impl Observer for Recorder {
+    fn collision(&mut self, r: &CollisionRecord) {
+        let h = &mut self.0;
+        h.f(r.time);
+        h.word(u64::from(r.i) << 32 | u64::from(r.j));
+        for x in r
+            .position_i
+            .iter()
+            .chain(&r.contact)
+            .chain(r.velocities_before.iter().flatten())
+        {
+            h.f(*x);
+        }
+        h.f(r.impulse.magnitude);
+        h.f(r.impulse.restitution);
+    }
+    fn wall(&mut self, r: &WallRecord) {
+        let h = &mut self.0;
+        h.f(r.time);
+        h.word(u64::from(r.particle) << 8 | u64::from(r.wall));
+        h.word(r.bump.map_or(u64::MAX, u64::from));
+        for x in r.position.iter().chain(&r.impulse) {
+            h.f(*x);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::couette::CouetteScene;
+    use crate::engine::{EngineOptions, Simulation};
+    use crate::law::{CollisionLaw, ConstantRestitution};
+
+    const EVENTS: usize = 100_000;
+
+    /// The hash of the first [`EVENTS`] events: kinds, times, and every collision and wall
+    /// record (and the final particle state).
+    fn digest<B: crate::boundary::Boundary, L: CollisionLaw>(mut sim: Simulation<B, L>) -> u64 {
+        let mut rec = Recorder(Fnv::new());
+        for _ in 0..EVENTS {
+            let kind = sim.step(&mut rec).unwrap();
+            rec.0.word(kind as u64);
+            rec.0.f(sim.time());
+        }
+        for p in sim.particles() {
+            for x in p.position.iter().chain(&p.velocity) {
+                rec.0.f(*x);
+            }
+        }
+        rec.0.0
+    }
+
+    fn couette(path: &str) -> u64 {
+        let text =
+            std::fs::read_to_string(format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let scene = CouetteScene::parse(&text, path, &[]).unwrap();
+        let walls = scene.boundary();
+        let (species, _) = scene.species();
+        let particles = crate::couette::scene::initial_particles(&scene, &walls).unwrap();
+        let law = ConstantRestitution {
+            e: scene.channel.restitution,
+        };
+        digest(Simulation::new(walls, law, &species, &particles, EngineOptions::default()).unwrap())
+    }
+
+    /// Recorded with the code as of this test's commit; a change to the engine that alters
+    /// any of them must say why (an equivalent order of simultaneous events, say) and let the
+    /// reference and audit tests decide.
+    const SYSTEM_I: u64 = 0xe7b9_e5b0_d4a5_fdfe;
+    const CHANNEL: u64 = 0x3ecd_e540_31e1_9f23;
+    const INTRUDER: u64 = 0x30d2_5e58_4647_cd3b;
+
+    #[test]
+    fn the_event_sequences_are_unchanged() {
+        let scene = crate::scene::Scene::system_i(&[]).unwrap();
+        let (species, counts) = scene.species();
+        let b = scene.lees_edwards();
+        let particles = crate::init::particles(
+            &b,
+            &species,
+            &counts,
+            scene.initial.temperature,
+            scene.initial.seed,
+        )
+        .unwrap();
+        let law = ConstantRestitution {
+            e: scene.collision.restitution,
+        };
+        let options = EngineOptions {
+            cell_size: scene.engine.cell_size,
+            reorder: scene.engine.reorder,
+            ..EngineOptions::default()
+        };
+        let got = [
+            digest(Simulation::new(b, law, &species, &particles, options).unwrap()),
+            couette("data/scenes/babic_case_i.toml"),
+            couette("data/scenes/intruder_phi2.toml"),
+        ];
+        println!("digests {got:#018x?}");
+        assert_eq!(got, [SYSTEM_I, CHANNEL, INTRUDER]);
+    }
+}

@@ -1,0 +1,50 @@
+//! Checkpoints: the complete state as bytes, restored bit-identically.
+
+use super::*;
+
+impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
+    /// The complete state as bytes: a simulation restored from them with [`Self::restore`]
+    /// continues bit-identically (the calendar is rebuilt; its order is a function of the
+    /// pending times alone).
+    pub fn checkpoint(&self) -> Vec<u8> {
+        let n = self.disks.len();
+        let slide_times: Vec<f64> = (0..self.global_slots())
+            .map(|r| self.calendar.get(n + r))
+            .collect();
+        postcard::to_allocvec(&(STATE_FORMAT, self, slide_times))
+            .expect("in-memory serialization cannot fail")
+    }
+
+    /// A simulation from [`Self::checkpoint`] bytes; corrupt or foreign bytes are an error.
+    pub fn restore(bytes: &[u8]) -> Result<Self>
+    where
+        C: Default,
+    {
+        let bad = |m: String| {
+            Error::InvalidState(format!("not a checkpoint of this kind of simulation ({m})"))
+        };
+        let (format, mut sim, slide_times): (u32, Self, Vec<f64>) =
+            postcard::from_bytes(bytes).map_err(|e| bad(e.to_string()))?;
+        if format != STATE_FORMAT {
+            return Err(bad(format!(
+                "format {format}, this build reads {STATE_FORMAT}"
+            )));
+        }
+        let n = sim.disks.len();
+        let consistent = sim.plans.len() == n
+            && sim.ids.len() == n
+            && slide_times.len() == sim.global_slots()
+            && sim.grid.head.len() == sim.grid.ncols * sim.grid.nrows + 1;
+        if !consistent {
+            return Err(bad("arrays do not agree in length".into()));
+        }
+        sim.calendar = C::with_slots(n + sim.global_slots());
+        for i in 0..n {
+            sim.schedule(i);
+        }
+        for (r, &t) in slide_times.iter().enumerate() {
+            sim.calendar.set(n + r, t);
+        }
+        Ok(sim)
+    }
+}

@@ -1,0 +1,103 @@
+//! The clock: rebasing time stamps to zero, re-sorting particles by cell.
+
+use super::*;
+
+impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
+    /// Advances every particle to now and restarts the clock at zero, so that time-stamps
+    /// stay small and exact however long the run; optionally re-sorts particles by cell.
+    pub(super) fn rebase(&mut self) {
+        let t = self.now;
+        for i in 0..self.disks.len() {
+            self.advance(i, t);
+            self.disks[i].t = 0.0;
+        }
+        for p in &mut self.plans {
+            p.collision -= t;
+            p.crossing -= t;
+        }
+        for l in &mut self.last_collision {
+            *l -= t;
+        }
+        for s in &mut self.walls {
+            s.x = fold(s.displacement(t), self.size[0]);
+            s.since = 0.0;
+        }
+        self.grid.rebase(t);
+        self.shift0 = self.shift_at(t);
+        self.calendar.shift(t);
+        self.epoch += t;
+        self.now = 0.0;
+        if self.counts.collision > 0 {
+            let n = self.disks.len() as f64;
+            self.mean_collision_interval = self.epoch * n / (2.0 * self.counts.collision as f64);
+        }
+        if self.reorder {
+            self.sort_by_cell();
+        }
+        self.events_since_rebase = 0;
+        self.counts.rebase += 1;
+    }
+
+    /// Permutes particles so that each cell's particles sit together in memory.
+    pub(super) fn sort_by_cell(&mut self) {
+        let n = self.disks.len();
+        let mut order: Vec<u32> = Vec::with_capacity(n);
+        for cell in 0..self.grid.head.len() {
+            let mut j = self.grid.head[cell];
+            while j != NONE {
+                order.push(j);
+                j = self.disks[j as usize].next;
+            }
+        }
+        order.extend_from_slice(&self.loose);
+        let mut new_index = vec![0u32; n];
+        for (new, &old) in order.iter().enumerate() {
+            new_index[old as usize] = new as u32;
+        }
+        let remap = |x: u32| {
+            if x == NONE {
+                NONE
+            } else {
+                new_index[x as usize]
+            }
+        };
+        let disks: Vec<Disk> = order
+            .iter()
+            .map(|&o| {
+                let mut d = self.disks[o as usize];
+                d.next = remap(d.next);
+                d.prev = remap(d.prev);
+                d
+            })
+            .collect();
+        let plans: Vec<Plan> = order
+            .iter()
+            .map(|&o| {
+                let mut p = self.plans[o as usize];
+                p.partner = remap(p.partner);
+                p
+            })
+            .collect();
+        for h in &mut self.grid.head {
+            *h = remap(*h);
+        }
+        for l in &mut self.loose {
+            *l = remap(*l);
+        }
+        if L::TRACKS_HISTORY {
+            self.last_collision = order
+                .iter()
+                .map(|&o| self.last_collision[o as usize])
+                .collect();
+        }
+        if L::CAN_COLLAPSE {
+            self.streak = order.iter().map(|&o| self.streak[o as usize]).collect();
+        }
+        self.ids = order.iter().map(|&o| self.ids[o as usize]).collect();
+        self.disks = disks;
+        self.plans = plans;
+        for i in 0..n {
+            self.schedule(i);
+        }
+    }
+}

@@ -1,0 +1,175 @@
+//! Pair kinematics: relative positions and velocities through the boundary, contact and crossing predictions.
+
+use super::*;
+
+impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
+    #[inline(always)]
+    pub(super) fn contact_distance(&self, a: &Disk, b: &Disk) -> f64 {
+        self.species[a.species as usize].radius + self.species[b.species as usize].radius
+    }
+
+    /// `r_b − r_a` and `v_b − v_a` at time `t`, through the nearest image in y, then in x.
+    #[inline(always)]
+    pub(super) fn relative(&self, a: &Disk, b: &Disk, t: f64) -> (Vec2, Vec2) {
+        let (da, db) = (t - a.t, t - b.t);
+        let mut r = [
+            (b.r[0] + b.v[0] * db) - (a.r[0] + a.v[0] * da),
+            (b.r[1] + b.v[1] * db) - (a.r[1] + a.v[1] * da),
+        ];
+        let mut v = [b.v[0] - a.v[0], b.v[1] - a.v[1]];
+        let ly = self.size[1];
+        if B::WALLS {
+            // No image in y.
+        } else if r[1] > 0.5 * ly {
+            r[1] -= ly;
+            if B::SHEARED {
+                r[0] -= self.shift_at(t);
+                v[0] -= self.shear_velocity;
+            }
+        } else if r[1] < -0.5 * ly {
+            r[1] += ly;
+            if B::SHEARED {
+                r[0] += self.shift_at(t);
+                v[0] += self.shear_velocity;
+            }
+        }
+        r[0] = fold_centered(r[0], self.size[0]);
+        (r, v)
+    }
+
+    /// Like [`Self::relative`], but through the image that is nearest in distance (they differ
+    /// only in small boxes, where every image is a candidate).
+    pub(super) fn nearest(&self, a: &Disk, b: &Disk, t: f64) -> (Vec2, Vec2) {
+        let (r, v) = self.relative(a, b, t);
+        if !self.all_images || B::WALLS {
+            return (r, v);
+        }
+        let [lx, ly] = self.size;
+        let shift = self.shift_at(t);
+        let mut best = (r, v);
+        for sy in [-1.0, 1.0] {
+            let ri = [fold_centered(r[0] + sy * shift, lx), r[1] + sy * ly];
+            if ri[0] * ri[0] + ri[1] * ri[1] < best.0[0] * best.0[0] + best.0[1] * best.0[1] {
+                best = (ri, [v[0] + sy * self.shear_velocity, v[1]]);
+            }
+        }
+        best
+    }
+
+    /// Absolute time at which disks `a` and `b` touch (`+∞` if never), predicted from now.
+    #[inline(always)]
+    pub(super) fn predict_pair(&self, a: &Disk, b: &Disk) -> f64 {
+        let sigma = self.contact_distance(a, b);
+        let (r, v) = self.relative(a, b, self.now);
+        if !self.all_images {
+            return contact_time(r, v, sigma).map_or(f64::INFINITY, |dt| self.now + dt);
+        }
+        let [lx, ly] = self.size;
+        let shift = self.shift_at(self.now);
+        let mut best = f64::INFINITY;
+        let images_y = if B::WALLS { 0 } else { 1 };
+        for sy in -images_y..=images_y {
+            let sy = sy as f64;
+            let x = fold_centered(r[0] + sy * shift, lx);
+            for sx in -1..=1 {
+                let ri = [x + sx as f64 * lx, r[1] + sy * ly];
+                let vi = [v[0] + sy * self.shear_velocity, v[1]];
+                if let Some(dt) = contact_time(ri, vi, sigma) {
+                    best = best.min(self.now + dt);
+                }
+            }
+        }
+        best
+    }
+
+    /// The cell `(row, column)` containing particle `i` (from its current position).
+    pub(super) fn locate(&self, i: usize) -> (usize, usize) {
+        let d = &self.disks[i];
+        let row = self.grid.row_of(d.r[1]);
+        (row, self.grid.col_of(row, d.r[0], d.t))
+    }
+
+    /// Next cell crossing of particle `i`: (absolute time, kind, no bump).
+    pub(super) fn predict_crossing(&self, i: usize) -> (f64, u8, u32) {
+        let d = &self.disks[i];
+        if d.row == NONE {
+            return (f64::INFINITY, CROSS_X_PLUS, NONE);
+        }
+        let (row, col) = (d.row as usize, d.col as usize);
+        let (w, h) = (self.grid.w, self.grid.h);
+        let xi = fold_centered(
+            d.r[0] - self.grid.row_x(row, d.t) - col as f64 * w,
+            self.size[0],
+        );
+        let vxi = d.v[0] - self.grid.speed[row];
+        let yi = d.r[1] - row as f64 * h;
+        let (tx, kx) = if vxi > 0.0 {
+            ((w - xi) / vxi, CROSS_X_PLUS)
+        } else if vxi < 0.0 {
+            (xi / -vxi, CROSS_X_MINUS)
+        } else {
+            (f64::INFINITY, CROSS_X_PLUS)
+        };
+        let (mut ty, ky) = if d.v[1] > 0.0 {
+            ((h - yi) / d.v[1], CROSS_Y_PLUS)
+        } else if d.v[1] < 0.0 {
+            (yi / -d.v[1], CROSS_Y_MINUS)
+        } else {
+            (f64::INFINITY, CROSS_Y_PLUS)
+        };
+        if B::WALLS {
+            // Walls stop a disk before it could leave the grid.
+            let out = if ky == CROSS_Y_PLUS {
+                row + 1 == self.grid.nrows
+            } else {
+                row == 0
+            };
+            if out {
+                ty = f64::INFINITY;
+            }
+        }
+        let (dt, kind) = if tx <= ty { (tx, kx) } else { (ty, ky) };
+        (d.t + dt.max(0.0), kind, NONE)
+    }
+
+    /// Next contact of particle `i` with wall `w` (or the time to re-predict it):
+    /// (absolute time, kind, bump).
+    pub(super) fn predict_wall(&self, i: usize, w: usize) -> (f64, u8, u32) {
+        let d = &self.disks[i];
+        let s = &self.walls[w];
+        let radius = self.species[d.species as usize].radius;
+        let kind = WALL_HIT + w as u8;
+        let mut best = (f64::INFINITY, kind, NONE);
+        let vn = s.normal * d.v[1];
+        if vn < 0.0 {
+            let gap = s.normal * (d.r[1] - s.y) - radius;
+            best.0 = d.t + (gap / -vn).max(0.0);
+        }
+        if s.bumps == 0 {
+            return best;
+        }
+        let t = self.now;
+        let dt = t - d.t;
+        let (x, y) = (d.r[0] + d.v[0] * dt, d.r[1] + d.v[1] * dt);
+        let lx = self.size[0];
+        let xr = fold(x - s.displacement(t), lx);
+        let reach = radius + s.bump_radius;
+        let k0 = (xr / s.pitch).floor() as i64;
+        let span = ((reach + self.bump_margin) / s.pitch).ceil() as i64;
+        let v = [s.speed - d.v[0], -d.v[1]];
+        for k in (k0 - span)..=(k0 + 1 + span) {
+            let r = [k as f64 * s.pitch - xr, s.y - y];
+            if let Some(dt) = contact_time(r, v, reach)
+                && t + dt < best.0
+            {
+                best = (t + dt, kind, k.rem_euclid(s.bumps as i64) as u32);
+            }
+        }
+        // Past the examined bumps after a relative travel of the margin: look again then.
+        let recheck = t + self.bump_margin / v[0].abs();
+        if recheck < best.0 {
+            best = (recheck, WALL_RECHECK, NONE);
+        }
+        best
+    }
+}

@@ -1,0 +1,216 @@
+//! Walls in the event loop: disk–wall and disk–bump contacts, speed updates, gaps.
+
+use super::*;
+
+impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
+    /// Vector from bump `k` of wall `w` to particle `i` at clock `t` (nearest image in x).
+    pub(super) fn bump_to_disk(&self, i: usize, w: usize, k: u32, t: f64) -> Vec2 {
+        let (d, s) = (&self.disks[i], &self.walls[w]);
+        let dt = t - d.t;
+        let bx = s.displacement(t) + k as f64 * s.pitch;
+        [
+            fold_centered(d.r[0] + d.v[0] * dt - bx, self.size[0]),
+            d.r[1] + d.v[1] * dt - s.y,
+        ]
+    }
+
+    pub(super) fn hit_wall<O: Observer>(
+        &mut self,
+        i: usize,
+        w: usize,
+        bump: u32,
+        observer: &mut O,
+    ) {
+        let t = self.now;
+        self.advance(i, t);
+        let d = self.disks[i];
+        let s = self.walls[w];
+        let radius = self.species[d.species as usize].radius;
+        let (n, beta) = if bump == NONE {
+            ([0.0, s.normal], s.wall.tangential)
+        } else {
+            let r = self.bump_to_disk(i, w, bump, t);
+            let len = (r[0] * r[0] + r[1] * r[1]).sqrt();
+            ([r[0] / len, r[1] / len], -1.0)
+        };
+        // The rule uses the exact prescribed speed (the piecewise-constant one moves the
+        // bumps) unless that would leave the disk approaching the moving bump, which only a
+        // coarse update interval allows: then the bump's own speed.
+        let exact = s.wall.speed.exact(self.epoch + t);
+        // A law's protection against collapse (TC model, speed threshold) covers wall
+        // contacts too: where it would make a binary collision elastic, the contact is.
+        let mut e = s.wall.restitution;
+        if L::TRACKS_HISTORY || self.law.nominal() < 1.0 {
+            let since = if L::TRACKS_HISTORY {
+                t - self.last_collision[i]
+            } else {
+                f64::INFINITY
+            };
+            let g_n = -((d.v[0] - exact) * n[0] + d.v[1] * n[1]);
+            if self.law.nominal() < 1.0 && self.law.restitution(g_n, since, f64::INFINITY) == 1.0 {
+                e = 1.0;
+            }
+            if L::TRACKS_HISTORY {
+                self.last_collision[i] = t;
+            }
+        }
+        let receding = |v: Vec2| (v[0] - s.speed) * n[0] + v[1] * n[1] >= 0.0;
+        let (u, v) = match reflect(d.v, n, exact, e, beta) {
+            Some(v) if receding(v) => (exact, Some(v)),
+            _ => (s.speed, reflect(d.v, n, s.speed, e, beta)),
+        };
+        // Leave with at least a round-off-proof normal speed relative to the moving surface
+        // (10⁻⁹ of the approach speed; matters only for e_w ≈ 0): otherwise the next
+        // prediction, made from slightly different arithmetic, could find the disk still
+        // touching and approaching and hit it again and again at the same instant.
+        let v = v.map(|mut v| {
+            let g_n = (v[0] - s.speed) * n[0] + v[1] * n[1];
+            let g_in = ((d.v[0] - s.speed) * n[0] + d.v[1] * n[1]).abs();
+            let floor = 1e-9 * g_in;
+            if g_n < floor {
+                v[0] += (floor - g_n) * n[0];
+                v[1] += (floor - g_n) * n[1];
+            }
+            v
+        });
+        if let Some(v) = v {
+            let m = 1.0 / self.species[d.species as usize].inv_mass;
+            let (g0, g1) = ([d.v[0] - u, d.v[1]], [v[0] - u, v[1]]);
+            let energy_lost =
+                0.5 * m * (g0[0] * g0[0] + g0[1] * g0[1] - g1[0] * g1[0] - g1[1] * g1[1]);
+            self.disks[i].v = v;
+            observer.wall(&WallRecord {
+                time: self.epoch + t,
+                particle: self.ids[i],
+                wall: w as u8,
+                bump: (bump != NONE).then_some(bump),
+                position: d.r,
+                to_contact: [-radius * n[0], -radius * n[1]],
+                velocity_before: d.v,
+                impulse: [m * (v[0] - d.v[0]), m * (v[1] - d.v[1])],
+                energy_lost,
+            });
+        }
+        self.disks[i].counter = self.disks[i].counter.wrapping_add(1);
+        self.rescan(i);
+    }
+
+    /// A wall's speed changes: moves the walls' programs on, then re-predicts what depends
+    /// on the speeds (all crossings and slides if the rows follow the walls, else only the
+    /// wall contacts of disks near the walls).
+    pub(super) fn update_walls(&mut self) {
+        let t = self.now;
+        // The event is the earliest segment end (compared as is: the clock's round-off
+        // must not postpone it).
+        let due = self
+            .walls
+            .iter()
+            .map(|s| s.end)
+            .fold(f64::INFINITY, f64::min);
+        for s in &mut self.walls {
+            if s.end <= due {
+                s.x = s.displacement(t);
+                s.since = t;
+                s.segment += 1;
+                (s.speed, s.end) = s.wall.speed.segment(s.segment);
+            }
+        }
+        if self.rows_follow_walls {
+            let speeds = wall_profile(&self.walls, self.grid.nrows);
+            self.grid.set_speeds(t, &speeds);
+            for i in 0..self.disks.len() {
+                self.update_crossing(i);
+            }
+            self.schedule_slides();
+        } else {
+            for k in 0..self.loose.len() {
+                self.update_crossing(self.loose[k] as usize);
+            }
+            for r in 0..self.grid.nrows {
+                if self.wall_rows[r] == 0 {
+                    continue;
+                }
+                for c in 0..self.grid.ncols {
+                    let mut j = self.grid.head[self.grid.cell(r, c) as usize];
+                    while j != NONE {
+                        self.update_crossing(j as usize);
+                        j = self.disks[j as usize].next;
+                    }
+                }
+            }
+        }
+        self.schedule_wall_update();
+    }
+
+    pub(super) fn schedule_wall_update(&mut self) {
+        let end = self
+            .walls
+            .iter()
+            .map(|s| s.end)
+            .fold(f64::INFINITY, f64::min);
+        let slot = self.disks.len() + self.grid.nrows;
+        self.calendar.set(slot, end - self.epoch);
+    }
+
+    /// Current speeds of the bottom and top wall (`[0, 0]` without walls).
+    pub fn wall_speeds(&self) -> [f64; 2] {
+        let mut u = [0.0; 2];
+        for (w, s) in self.walls.iter().enumerate() {
+            u[w] = s.speed;
+        }
+        u
+    }
+
+    /// Tangential displacements of the bottom and top wall since time 0.
+    pub fn wall_displacements(&self) -> [f64; 2] {
+        let mut x = [0.0; 2];
+        for (w, s) in self.walls.iter().enumerate() {
+            x[w] = s.displacement(self.now) - s.wall.bumps.map_or(0.0, |b| b.offset);
+        }
+        x
+    }
+
+    /// Smallest gap `distance − reach` between any disk and wall `w` now, by brute force
+    /// over every bump (negative: the disk is inside the wall).
+    pub(super) fn wall_gap(&self, i: usize, w: usize) -> f64 {
+        let (d, s) = (&self.disks[i], &self.walls[w]);
+        let radius = self.species[d.species as usize].radius;
+        let y = d.r[1] + d.v[1] * (self.now - d.t);
+        let mut gap = s.normal * (y - s.y) - radius;
+        if gap > 2.0 * s.bump_radius {
+            // Too far above the bumps' tops to touch one.
+            return gap - s.bump_radius;
+        }
+        for k in 0..s.bumps {
+            let r = self.bump_to_disk(i, w, k, self.now);
+            gap = gap.min((r[0] * r[0] + r[1] * r[1]).sqrt() - radius - s.bump_radius);
+        }
+        gap
+    }
+
+    /// Earliest contact of `i` with wall `w` on its current path, by brute force over every
+    /// bump and the wall's present speed (for the audit).
+    pub(super) fn wall_contact_brute_force(&self, i: usize, w: usize) -> f64 {
+        let (d, s) = (&self.disks[i], &self.walls[w]);
+        let radius = self.species[d.species as usize].radius;
+        let mut best = f64::INFINITY;
+        let vn = s.normal * d.v[1];
+        if vn < 0.0 {
+            let gap = s.normal * (d.r[1] - s.y) - radius;
+            best = d.t + (gap / -vn).max(0.0);
+        }
+        let v = [s.speed - d.v[0], -d.v[1]];
+        for k in 0..s.bumps {
+            let r = self.bump_to_disk(i, w, k, self.now);
+            let r = [-r[0], -r[1]];
+            // Every image of the bump along x that the disk can reach.
+            for m in -2..=2 {
+                let ri = [r[0] + m as f64 * self.size[0], r[1]];
+                if let Some(dt) = contact_time(ri, v, radius + s.bump_radius) {
+                    best = best.min(self.now + dt);
+                }
+            }
+        }
+        best
+    }
+}

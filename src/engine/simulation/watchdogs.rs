@@ -1,0 +1,196 @@
+//! The collapse and stall watchdogs and the event budget.
+
+use super::*;
+
+impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
+    pub(super) fn watch_collapse(
+        &mut self,
+        i: usize,
+        j: usize,
+        since_i: f64,
+        since_j: f64,
+    ) -> Result<()> {
+        let rapid = COLLAPSE_FRACTION * self.mean_collision_interval;
+        for (p, since) in [(i, since_i), (j, since_j)] {
+            self.streak[p] = if since < rapid {
+                self.streak[p].saturating_add(1)
+            } else {
+                0
+            };
+        }
+        let worst = self.streak[i].max(self.streak[j]);
+        if worst < COLLAPSE_STREAK {
+            return Ok(());
+        }
+        let d = &self.disks[if self.disks[i].row == NONE { j } else { i }];
+        let mut particles = vec![self.ids[i], self.ids[j]];
+        let window = if d.row == NONE {
+            None
+        } else {
+            Some(self.grid.window(d.row as usize, d.col as usize))
+        };
+        for &cell in window.as_ref().map_or(&[][..], |w| w.as_slice()) {
+            let mut k = self.grid.head[cell as usize];
+            while k != NONE {
+                let d = &self.disks[k as usize];
+                let id = self.ids[k as usize];
+                if self.streak[k as usize] > 0 && !particles.contains(&id) {
+                    particles.push(id);
+                }
+                k = d.next;
+            }
+        }
+        particles.sort_unstable();
+        Err(Error::Collapse {
+            time: self.time(),
+            particles,
+            collisions: worst as u32,
+            interval: rapid,
+            restitution: self.law.nominal(),
+            suggested_tc: 1e-4 * self.mean_collision_interval,
+        })
+    }
+
+    /// The state's time scales: Enskog's collision frequency and the bound on the rate of
+    /// particle events used by the stall watchdog (see [`super::stall`]).
+    pub(super) fn time_scales(&self) -> TimeScales {
+        let n = self.disks.len() as f64;
+        let area = self.size[0] * self.size[1];
+        let (mut ke, mut speed) = (0.0, [0.0; 2]);
+        for (v, m) in self.peculiar_velocities() {
+            ke += 0.5 * m * (v[0] * v[0] + v[1] * v[1]);
+            speed[0] += v[0].abs();
+            speed[1] += v[1].abs();
+        }
+        let (mut sigma, mut solid) = (0.0, 0.0);
+        for d in &self.disks {
+            let s = 2.0 * self.species[d.species as usize].radius;
+            sigma += s;
+            solid += std::f64::consts::PI * s * s / 4.0;
+        }
+        let (t, sigma, nu) = (ke / n, sigma / n, solid / area);
+        let collision_rate = |t: f64| {
+            2.0 * std::f64::consts::PI.sqrt()
+                * (n / area)
+                * sigma
+                * crate::theory::chi(nu)
+                * t.sqrt()
+        };
+        // Fastest imposed frame speed and the shear rate it implies.
+        let wall_speed = self.walls.iter().map(|w| w.speed.abs()).fold(0.0, f64::max);
+        let frame = self.shear_velocity.abs().max(wall_speed);
+        let shear = frame / self.size[1];
+        let speed = speed.map(|s| s / n);
+        TimeScales {
+            collision_frequency: collision_rate(t),
+            event_rate_bound: n
+                * (3.0 * collision_rate(t + (shear * sigma).powi(2))
+                    + 2.0 * (speed[0] + frame) / self.grid.w
+                    + speed[1] / self.grid.h),
+        }
+    }
+
+    /// Particle events so far (the clock's own slides, wall updates and rebases excluded).
+    pub(super) fn particle_events(&self) -> u64 {
+        let c = &self.counts;
+        c.collision + c.cell_crossing + c.stale + c.wall + c.wall_recheck
+    }
+
+    /// The stall watchdog's check at the end of a rebase window (see [`super::stall`]).
+    pub(super) fn watch_stall(&mut self) -> Result<()> {
+        let rate = self.time_scales().event_rate_bound;
+        match self.stall.judge(self.particle_events(), self.now, rate) {
+            Verdict::Fine => Ok(()),
+            Verdict::Suspect => {
+                let counters = self.disks.iter().map(|d| d.counter).collect();
+                self.stall.suspect(counters);
+                Ok(())
+            }
+            Verdict::Stalled {
+                counters,
+                events,
+                ratio,
+            } => Err(self.stall_error(&counters, events, ratio)),
+        }
+    }
+
+    /// Where a stall is: the particles whose velocity changed most often since `counters`
+    /// were recorded, and the wall they sit at, if any.
+    pub(super) fn stall_error(&self, counters: &[u32], events: u64, ratio: f64) -> Error {
+        let mut active: Vec<(u32, usize)> = self
+            .disks
+            .iter()
+            .zip(counters)
+            .enumerate()
+            .map(|(i, (d, &c))| (d.counter.wrapping_sub(c), i))
+            .filter(|&(k, _)| k > 0)
+            .collect();
+        active.sort_unstable_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+        active.truncate(12);
+        let (mut place, mut at_wall) = (String::new(), false);
+        if let Some(&(_, i)) = active.first() {
+            let d = &self.disks[i];
+            let y = d.r[1] + d.v[1] * (self.now - d.t);
+            let x = fold(d.r[0] + d.v[0] * (self.now - d.t), self.size[0]);
+            place = format!(" around (x, y) = ({x:.4}, {y:.4})");
+            let gap = |w: usize| (self.wall_gap(i, w), w);
+            if let Some((g, w)) = (0..self.walls.len())
+                .map(gap)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                && g < self.species[d.species as usize].radius
+            {
+                at_wall = true;
+                place.push_str(if w == 0 {
+                    ", at the bottom wall"
+                } else {
+                    ", at the top wall"
+                });
+            }
+        }
+        let mut particles: Vec<u32> = active.iter().map(|&(_, i)| self.ids[i]).collect();
+        particles.sort_unstable();
+        let e = self.law.nominal();
+        let mut advice = if L::CAN_COLLAPSE {
+            format!(
+                "Hard disks with constant restitution {e} stall here: protect the run with the TC \
+                 model (`collision.tc`, in a Couette scene `channel.tc`, e.g. {:.3e}) or a speed \
+                 threshold (`collision.g_min`)",
+                1e-4 * self.mean_collision_interval
+            )
+        } else if L::TRACKS_HISTORY {
+            format!(
+                "The TC model in force does not break it at restitution {e}: lengthen its \
+                 duration (`collision.tc`, `channel.tc`) or raise the restitution"
+            )
+        } else {
+            format!("Raise the restitution ({e}) or the speed threshold (`collision.g_min`)")
+        };
+        if at_wall {
+            advice.push_str(
+                "; at a wall, a wall restitution above 0 (`channel.wall_restitution`) lets disks leave it",
+            );
+        }
+        Error::Stall {
+            time: self.time(),
+            events,
+            ratio,
+            particles,
+            place,
+            advice,
+        }
+    }
+
+    /// Stops the run with [`Error::EventLimit`] once `limit` events (all kinds) have been
+    /// executed; checked at clock rebases, so up to `20 N` (at least 1000) events late.
+    /// `u64::MAX` (the default) never stops.
+    pub fn set_event_limit(&mut self, limit: u64) {
+        self.event_limit = limit;
+    }
+
+    /// Smallest ratio of simulated time to the time the state's time scales predict, over
+    /// the stall watchdog's windows so far (`∞` before the first; the run stops below
+    /// [`super::stall::STALL_RATIO`] twice in a row).
+    pub fn slowest_progress(&self) -> f64 {
+        self.stall.slowest()
+    }
+}

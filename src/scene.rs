@@ -475,6 +475,21 @@ impl Scene {
     /// kept in its summary).
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
+        if let Some(c) = self.engine.cell_size {
+            let (species, _) = self.species();
+            let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
+            let [lx, ly] = self.system.box_size;
+            let per_cell =
+                self.system.n_particles as f64 * (c * dmax).powi(2).min(lx * ly) / (lx * ly);
+            if per_cell > MANY_PER_CELL {
+                w.push(format!(
+                    "engine.cell_size = {c}: ~{per_cell:.0} disks per cell (automatic: 0.57); every \
+                     event tests the disks of nine cells, so the run is ~{:.0}× slower — leave \
+                     the key out unless you measured otherwise",
+                    per_cell / 0.57
+                ));
+            }
+        }
         if let Some(m) = &self.measure {
             let per_cell = self.system.n_particles as f64 / (m.grid as f64).powi(2);
             if per_cell < 0.01 {
@@ -497,6 +512,10 @@ impl Scene {
         w
     }
 }
+
+/// Disks per cell above which `engine.cell_size` draws a warning (each event's cost grows
+/// with it).
+const MANY_PER_CELL: f64 = 50.0;
 
 /// Values beyond this overflow kinetic energies and squared distances in f64.
 const ABSURD: f64 = 1e100;

@@ -152,8 +152,12 @@ fn periodic_overrides() -> impl Strategy<Value = (Vec<String>, bool)> {
                 if !protection.is_empty() {
                     o.push(protection);
                 }
+                // Cell sizes up to ~50 disks a cell: beyond, every event tests hundreds of pairs
+                // and a run is slow per event rather than stalled (the scene warns about it).
                 if let Some(c) = cell {
-                    o.push(format!("engine.cell_size={c}"));
+                    let d = (4.0 * nu * aspect / (std::f64::consts::PI * n as f64)).sqrt();
+                    let most = (50.0 * aspect / n as f64).sqrt() / d;
+                    o.push(format!("engine.cell_size={}", c.min(most.max(1.0))));
                 }
                 if let Some((share, ratio, mass)) = species {
                     let k = ((share * n as f64) as usize).clamp(1, n - 1);

@@ -297,7 +297,59 @@ struct Tally {
     stopped: AtomicUsize,
 }
 
+fn verbose() -> bool {
+    std::env::var("GEDMD_FUZZ_VERBOSE").is_ok()
+}
+
 impl Tally {
+    /// The scene if it parsed and passed `check`; else counts (and in verbose mode prints)
+    /// it as refused up front.
+    fn admit<S>(
+        &self,
+        parsed: Result<S, Error>,
+        check: impl Fn(&S) -> Result<(), Error>,
+    ) -> Option<S> {
+        match parsed.and_then(|s| check(&s).map(|_| s)) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                if verbose() {
+                    println!("refused: {e}");
+                }
+                self.refused.fetch_add(1, Ordering::Relaxed);
+                None
+            }
+        }
+    }
+
+    /// Runs one case with its outputs in a fresh folder, under the time budget: it must
+    /// finish with a sane result (`job` returns whether it is) or stop with an acceptable
+    /// typed error.
+    fn run(
+        &self,
+        case: &[String],
+        tag: &str,
+        job: impl FnOnce(&std::path::Path) -> Result<bool, Error> + Send + 'static,
+    ) -> Result<(), TestCaseError> {
+        let dir = out_dir(tag);
+        let d = dir.clone();
+        let result = guarded(&format!("{case:?}"), move || job(&d))?;
+        let _ = std::fs::remove_dir_all(&dir);
+        match result {
+            Ok(sane) => {
+                prop_assert!(sane, "{case:?}: a non-finite result");
+                self.finished.fetch_add(1, Ordering::Relaxed);
+            }
+            Err(e) => {
+                prop_assert!(acceptable(&e), "{case:?}: {e}");
+                if verbose() {
+                    println!("stopped: {e}");
+                }
+                self.stopped.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        Ok(())
+    }
+
     fn print(&self, what: &str) {
         println!(
             "{what}: {} refused up front, {} finished, {} stopped with a typed error",
@@ -337,51 +389,23 @@ fn periodic_and_sheared_scenes_finish_or_fail_cleanly() {
     let tally = Tally::default();
     runner(300, 11)
         .run(&periodic_overrides(), |(o, measure)| {
-            let scene = match Scene::parse(SYSTEM_I, "fuzz", &o) {
-                Ok(mut s) => {
-                    if !measure {
-                        s.measure = None;
-                    }
-                    s
+            let parsed = Scene::parse(SYSTEM_I, "fuzz", &o).map(|mut s| {
+                if !measure {
+                    s.measure = None;
                 }
-                Err(e) => {
-                    if std::env::var("GEDMD_FUZZ_VERBOSE").is_ok() {
-                        println!("refused: {e}");
-                    }
-                    tally.refused.fetch_add(1, Ordering::Relaxed);
-                    return Ok(());
-                }
-            };
-            if let Err(e) = scene.validate().and_then(|_| scene.check_memory()) {
-                if std::env::var("GEDMD_FUZZ_VERBOSE").is_ok() {
-                    println!("refused: {e}");
-                }
-                tally.refused.fetch_add(1, Ordering::Relaxed);
+                s
+            });
+            let Some(scene) = tally.admit(parsed, |s| s.validate().and_then(|_| s.check_memory()))
+            else {
                 return Ok(());
-            }
-            if std::env::var("GEDMD_FUZZ_VERBOSE").is_ok() {
+            };
+            if verbose() {
                 println!("case {o:?}");
             }
-            let dir = out_dir("p");
-            let d = dir.clone();
-            let result = guarded(&format!("{o:?}"), move || {
-                granular_edmd::run::run(&scene, Some(&d), &mut |_| {})
-            })?;
-            let _ = std::fs::remove_dir_all(&dir);
-            match result {
-                Ok(s) => {
-                    prop_assert!(s.collisions_per_particle.is_finite(), "{o:?}");
-                    tally.finished.fetch_add(1, Ordering::Relaxed);
-                }
-                Err(e) => {
-                    prop_assert!(acceptable(&e), "{o:?}: {e}");
-                    if std::env::var("GEDMD_FUZZ_VERBOSE").is_ok() {
-                        println!("stopped: {e}");
-                    }
-                    tally.stopped.fetch_add(1, Ordering::Relaxed);
-                }
-            }
-            Ok(())
+            tally.run(&o, "p", move |d| {
+                granular_edmd::run::run(&scene, Some(d), &mut |_| {})
+                    .map(|s| s.collisions_per_particle.is_finite())
+            })
         })
         .unwrap();
     tally.print("periodic / Lees–Edwards");
@@ -392,43 +416,15 @@ fn couette_scenes_finish_or_fail_cleanly() {
     let tally = Tally::default();
     runner(300, 12)
         .run(&couette_overrides(), |o| {
-            let scene = match CouetteScene::parse(couette::CASE_I, "fuzz", &o) {
-                Ok(s) => s,
-                Err(e) => {
-                    if std::env::var("GEDMD_FUZZ_VERBOSE").is_ok() {
-                        println!("refused: {e}");
-                    }
-                    tally.refused.fetch_add(1, Ordering::Relaxed);
-                    return Ok(());
-                }
-            };
-            if let Err(e) = scene.validate().and_then(|_| scene.check_memory()) {
-                if std::env::var("GEDMD_FUZZ_VERBOSE").is_ok() {
-                    println!("refused: {e}");
-                }
-                tally.refused.fetch_add(1, Ordering::Relaxed);
+            let parsed = CouetteScene::parse(couette::CASE_I, "fuzz", &o);
+            let Some(scene) = tally.admit(parsed, |s| s.validate().and_then(|_| s.check_memory()))
+            else {
                 return Ok(());
-            }
-            let dir = out_dir("c");
-            let d = dir.clone();
-            let result = guarded(&format!("{o:?}"), move || {
-                couette::run(&scene, &mut |_, _| {})
-                    .and_then(|out| couette::write(&out, &d, true).map(|_| out))
-            })?;
-            let _ = std::fs::remove_dir_all(&dir);
-            match result {
-                Ok(_) => {
-                    tally.finished.fetch_add(1, Ordering::Relaxed);
-                }
-                Err(e) => {
-                    prop_assert!(acceptable(&e), "{o:?}: {e}");
-                    if std::env::var("GEDMD_FUZZ_VERBOSE").is_ok() {
-                        println!("stopped: {e}");
-                    }
-                    tally.stopped.fetch_add(1, Ordering::Relaxed);
-                }
-            }
-            Ok(())
+            };
+            tally.run(&o, "c", move |d| {
+                let out = couette::run(&scene, &mut |_, _| {})?;
+                couette::write(&out, d, true).map(|_| out.summary.time.is_finite())
+            })
         })
         .unwrap();
     tally.print("Couette");
@@ -505,7 +501,7 @@ fn fit_on_generated_velocities_finishes_or_fails_cleanly() {
                 Ok(_) => fitted.fetch_add(1, Ordering::Relaxed),
                 Err(e) => {
                     prop_assert!(matches!(e, Error::Input(_)), "{e}");
-                    if std::env::var("GEDMD_FUZZ_VERBOSE").is_ok() {
+                    if verbose() {
                         println!("fit refused: {e}");
                     }
                     refused.fetch_add(1, Ordering::Relaxed)

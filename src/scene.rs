@@ -498,7 +498,7 @@ impl Scene {
                      ({per_cell:.1e} disks per cell) hold no statistics; at most {} cells a side \
                      make sense for {} disks",
                     m.grid,
-                    (100.0 * self.system.n_particles as f64).sqrt().floor(),
+                    crate::measure::fields::finest_grid(self.system.n_particles),
                     self.system.n_particles
                 ));
             } else if per_cell < 1.0 {

@@ -82,11 +82,11 @@ pub fn window_velocities(
     // Cells finer than a tenth of the mean spacing hold no statistics (and a grid of 10⁸ a
     // side would not fit in memory).
     let particles = snapshots.iter().map(Vec::len).max().unwrap_or(0);
-    if grid == 0 || (grid as f64).powi(2) > 100.0 * particles.max(1) as f64 {
+    let finest = crate::measure::fields::finest_grid(particles);
+    if grid == 0 || grid > finest {
         return Err(Error::Input(format!(
-            "--grid {grid}: from 1 to {} cells a side for {particles} particles (finer cells \
-             than a tenth of the mean spacing hold no statistics)",
-            (100.0 * particles.max(1) as f64).sqrt().floor()
+            "--grid {grid}: from 1 to {finest} cells a side for {particles} particles (finer \
+             cells than a tenth of the mean spacing hold no statistics)"
         )));
     }
     if !(size[0] > 0.0 && size[1] > 0.0 && size[0].is_finite() && size[1].is_finite()) {

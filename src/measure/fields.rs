@@ -175,6 +175,12 @@ pub struct Profiles {
     pub x_deviation: Vec<f64>,
 }
 
+/// Finest meaningful coarse-graining grid (cells a side) for `particles` disks: cells no
+/// smaller than a tenth of the disks' mean spacing, i.e. at most 100 cells a disk.
+pub fn finest_grid(particles: usize) -> usize {
+    (100.0 * particles.max(1) as f64).sqrt().floor() as usize
+}
+
 /// Mean of the finite values (`NaN` if none).
 pub fn mean(values: impl Iterator<Item = f64>) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);

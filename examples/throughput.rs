@@ -2,12 +2,14 @@
 //!
 //! `cargo run --release --example throughput` runs System I (N = 2×10⁵) with both calendars,
 //! then N = 2×10³ … 2×10⁶, each in its own process so that the peak memory is its own.
-//! `-- --n N [--calendar heap|tournament] [--cpp C]` measures one case; `-- --overhead`
+//! `-- --n N [--calendar heap|tournament|queue] [--cpp C] [--repeat K]` measures one case (K
+//! consecutive windows of C collisions per particle: also their median rate); with `--ab`,
+//! the tournament tree against the calendar queue in one process, K alternating windows each; `-- --overhead`
 //! measures what the measurements (collision observer, 100×100 fields) cost on System I.
 //! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
 //! collisions per particle), events per collision by kind, and memory.
 
-use granular_edmd::engine::calendar::{Calendar, IndexedHeap, TournamentTree};
+use granular_edmd::engine::calendar::{Calendar, CalendarQueue, IndexedHeap, TournamentTree};
 use granular_edmd::prelude::*;
 use granular_edmd::scene::Scene;
 use std::process::Command;
@@ -23,7 +25,7 @@ fn peak_rss_mib() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
-fn measure<C: Calendar>(n: usize, cpp: f64, label: &str) {
+fn measure<C: Calendar>(n: usize, cpp: f64, repeat: usize, label: &str) {
     let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let b = scene.lees_edwards();
@@ -44,9 +46,18 @@ fn measure<C: Calendar>(n: usize, cpp: f64, label: &str) {
     sim.set_law(law);
     sim.run_collisions(per(10.0), &mut ()).unwrap();
     let before = sim.counts();
-    let start = Instant::now();
-    sim.run_collisions(per(cpp), &mut ()).unwrap();
-    let secs = start.elapsed().as_secs_f64();
+    // `repeat` consecutive windows of `cpp` collisions per particle: their median rate is
+    // robust to the bursts of a shared machine.
+    let mut rates = Vec::with_capacity(repeat);
+    let mut secs = 0.0;
+    for _ in 0..repeat {
+        let start = Instant::now();
+        sim.run_collisions(per(cpp), &mut ()).unwrap();
+        let s = start.elapsed().as_secs_f64();
+        secs += s;
+        rates.push(per(cpp) as f64 / s);
+    }
+    rates.sort_by(f64::total_cmp);
     let c = sim.counts();
     let coll = (c.collision - before.collision) as f64;
     let per_coll = |a: u64, b: u64| (a - b) as f64 / coll;
@@ -61,6 +72,53 @@ fn measure<C: Calendar>(n: usize, cpp: f64, label: &str) {
         per_coll(c.total() - c.collision, before.total() - before.collision),
         sim.memory_bytes() as f64 / n as f64,
         peak_rss_mib(),
+    );
+    if repeat > 1 {
+        println!(
+            "{label:<12} N={n:<8} {repeat} windows of {cpp} collisions/particle: median {:.3e} coll/s (min {:.3e}, max {:.3e})",
+            rates[repeat / 2],
+            rates[0],
+            rates[repeat - 1]
+        );
+    }
+}
+
+/// A System I run in steady state, as a closure that runs `k` more collisions.
+fn steady<C: Calendar + 'static>(n: usize) -> Box<dyn FnMut(u64)> {
+    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let (species, counts) = scene.species();
+    let b = scene.lees_edwards();
+    let particles =
+        granular_edmd::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
+            .unwrap();
+    let law = ConstantRestitution {
+        e: scene.collision.restitution,
+    };
+    let mut sim: Simulation<_, _, C> =
+        Simulation::new(b, law, &species, &particles, EngineOptions::default()).unwrap();
+    sim.run_collisions(15 * n as u64 / 2, &mut ()).unwrap();
+    Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap())
+}
+
+/// Calendars compared in one process: windows of `cpp` collisions per particle, alternating
+/// between two runs of the same state that differ only in the calendar.
+fn calendars_ab(n: usize, cpp: f64, repeat: usize) {
+    let mut runs = [steady::<TournamentTree>(n), steady::<CalendarQueue>(n)];
+    let k = (cpp * n as f64 / 2.0) as u64;
+    let mut secs = [0.0; 2];
+    for _ in 0..repeat {
+        for (r, run) in runs.iter_mut().enumerate() {
+            let start = Instant::now();
+            run(k);
+            secs[r] += start.elapsed().as_secs_f64();
+        }
+    }
+    let rate = |s: f64| (k * repeat as u64) as f64 / s;
+    println!(
+        "N={n}: tournament {:.3e} coll/s, calendar queue {:.3e} coll/s, ratio {:.3} ({repeat} alternating windows of {cpp} collisions/particle each)",
+        rate(secs[0]),
+        rate(secs[1]),
+        secs[0] / secs[1]
     );
 }
 
@@ -120,11 +178,18 @@ fn main() {
             .cloned()
     };
     let cpp: f64 = value("--cpp").map_or(10.0, |c| c.parse().expect("--cpp takes a number"));
+    let repeat: usize =
+        value("--repeat").map_or(1, |r| r.parse().expect("--repeat takes an integer"));
     if let Some(n) = value("--n") {
         let n: usize = n.parse().expect("--n takes an integer");
+        if args.iter().any(|a| a == "--ab") {
+            calendars_ab(n, cpp, repeat);
+            return;
+        }
         match value("--calendar").as_deref() {
-            Some("heap") => measure::<IndexedHeap>(n, cpp, "heap"),
-            _ => measure::<TournamentTree>(n, cpp, "tournament"),
+            Some("heap") => measure::<IndexedHeap>(n, cpp, repeat, "heap"),
+            Some("queue") => measure::<CalendarQueue>(n, cpp, repeat, "queue"),
+            _ => measure::<TournamentTree>(n, cpp, repeat, "tournament"),
         }
         return;
     }

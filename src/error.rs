@@ -33,8 +33,8 @@ pub enum Error {
     #[error(
         "inelastic collapse at t = {time:.6e}: particles {particles:?} collided {collisions} times \
          in a row less than {interval:.3e} apart. Hard disks with constant restitution {restitution} \
-         collapse here; protect the run with the TC model (`collision.tc`, in a Couette scene \
-         `channel.tc`, e.g. {suggested_tc:.3e}) or a speed threshold (`collision.g_min`)"
+         collapse here; protect the run with the TC model (a duration of e.g. {suggested_tc:.3e}) \
+         or a speed threshold{keys}"
     )]
     Collapse {
         /// Time of the collision that tripped the detector.
@@ -49,13 +49,16 @@ pub enum Error {
         restitution: f64,
         /// A TC duration of about 1e-4 mean free times.
         suggested_tc: f64,
+        /// The scene keys of those remedies (empty from the engine; see
+        /// [`Error::naming_keys`]).
+        keys: String,
     },
     /// Simulated time stopped advancing while events went on (see
     /// [`crate::engine::stall`]).
     #[error(
         "simulation stalled at t = {time:.6e}: {events} events advanced the time by only \
          {ratio:.1e} of what the state's collision, crossing and wall time scales predict \
-         (twice in a row below 1e-4); most active particles {particles:?}{place}. {advice}"
+         (twice in a row below 1e-4); most active particles {particles:?}{place}. {advice}{keys}"
     )]
     Stall {
         /// Time at which the watchdog fired.
@@ -68,12 +71,15 @@ pub enum Error {
         particles: Vec<u32>,
         /// Where the most active particle is (and its wall, if any).
         place: String,
-        /// What to change in the scene, naming its keys.
+        /// What to change, in engine terms.
         advice: String,
+        /// The scene keys of those quantities (empty from the engine; see
+        /// [`Error::naming_keys`]).
+        keys: String,
     },
     /// The event limit set with `Simulation::set_event_limit` (scene key
     /// `engine.max_events`) was reached; run drivers end the run there, marked incomplete.
-    #[error("event limit reached after {events} events (`engine.max_events`)")]
+    #[error("event limit reached after {events} events")]
     EventLimit {
         /// Events executed.
         events: u64,
@@ -97,6 +103,19 @@ pub enum Error {
     },
 }
 
+/// A scene kind's keys for the remedies of collapse and stall errors.
+#[derive(Clone, Copy, Debug)]
+pub struct RemedyKeys {
+    /// The TC model's duration.
+    pub tc: &'static str,
+    /// The speed threshold, if the scene kind has one.
+    pub speed_threshold: Option<&'static str>,
+    /// The disks' restitution.
+    pub restitution: &'static str,
+    /// The walls' restitution, if the scene kind has walls.
+    pub wall_restitution: Option<&'static str>,
+}
+
 /// Result with the crate's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
 
@@ -107,6 +126,63 @@ impl Error {
             key: key.to_string(),
             value: value.to_string(),
             allowed: allowed.into(),
+        }
+    }
+
+    /// A collapse or stall error with the scene keys that set the remedies its advice names
+    /// (the TC duration, the speed threshold if the scene kind has one, the restitutions);
+    /// other errors unchanged. The engine speaks of quantities, scenes of keys.
+    pub fn naming_keys(self, keys: &RemedyKeys) -> Self {
+        let list = |wall: bool| {
+            let mut k = vec![format!("TC duration `{}`", keys.tc)];
+            if let Some(g) = keys.speed_threshold {
+                k.push(format!("speed threshold `{g}`"));
+            }
+            k.push(format!("restitution `{}`", keys.restitution));
+            if let (true, Some(w)) = (wall, keys.wall_restitution) {
+                k.push(format!("wall restitution `{w}`"));
+            }
+            format!(" (scene keys: {})", k.join(", "))
+        };
+        match self {
+            Error::Collapse {
+                time,
+                particles,
+                collisions,
+                interval,
+                restitution,
+                suggested_tc,
+                ..
+            } => Error::Collapse {
+                time,
+                particles,
+                collisions,
+                interval,
+                restitution,
+                suggested_tc,
+                keys: list(false),
+            },
+            Error::Stall {
+                time,
+                events,
+                ratio,
+                particles,
+                place,
+                advice,
+                ..
+            } => {
+                let keys = list(place.contains("wall"));
+                Error::Stall {
+                    time,
+                    events,
+                    ratio,
+                    particles,
+                    place,
+                    advice,
+                    keys,
+                }
+            }
+            other => other,
         }
     }
 

@@ -1,10 +1,10 @@
 //! Running a scene: initial condition, elastic phase, transient, sampling, summary.
 
 use crate::boundary::{Boundary, Periodic};
-use crate::engine::calendar::{Calendar, IndexedHeap, TournamentTree};
+use crate::engine::calendar::{Calendar, CalendarQueue, IndexedHeap, TournamentTree};
 use crate::engine::observer::Virial;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
-use crate::error::Result;
+use crate::error::{RemedyKeys, Result};
 use crate::law::{CollisionLaw, ConstantRestitution, Elastic, SpeedThreshold, TcModel};
 use crate::measure::{CollisionStats, Fields};
 use crate::scene::{BoundaryKind, CalendarKind, Scene};
@@ -146,7 +146,16 @@ pub fn run(
         BoundaryKind::Periodic => with_law(ctx, Periodic { size: [lx, ly] }),
         BoundaryKind::LeesEdwards => with_law(ctx, scene.lees_edwards()),
     }
+    .map_err(|e| e.naming_keys(&REMEDY_KEYS))
 }
+
+/// The keys of a periodic or Lees–Edwards scene that collapse and stall advice names.
+const REMEDY_KEYS: RemedyKeys = RemedyKeys {
+    tc: "collision.tc",
+    speed_threshold: Some("collision.g_min"),
+    restitution: "collision.restitution",
+    wall_restitution: None,
+};
 
 struct Context<'a> {
     scene: &'a Scene,
@@ -169,6 +178,7 @@ fn with_calendar<B: Boundary, L: CollisionLaw>(ctx: Context, b: B, law: L) -> Re
     match ctx.scene.engine.calendar {
         CalendarKind::Tournament => run_typed::<B, L, TournamentTree>(ctx, b, law),
         CalendarKind::Heap => run_typed::<B, L, IndexedHeap>(ctx, b, law),
+        CalendarKind::CalendarQueue => run_typed::<B, L, CalendarQueue>(ctx, b, law),
     }
 }
 

@@ -166,6 +166,8 @@ pub enum CalendarKind {
     Tournament,
     /// The `priority-queue` crate's indexed heap.
     Heap,
+    /// Calendar queue: buckets of equal time width (O(1) per update).
+    CalendarQueue,
 }
 
 /// Engine tuning.
@@ -195,6 +197,22 @@ pub struct EngineSpec {
 
 fn yes() -> bool {
     true
+}
+
+impl EngineSpec {
+    /// Checks the table's values (both scene kinds share it).
+    pub fn validate(&self) -> Result<()> {
+        if let Some(c) = self.cell_size
+            && !(c.is_finite() && (1.0..=100.0).contains(&c))
+        {
+            return Err(Error::scene(
+                "engine.cell_size",
+                c,
+                "a number from 1 to 100 (units of the largest diameter), or leave it out for automatic",
+            ));
+        }
+        crate::resources::validate_limit(self.memory_limit_gib)
+    }
 }
 
 impl Default for EngineSpec {
@@ -385,17 +403,7 @@ impl Scene {
                 "at most 10^7 samples per run",
             ));
         }
-        let e = &self.engine;
-        if let Some(c) = e.cell_size
-            && !(c.is_finite() && (1.0..=100.0).contains(&c))
-        {
-            return Err(Error::scene(
-                "engine.cell_size",
-                c,
-                "a number from 1 to 100 (units of the largest diameter), or leave it out for automatic",
-            ));
-        }
-        crate::resources::validate_limit(e.memory_limit_gib)?;
+        self.engine.validate()?;
         if let Some(m) = &self.measure
             && m.grid == 0
         {

@@ -36,8 +36,9 @@ fn unprotected_collapse_is_a_clear_error() {
     };
     assert!(particles.len() >= 2 && *collisions >= 64);
     let text = err.to_string();
+    // The engine names quantities; the scene layer adds its keys.
     assert!(
-        text.contains("collision.tc") && text.contains("particles"),
+        text.contains("TC model") && text.contains("particles") && !text.contains('`'),
         "{text}"
     );
 }

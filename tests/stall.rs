@@ -17,11 +17,13 @@ fn sticky_pairs_under_the_tc_model_stall_with_an_error() {
     ])
     .unwrap();
     match granular_edmd::run::run(&scene, None, &mut |_| {}) {
-        Err(Error::Stall {
-            particles, advice, ..
-        }) => {
-            assert!(!particles.is_empty());
-            assert!(advice.contains("collision.tc"), "{advice}");
+        Err(e @ Error::Stall { .. }) => {
+            let text = e.to_string();
+            assert!(text.contains("most active particles ["), "{text}");
+            assert!(
+                text.contains("TC model") && text.contains("`collision.tc`"),
+                "{text}"
+            );
         }
         other => panic!("expected a stall, got {other:?}"),
     }
@@ -40,9 +42,11 @@ fn an_absorbing_wall_stall_names_the_wall() {
     )
     .unwrap();
     match couette::run(&scene, &mut |_, _| {}) {
-        Err(Error::Stall { place, advice, .. }) => {
-            assert!(place.contains("wall"), "{place}");
-            assert!(advice.contains("channel.wall_restitution"), "{advice}");
+        Err(e @ Error::Stall { .. }) => {
+            let text = e.to_string();
+            assert!(text.contains("at the top wall"), "{text}");
+            assert!(text.contains("`channel.wall_restitution`"), "{text}");
+            assert!(!text.contains("collision."), "{text}");
         }
         other => panic!("expected a stall, got {:?}", other.map(|o| o.summary)),
     }

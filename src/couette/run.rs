@@ -2,7 +2,7 @@
 
 use super::scene::{CouetteScene, Scales, SpeedSpec, initial_particles};
 use crate::engine::{EngineOptions, Simulation};
-use crate::error::{Error, Result};
+use crate::error::{Error, RemedyKeys, Result};
 use crate::law::{CollisionLaw, ConstantRestitution, TcModel};
 use crate::measure::{KineticStrips, StripFlux, Strips};
 use crate::stats::{Estimate, block_average};
@@ -190,7 +190,16 @@ pub fn run(scene: &CouetteScene, progress: &mut dyn FnMut(f64, f64)) -> Result<C
         Some(tc) => run_with(scene, TcModel { e, tc }, progress),
         None => run_with(scene, ConstantRestitution { e }, progress),
     }
+    .map_err(|e| e.naming_keys(&REMEDY_KEYS))
 }
+
+/// The keys of a Couette scene that collapse and stall advice names.
+const REMEDY_KEYS: RemedyKeys = RemedyKeys {
+    tc: "channel.tc",
+    speed_threshold: None,
+    restitution: "channel.restitution",
+    wall_restitution: Some("channel.wall_restitution"),
+};
 
 fn run_with<L: CollisionLaw>(
     scene: &CouetteScene,

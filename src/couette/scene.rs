@@ -336,7 +336,7 @@ impl CouetteScene {
                 ));
             }
         }
-        crate::resources::validate_limit(self.engine.memory_limit_gib)?;
+        self.engine.validate()?;
         let (_, counts) = self.species();
         if counts[0] < 2 {
             return Err(Error::scene(

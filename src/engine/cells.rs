@@ -45,8 +45,6 @@ pub(crate) struct Grid {
     pub speed: Vec<f64>,
     /// Integer offset of each interface, mod `ncols`.
     pub offset: Vec<u32>,
-    /// First particle of each cell.
-    pub head: Vec<u32>,
 }
 
 impl Grid {
@@ -98,15 +96,18 @@ impl Grid {
             phase,
             speed,
             offset: vec![0; nrows],
-            // One more cell that stays empty: the stand-in for a row beyond a wall.
-            head: vec![NONE; ncols * nrows + 1],
         }
     }
 
-    /// The always-empty cell.
+    /// The always-empty cell (one past the grid's: the stand-in for a row beyond a wall).
     #[inline(always)]
     pub(crate) fn empty_cell(&self) -> u32 {
         (self.ncols * self.nrows) as u32
+    }
+
+    /// Cells including the always-empty one.
+    pub(crate) fn cell_count(&self) -> usize {
+        self.ncols * self.nrows + 1
     }
 
     /// Whether interface `ifc` (between rows `ifc` and `ifc + 1`) exists: the wrap interface
@@ -282,7 +283,111 @@ impl Grid {
     }
 
     pub(crate) fn memory_bytes(&self) -> usize {
-        4 * self.head.capacity() + 20 * self.nrows
+        20 * self.nrows
+    }
+}
+
+/// Which particles each cell holds: singly linked lists, newest first, in two compact arrays
+/// of their own (a list walk reads 4-byte links, not the particles' cache lines, so that the
+/// particles' loads in a pair test do not wait on one another).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub(crate) struct CellLists {
+    head: Vec<u32>,
+    next: Vec<u32>,
+}
+
+impl CellLists {
+    /// `cells` empty cells for up to `particles` particles.
+    pub(crate) fn new(cells: usize, particles: usize) -> Self {
+        Self {
+            head: vec![NONE; cells],
+            next: vec![NONE; particles],
+        }
+    }
+
+    /// Whether the arrays fit `cells` cells and `particles` particles (restored state).
+    pub(crate) fn fits(&self, cells: usize, particles: usize) -> bool {
+        self.head.len() == cells && self.next.len() == particles
+    }
+
+    /// Puts particle `i` first in `cell`.
+    #[inline]
+    pub(crate) fn insert(&mut self, cell: u32, i: u32) {
+        self.next[i as usize] = self.head[cell as usize];
+        self.head[cell as usize] = i;
+    }
+
+    /// Takes particle `i` out of `cell` (which must hold it); the others keep their order.
+    #[inline]
+    pub(crate) fn remove(&mut self, cell: u32, i: u32) {
+        let after = self.next[i as usize];
+        let mut j = self.head[cell as usize];
+        if j == i {
+            self.head[cell as usize] = after;
+            return;
+        }
+        while self.next[j as usize] != i {
+            j = self.next[j as usize];
+        }
+        self.next[j as usize] = after;
+    }
+
+    /// The first particle of `cell` (`NONE`: empty); with [`Self::after`], a walk that holds
+    /// no borrow.
+    #[inline(always)]
+    pub(crate) fn first(&self, cell: u32) -> u32 {
+        self.head[cell as usize]
+    }
+
+    /// The particle after `i` in its cell (`NONE`: the last).
+    #[inline(always)]
+    pub(crate) fn after(&self, i: u32) -> u32 {
+        self.next[i as usize]
+    }
+
+    /// The particles of `cell`, newest first.
+    #[inline]
+    pub(crate) fn iter(&self, cell: u32) -> impl Iterator<Item = u32> + '_ {
+        let mut j = self.first(cell);
+        std::iter::from_fn(move || {
+            (j != NONE).then(|| {
+                let i = j;
+                j = self.after(i);
+                i
+            })
+        })
+    }
+
+    /// Every particle, cell by cell in cell order (each cell newest first).
+    pub(crate) fn in_cell_order(&self) -> Vec<u32> {
+        let mut order = Vec::with_capacity(self.next.len());
+        for cell in 0..self.head.len() as u32 {
+            order.extend(self.iter(cell));
+        }
+        order
+    }
+
+    /// Renames particles after a permutation: `new_index[old]`.
+    pub(crate) fn renumber(&mut self, new_index: &[u32]) {
+        let remap = |x: u32| {
+            if x == NONE {
+                NONE
+            } else {
+                new_index[x as usize]
+            }
+        };
+        for h in &mut self.head {
+            *h = remap(*h);
+        }
+        let mut next = vec![NONE; self.next.len()];
+        for (old, &n) in self.next.iter().enumerate() {
+            next[new_index[old] as usize] = remap(n);
+        }
+        self.next = next;
+    }
+
+    pub(crate) fn memory_bytes(&self) -> usize {
+        4 * (self.head.capacity() + self.next.capacity())
     }
 }
 

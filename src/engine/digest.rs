@@ -57,6 +57,7 @@ impl Observer for Recorder {
 mod tests {
     use super::*;
     use crate::couette::CouetteScene;
+    use crate::engine::calendar::{Calendar, CalendarQueue, TournamentTree};
     use crate::engine::{EngineOptions, Simulation};
     use crate::law::{CollisionLaw, ConstantRestitution};
 
@@ -64,7 +65,9 @@ mod tests {
 
     /// The hash of the first [`EVENTS`] events: kinds, times, and every collision and wall
     /// record (and the final particle state).
-    fn digest<B: crate::boundary::Boundary, L: CollisionLaw>(mut sim: Simulation<B, L>) -> u64 {
+    fn digest<B: crate::boundary::Boundary, L: CollisionLaw, C: Calendar>(
+        mut sim: Simulation<B, L, C>,
+    ) -> u64 {
         let mut rec = Recorder(Fnv::new());
         for _ in 0..EVENTS {
             let kind = sim.step(&mut rec).unwrap();
@@ -79,7 +82,7 @@ mod tests {
         rec.0.0
     }
 
-    fn couette(path: &str) -> u64 {
+    fn couette<C: Calendar>(path: &str) -> u64 {
         let text =
             std::fs::read_to_string(format!("{}/{path}", env!("CARGO_MANIFEST_DIR"))).unwrap();
         let scene = CouetteScene::parse(&text, path, &[]).unwrap();
@@ -89,7 +92,10 @@ mod tests {
         let law = ConstantRestitution {
             e: scene.channel.restitution,
         };
-        digest(Simulation::new(walls, law, &species, &particles, EngineOptions::default()).unwrap())
+        digest(
+            Simulation::<_, _, C>::new(walls, law, &species, &particles, EngineOptions::default())
+                .unwrap(),
+        )
     }
 
     /// Recorded with the code as of this test's commit; a change to the engine that alters
@@ -99,8 +105,7 @@ mod tests {
     const CHANNEL: u64 = 0x3ecd_e540_31e1_9f23;
     const INTRUDER: u64 = 0x30d2_5e58_4647_cd3b;
 
-    #[test]
-    fn the_event_sequences_are_unchanged() {
+    fn digests<C: Calendar>() -> [u64; 3] {
         let scene = crate::scene::Scene::system_i(&[]).unwrap();
         let (species, counts) = scene.species();
         let b = scene.lees_edwards();
@@ -120,12 +125,24 @@ mod tests {
             reorder: scene.engine.reorder,
             ..EngineOptions::default()
         };
-        let got = [
-            digest(Simulation::new(b, law, &species, &particles, options).unwrap()),
-            couette("data/scenes/babic_case_i.toml"),
-            couette("data/scenes/intruder_phi2.toml"),
-        ];
+        [
+            digest(Simulation::<_, _, C>::new(b, law, &species, &particles, options).unwrap()),
+            couette::<C>("data/scenes/babic_case_i.toml"),
+            couette::<C>("data/scenes/intruder_phi2.toml"),
+        ]
+    }
+
+    #[test]
+    fn the_event_sequences_are_unchanged() {
+        let got = digests::<TournamentTree>();
         println!("digests {got:#018x?}");
         assert_eq!(got, [SYSTEM_I, CHANNEL, INTRUDER]);
+    }
+
+    /// Both fast calendars break ties by slot: the event sequence does not depend on which
+    /// one runs.
+    #[test]
+    fn the_calendar_queue_gives_the_same_sequences() {
+        assert_eq!(digests::<CalendarQueue>(), [SYSTEM_I, CHANNEL, INTRUDER]);
     }
 }

@@ -46,11 +46,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let mut out = self.loose.clone();
         let window = self.grid.window(a.row as usize, a.col as usize);
         for &cell in window.as_slice() {
-            let mut j = self.grid.head[cell as usize];
-            while j != NONE {
-                out.push(j);
-                j = self.disks[j as usize].next;
-            }
+            out.extend(self.lists.iter(cell));
         }
         out
     }

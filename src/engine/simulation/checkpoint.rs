@@ -34,7 +34,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let consistent = sim.plans.len() == n
             && sim.ids.len() == n
             && slide_times.len() == sim.global_slots()
-            && sim.grid.head.len() == sim.grid.ncols * sim.grid.nrows + 1;
+            && sim.lists.fits(sim.grid.cell_count(), n);
         if !consistent {
             return Err(bad("arrays do not agree in length".into()));
         }

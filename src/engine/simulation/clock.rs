@@ -41,14 +41,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Permutes particles so that each cell's particles sit together in memory.
     pub(super) fn sort_by_cell(&mut self) {
         let n = self.disks.len();
-        let mut order: Vec<u32> = Vec::with_capacity(n);
-        for cell in 0..self.grid.head.len() {
-            let mut j = self.grid.head[cell];
-            while j != NONE {
-                order.push(j);
-                j = self.disks[j as usize].next;
-            }
-        }
+        let mut order = self.lists.in_cell_order();
         order.extend_from_slice(&self.loose);
         let mut new_index = vec![0u32; n];
         for (new, &old) in order.iter().enumerate() {
@@ -61,15 +54,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 new_index[x as usize]
             }
         };
-        let disks: Vec<Disk> = order
-            .iter()
-            .map(|&o| {
-                let mut d = self.disks[o as usize];
-                d.next = remap(d.next);
-                d.prev = remap(d.prev);
-                d
-            })
-            .collect();
+        let disks: Vec<Disk> = order.iter().map(|&o| self.disks[o as usize]).collect();
         let plans: Vec<Plan> = order
             .iter()
             .map(|&o| {
@@ -78,9 +63,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 p
             })
             .collect();
-        for h in &mut self.grid.head {
-            *h = remap(*h);
-        }
+        self.lists.renumber(&new_index);
         for l in &mut self.loose {
             *l = remap(*l);
         }

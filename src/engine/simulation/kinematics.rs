@@ -90,10 +90,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     }
 
     /// Next cell crossing of particle `i`: (absolute time, kind, no bump).
-    pub(super) fn predict_crossing(&self, i: usize) -> (f64, u8, u32) {
+    pub(super) fn predict_crossing(&self, i: usize) -> (f64, Transit, u32) {
         let d = &self.disks[i];
         if d.row == NONE {
-            return (f64::INFINITY, CROSS_X_PLUS, NONE);
+            return (f64::INFINITY, Transit::Cross(Side::XPlus), NONE);
         }
         let (row, col) = (d.row as usize, d.col as usize);
         let (w, h) = (self.grid.w, self.grid.h);
@@ -104,22 +104,22 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let vxi = d.v[0] - self.grid.speed[row];
         let yi = d.r[1] - row as f64 * h;
         let (tx, kx) = if vxi > 0.0 {
-            ((w - xi) / vxi, CROSS_X_PLUS)
+            ((w - xi) / vxi, Side::XPlus)
         } else if vxi < 0.0 {
-            (xi / -vxi, CROSS_X_MINUS)
+            (xi / -vxi, Side::XMinus)
         } else {
-            (f64::INFINITY, CROSS_X_PLUS)
+            (f64::INFINITY, Side::XPlus)
         };
         let (mut ty, ky) = if d.v[1] > 0.0 {
-            ((h - yi) / d.v[1], CROSS_Y_PLUS)
+            ((h - yi) / d.v[1], Side::YPlus)
         } else if d.v[1] < 0.0 {
-            (yi / -d.v[1], CROSS_Y_MINUS)
+            (yi / -d.v[1], Side::YMinus)
         } else {
-            (f64::INFINITY, CROSS_Y_PLUS)
+            (f64::INFINITY, Side::YPlus)
         };
         if B::WALLS {
             // Walls stop a disk before it could leave the grid.
-            let out = if ky == CROSS_Y_PLUS {
+            let out = if ky == Side::YPlus {
                 row + 1 == self.grid.nrows
             } else {
                 row == 0
@@ -128,17 +128,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 ty = f64::INFINITY;
             }
         }
-        let (dt, kind) = if tx <= ty { (tx, kx) } else { (ty, ky) };
-        (d.t + dt.max(0.0), kind, NONE)
+        let (dt, side) = if tx <= ty { (tx, kx) } else { (ty, ky) };
+        (d.t + dt.max(0.0), Transit::Cross(side), NONE)
     }
 
     /// Next contact of particle `i` with wall `w` (or the time to re-predict it):
     /// (absolute time, kind, bump).
-    pub(super) fn predict_wall(&self, i: usize, w: usize) -> (f64, u8, u32) {
+    pub(super) fn predict_wall(&self, i: usize, w: usize) -> (f64, Transit, u32) {
         let d = &self.disks[i];
         let s = &self.walls[w];
         let radius = self.species[d.species as usize].radius;
-        let kind = WALL_HIT + w as u8;
+        let kind = Transit::Wall(w as u8);
         let mut best = (f64::INFINITY, kind, NONE);
         let vn = s.normal * d.v[1];
         if vn < 0.0 {
@@ -168,7 +168,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         // Past the examined bumps after a relative travel of the margin: look again then.
         let recheck = t + self.bump_margin / v[0].abs();
         if recheck < best.0 {
-            best = (recheck, WALL_RECHECK, NONE);
+            best = (recheck, Transit::WallRecheck, NONE);
         }
         best
     }

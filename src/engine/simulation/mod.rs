@@ -1,7 +1,7 @@
 //! The event loop: disks advanced lazily, one pending event per particle, sliding cell rows.
 
 use super::calendar::{Calendar, TournamentTree};
-use super::cells::{Grid, NONE};
+use super::cells::{CellLists, Grid, NONE};
 use super::observer::{CollisionRecord, Observer};
 use super::stall::{StallWatch, Verdict};
 use crate::boundary::{Boundary, fold, fold_centered};
@@ -120,13 +120,25 @@ pub enum EventKind {
     WallUpdate,
 }
 
-const CROSS_X_PLUS: u8 = 0;
-const CROSS_X_MINUS: u8 = 1;
-const CROSS_Y_PLUS: u8 = 2;
-const CROSS_Y_MINUS: u8 = 3;
-/// Pending contact with wall 0 (bottom) or 1 (top): `WALL_HIT + wall`.
-const WALL_HIT: u8 = 4;
-const WALL_RECHECK: u8 = 6;
+/// A particle's pending event other than a collision.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+enum Transit {
+    /// Into the neighbouring cell on the given side.
+    Cross(Side),
+    /// Contact with wall 0 (bottom) or 1 (top).
+    Wall(u8),
+    /// Re-prediction of the wall contact after travelling along the bumps.
+    WallRecheck,
+}
+
+/// The side of a cell a particle leaves by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+enum Side {
+    XPlus,
+    XMinus,
+    YPlus,
+    YMinus,
+}
 
 /// Hot per-particle state, one cache line: all a pair test reads.
 #[repr(C, align(64))]
@@ -141,8 +153,6 @@ struct Disk {
     species: u32,
     row: u32,
     col: u32,
-    next: u32,
-    prev: u32,
 }
 
 /// A particle's pending events: its best collision candidate and its next cell crossing.
@@ -154,7 +164,7 @@ struct Plan {
     partner_counter: u32,
     /// Bump hit by a pending wall contact (`NONE`: the flat surface).
     wall_target: u32,
-    crossing_kind: u8,
+    transit: Transit,
 }
 
 const NO_PLAN: Plan = Plan {
@@ -163,7 +173,7 @@ const NO_PLAN: Plan = Plan {
     partner: NONE,
     partner_counter: 0,
     wall_target: NONE,
-    crossing_kind: 0,
+    transit: Transit::Cross(Side::XPlus),
 };
 
 /// A wall's motion: its configuration and where its piecewise-constant program stands.
@@ -216,6 +226,20 @@ impl WallState {
 struct SpeciesData {
     radius: f64,
     inv_mass: f64,
+}
+
+/// Asks for the cache line holding `x` (a hint; a no-op where the target has no such
+/// instruction).
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch never faults and has no effect visible to the program.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T0>((x as *const T).cast());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
 
 /// Last collision times, allocated only for laws that track them.
@@ -315,6 +339,8 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree
     /// Consecutive rapid collisions per particle (only for laws that can collapse).
     streak: Vec<u16>,
     grid: Grid,
+    /// The particles of each cell.
+    lists: CellLists,
     size: Vec2,
     shear_velocity: f64,
     /// Small boxes: try every image instead of the minimum image.
@@ -350,7 +376,7 @@ fn no_limit() -> u64 {
     u64::MAX
 }
 
-const STATE_FORMAT: u32 = 3;
+const STATE_FORMAT: u32 = 4;
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Builds a simulation from explicit particles at time 0. Fails on non-finite values,
@@ -382,7 +408,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if let Some(c) = options.cell_size
             && !(c >= 1.0 && c.is_finite())
         {
-            return Err(Error::scene("engine.cell_size", c, "a finite number ≥ 1"));
+            return Err(Error::InvalidState(format!(
+                "cell size {c} (in largest diameters) must be finite and ≥ 1"
+            )));
         }
         let max_diameter = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
         if size[0] < 3.0 * max_diameter || size[1] < 3.0 * max_diameter {
@@ -498,8 +526,6 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 species: p.species,
                 row: 0,
                 col: 0,
-                next: NONE,
-                prev: NONE,
             });
         }
         let n = disks.len();
@@ -523,6 +549,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             ids: (0..n as u32).collect(),
             last_collision: history::<L>(n),
             streak: collapse_streaks::<L>(n),
+            lists: CellLists::new(grid.cell_count(), n),
             grid,
             size,
             all_images,
@@ -611,6 +638,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             last_collision: history::<L2>(n),
             streak: collapse_streaks::<L2>(n),
             grid: self.grid,
+            lists: self.lists,
             size: self.size,
             shear_velocity: self.shear_velocity,
             all_images: self.all_images,
@@ -727,6 +755,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             + self.last_collision.capacity() * 8
             + self.streak.capacity() * 2
             + self.grid.memory_bytes()
+            + self.lists.memory_bytes()
             + self.calendar.memory_bytes()
     }
 
@@ -758,6 +787,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         self.now = t;
         let n = self.disks.len();
+        if let Some(next) = self.calendar.upcoming()
+            && next < n
+        {
+            prefetch(&self.disks[next]);
+            prefetch(&self.plans[next]);
+        }
         if slot >= n + self.grid.nrows {
             self.update_walls();
             self.counts.wall_update += 1;
@@ -770,19 +805,22 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         let plan = self.plans[slot];
         if plan.crossing <= plan.collision {
-            if !B::WALLS || plan.crossing_kind < WALL_HIT {
-                self.cross(slot);
-                self.counts.cell_crossing += 1;
-                Ok(EventKind::CellCrossing)
-            } else if plan.crossing_kind == WALL_RECHECK {
-                self.update_crossing(slot);
-                self.counts.wall_recheck += 1;
-                Ok(EventKind::WallRecheck)
-            } else {
-                let wall = (plan.crossing_kind - WALL_HIT) as usize;
-                self.hit_wall(slot, wall, plan.wall_target, observer);
-                self.counts.wall += 1;
-                Ok(EventKind::Wall)
+            match plan.transit {
+                Transit::Cross(side) => {
+                    self.cross(slot, side);
+                    self.counts.cell_crossing += 1;
+                    Ok(EventKind::CellCrossing)
+                }
+                Transit::WallRecheck => {
+                    self.update_crossing(slot);
+                    self.counts.wall_recheck += 1;
+                    Ok(EventKind::WallRecheck)
+                }
+                Transit::Wall(wall) => {
+                    self.hit_wall(slot, wall as usize, plan.wall_target, observer);
+                    self.counts.wall += 1;
+                    Ok(EventKind::Wall)
+                }
             }
         } else if self.disks[plan.partner as usize].counter != plan.partner_counter {
             self.rescan(slot);
@@ -798,35 +836,15 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     // ---- cell lists -------------------------------------------------------------------
 
     fn insert(&mut self, i: usize, row: usize, col: usize) {
-        let cell = self.grid.cell(row, col);
-        let head = self.grid.head[cell as usize];
-        if head != NONE {
-            self.disks[head as usize].prev = i as u32;
-        }
+        self.lists.insert(self.grid.cell(row, col), i as u32);
         let d = &mut self.disks[i];
         (d.row, d.col) = (row as u32, col as u32);
-        d.next = head;
-        d.prev = NONE;
-        self.grid.head[cell as usize] = i as u32;
     }
 
     fn remove(&mut self, i: usize) {
-        let Disk {
-            prev,
-            next,
-            row,
-            col,
-            ..
-        } = self.disks[i];
-        let cell = self.grid.cell(row as usize, col as usize);
-        if prev == NONE {
-            self.grid.head[cell as usize] = next;
-        } else {
-            self.disks[prev as usize].next = next;
-        }
-        if next != NONE {
-            self.disks[next as usize].prev = prev;
-        }
+        let d = &self.disks[i];
+        self.lists
+            .remove(self.grid.cell(d.row as usize, d.col as usize), i as u32);
     }
 
     // ---- scheduling -------------------------------------------------------------------
@@ -843,16 +861,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let a = &self.disks[i];
         let mut best = self.best_of(i, self.loose.iter().copied());
         for cell in cells {
-            let mut j = self.grid.head[cell as usize];
-            while j != NONE {
-                let b = &self.disks[j as usize];
+            for j in self.lists.iter(cell) {
                 if j as usize != i {
-                    let t = self.predict_pair(a, b);
+                    let t = self.predict_pair(a, &self.disks[j as usize]);
                     if t < best.0 {
                         best = (t, j);
                     }
                 }
-                j = b.next;
             }
         }
         best
@@ -915,7 +930,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             }
         }
         let p = &mut self.plans[i];
-        (p.crossing, p.crossing_kind, p.wall_target) = next;
+        (p.crossing, p.transit, p.wall_target) = next;
         self.schedule(i);
     }
 
@@ -967,16 +982,16 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         d.t = t;
     }
 
-    fn cross(&mut self, i: usize) {
+    fn cross(&mut self, i: usize, side: Side) {
         let t = self.now;
         self.advance(i, t);
         let (row, col) = (self.disks[i].row as usize, self.disks[i].col as usize);
         let (ncols, nrows) = (self.grid.ncols, self.grid.nrows);
-        let (new_row, new_col) = match self.plans[i].crossing_kind {
-            CROSS_X_PLUS => (row, if col + 1 == ncols { 0 } else { col + 1 }),
-            CROSS_X_MINUS => (row, if col == 0 { ncols - 1 } else { col - 1 }),
-            kind => {
-                let up = kind == CROSS_Y_PLUS;
+        let (new_row, new_col) = match side {
+            Side::XPlus => (row, if col + 1 == ncols { 0 } else { col + 1 }),
+            Side::XMinus => (row, if col == 0 { ncols - 1 } else { col - 1 }),
+            Side::YPlus | Side::YMinus => {
+                let up = side == Side::YPlus;
                 let new_row = if up {
                     (row + 1) % nrows
                 } else {
@@ -1009,11 +1024,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             let window = self.grid.window(new_row, new_col);
             self.best_in(i, window.as_slice().iter().copied())
         } else if new_row == row {
-            let dir = if p.crossing_kind == CROSS_X_PLUS {
-                1
-            } else {
-                -1
-            };
+            let dir = if side == Side::XPlus { 1 } else { -1 };
             self.best_in(
                 i,
                 self.grid.entering_after_x_move(row, col, dir).into_iter(),
@@ -1054,9 +1065,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 .collect();
         }
         for (lower, upper) in pairs {
-            let mut a = self.grid.head[lower as usize];
+            let mut a = self.lists.first(lower);
             while a != NONE {
-                let mut b = self.grid.head[upper as usize];
+                let mut b = self.lists.first(upper);
                 while b != NONE {
                     let (ia, ib) = (a as usize, b as usize);
                     let t = self.predict_pair(&self.disks[ia], &self.disks[ib]);
@@ -1068,9 +1079,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                         self.set_candidate(ib, (t, a));
                         self.schedule(ib);
                     }
-                    b = self.disks[ib].next;
+                    b = self.lists.after(b);
                 }
-                a = self.disks[a as usize].next;
+                a = self.lists.after(a);
             }
         }
         let t = self.next_slide(ifc, shift);

@@ -131,10 +131,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     continue;
                 }
                 for c in 0..self.grid.ncols {
-                    let mut j = self.grid.head[self.grid.cell(r, c) as usize];
+                    let mut j = self.lists.first(self.grid.cell(r, c));
                     while j != NONE {
                         self.update_crossing(j as usize);
-                        j = self.disks[j as usize].next;
+                        j = self.lists.after(j);
                     }
                 }
             }

@@ -30,14 +30,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             Some(self.grid.window(d.row as usize, d.col as usize))
         };
         for &cell in window.as_ref().map_or(&[][..], |w| w.as_slice()) {
-            let mut k = self.grid.head[cell as usize];
-            while k != NONE {
-                let d = &self.disks[k as usize];
+            for k in self.lists.iter(cell) {
                 let id = self.ids[k as usize];
                 if self.streak[k as usize] > 0 && !particles.contains(&id) {
                     particles.push(id);
                 }
-                k = d.next;
             }
         }
         particles.sort_unstable();
@@ -48,6 +45,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             interval: rapid,
             restitution: self.law.nominal(),
             suggested_tc: 1e-4 * self.mean_collision_interval,
+            keys: String::new(),
         })
     }
 
@@ -153,22 +151,19 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let mut advice = if L::CAN_COLLAPSE {
             format!(
                 "Hard disks with constant restitution {e} stall here: protect the run with the TC \
-                 model (`collision.tc`, in a Couette scene `channel.tc`, e.g. {:.3e}) or a speed \
-                 threshold (`collision.g_min`)",
+                 model (a duration of e.g. {:.3e}) or a speed threshold",
                 1e-4 * self.mean_collision_interval
             )
         } else if L::TRACKS_HISTORY {
             format!(
                 "The TC model in force does not break it at restitution {e}: lengthen its \
-                 duration (`collision.tc`, `channel.tc`) or raise the restitution"
+                 duration or raise the restitution"
             )
         } else {
-            format!("Raise the restitution ({e}) or the speed threshold (`collision.g_min`)")
+            format!("Raise the restitution ({e}) or the speed threshold")
         };
         if at_wall {
-            advice.push_str(
-                "; at a wall, a wall restitution above 0 (`channel.wall_restitution`) lets disks leave it",
-            );
+            advice.push_str("; at a wall, a wall restitution above 0 lets disks leave it");
         }
         Error::Stall {
             time: self.time(),
@@ -177,6 +172,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             particles,
             place,
             advice,
+            keys: String::new(),
         }
     }
 

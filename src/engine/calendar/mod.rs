@@ -1,5 +1,9 @@
 //! Event calendars: one pending time per slot (a particle or a row interface), earliest first.
 
+mod buckets;
+
+pub use buckets::CalendarQueue;
+
 use ordered_float::OrderedFloat;
 use priority_queue::PriorityQueue;
 use std::cmp::Reverse;
@@ -12,14 +16,20 @@ pub trait Calendar {
     fn with_slots(len: usize) -> Self;
     /// Sets the pending time of `slot`.
     fn set(&mut self, slot: usize, time: f64);
-    /// The slot with the earliest pending time, and that time.
-    fn first(&self) -> (usize, f64);
+    /// The slot with the earliest pending time, and that time (ties: the lowest slot).
+    fn first(&mut self) -> (usize, f64);
     /// The pending time of `slot`.
     fn get(&self, slot: usize) -> f64;
     /// Subtracts `dt` from every pending time (clock rebasing; keeps the order).
     fn shift(&mut self, dt: f64);
     /// Bytes held, for memory accounting.
     fn memory_bytes(&self) -> usize;
+    /// A slot likely to come up soon after [`Self::first`]'s (a hint for prefetching its
+    /// data; `None` if the calendar cannot tell cheaply).
+    #[inline(always)]
+    fn upcoming(&self) -> Option<usize> {
+        None
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -73,7 +83,7 @@ impl Calendar for TournamentTree {
     }
 
     #[inline]
-    fn first(&self) -> (usize, f64) {
+    fn first(&mut self) -> (usize, f64) {
         let root = self.nodes[1];
         (root.slot as usize, root.time)
     }
@@ -136,7 +146,7 @@ impl Calendar for IndexedHeap {
     }
 
     #[inline]
-    fn first(&self) -> (usize, f64) {
+    fn first(&mut self) -> (usize, f64) {
         self.queue
             .peek()
             .map_or((0, f64::INFINITY), |(&s, p)| (s, p.0.0.0))
@@ -200,5 +210,50 @@ mod tests {
     #[test]
     fn indexed_heap_always_yields_the_minimum() {
         agree::<IndexedHeap>();
+    }
+
+    #[test]
+    fn calendar_queue_always_yields_the_minimum() {
+        agree::<CalendarQueue>();
+    }
+
+    /// The engine's pattern: take the earliest slot, move it and a random other one later
+    /// (times on a coarse grid, so that many tie), now and then a shift or an idle slot.
+    #[test]
+    fn calendar_queue_gives_the_tournament_trees_sequence() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let n = 3000;
+        let mut tree = TournamentTree::with_slots(n);
+        let mut queue = CalendarQueue::with_slots(n);
+        for s in 0..n {
+            let t = (rng.random_range(0.0..1.0f64) * 64.0).floor() / 64.0;
+            tree.set(s, t);
+            queue.set(s, t);
+        }
+        for step in 0..200_000 {
+            let (s, t) = tree.first();
+            assert_eq!(queue.first(), (s, t), "step {step}");
+            let later = |rng: &mut rand_pcg::Pcg64| {
+                // Mostly near, sometimes far (the overflow), rarely never.
+                let dt = match rng.random_range(0..100) {
+                    0 => f64::INFINITY,
+                    1..=4 => rng.random_range(0.0..50.0),
+                    _ => -rng.random_range(1e-9..1.0f64).ln() * 0.3,
+                };
+                t + (dt * 64.0).floor() / 64.0
+            };
+            let t1 = later(&mut rng);
+            tree.set(s, t1);
+            queue.set(s, t1);
+            let other = rng.random_range(0..n);
+            let t2 = later(&mut rng);
+            tree.set(other, t2);
+            queue.set(other, t2);
+            if step % 20_000 == 0 {
+                let dt = tree.first().1.min(1e9);
+                tree.shift(dt);
+                queue.shift(dt);
+            }
+        }
     }
 }

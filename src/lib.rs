@@ -24,7 +24,7 @@ pub mod wall;
 /// The types most programs need.
 pub mod prelude {
     pub use crate::boundary::{Boundary, LeesEdwards, Periodic};
-    pub use crate::engine::calendar::{Calendar, IndexedHeap, TournamentTree};
+    pub use crate::engine::calendar::{Calendar, CalendarQueue, IndexedHeap, TournamentTree};
     pub use crate::engine::observer::{CollisionLog, CollisionRecord, Observer, Virial};
     pub use crate::engine::{EngineOptions, EventCounts, EventKind, Particle, Simulation, Species};
     pub use crate::error::{Error, Result};

@@ -161,13 +161,14 @@ pub struct RunSpec {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum CalendarKind {
-    /// Complete binary tournament tree (default: faster, see the benchmarks).
+    /// Calendar queue: buckets of equal time width, O(1) per update (default: as fast as the
+    /// tree at N = 2×10³, up to ~1.15× faster from 2×10⁴ on, see the README).
     #[default]
+    CalendarQueue,
+    /// Complete binary tournament tree.
     Tournament,
     /// The `priority-queue` crate's indexed heap.
     Heap,
-    /// Calendar queue: buckets of equal time width (O(1) per update).
-    CalendarQueue,
 }
 
 /// Engine tuning.

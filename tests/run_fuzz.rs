@@ -111,7 +111,7 @@ fn periodic_overrides() -> impl Strategy<Value = (Vec<String>, bool)> {
             0..i64::MAX as u64,
             (0.0..2.0f64, 0.0..2.0f64, 0.1..3.0f64, 0.02..1.0f64),
             prop_oneof![Just(None), (1.0..100.0f64).prop_map(Some)],
-            any::<bool>(),
+            0..3u8,
             any::<bool>(),
             measure,
         ),
@@ -119,7 +119,7 @@ fn periodic_overrides() -> impl Strategy<Value = (Vec<String>, bool)> {
         .prop_map(
             |(
                 (n, nu, aspect, shear, e, protection),
-                (species, t0, seed, (el, tr, sa, si), cell, heap, reorder, measure),
+                (species, t0, seed, (el, tr, sa, si), cell, calendar, reorder, measure),
             )| {
                 let mut o = vec![
                     format!("system.n_particles={n}"),
@@ -143,7 +143,7 @@ fn periodic_overrides() -> impl Strategy<Value = (Vec<String>, bool)> {
                     format!("run.sample_interval={}", si * sa),
                     format!(
                         "engine.calendar=\"{}\"",
-                        if heap { "heap" } else { "tournament" }
+                        ["heap", "tournament", "calendar_queue"][calendar as usize]
                     ),
                     format!("engine.reorder={reorder}"),
                     format!("engine.max_events={MAX_EVENTS}"),

@@ -91,6 +91,11 @@ impl CalendarQueue {
             };
             self.heads[k] = e;
             self.listed += 1;
+            if self.listed > 4 * self.times.len() + 1024 {
+                // Mostly stale entries (a burst of rescheduling): re-bucket, which also
+                // bounds the memory held.
+                self.dirty = true;
+            }
         } else {
             self.overflow.push((time, slot));
         }
@@ -111,15 +116,18 @@ impl CalendarQueue {
         }
     }
 
-    /// Starts a new sweep at the overflow's times.
+    /// Starts a new sweep at the earliest of the overflow's times (everything pending is
+    /// there now), so that no sweep passes empty.
     fn wrap(&mut self) {
-        self.base += self.heads.len() as f64 / self.inv_width;
+        let mut overflow = std::mem::take(&mut self.overflow);
+        overflow.retain(|&(time, slot)| self.times[slot as usize] == time);
+        self.base = overflow.iter().map(|e| e.0).fold(f64::INFINITY, f64::min);
+        if !self.base.is_finite() {
+            self.base = 0.0;
+        }
         self.at = 0;
-        let overflow = std::mem::take(&mut self.overflow);
         for (time, slot) in overflow {
-            if self.times[slot as usize] == time {
-                self.push(slot, time);
-            }
+            self.push(slot, time);
         }
     }
 
@@ -141,7 +149,8 @@ impl CalendarQueue {
         // smallest gap, k ≈ n/8, gives it without being swayed by a few far-off times.
         let k = finite.len() / 8;
         let width = if finite.len() < 16 {
-            f64::NAN
+            let latest = finite.iter().copied().fold(earliest, f64::max);
+            (latest - earliest) / finite.len() as f64
         } else {
             let (_, kth, _) = finite.select_nth_unstable_by(k, f64::total_cmp);
             PER_BUCKET * (*kth - earliest) / k as f64
@@ -207,9 +216,12 @@ impl Calendar for CalendarQueue {
                 }
                 self.current.pop();
             }
-            if self.listed == 0 && self.overflow.is_empty() {
-                // Nothing pending anywhere.
-                return (0, f64::INFINITY);
+            if self.listed == 0 {
+                if self.overflow.is_empty() {
+                    return (0, f64::INFINITY);
+                }
+                // Nothing left in this sweep: straight to the next.
+                self.at = self.heads.len() - 1;
             }
             self.at += 1;
             if self.at == self.heads.len() {

@@ -1,6 +1,6 @@
 //! The event loop: disks advanced lazily, one pending event per particle, sliding cell rows.
 
-use super::calendar::{Calendar, TournamentTree};
+use super::calendar::{Calendar, CalendarQueue};
 use super::cells::{CellLists, Grid, NONE};
 use super::observer::{CollisionRecord, Observer};
 use super::stall::{StallWatch, Verdict};
@@ -323,7 +323,7 @@ impl TimeScales {
 /// ```
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(bound(serialize = "", deserialize = "C: Default"))]
-pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = TournamentTree> {
+pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue> {
     boundary: B,
     law: L,
     /// Not saved in checkpoints: it is a function of the pending times, rebuilt on restore.

@@ -399,13 +399,10 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
         summary.events_per_collision
     );
     println!(
-        "T = {:.5} ± {:.5}, flatness = {:.4} ± {:.4}, p = {:.5e} ± {:.2e}; wrote {}",
-        t.mean,
-        t.stderr,
-        summary.flatness.mean,
-        summary.flatness.stderr,
-        summary.pressure.mean,
-        summary.pressure.stderr,
+        "T = {}, flatness = {}, p = {}; wrote {}",
+        t.show(|x| format!("{x:.5}")),
+        summary.flatness.show(|x| format!("{x:.4}")),
+        summary.pressure.show(|x| format!("{x:.4e}")),
         path.display()
     );
     Ok(())
@@ -444,18 +441,15 @@ fn run_couette(scene: &CouetteScene, out: &Path, quiet: bool) -> Result<()> {
         s.collisions_per_second,
         s.events_per_collision
     );
+    let f4 = |x: f64| format!("{x:.4}");
     println!(
-        "w/w_s = {:.4} ± {:.4}, S_yx* = {:.4} ± {:.4} (wall {:.4} ± {:.4}), S_yy* = {:.4} ± {:.4}, c centre {:.4} wall {:.4}; wrote {}",
-        s.w.mean,
-        s.w.stderr,
-        s.shear_stress.mean,
-        s.shear_stress.stderr,
-        s.wall_shear_stress.mean,
-        s.wall_shear_stress.stderr,
-        s.normal_stress.mean,
-        s.normal_stress.stderr,
-        s.concentration_centre.mean,
-        s.concentration_wall.mean,
+        "w/w_s = {}, S_yx* = {} (wall {}), S_yy* = {}, c centre {} wall {}; wrote {}",
+        s.w.show(f4),
+        s.shear_stress.show(f4),
+        s.wall_shear_stress.show(f4),
+        s.normal_stress.show(f4),
+        s.concentration_centre.show(f4),
+        s.concentration_wall.show(f4),
         out.display()
     );
     Ok(())

@@ -18,6 +18,19 @@ pub struct Estimate {
     pub converged: bool,
 }
 
+impl Estimate {
+    /// `mean ± stderr`, each written by `number`, followed by "(error a lower bound)" when the
+    /// series was too short for the block-size criterion.
+    pub fn show(&self, number: impl Fn(f64) -> String) -> String {
+        let s = format!("{} ± {}", number(self.mean), number(self.stderr));
+        if self.converged {
+            s
+        } else {
+            s + " (error a lower bound)"
+        }
+    }
+}
+
 /// Mean and standard error of a correlated series by successive blocking (Flyvbjerg–Petersen),
 /// with the block size chosen by the criterion of Lee et al. (2011).
 pub fn block_average(x: &[f64]) -> Estimate {
@@ -165,5 +178,17 @@ mod tests {
         assert_eq!((e.mean, e.stderr), (2.0, 0.0));
         let e = block_average(&[1.0, 2.0, 3.0]);
         assert!(!e.converged && e.stderr > 0.0);
+        // A too-short series says so wherever it is shown.
+        assert!(
+            e.show(|x| format!("{x:.2}"))
+                .ends_with("(error a lower bound)")
+        );
+        let white: Vec<f64> = (0..256).map(|i| ((i * 7919) % 13) as f64).collect();
+        let w = block_average(&white);
+        assert!(w.converged);
+        assert_eq!(
+            w.show(|x| format!("{x:.1}")),
+            format!("{:.1} ± {:.1}", w.mean, w.stderr)
+        );
     }
 }

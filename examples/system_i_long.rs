@@ -2,6 +2,7 @@
 //! up to 1000, block statistics over late windows, and the density field late in the run.
 //!
 //! `cargo run --release --example system_i_long [-- --cpp 1000 --n 200000 --seed 1 --out out/system_i_long]`
+//! (`-- --from DIR/series.npy --n N` redoes the table and plot from a saved series)
 //! Writes `series.npy` (rows: collisions per particle, then the columns of [`NAMES`]),
 //! `series.png` (each observable over its late mean), `density_CCCC.npy`/`.png` (the 100×100
 //! density field at a few late times) and prints a Markdown table of window means with their
@@ -57,6 +58,17 @@ fn main() {
     let out =
         std::path::PathBuf::from(value("--out").unwrap_or_else(|| "out/system_i_long".into()));
     std::fs::create_dir_all(&out).unwrap();
+    if let Some(series) = value("--from") {
+        // Tables and plot again from a saved series, without rerunning.
+        let a = granular_edmd::npy::read_f64(std::path::Path::new(&series)).unwrap();
+        let rows: Vec<[f64; 8]> = a
+            .data
+            .chunks_exact(8)
+            .map(|r| std::array::from_fn(|k| r[k]))
+            .collect();
+        report(&rows, n, &out);
+        return;
+    }
 
     let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
@@ -131,7 +143,16 @@ fn main() {
     let secs = start.elapsed().as_secs_f64();
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
     granular_edmd::npy::write_f64(&out.join("series.npy"), &[rows.len(), 8], &flat).unwrap();
+    println!(
+        "System I, N = {n}, seed {seed}: {cpp} collisions per particle after {elastic} elastic ones in {secs:.0} s ({:.3e} collisions/s with measurements)\n",
+        (cpp as u64 * per_cpp) as f64 / secs
+    );
+    report(&rows, n, &out);
+}
 
+/// The window table and the plot of a series (rows as in `series.npy`).
+fn report(rows: &[[f64; 8]], n: usize, out: &std::path::Path) {
+    let cpp = rows.len();
     // Window means: does anything drift from window to window beyond its error?
     let windows: Vec<(usize, usize)> = [
         (10, 50),
@@ -145,10 +166,6 @@ fn main() {
     .map(|(a, b)| (a * cpp / 1000, b * cpp / 1000))
     .filter(|&(a, b)| b > a + 8)
     .collect();
-    println!(
-        "System I, N = {n}, seed {seed}: {cpp} collisions per particle after {elastic} elastic ones in {secs:.0} s ({:.3e} collisions/s with measurements)\n",
-        (cpp as u64 * per_cpp) as f64 / secs
-    );
     print!("| window (coll./particle) |");
     for name in NAMES {
         print!(" {name} |");
@@ -160,20 +177,15 @@ fn main() {
         for c in 0..NAMES.len() {
             let x: Vec<f64> = rows[a..b].iter().map(|r| r[c + 1]).collect();
             let est = block_average(&x);
-            print!(
-                " {:.5} ± {:.5}{} |",
-                est.mean,
-                est.stderr,
-                if est.converged { "" } else { " (lower bound)" }
-            );
+            print!(" {} |", est.show(|v| format!("{v:.5}")));
         }
         println!();
     }
 
-    // Each observable over its mean in the last window, against collisions per particle.
+    // The observables that settle (not the noisy structure measure), each over its mean in
+    // the last window, against collisions per particle.
     let &(a, b) = windows.last().unwrap();
-    let curves: Vec<Series> = (0..NAMES.len())
-        .filter(|&c| c != 3 && c != 4)
+    let curves: Vec<Series> = (0..NAMES.len() - 1)
         .map(|c| {
             let late = rows[a..b].iter().map(|r| r[c + 1]).sum::<f64>() / (b - a) as f64;
             Series::line(
@@ -184,7 +196,7 @@ fn main() {
         .collect();
     plot::lines(
         &out.join("series.png"),
-        &format!("System I (N = {n}): observables over their late means"),
+        &format!("System I (N = {n}): observables over their means after {a} collisions/particle"),
         "collisions per particle",
         "value / late mean",
         &curves,

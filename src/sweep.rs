@@ -1,9 +1,8 @@
-//! Sweeps: one scene run over a list of values of one key, in parallel (rayon).
+//! Sweeps: one scene run over a list of values of one key, in parallel (rayon, feature `parallel`).
 
 use crate::error::{Error, Result};
 use crate::run::{Progress, RunSummary, run};
 use crate::scene::Scene;
-use rayon::prelude::*;
 use std::path::Path;
 
 /// One run of a sweep.
@@ -134,29 +133,42 @@ pub fn sweep(
         })?;
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| Error::Input(format!("thread pool: {e}")))?;
-    let runs: Vec<SweepRun> = pool.install(|| {
-        scenes
-            .par_iter()
-            .zip(values)
-            .enumerate()
-            .map(|(k, (scene, value))| {
-                let dir = out.join(format!("{key}={value}"));
-                std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-                let summary = run(scene, Some(&dir), &mut |p| progress(k, p))?;
-                // Plain structs with string keys (NaN becomes null): cannot fail.
-                let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
-                crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
-                Ok(SweepRun {
-                    value: value.clone(),
-                    summary,
-                })
-            })
-            .collect::<Result<_>>()
-    })?;
+    let task = |k: usize, (scene, value): (&Scene, &String)| -> Result<SweepRun> {
+        let dir = out.join(format!("{key}={value}"));
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        let summary = run(scene, Some(&dir), &mut |p| progress(k, p))?;
+        // Plain structs with string keys (NaN becomes null): cannot fail.
+        let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
+        crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+        Ok(SweepRun {
+            value: value.clone(),
+            summary,
+        })
+    };
+    #[cfg(feature = "parallel")]
+    let runs: Vec<SweepRun> = {
+        use rayon::prelude::*;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs.max(1))
+            .build()
+            .map_err(|e| Error::Input(format!("thread pool: {e}")))?;
+        pool.install(|| {
+            scenes
+                .par_iter()
+                .zip(values)
+                .enumerate()
+                .map(|(k, sv)| task(k, sv))
+                .collect::<Result<_>>()
+        })?
+    };
+    // Without the `parallel` feature the tasks run one after the other.
+    #[cfg(not(feature = "parallel"))]
+    let runs: Vec<SweepRun> = scenes
+        .iter()
+        .zip(values)
+        .enumerate()
+        .map(|(k, sv)| task(k, sv))
+        .collect::<Result<_>>()?;
     // Plain structs with string keys (NaN becomes null): cannot fail.
     let json = serde_json::to_string_pretty(&runs).expect("sweep serializes");
     crate::io::write_atomic(&out.join("sweep.json"), json.as_bytes())?;

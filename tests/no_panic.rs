@@ -2,7 +2,6 @@
 //! or are refused up front with errors that name the key the user wrote.
 
 use granular_edmd::couette::{self, CouetteScene};
-use granular_edmd::plot::{Series, lines};
 use granular_edmd::scene::Scene;
 
 fn temp(tag: &str) -> std::path::PathBuf {
@@ -11,8 +10,10 @@ fn temp(tag: &str) -> std::path::PathBuf {
     d
 }
 
+#[cfg(feature = "plots")]
 #[test]
 fn plots_of_non_finite_values_are_drawn_with_a_note() {
+    use granular_edmd::plot::{Series, lines};
     let dir = temp("plot");
     std::fs::create_dir_all(&dir).unwrap();
     let nan = Series::points(
@@ -55,12 +56,22 @@ fn a_few_disks_at_low_density_run_to_the_end_with_warnings() {
         "{:?}",
         s.warnings
     );
-    assert!(
-        s.warnings.iter().any(|w| w.contains("not finite")),
-        "{:?}",
-        s.warnings
-    );
-    assert!(dir.join("profile_temperature.png").exists());
+    if cfg!(feature = "plots") {
+        assert!(
+            s.warnings.iter().any(|w| w.contains("not finite")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(dir.join("profile_temperature.png").exists());
+    } else {
+        // A lean build skips the figures, and says so.
+        assert!(
+            s.warnings.iter().any(|w| w.contains("without its `plots` feature")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(dir.join("profiles.npy").exists());
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

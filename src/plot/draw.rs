@@ -1,51 +1,9 @@
-//! PNG plots a person would rather look at than read: line plots with error bars, grey-scale fields.
+//! The drawing itself, with `plotters` (feature `plots`).
 
+use super::{PlotNote, Series, Style};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 use std::path::Path;
-
-/// How a series is drawn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Style {
-    /// Joined by lines.
-    Line,
-    /// Markers (with error bars when given).
-    Points,
-}
-
-/// One named series of a line plot.
-#[derive(Clone, Debug)]
-pub struct Series {
-    /// Legend text.
-    pub name: String,
-    /// `(x, y)` points.
-    pub points: Vec<(f64, f64)>,
-    /// Optional standard errors of `y` (drawn as ±1 error bars).
-    pub errors: Option<Vec<f64>>,
-    /// Line or markers.
-    pub style: Style,
-}
-
-impl Series {
-    /// A line through `points`.
-    pub fn line(name: &str, points: Vec<(f64, f64)>) -> Self {
-        Self {
-            name: name.into(),
-            points,
-            errors: None,
-            style: Style::Line,
-        }
-    }
-    /// Markers at `points` with error bars `errors`.
-    pub fn points(name: &str, points: Vec<(f64, f64)>, errors: Option<Vec<f64>>) -> Self {
-        Self {
-            name: name.into(),
-            points,
-            errors,
-            style: Style::Points,
-        }
-    }
-}
 
 fn font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
@@ -74,10 +32,6 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
-/// What a plot left out: `None` when every point was drawn, else a sentence for the log
-/// (non-finite points are skipped; with none finite the panel is drawn empty with a note).
-pub type PlotNote = Option<String>;
-
 /// Finite `(lo, hi)` of `values`, or `None` when no value is finite.
 fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     values.filter(|v| v.is_finite()).fold(None, |r, v| match r {
@@ -99,9 +53,8 @@ fn padded((a, b): (f64, f64)) -> std::ops::Range<f64> {
     (a - pad)..(b + pad)
 }
 
-/// A line plot of `series` on linear axes, written as PNG (800×560). Points or error bars
-/// that are not finite are left out and counted in the returned note.
-pub fn lines(
+/// See [`super::lines`].
+pub(super) fn lines(
     path: &Path,
     title: &str,
     x_label: &str,
@@ -218,21 +171,8 @@ pub fn lines(
     Ok(note)
 }
 
-/// Largest field drawn (cells per side): one pixel per cell, so a bigger grid would be an
-/// image of more than 2000 × 2000 pixels.
-pub const MAX_FIELD_GRID: usize = 2000;
-
-/// A grid×grid field as grey shades (lighter = higher, Goldhirsch–Tan's convention), the
-/// shades spanning the 2nd to 98th percentile; row 0 at the bottom; `NaN` cells in red.
-/// Grids above [`MAX_FIELD_GRID`] are not drawn (the note says so).
-pub fn field(path: &Path, title: &str, grid: usize, values: &[f64]) -> Result<PlotNote> {
-    if grid == 0 || grid > MAX_FIELD_GRID || values.len() != grid * grid {
-        return Ok(Some(format!(
-            "{}: not drawn ({grid}×{grid} grid, {} values; at most {MAX_FIELD_GRID} a side)",
-            path.display(),
-            values.len()
-        )));
-    }
+/// See [`super::field`] (the grid is checked there).
+pub(super) fn field(path: &Path, title: &str, grid: usize, values: &[f64]) -> Result<PlotNote> {
     font();
     let mut sorted: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
     sorted.sort_by(f64::total_cmp);

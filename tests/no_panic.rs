@@ -66,7 +66,9 @@ fn a_few_disks_at_low_density_run_to_the_end_with_warnings() {
     } else {
         // A lean build skips the figures, and says so.
         assert!(
-            s.warnings.iter().any(|w| w.contains("without its `plots` feature")),
+            s.warnings
+                .iter()
+                .any(|w| w.contains("without its `plots` feature")),
             "{:?}",
             s.warnings
         );

@@ -1,5 +1,56 @@
-#![doc = include_str!("../README.md")]
+//! Event-driven molecular dynamics of smooth inelastic hard disks — exact collisions, no time
+//! step — with Lees–Edwards shear or moving flat and bumpy walls, and the analysis of granular
+//! shear flows built in (Goldhirsch & Tan's f1 fit, Babic's kinetic theory, Jenkins–Richman).
+//!
+//! # Quick start
+//!
+//! ```
+//! use granular_edmd::prelude::*;
+//!
+//! // 2000 disks of diameter 1 at area fraction 0.1 in a periodic box, restitution 0.9.
+//! let side = (2000.0 * std::f64::consts::PI / 0.4_f64).sqrt();
+//! let boundary = Periodic { size: [side, side] };
+//! let species = [Species { diameter: 1.0, mass: 1.0 }];
+//! let particles = granular_edmd::init::particles(&boundary, &species, &[2000], 1.0, 7)?;
+//! let mut sim: Simulation<_, _> = Simulation::new(
+//!     boundary, ConstantRestitution { e: 0.9 }, &species, &particles, EngineOptions::default(),
+//! )?;
+//! sim.run_collisions(10_000, &mut ())?;
+//! let (t, _flatness) = granular_edmd::run::temperature_and_flatness(&sim);
+//! assert!(t < 1.0); // a free inelastic gas cools (Haff's law)
+//! # Ok::<(), granular_edmd::error::Error>(())
+//! ```
+//!
+//! Whole scenes (TOML files, as the command line runs them) go through [`scene::Scene`] and
+//! [`run::run`] (periodic and Lees–Edwards) or [`couette::run`] (wall-driven channels).
+//!
+//! # Module map
+//!
+//! | layer | modules |
+//! |---|---|
+//! | geometry and laws | [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
+//! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs |
+//! | scenes and runs | [`scene`], [`init`], [`run`], [`couette`], [`sweep`], [`resources`] |
+//! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages) |
+//! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
+//! | files | [`npy`], [`io`], [`plot`] (feature `plots`) |
+//!
+//! Errors are typed ([`error::Error`]); no user input makes the library panic.
+//!
+//! # Features
+//!
+//! `cli` (default; the `granular-edmd` binary, with `plots` and `parallel`), `plots` (PNG
+//! figures), `parallel` (sweeps on a thread pool). `default-features = false` gives the
+//! engine, scenes, measurement and analysis alone.
+//!
+//! The README (results against the papers, validation, performance) is the project's manual:
+//! `README.md` beside this crate's `Cargo.toml`.
 #![warn(missing_docs)]
+
+/// The README's code blocks, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
 
 pub mod analysis;
 pub mod boundary;

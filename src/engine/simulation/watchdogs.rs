@@ -185,7 +185,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Smallest ratio of simulated time to the time the state's time scales predict, over
     /// the stall watchdog's windows so far (`∞` before the first; the run stops below
-    /// [`super::stall::STALL_RATIO`] twice in a row).
+    /// [`crate::engine::stall::STALL_RATIO`] twice in a row).
     pub fn slowest_progress(&self) -> f64 {
         self.stall.slowest()
     }

@@ -25,7 +25,9 @@ fn peak_rss_mib() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
-fn measure<C: Calendar>(n: usize, cpp: f64, repeat: usize, label: &str) {
+/// System I with `n` disks in steady state: 5 elastic, then 10 inelastic collisions per
+/// particle.
+fn steady<C: Calendar>(n: usize) -> Simulation<LeesEdwards, ConstantRestitution, C> {
     let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let b = scene.lees_edwards();
@@ -45,6 +47,12 @@ fn measure<C: Calendar>(n: usize, cpp: f64, repeat: usize, label: &str) {
     sim.run_collisions(per(5.0), &mut ()).unwrap();
     sim.set_law(law);
     sim.run_collisions(per(10.0), &mut ()).unwrap();
+    sim
+}
+
+fn measure<C: Calendar>(n: usize, cpp: f64, repeat: usize, label: &str) {
+    let mut sim = steady::<C>(n);
+    let per = |c: f64| (c * n as f64 / 2.0) as u64;
     let before = sim.counts();
     // `repeat` consecutive windows of `cpp` collisions per particle: their median rate is
     // robust to the bursts of a shared machine.
@@ -83,27 +91,19 @@ fn measure<C: Calendar>(n: usize, cpp: f64, repeat: usize, label: &str) {
     }
 }
 
-/// A System I run in steady state, as a closure that runs `k` more collisions.
-fn steady<C: Calendar + 'static>(n: usize) -> Box<dyn FnMut(u64)> {
-    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
-    let (species, counts) = scene.species();
-    let b = scene.lees_edwards();
-    let particles =
-        granular_edmd::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
-            .unwrap();
-    let law = ConstantRestitution {
-        e: scene.collision.restitution,
-    };
-    let mut sim: Simulation<_, _, C> =
-        Simulation::new(b, law, &species, &particles, EngineOptions::default()).unwrap();
-    sim.run_collisions(15 * n as u64 / 2, &mut ()).unwrap();
+/// [`steady`] as a closure that runs `k` more collisions.
+fn steady_run<C: Calendar + 'static>(n: usize) -> Box<dyn FnMut(u64)> {
+    let mut sim = steady::<C>(n);
     Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap())
 }
 
 /// Calendars compared in one process: windows of `cpp` collisions per particle, alternating
 /// between two runs of the same state that differ only in the calendar.
 fn calendars_ab(n: usize, cpp: f64, repeat: usize) {
-    let mut runs = [steady::<TournamentTree>(n), steady::<CalendarQueue>(n)];
+    let mut runs = [
+        steady_run::<TournamentTree>(n),
+        steady_run::<CalendarQueue>(n),
+    ];
     let k = (cpp * n as f64 / 2.0) as u64;
     let mut secs = [0.0; 2];
     for _ in 0..repeat {

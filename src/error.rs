@@ -144,46 +144,13 @@ impl Error {
             }
             format!(" (scene keys: {})", k.join(", "))
         };
-        match self {
-            Error::Collapse {
-                time,
-                particles,
-                collisions,
-                interval,
-                restitution,
-                suggested_tc,
-                ..
-            } => Error::Collapse {
-                time,
-                particles,
-                collisions,
-                interval,
-                restitution,
-                suggested_tc,
-                keys: list(false),
-            },
-            Error::Stall {
-                time,
-                events,
-                ratio,
-                particles,
-                place,
-                advice,
-                ..
-            } => {
-                let keys = list(place.contains("wall"));
-                Error::Stall {
-                    time,
-                    events,
-                    ratio,
-                    particles,
-                    place,
-                    advice,
-                    keys,
-                }
-            }
-            other => other,
+        let mut e = self;
+        match &mut e {
+            Error::Collapse { keys: k, .. } => *k = list(false),
+            Error::Stall { keys: k, place, .. } => *k = list(place.contains("wall")),
+            _ => {}
         }
+        e
     }
 
     /// Wraps an I/O error with its path.

@@ -9,6 +9,10 @@
 //! block-averaging errors, and the density structure (the variance of coarse-cell densities
 //! over its value for uncorrelated disks) against time.
 
+#[path = "common/args.rs"]
+mod args;
+
+use args::arg;
 use granular_edmd::measure::{CollisionStats, Fields};
 use granular_edmd::plot::{self, Series};
 use granular_edmd::prelude::*;
@@ -45,22 +49,15 @@ fn structure(particles: &[Particle], size: [f64; 2]) -> f64 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let value = |flag: &str| {
-        args.iter()
-            .position(|a| a == flag)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
-    };
-    let cpp: usize = value("--cpp").map_or(1000, |c| c.parse().expect("--cpp: an integer"));
-    let n: usize = value("--n").map_or(200_000, |c| c.parse().expect("--n: an integer"));
-    let seed: u64 = value("--seed").map_or(1, |c| c.parse().expect("--seed: an integer"));
-    let out =
-        std::path::PathBuf::from(value("--out").unwrap_or_else(|| "out/system_i_long".into()));
+    let cpp: usize = arg("--cpp", "1000").parse().expect("--cpp: an integer");
+    let n: usize = arg("--n", "200000").parse().expect("--n: an integer");
+    let seed: u64 = arg("--seed", "1").parse().expect("--seed: an integer");
+    let out = std::path::PathBuf::from(arg("--out", "out/system_i_long"));
     std::fs::create_dir_all(&out).unwrap();
-    if let Some(series) = value("--from") {
+    let from = arg("--from", "");
+    if !from.is_empty() {
         // Tables and plot again from a saved series, without rerunning.
-        let a = granular_edmd::npy::read_f64(std::path::Path::new(&series)).unwrap();
+        let a = granular_edmd::npy::read_f64(std::path::Path::new(&from)).unwrap();
         let rows: Vec<[f64; 8]> = a
             .data
             .chunks_exact(8)

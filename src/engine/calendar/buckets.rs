@@ -242,18 +242,6 @@ impl Calendar for CalendarQueue {
         self.dirty = true;
     }
 
-    #[inline(always)]
-    fn upcoming(&self) -> Option<usize> {
-        // The heap's root is `first`'s; the earlier of its children is next, unless stale.
-        let heap = self.current.as_slice();
-        let next = match (heap.get(1), heap.get(2)) {
-            (Some(a), Some(b)) => a.max(b),
-            (Some(a), None) => a,
-            _ => return None,
-        };
-        Some(next.0.1 as usize)
-    }
-
     fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         self.times.capacity() * 8

@@ -24,12 +24,6 @@ pub trait Calendar {
     fn shift(&mut self, dt: f64);
     /// Bytes held, for memory accounting.
     fn memory_bytes(&self) -> usize;
-    /// A slot likely to come up soon after [`Self::first`]'s (a hint for prefetching its
-    /// data; `None` if the calendar cannot tell cheaply).
-    #[inline(always)]
-    fn upcoming(&self) -> Option<usize> {
-        None
-    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

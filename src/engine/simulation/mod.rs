@@ -228,20 +228,6 @@ struct SpeciesData {
     inv_mass: f64,
 }
 
-/// Asks for the cache line holding `x` (a hint; a no-op where the target has no such
-/// instruction).
-#[inline(always)]
-fn prefetch<T>(x: &T) {
-    #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch never faults and has no effect visible to the program.
-    unsafe {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        _mm_prefetch::<_MM_HINT_T0>((x as *const T).cast());
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = x;
-}
-
 /// Last collision times, allocated only for laws that track them.
 fn history<L: CollisionLaw>(n: usize) -> Vec<f64> {
     if L::TRACKS_HISTORY {
@@ -787,12 +773,6 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         self.now = t;
         let n = self.disks.len();
-        if let Some(next) = self.calendar.upcoming()
-            && next < n
-        {
-            prefetch(&self.disks[next]);
-            prefetch(&self.plans[next]);
-        }
         if slot >= n + self.grid.nrows {
             self.update_walls();
             self.counts.wall_update += 1;

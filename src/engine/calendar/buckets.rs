@@ -91,13 +91,13 @@ impl CalendarQueue {
             };
             self.heads[k] = e;
             self.listed += 1;
-            if self.listed > 4 * self.times.len() + 1024 {
-                // Mostly stale entries (a burst of rescheduling): re-bucket, which also
-                // bounds the memory held.
-                self.dirty = true;
-            }
         } else {
             self.overflow.push((time, slot));
+        }
+        if self.listed + self.overflow.len() + self.current.len() > 4 * self.times.len() + 1024 {
+            // Mostly stale entries (a burst of rescheduling): re-bucket, which also bounds
+            // the memory held.
+            self.dirty = true;
         }
     }
 

@@ -93,6 +93,14 @@ pub enum Error {
     /// Invalid input data for an analysis.
     #[error("{0}")]
     Input(String),
+    /// A run checkpoint cannot be used (damaged, of another version, or missing).
+    #[error("checkpoint {path}: {reason}")]
+    Checkpoint {
+        /// The file or folder.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// File system error with the path involved.
     #[error("{path}: {source}")]
     Io {

@@ -54,6 +54,7 @@ pub struct ReadmeDoctests;
 
 pub mod analysis;
 pub mod boundary;
+pub mod checkpoint;
 pub mod couette;
 pub mod engine;
 pub mod error;

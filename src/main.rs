@@ -1,9 +1,10 @@
 //! The `granular-edmd` command line: run scenes and write their summaries.
 
 use clap::{Parser, Subcommand};
+use granular_edmd::checkpoint::{Checkpoint, SavedScene};
 use granular_edmd::couette::CouetteScene;
 use granular_edmd::error::{Error, Result};
-use granular_edmd::run::{Progress, run};
+use granular_edmd::run::Progress;
 use granular_edmd::scene::Scene;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -23,14 +24,21 @@ enum Command {
     /// Run a scene (default: the bundled System I) and write `summary.json`. A scene with a
     /// `[channel]` table is a wall-driven Couette flow (e.g. `data/scenes/babic_case_i.toml`).
     Run {
-        /// Scene TOML file; omitted: the bundled `data/scenes/system_i.toml`.
+        /// Scene TOML file; omitted: the bundled `data/scenes/system_i.toml` (with `--resume`:
+        /// the checkpoint's scene).
         scene: Option<PathBuf>,
         /// Output folder (default: `out/<scene name>`).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "resume")]
         out: Option<PathBuf>,
-        /// Override a scene key, e.g. `--set collision.restitution=0.9` (repeatable).
+        /// Override a scene key, e.g. `--set collision.restitution=0.9` (repeatable). With
+        /// `--resume`, only the checkpoint schedule, `engine.max_events` and
+        /// `engine.memory_limit_gib` may change.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
+        /// Continue the run in this output folder from its newest valid checkpoint (written
+        /// every `run.checkpoint_minutes`, `run.checkpoint_every` and on Ctrl-C).
+        #[arg(long, value_name = "DIR")]
+        resume: Option<PathBuf>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -115,6 +123,7 @@ fn main() {
         scene: None,
         out: None,
         overrides: vec![],
+        resume: None,
         quiet: false,
     });
     if let Err(e) = dispatch(command) {
@@ -129,23 +138,32 @@ fn dispatch(command: Command) -> Result<()> {
             scene,
             out,
             overrides,
+            resume,
             quiet,
         } => {
-            if let Some(path) = &scene {
-                let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-                if CouetteScene::is_couette(&text) {
-                    let scene =
-                        CouetteScene::parse(&text, &path.display().to_string(), &overrides)?;
-                    let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
-                    return run_couette(&scene, &out, quiet);
-                }
+            let Some(dir) = resume else {
+                let scene = match &scene {
+                    Some(path) => load(path, &overrides)?,
+                    None => SavedScene::Periodic(Scene::system_i(&overrides)?),
+                };
+                let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
+                return run_any(&scene, &out, None, quiet);
+            };
+            let checkpoint = granular_edmd::checkpoint::latest(&dir)?;
+            for s in &checkpoint.skipped {
+                eprintln!("warning: skipped {s}");
             }
             let scene = match &scene {
-                Some(path) => Scene::load(path, &overrides)?,
-                None => Scene::system_i(&overrides)?,
+                Some(path) => load(path, &overrides)?,
+                None if overrides.is_empty() => checkpoint.scene.clone(),
+                None => with_overrides(&checkpoint.scene, &overrides)?,
             };
-            let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
-            run_scene(&scene, &out, quiet)
+            eprintln!(
+                "resuming {} from {}",
+                checkpoint.scene.name(),
+                checkpoint.path.display()
+            );
+            run_any(&scene, &dir, Some(&checkpoint), quiet)
         }
         Command::Fit {
             velocities,
@@ -353,7 +371,57 @@ fn warn(warnings: &[String]) {
     }
 }
 
-fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
+/// Reads a scene file of either kind (a `[channel]` table makes it a Couette scene).
+fn load(path: &Path, overrides: &[String]) -> Result<SavedScene> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let name = path.display().to_string();
+    Ok(if CouetteScene::is_couette(&text) {
+        SavedScene::Couette(CouetteScene::parse(&text, &name, overrides)?)
+    } else {
+        SavedScene::Periodic(Scene::parse(&text, &name, overrides)?)
+    })
+}
+
+/// A checkpoint's scene with overrides applied (through its TOML form).
+fn with_overrides(scene: &SavedScene, overrides: &[String]) -> Result<SavedScene> {
+    let text = scene.to_toml()?;
+    let name = "<the checkpoint's scene>";
+    Ok(match scene {
+        SavedScene::Periodic(_) => SavedScene::Periodic(Scene::parse(&text, name, overrides)?),
+        SavedScene::Couette(_) => SavedScene::Couette(CouetteScene::parse(&text, name, overrides)?),
+    })
+}
+
+fn run_any(
+    scene: &SavedScene,
+    out: &Path,
+    checkpoint: Option<&Checkpoint>,
+    quiet: bool,
+) -> Result<()> {
+    match scene {
+        SavedScene::Periodic(s) => run_scene(s, out, checkpoint, quiet),
+        SavedScene::Couette(s) => run_couette(s, out, checkpoint, quiet),
+    }
+}
+
+/// What to tell a user whose run stopped early.
+fn stopped_note(out: &Path) -> String {
+    if out.join(granular_edmd::checkpoint::FOLDER).is_dir() {
+        format!(
+            "; continue it with `granular-edmd run --resume {}`",
+            out.display()
+        )
+    } else {
+        String::new()
+    }
+}
+
+fn run_scene(
+    scene: &Scene,
+    out: &Path,
+    checkpoint: Option<&Checkpoint>,
+    quiet: bool,
+) -> Result<()> {
     scene.validate()?;
     scene.check_memory()?;
     warn(&scene.warnings());
@@ -370,23 +438,25 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
         .expect("static template")
         .progress_chars("=> "),
     );
-    let summary = run(scene, Some(out), &mut |p: Progress| {
+    let mut show = |p: Progress| {
         bar.set_length(p.total);
         bar.set_position(p.collisions);
         bar.set_message(p.phase);
-    })?;
+    };
+    let summary = match checkpoint {
+        Some(c) => granular_edmd::run::resume(scene, c, out, &mut show)?,
+        None => granular_edmd::run::run(scene, Some(out), &mut show)?,
+    };
     bar.finish_and_clear();
     if !summary.complete {
         eprintln!(
-            "stopped early (interrupt or engine.max_events): writing the {} samples taken (summary marked incomplete)",
-            summary.samples
+            "stopped early (interrupt or engine.max_events): wrote the {} samples taken (summary marked incomplete){}",
+            summary.samples,
+            stopped_note(out)
         );
     }
     warn(&summary.warnings[scene.warnings().len().min(summary.warnings.len())..]);
-    // Plain structs with string keys (NaN becomes null): cannot fail.
-    let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
     let path = out.join("summary.json");
-    granular_edmd::io::write_atomic(&path, json.as_bytes())?;
     let t = &summary.temperature;
     println!(
         "{}: N = {}, e = {}, {:.1} collisions/particle in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
@@ -408,7 +478,12 @@ fn run_scene(scene: &Scene, out: &Path, quiet: bool) -> Result<()> {
     Ok(())
 }
 
-fn run_couette(scene: &CouetteScene, out: &Path, quiet: bool) -> Result<()> {
+fn run_couette(
+    scene: &CouetteScene,
+    out: &Path,
+    checkpoint: Option<&Checkpoint>,
+    quiet: bool,
+) -> Result<()> {
     use granular_edmd::couette;
     let bar = if quiet {
         ProgressBar::hidden()
@@ -420,16 +495,21 @@ fn run_couette(scene: &CouetteScene, out: &Path, quiet: bool) -> Result<()> {
             .expect("static template")
             .progress_chars("=> "),
     );
-    let result = couette::run(scene, &mut |done, total| {
+    let mut show = |done: f64, total: f64| {
         bar.set_position((1000.0 * done / total) as u64);
         bar.set_message(format!("{done:.1}/{total} t_r"));
-    })?;
+    };
+    let result = match checkpoint {
+        Some(c) => couette::resume(scene, c, out, &mut show)?,
+        None => couette::run_in(scene, out, &mut show)?,
+    };
     bar.finish_and_clear();
     warn(&couette::write(&result, out, true)?);
     let s = &result.summary;
     if !s.complete {
         eprintln!(
-            "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete)"
+            "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete){}",
+            stopped_note(out)
         );
     }
     println!(

@@ -10,7 +10,7 @@ use crate::measure::{CollisionStats, Fields};
 use crate::scene::{BoundaryKind, CalendarKind, Scene};
 use crate::stats::{Estimate, block_average};
 use crate::{npy, plot};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
@@ -47,7 +47,7 @@ pub struct Progress {
 }
 
 /// Wall time spent in each phase, seconds.
-#[derive(Clone, Copy, Debug, Default, Serialize)]
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct PhaseSeconds {
     /// Building the initial condition and the engine.
     pub setup: f64,
@@ -127,19 +127,52 @@ pub struct RunSummary {
     pub warnings: Vec<String>,
 }
 
-/// Runs a scene to the end, reporting progress. With `out`, the measurements of the
-/// scene's `[measure]` table (snapshots, fields, profiles, plots) are written there.
+/// Runs a scene to the end, reporting progress. With `out`, `summary.json` and the
+/// measurements of the scene's `[measure]` table (snapshots, fields, profiles, plots) are
+/// written there, and checkpoints into `out/checkpoints` as `run.checkpoint_every` and
+/// `run.checkpoint_minutes` ask and when a stop is requested ([`request_stop`]); a run that
+/// completes removes its checkpoints.
 pub fn run(
     scene: &Scene,
     out: Option<&Path>,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunSummary> {
+    start(scene, out, None, progress)
+}
+
+/// Continues the run whose checkpoint is `checkpoint` (see [`crate::checkpoint::latest`])
+/// in `out`, to the summary and outputs the uninterrupted run would have written (wall
+/// times and `bytes_per_particle` aside). `scene` must be the checkpoint's scene (the keys
+/// [`crate::checkpoint::SavedScene::check_same`] lets change aside); the error names every
+/// key that differs.
+pub fn resume(
+    scene: &Scene,
+    checkpoint: &crate::checkpoint::Checkpoint,
+    out: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunSummary> {
+    checkpoint
+        .scene
+        .check_same(&crate::checkpoint::SavedScene::Periodic(scene.clone()))?;
+    start(scene, Some(out), Some(checkpoint), progress)
+}
+
+fn start(
+    scene: &Scene,
+    out: Option<&Path>,
+    resume: Option<&crate::checkpoint::Checkpoint>,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunSummary> {
     scene.validate()?;
     scene.check_memory()?;
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).map_err(|e| crate::error::Error::io(dir, e))?;
+    }
     let [lx, ly] = scene.system.box_size;
     let ctx = Context {
         scene,
         out,
+        resume,
         progress,
     };
     match scene.boundary.kind {
@@ -160,6 +193,7 @@ const REMEDY_KEYS: RemedyKeys = RemedyKeys {
 struct Context<'a> {
     scene: &'a Scene,
     out: Option<&'a Path>,
+    resume: Option<&'a crate::checkpoint::Checkpoint>,
     progress: &'a mut dyn FnMut(Progress),
 }
 
@@ -198,7 +232,48 @@ pub fn temperature_and_flatness<B: Boundary, L: CollisionLaw, C: Calendar>(
     (ke / n, (c4 / n) / (c2 / n).powi(2))
 }
 
-fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
+/// The phases of a periodic run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+enum Phase {
+    Elastic,
+    Transient,
+    Sampling,
+}
+
+/// Everything a periodic run carries from one stretch to the next besides the engine: what a
+/// checkpoint saves (with the engine's own checkpoint).
+#[derive(Serialize, Deserialize)]
+struct Driver {
+    phase: Phase,
+    /// Sample intervals run in the sampling phase.
+    sample: usize,
+    /// Samples taken (equals `sample` unless the event budget cut one short).
+    taken: usize,
+    /// `[collisions per particle, T, flatness]` per stretch.
+    timeseries: Vec<f64>,
+    series: Samples,
+    stats: Option<CollisionStats>,
+    recorder: Option<Recorder>,
+    phases: PhaseSeconds,
+    /// Wall seconds of the run before this process took it over (resumed runs).
+    wall_before: f64,
+    /// Simulated time when sampling began.
+    t_start: f64,
+    /// Number of the next checkpoint.
+    next_checkpoint: u64,
+}
+
+impl PhaseSeconds {
+    fn add(&mut self, phase: Phase, seconds: f64) {
+        *match phase {
+            Phase::Elastic => &mut self.elastic,
+            Phase::Transient => &mut self.transient,
+            Phase::Sampling => &mut self.sampling,
+        } += seconds;
+    }
+}
+
+fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
     ctx: Context,
     boundary: B,
     law: L,
@@ -206,35 +281,12 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
     let Context {
         scene,
         out,
+        resume,
         progress,
     } = ctx;
     let start = Instant::now();
     let (species, counts) = scene.species();
-    let particles = crate::init::particles(
-        &boundary,
-        &species,
-        &counts,
-        scene.initial.temperature,
-        scene.initial.seed,
-    )?;
-    let options = EngineOptions {
-        cell_size: scene.engine.cell_size,
-        reorder: scene.engine.reorder,
-        ..EngineOptions::default()
-    };
-    let mut sim: Simulation<B, L, C> = Simulation::new(
-        boundary,
-        law.elastic_variant(),
-        &species,
-        &particles,
-        options,
-    )?;
-    if let Some(limit) = scene.engine.max_events {
-        sim.set_event_limit(limit);
-    }
-    let n = particles.len();
-    let size = scene.system.box_size;
-    let area = size[0] * size[1];
+    let n: usize = counts.iter().sum();
     let collisions = |cpp: f64| (cpp * n as f64 / 2.0).round() as u64;
     let r = &scene.run;
     let interval = collisions(r.sample_interval).max(1);
@@ -245,91 +297,166 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
     let samples =
         ((r.sampling_collisions_per_particle / r.sample_interval).round() as usize).max(1);
     let total = elastic + transient + interval * samples as u64;
-    let mut phases = PhaseSeconds {
-        setup: start.elapsed().as_secs_f64(),
-        ..Default::default()
-    };
+    let size = scene.system.box_size;
+    let area = size[0] * size[1];
     let masses: Vec<f64> = species.iter().map(|s| s.mass).collect();
-    let mut recorder = out
-        .zip(scene.measure.as_ref())
-        .map(|(dir, m)| Recorder::new(dir, m, samples))
-        .transpose()?;
-    let mut timeseries = Vec::new();
-
-    let mut out_of_budget = false;
-    // Elastic and transient phases: T and flatness every sample interval (Fig. 2).
-    for (phase, count) in [("elastic", elastic), ("transient", transient)] {
-        let t = Instant::now();
-        if phase == "transient" {
-            sim.set_law(law.clone());
+    let (mut sim, mut st): (Simulation<B, L, C>, Driver) = match resume {
+        Some(ck) => {
+            let (mut st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
+            let sim = Simulation::restore(&engine)?;
+            if let (Some(rec), Some(dir)) = (st.recorder.as_mut(), out) {
+                rec.dir = dir.to_path_buf();
+            }
+            st.phases.setup += start.elapsed().as_secs_f64();
+            (sim, st)
         }
-        let target = sim.counts().collision + count;
-        while sim.counts().collision < target && !stop_requested() && !out_of_budget {
-            let stretch =
-                sim.run_collisions(interval.min(target - sim.counts().collision), &mut ());
-            if !within_budget(stretch)? {
-                out_of_budget = true;
+        None => {
+            let particles = crate::init::particles(
+                &boundary,
+                &species,
+                &counts,
+                scene.initial.temperature,
+                scene.initial.seed,
+            )?;
+            let options = EngineOptions {
+                cell_size: scene.engine.cell_size,
+                reorder: scene.engine.reorder,
+                ..EngineOptions::default()
+            };
+            let sim = Simulation::new(
+                boundary,
+                law.elastic_variant(),
+                &species,
+                &particles,
+                options,
+            )?;
+            let recorder = out
+                .zip(scene.measure.as_ref())
+                .map(|(dir, m)| Recorder::new(dir, m, samples))
+                .transpose()?;
+            let st = Driver {
+                phase: Phase::Elastic,
+                sample: 0,
+                taken: 0,
+                timeseries: Vec::new(),
+                series: Samples::default(),
+                stats: scene
+                    .measure
+                    .as_ref()
+                    .map(|m| CollisionStats::new(n, size, m.grid, recorder.is_some())),
+                recorder,
+                phases: PhaseSeconds {
+                    setup: start.elapsed().as_secs_f64(),
+                    ..Default::default()
+                },
+                wall_before: 0.0,
+                t_start: 0.0,
+                next_checkpoint: 0,
+            };
+            (sim, st)
+        }
+    };
+    sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
+    let cpp = |sim: &Simulation<B, L, C>| 2.0 * sim.counts().collision as f64 / n as f64;
+    let mut writer = out.map(|dir| {
+        crate::checkpoint::Writer::new(
+            dir,
+            crate::checkpoint::SavedScene::Periodic(scene.clone()),
+            scene.checkpoint_schedule(),
+            cpp(&sim),
+            st.next_checkpoint,
+        )
+    });
+    let mut clock = Instant::now();
+    loop {
+        let stop = stop_requested();
+        if let Some(w) = writer.as_mut()
+            && (stop || w.due(cpp(&sim)))
+        {
+            st.phases.add(st.phase, clock.elapsed().as_secs_f64());
+            clock = Instant::now();
+            st.next_checkpoint = w.next + 1;
+            let wall = st.wall_before;
+            st.wall_before += start.elapsed().as_secs_f64();
+            let state = crate::checkpoint::encode_state(&(&st, sim.checkpoint()));
+            st.wall_before = wall;
+            w.write(cpp(&sim), &state)?;
+        }
+        if stop {
+            break;
+        }
+        if st.phase != Phase::Sampling {
+            let target = if st.phase == Phase::Elastic {
+                elastic
+            } else {
+                elastic + transient
+            };
+            let done = sim.counts().collision;
+            if done >= target {
+                st.phases.add(st.phase, clock.elapsed().as_secs_f64());
+                clock = Instant::now();
+                st.phase = if st.phase == Phase::Elastic {
+                    Phase::Transient
+                } else {
+                    st.t_start = sim.time();
+                    Phase::Sampling
+                };
+                sim.set_law(law.clone());
+                continue;
+            }
+            // Elastic and transient phases: T and flatness every sample interval (Fig. 2).
+            if !within_budget(sim.run_collisions(interval.min(target - done), &mut ()))? {
                 break;
             }
             let (temp, flat) = temperature_and_flatness(&sim);
-            timeseries.extend([2.0 * sim.counts().collision as f64 / n as f64, temp, flat]);
+            st.timeseries.extend([cpp(&sim), temp, flat]);
             progress(Progress {
                 collisions: sim.counts().collision,
                 total,
-                phase,
+                phase: if st.phase == Phase::Elastic {
+                    "elastic"
+                } else {
+                    "transient"
+                },
             });
+            continue;
         }
-        *(if phase == "elastic" {
-            &mut phases.elastic
-        } else {
-            &mut phases.transient
-        }) = t.elapsed().as_secs_f64();
-    }
-    sim.set_law(law);
-
-    let t = Instant::now();
-    let mut series = Samples::default();
-    let mut stats = scene
-        .measure
-        .as_ref()
-        .map(|m| CollisionStats::new(n, size, m.grid, recorder.is_some()));
-    let t_start = sim.time();
-    let mut taken = 0;
-    for k in 0..samples {
-        if stop_requested() || out_of_budget {
+        if st.sample == samples {
             break;
         }
+        let k = st.sample;
+        st.sample += 1;
         let mut virial = Virial::default();
         let t0 = sim.time();
-        let stretch = match stats.as_mut() {
-            Some(st) => {
-                st.reset();
-                sim.run_collisions(interval, &mut (&mut virial, st))
+        let stretch = match st.stats.as_mut() {
+            Some(stats) => {
+                stats.reset();
+                sim.run_collisions(interval, &mut (&mut virial, stats))
             }
             None => sim.run_collisions(interval, &mut virial),
         };
         if !within_budget(stretch)? {
             break;
         }
-        taken += 1;
+        st.taken += 1;
         let dt = sim.time() - t0;
         let (temp, flat) = temperature_and_flatness(&sim);
-        timeseries.extend([2.0 * sim.counts().collision as f64 / n as f64, temp, flat]);
+        st.timeseries.extend([cpp(&sim), temp, flat]);
         let p = (n as f64 * temp + virial.sum / (2.0 * dt)) / area;
-        series.push(temp, flat, p, p * area / (n as f64 * temp));
-        series
+        st.series.push(temp, flat, p, p * area / (n as f64 * temp));
+        st.series
             .frequency
             .push(2.0 * interval as f64 / (n as f64 * dt));
-        if let Some(st) = &stats {
+        if let Some(stats) = &st.stats {
             let kin = kinetic_stress(&sim);
-            let tensor = [0, 1, 2].map(|a| (kin[a] + st.stress[a] / dt) / area);
-            series.push_stress(
+            let tensor = [0, 1, 2].map(|a| (kin[a] + stats.stress[a] / dt) / area);
+            st.series.push_stress(
                 tensor,
-                st.dissipated / (dt * area),
+                stats.dissipated / (dt * area),
                 sim.boundary().shear_rate(),
             );
-            if let Some(rec) = recorder.as_mut() {
-                rec.strips(st);
+            if let Some(rec) = st.recorder.as_mut() {
+                rec.strips(stats);
                 if k + rec.snapshots >= samples {
                     let particles = sim.particles();
                     let fields = Fields::compute(
@@ -337,14 +464,12 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
                         &masses,
                         size,
                         rec.grid,
-                        Some((&st.cell_stress, dt)),
+                        Some((&stats.cell_stress, dt)),
                     );
-                    series.cell_temperature.push(fields.mean_cell_temperature());
-                    rec.snapshot(
-                        &particles,
-                        fields,
-                        2.0 * sim.counts().collision as f64 / n as f64,
-                    )?;
+                    st.series
+                        .cell_temperature
+                        .push(fields.mean_cell_temperature());
+                    rec.snapshot(&particles, fields, cpp(&sim))?;
                 }
             }
         }
@@ -354,8 +479,13 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
             phase: "sampling",
         });
     }
-    phases.sampling = t.elapsed().as_secs_f64();
-    let sampled_time = sim.time() - t_start;
+    st.phases.add(st.phase, clock.elapsed().as_secs_f64());
+    // A run stopped before sampling began has sampled nothing.
+    let sampled_time = if st.phase == Phase::Sampling {
+        sim.time() - st.t_start
+    } else {
+        0.0
+    };
 
     let (mut momentum, mut ke) = ([0.0; 2], 0.0);
     for (v, m) in sim.peculiar_velocities() {
@@ -364,10 +494,12 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         ke += 0.5 * m * (v[0] * v[0] + v[1] * v[1]);
     }
     let counts_now = sim.counts();
+    let phases = st.phases;
     let loop_seconds = phases.elastic + phases.transient + phases.sampling;
+    let series = &st.series;
     let mut summary = RunSummary {
         scene: scene.name.clone(),
-        complete: taken == samples,
+        complete: st.taken == samples,
         n_particles: n,
         area_fraction: scene.system.area_fraction,
         diameters: species.iter().map(|s| s.diameter).collect(),
@@ -375,15 +507,15 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         restitution: scene.collision.restitution,
         shear_rate: sim.boundary().shear_rate(),
         collisions: counts_now.collision,
-        collisions_per_particle: 2.0 * counts_now.collision as f64 / n as f64,
+        collisions_per_particle: cpp(&sim),
         events: counts_now,
         events_per_collision: (counts_now.total() - counts_now.collision) as f64
             / counts_now.collision.max(1) as f64,
-        wall_seconds: start.elapsed().as_secs_f64(),
+        wall_seconds: st.wall_before + start.elapsed().as_secs_f64(),
         phase_seconds: phases,
         collisions_per_second: counts_now.collision as f64 / loop_seconds,
         time: sim.time(),
-        samples: taken,
+        samples: st.taken,
         temperature: block_average(&series.temperature),
         flatness: block_average(&series.flatness),
         pressure: block_average(&series.pressure),
@@ -396,12 +528,24 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar>(
         measured: None,
         warnings: scene.warnings(),
     };
-    if stats.is_some() {
+    if st.stats.is_some() {
         summary.measured = Some(series.measured());
     }
-    if let Some(rec) = recorder {
-        let notes = rec.finish(&summary, &timeseries, sampled_time, n)?;
+    if let Some(rec) = st.recorder {
+        let notes = rec.finish(&summary, &st.timeseries, sampled_time, n)?;
         summary.warnings.extend(notes);
+    }
+    if let Some(dir) = out {
+        // Plain structs with string keys (NaN becomes null): cannot fail.
+        let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
+        crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+        // A complete run needs its checkpoints no more; an incomplete one keeps them for
+        // `--resume`.
+        if summary.complete
+            && let Some(w) = &writer
+        {
+            w.clear()?;
+        }
     }
     Ok(summary)
 }
@@ -420,7 +564,7 @@ pub fn kinetic_stress<B: Boundary, L: CollisionLaw, C: Calendar>(
 }
 
 /// Per-sample series of the sampling phase.
-#[derive(Default)]
+#[derive(Default, Serialize, Deserialize)]
 struct Samples {
     temperature: Vec<f64>,
     flatness: Vec<f64>,
@@ -492,7 +636,10 @@ pub struct Measured {
 }
 
 /// Writes snapshots, fields, profiles and plots as a run goes.
+#[derive(Serialize, Deserialize)]
 struct Recorder {
+    /// The output folder (not saved: a resumed run writes where it is told).
+    #[serde(skip)]
     dir: std::path::PathBuf,
     grid: usize,
     snapshots: usize,

@@ -155,6 +155,19 @@ pub struct RunSpec {
     /// Collisions per particle between samples.
     #[serde(default = "one")]
     pub sample_interval: f64,
+    /// Write a checkpoint (see [`crate::checkpoint`]) every this many collisions per
+    /// particle (at the next sample boundary); absent: only by the clock.
+    #[serde(default)]
+    pub checkpoint_every: Option<f64>,
+    /// Write a checkpoint every this many wall-clock minutes (0: never by the clock); runs
+    /// shorter than this write none, except on Ctrl-C.
+    #[serde(default = "default_checkpoint_minutes")]
+    pub checkpoint_minutes: f64,
+}
+
+/// Default `run.checkpoint_minutes` of both scene kinds.
+pub(crate) fn default_checkpoint_minutes() -> f64 {
+    10.0
 }
 
 /// Event calendar implementations.
@@ -241,6 +254,14 @@ impl Scene {
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::parse(&text, &path.display().to_string(), overrides)
+    }
+
+    /// When the run writes checkpoints (`run.checkpoint_every`, `run.checkpoint_minutes`).
+    pub fn checkpoint_schedule(&self) -> crate::checkpoint::Schedule {
+        crate::checkpoint::Schedule {
+            every: self.run.checkpoint_every,
+            minutes: self.run.checkpoint_minutes,
+        }
     }
 
     /// Goldhirsch & Tan's System I with overrides.
@@ -404,6 +425,7 @@ impl Scene {
                 "at most 10^7 samples per run",
             ));
         }
+        crate::checkpoint::validate_schedule("run", self.checkpoint_schedule())?;
         self.engine.validate()?;
         if let Some(m) = &self.measure
             && m.grid == 0

@@ -137,9 +137,6 @@ pub fn sweep(
         let dir = out.join(format!("{key}={value}"));
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         let summary = run(scene, Some(&dir), &mut |p| progress(k, p))?;
-        // Plain structs with string keys (NaN becomes null): cannot fail.
-        let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
-        crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
         Ok(SweepRun {
             value: value.clone(),
             summary,

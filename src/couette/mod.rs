@@ -10,8 +10,8 @@ mod run;
 pub(crate) mod scene;
 
 pub use run::{
-    CouetteRunOutput, CouetteSummary, Profile, TheoryNumbers, TheoryProfile, WidthAverage, run,
-    write,
+    CouetteRunOutput, CouetteSummary, Profile, TheoryNumbers, TheoryProfile, WidthAverage, resume,
+    run, run_in, write,
 };
 pub use scene::{
     CASE_I, Channel, CouetteRun, CouetteScene, IntruderSpec, MixtureSpec, Scales, SpeedSpec,

@@ -1,18 +1,19 @@
 //! Couette runs: sampling at uniform times, strip profiles, width-averaged series, outputs.
 
 use super::scene::{CouetteScene, Scales, SpeedSpec, initial_particles};
+use crate::checkpoint::Checkpoint;
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{Error, RemedyKeys, Result};
 use crate::law::{CollisionLaw, ConstantRestitution, TcModel};
 use crate::measure::{KineticStrips, StripFlux, Strips};
 use crate::stats::{Estimate, block_average};
 use crate::wall::Walls;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
 /// Width-averaged values over one sample interval.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct WidthAverage {
     /// Time in `t_r`.
     pub time: f64,
@@ -181,14 +182,50 @@ pub struct CouetteRunOutput {
     pub cycle: Vec<[f64; 4]>,
 }
 
-/// Runs a Couette scene; `progress(done, total)` in `t_r`.
+/// Runs a Couette scene; `progress(done, total)` in `t_r`. No checkpoints (see [`run_in`]).
 pub fn run(scene: &CouetteScene, progress: &mut dyn FnMut(f64, f64)) -> Result<CouetteRunOutput> {
+    start(scene, None, None, progress)
+}
+
+/// Runs a Couette scene writing checkpoints into `out/checkpoints` as `run.checkpoint_every`
+/// and `run.checkpoint_minutes` ask and when a stop is requested; the outputs are written by
+/// [`write`], which removes the checkpoints of a complete run.
+pub fn run_in(
+    scene: &CouetteScene,
+    out: &Path,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<CouetteRunOutput> {
+    start(scene, Some(out), None, progress)
+}
+
+/// Continues a Couette run from its checkpoint (see [`crate::checkpoint::latest`]), writing
+/// further checkpoints into `out/checkpoints`; the result equals the uninterrupted run's
+/// (wall times aside). `scene` must be the checkpoint's (see
+/// [`crate::checkpoint::SavedScene::check_same`]).
+pub fn resume(
+    scene: &CouetteScene,
+    checkpoint: &Checkpoint,
+    out: &Path,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<CouetteRunOutput> {
+    checkpoint
+        .scene
+        .check_same(&crate::checkpoint::SavedScene::Couette(scene.clone()))?;
+    start(scene, Some(out), Some(checkpoint), progress)
+}
+
+fn start(
+    scene: &CouetteScene,
+    out: Option<&Path>,
+    resume: Option<&Checkpoint>,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<CouetteRunOutput> {
     scene.validate()?;
     scene.check_memory()?;
     let e = scene.channel.restitution;
     match scene.channel.tc {
-        Some(tc) => run_with(scene, TcModel { e, tc }, progress),
-        None => run_with(scene, ConstantRestitution { e }, progress),
+        Some(tc) => run_with(scene, TcModel { e, tc }, out, resume, progress),
+        None => run_with(scene, ConstantRestitution { e }, out, resume, progress),
     }
     .map_err(|e| e.naming_keys(&REMEDY_KEYS))
 }
@@ -201,26 +238,44 @@ const REMEDY_KEYS: RemedyKeys = RemedyKeys {
     wall_restitution: Some("channel.wall_restitution"),
 };
 
+/// What a Couette run carries from one sample to the next besides the engine: what a
+/// checkpoint saves (with the engine's own checkpoint).
+#[derive(Serialize, Deserialize)]
+struct Driver {
+    /// Samples taken.
+    sample: usize,
+    series: Vec<WidthAverage>,
+    tracers: Vec<Vec<[f64; 2]>>,
+    intruder: Vec<[f64; 7]>,
+    /// Per strip, per-sample values inside the profile window, for block errors.
+    strip_samples: Vec<[Vec<f64>; 7]>,
+    window: Vec<WidthAverage>,
+    dissipated: f64,
+    work: f64,
+    window_time: f64,
+    /// Positions at the previous sample and the unwrapping shifts in x.
+    last: Vec<[f64; 2]>,
+    unwrap_shift: Vec<f64>,
+    intruder_samples: [Vec<f64>; 3],
+    loop_seconds: f64,
+    /// Wall seconds of the run before this process took it over (resumed runs).
+    wall_before: f64,
+    /// Number of the next checkpoint.
+    next_checkpoint: u64,
+}
+
 fn run_with<L: CollisionLaw>(
     scene: &CouetteScene,
     law: L,
+    checkpoints: Option<&Path>,
+    resume: Option<&Checkpoint>,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<CouetteRunOutput> {
     let start = Instant::now();
     let walls = scene.boundary();
     let sc = scene.scales();
     let (species, counts) = scene.species();
-    let particles = initial_particles(scene, &walls)?;
-    let options = EngineOptions {
-        cell_size: scene.engine.cell_size,
-        reorder: scene.engine.reorder,
-        ..EngineOptions::default()
-    };
-    let mut sim: Simulation<Walls, L> = Simulation::new(walls, law, &species, &particles, options)?;
-    if let Some(limit) = scene.engine.max_events {
-        sim.set_event_limit(limit);
-    }
-    let n = particles.len();
+    let n: usize = counts.iter().sum();
     let (l, lx, ly) = (scene.channel.half_width, walls.size[0], walls.size[1]);
     let mid = 0.5 * ly;
     let count = ((2.0 * l + 2.0) / scene.run.strip).ceil() as usize;
@@ -239,28 +294,71 @@ fn run_with<L: CollisionLaw>(
     let samples = (scene.run.duration / scene.run.sample_interval).round() as usize;
     let [w0, w1] = scene.run.profile_window;
     let tracer_ids: Vec<usize> = (0..scene.run.tracers.min(counts[0])).collect();
-    let mut out = CouetteRunOutput {
-        summary: empty_summary(scene, n, sc),
-        series: Vec::with_capacity(samples),
-        profile: Profile::default(),
-        tracers: vec![Vec::with_capacity(samples); tracer_ids.len()],
-        intruder: Vec::new(),
-        cycle: Vec::new(),
+    let (mut sim, mut st): (Simulation<Walls, L>, Driver) = match resume {
+        Some(ck) => {
+            let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
+            (Simulation::restore(&engine)?, st)
+        }
+        None => {
+            let particles = initial_particles(scene, &walls)?;
+            let options = EngineOptions {
+                cell_size: scene.engine.cell_size,
+                reorder: scene.engine.reorder,
+                ..EngineOptions::default()
+            };
+            let sim = Simulation::new(walls, law, &species, &particles, options)?;
+            let st = Driver {
+                sample: 0,
+                series: Vec::with_capacity(samples),
+                tracers: vec![Vec::with_capacity(samples); tracer_ids.len()],
+                intruder: Vec::new(),
+                strip_samples: vec![Default::default(); count],
+                window: Vec::new(),
+                dissipated: 0.0,
+                work: 0.0,
+                window_time: 0.0,
+                last: Vec::new(),
+                unwrap_shift: vec![0.0; n],
+                intruder_samples: Default::default(),
+                loop_seconds: 0.0,
+                wall_before: 0.0,
+                next_checkpoint: 0,
+            };
+            (sim, st)
+        }
     };
-    // Per-sample strip values inside the profile window, for block errors.
-    let mut strip_samples: Vec<[Vec<f64>; 7]> = vec![Default::default(); count];
-    let mut window: Vec<WidthAverage> = Vec::new();
-    let (mut dissipated, mut work, mut window_time) = (0.0, 0.0, 0.0);
-    let mut last: Vec<[f64; 2]> = Vec::new();
-    let mut unwrap_shift: Vec<f64> = vec![0.0; n];
-    let mut intruder_samples: [Vec<f64>; 3] = Default::default();
-    let loop_start = Instant::now();
+    sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
+    let interval = scene.run.sample_interval;
+    let mut writer = checkpoints.map(|dir| {
+        crate::checkpoint::Writer::new(
+            dir,
+            crate::checkpoint::SavedScene::Couette(scene.clone()),
+            scene.checkpoint_schedule(),
+            st.sample as f64 * interval,
+            st.next_checkpoint,
+        )
+    });
+    let mut loop_start = Instant::now();
     let mut complete = true;
-    for k in 1..=samples {
-        if crate::run::stop_requested() {
+    while st.sample < samples {
+        let stop = crate::run::stop_requested();
+        if let Some(w) = writer.as_mut()
+            && (stop || w.due(st.sample as f64 * interval))
+        {
+            st.loop_seconds += loop_start.elapsed().as_secs_f64();
+            loop_start = Instant::now();
+            st.next_checkpoint = w.next + 1;
+            let wall = st.wall_before;
+            st.wall_before += start.elapsed().as_secs_f64();
+            let state = crate::checkpoint::encode_state(&(&st, sim.checkpoint()));
+            st.wall_before = wall;
+            w.write(st.sample as f64 * interval, &state)?;
+        }
+        if stop {
             complete = false;
             break;
         }
+        let k = st.sample + 1;
         flux.reset();
         let t = k as f64 * dt;
         let u_top = sim.wall_speeds()[1];
@@ -269,16 +367,17 @@ fn run_with<L: CollisionLaw>(
             complete = false;
             break;
         }
+        st.sample = k;
         let x_after = sim.wall_displacements();
         let parts = sim.particles_at(t);
         // Unwrapped x for tracers and the intruder.
-        if last.is_empty() {
-            last = parts.iter().map(|p| p.position).collect();
+        if st.last.is_empty() {
+            st.last = parts.iter().map(|p| p.position).collect();
         }
         for (i, p) in parts.iter().enumerate() {
-            let jump = p.position[0] - last[i][0];
-            unwrap_shift[i] -= lx * (jump / lx).round();
-            last[i] = p.position;
+            let jump = p.position[0] - st.last[i][0];
+            st.unwrap_shift[i] -= lx * (jump / lx).round();
+            st.last[i] = p.position;
         }
         let kin = KineticStrips::compute(&strips, &parts, &species);
         let area = lx * strips.dy;
@@ -303,16 +402,16 @@ fn run_with<L: CollisionLaw>(
             wall_shear_stress: top_force / sc.stress,
             wall_speed: u_top / sc.u_s,
         };
-        out.series.push(row);
-        for (tr, &id) in out.tracers.iter_mut().zip(&tracer_ids) {
+        st.series.push(row);
+        for (tr, &id) in st.tracers.iter_mut().zip(&tracer_ids) {
             let p = parts[id].position;
-            tr.push([p[0] + unwrap_shift[id], p[1] - mid]);
+            tr.push([p[0] + st.unwrap_shift[id], p[1] - mid]);
         }
         if let (Some(id), Some((_, f))) = (intruder_id, flux.watch) {
             let p = parts[id as usize];
-            out.intruder.push([
+            st.intruder.push([
                 t / sc.t_r,
-                p.position[0] + unwrap_shift[id as usize],
+                p.position[0] + st.unwrap_shift[id as usize],
                 p.position[1] - mid,
                 p.velocity[0],
                 p.velocity[1],
@@ -322,15 +421,15 @@ fn run_with<L: CollisionLaw>(
         }
         let now = t / sc.t_r;
         if now > w0 && now <= w1 + 1e-9 {
-            window.push(row);
-            dissipated += flux.dissipation + flux.wall_dissipation;
+            st.window.push(row);
+            st.dissipated += flux.dissipation + flux.wall_dissipation;
             // Power of the walls: force they exert times their speed (mean over the interval).
             for (w, xs) in flux.wall_impulse.iter().zip(x_after.iter().zip(&x_before)) {
                 let mean_speed = crate::boundary::fold_centered(xs.0 - xs.1, lx) / dt;
-                work += w[0] * mean_speed;
+                st.work += w[0] * mean_speed;
             }
-            window_time += dt;
-            for (j, samples) in strip_samples.iter_mut().enumerate() {
+            st.window_time += dt;
+            for (j, samples) in st.strip_samples.iter_mut().enumerate() {
                 let s = kin.peculiar_second(j);
                 let c = flux.collisional[j];
                 let v = kin.velocity(j);
@@ -350,15 +449,36 @@ fn run_with<L: CollisionLaw>(
             if let Some(id) = intruder_id {
                 let p = parts[id as usize];
                 let f = flux.watch.map_or([0.0; 2], |w| w.1);
-                intruder_samples[0].push((p.position[1] - mid) / l);
-                intruder_samples[1].push(p.velocity[1].powi(2) / sc.w_s.powi(2));
-                intruder_samples[2]
+                st.intruder_samples[0].push((p.position[1] - mid) / l);
+                st.intruder_samples[1].push(p.velocity[1].powi(2) / sc.w_s.powi(2));
+                st.intruder_samples[2]
                     .push((f[0].powi(2) + f[1].powi(2)) / dt.powi(2) / sc.w_s.powi(4));
             }
         }
         progress(now, scene.run.duration);
     }
-    let loop_seconds = loop_start.elapsed().as_secs_f64();
+    let loop_seconds = st.loop_seconds + loop_start.elapsed().as_secs_f64();
+    let Driver {
+        series,
+        tracers,
+        intruder,
+        strip_samples,
+        window,
+        dissipated,
+        work,
+        window_time,
+        intruder_samples,
+        wall_before,
+        ..
+    } = st;
+    let mut out = CouetteRunOutput {
+        summary: empty_summary(scene, n, sc),
+        series,
+        profile: Profile::default(),
+        tracers,
+        intruder,
+        cycle: Vec::new(),
+    };
     out.profile = profile(&strips, mid, l, &strip_samples);
     if scene.run.phase_bins > 0
         && let SpeedSpec::Harmonic { omega_td, .. } = scene.wall_speed
@@ -396,7 +516,7 @@ fn run_with<L: CollisionLaw>(
         events: c,
         events_per_collision: (c.total() - c.collision) as f64 / c.collision.max(1) as f64,
         collisions_per_second: c.collision as f64 / loop_seconds,
-        wall_seconds: start.elapsed().as_secs_f64(),
+        wall_seconds: wall_before + start.elapsed().as_secs_f64(),
         slowest_progress: sim.slowest_progress(),
         w: col(|r| r.w),
         shear_stress: col(|r| r.shear_stress),
@@ -507,7 +627,8 @@ fn phase_average(window: &[WidthAverage], omega: f64, bins: usize) -> Vec<[f64; 
 }
 
 /// Writes `summary.json`, `series.npy` (`[t/t_r, w/w_s, S_yx*, S_yy*, wall S_yx*, u_w/u_s]`),
-/// `profile.json`, `tracers.npy`, `intruder.npy`, `cycle.npy` and PNG plots into `dir`.
+/// `profile.json`, `tracers.npy`, `intruder.npy`, `cycle.npy` and PNG plots into `dir`;
+/// then, if the run is complete, removes the checkpoints [`run_in`] wrote in `dir`.
 pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let json = |name: &str, v: String| crate::io::write_atomic(&dir.join(name), v.as_bytes());
@@ -594,6 +715,11 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<Stri
     let mut summary = out.summary.clone();
     summary.warnings.extend(notes.iter().cloned());
     json("summary.json", pretty(&summary))?;
+    // A complete run needs its checkpoints no more (see `run_in`).
+    let checkpoints = dir.join(crate::checkpoint::FOLDER);
+    if summary.complete && checkpoints.is_dir() {
+        std::fs::remove_dir_all(&checkpoints).map_err(|e| Error::io(&checkpoints, e))?;
+    }
     Ok(notes)
 }
 

@@ -151,6 +151,13 @@ pub struct CouetteRun {
     /// Random seed.
     #[serde(default)]
     pub seed: u64,
+    /// Write a checkpoint (see [`crate::checkpoint`]) every this many `t_r` (at the next
+    /// sample); absent: only by the clock.
+    #[serde(default)]
+    pub checkpoint_every: Option<f64>,
+    /// Write a checkpoint every this many wall-clock minutes (0: never by the clock).
+    #[serde(default = "crate::scene::default_checkpoint_minutes")]
+    pub checkpoint_minutes: f64,
 }
 
 fn default_strip() -> f64 {
@@ -181,6 +188,14 @@ pub struct Scales {
 }
 
 impl CouetteScene {
+    /// When the run writes checkpoints (`run.checkpoint_every` in `t_r`, `run.checkpoint_minutes`).
+    pub fn checkpoint_schedule(&self) -> crate::checkpoint::Schedule {
+        crate::checkpoint::Schedule {
+            every: self.run.checkpoint_every,
+            minutes: self.run.checkpoint_minutes,
+        }
+    }
+
     /// Parses and validates a scene with `key=value` overrides.
     pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
         let scene: Self = crate::scene::parse_toml(text, source_name, overrides)?;
@@ -257,6 +272,7 @@ impl CouetteScene {
                 "at most 1e7 samples per run",
             ));
         }
+        crate::checkpoint::validate_schedule("run", self.checkpoint_schedule())?;
         if let Some(m) = &self.mixture {
             pos("mixture.diameter_ratio", m.diameter_ratio)?;
             if !(m.area_share > 0.0 && m.area_share < 1.0) {

@@ -8,4 +8,6 @@ pub mod observer;
 mod simulation;
 pub mod stall;
 
-pub use simulation::{EngineOptions, EventCounts, EventKind, Particle, Simulation, Species};
+pub use simulation::{
+    EngineOptions, EventCounts, EventKind, Particle, STATE_FORMAT, Simulation, Species,
+};

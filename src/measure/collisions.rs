@@ -8,7 +8,7 @@ use crate::geometry::Vec2;
 /// Accumulates, over an interval, `Σ J k ⊗ r` (the collisional momentum flux), the energy
 /// dissipated, and per horizontal strip the number of collisions and the free paths
 /// `|v| Δt` ended by them.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct CollisionStats {
     size: Vec2,
     grid: usize,

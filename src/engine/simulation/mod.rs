@@ -362,7 +362,8 @@ fn no_limit() -> u64 {
     u64::MAX
 }
 
-const STATE_FORMAT: u32 = 4;
+/// Version of [`Simulation::checkpoint`]'s byte layout (bumped whenever it changes).
+pub const STATE_FORMAT: u32 = 4;
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Builds a simulation from explicit particles at time 0. Fails on non-finite values,

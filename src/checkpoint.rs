@@ -172,6 +172,28 @@ fn differences(key: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mu
     }
 }
 
+/// The scene file a run writes into its output folder, `scene.toml`: the scene as run
+/// (overrides applied), so that the folder says what made it.
+pub const SCENE_FILE: &str = "scene.toml";
+
+/// Creates the output folder `out` and writes [`SCENE_FILE`] into it.
+pub(crate) fn write_scene(out: &Path, scene: &SavedScene) -> Result<()> {
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    crate::io::write_atomic(&out.join(SCENE_FILE), scene.to_toml()?.as_bytes())
+}
+
+/// The scene a run wrote into `out` ([`SCENE_FILE`]), if any, of the same kind as `like`.
+pub fn read_scene(out: &Path, like: &SavedScene) -> Result<Option<SavedScene>> {
+    let path = out.join(SCENE_FILE);
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    SavedScene::from_toml(matches!(like, SavedScene::Couette(_)), &text)
+        .map(Some)
+        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))
+}
+
 /// When a run writes checkpoints: every `every` units of progress (collisions per particle
 /// in periodic scenes, `t_r` in Couette scenes) and every `minutes` of wall-clock time,
 /// whichever comes first; checked between samples.

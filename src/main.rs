@@ -109,6 +109,10 @@ enum Command {
         /// Runs at a time (default: one per core).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Continue a sweep in its folder: unfinished tasks resume from their checkpoints,
+        /// finished ones are kept, the rest start.
+        #[arg(long)]
+        resume: bool,
         /// No progress bars.
         #[arg(long)]
         quiet: bool,
@@ -158,6 +162,7 @@ fn dispatch(command: Command) -> Result<()> {
                 None if overrides.is_empty() => checkpoint.scene.clone(),
                 None => with_overrides(&checkpoint.scene, &overrides)?,
             };
+            checkpoint.scene.check_same(&scene)?;
             eprintln!(
                 "resuming {} from {}",
                 checkpoint.scene.name(),
@@ -263,6 +268,7 @@ wrote {}",
             out,
             overrides,
             jobs,
+            resume,
             quiet,
         } => {
             let (text, source) = match &scene {
@@ -316,6 +322,7 @@ wrote {}",
                 key: key.to_string(),
                 values,
                 jobs,
+                resume,
             };
             let runs = granular_edmd::sweep::sweep(&spec, &out, &|k, p| {
                 handles[k].set_length(p.total);
@@ -455,7 +462,9 @@ fn run_scene(
             stopped_note(out)
         );
     }
-    warn(&summary.warnings[scene.warnings().len().min(summary.warnings.len())..]);
+    // The scene's warnings and the skipped checkpoints were printed before the run.
+    let known = scene.warnings().len() + checkpoint.map_or(0, |c| c.skipped.len());
+    warn(&summary.warnings[known.min(summary.warnings.len())..]);
     let path = out.join("summary.json");
     let t = &summary.temperature;
     println!(

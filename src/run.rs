@@ -59,8 +59,8 @@ pub struct PhaseSeconds {
     pub sampling: f64,
 }
 
-/// Everything a run reports; written as `summary.json`.
-#[derive(Clone, Debug, Serialize)]
+/// Everything a run reports; written as `summary.json` (and read back by resumed sweeps).
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunSummary {
     /// Scene name.
     pub scene: String,
@@ -117,13 +117,14 @@ pub struct RunSummary {
     /// Smallest ratio of simulated time to the time the state's time scales predict over the
     /// stall watchdog's windows (`null` if none was judged); the run stops when it falls
     /// below 1e-4 twice in a row (see `engine::stall`).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub slowest_progress: f64,
     /// Stresses, `T_cell` and the energy balance, when the scene has a `[measure]` table.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub measured: Option<Measured>,
     /// The scene's warnings ([`Scene::warnings`]), then what the outputs could not do as
     /// asked (non-finite points left out of a plot, …); empty when all went as asked.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
 }
 
@@ -166,7 +167,10 @@ fn start(
     scene.validate()?;
     scene.check_memory()?;
     if let Some(dir) = out {
-        std::fs::create_dir_all(dir).map_err(|e| crate::error::Error::io(dir, e))?;
+        crate::checkpoint::write_scene(
+            dir,
+            &crate::checkpoint::SavedScene::Periodic(scene.clone()),
+        )?;
     }
     let [lx, ly] = scene.system.box_size;
     let ctx = Context {
@@ -369,6 +373,9 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
     });
     let mut clock = Instant::now();
     loop {
+        if st.phase == Phase::Sampling && st.sample == samples {
+            break;
+        }
         let stop = stop_requested();
         if let Some(w) = writer.as_mut()
             && (stop || w.due(cpp(&sim)))
@@ -420,9 +427,6 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
                 },
             });
             continue;
-        }
-        if st.sample == samples {
-            break;
         }
         let k = st.sample;
         st.sample += 1;
@@ -528,6 +532,11 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
         measured: None,
         warnings: scene.warnings(),
     };
+    if let Some(ck) = resume {
+        summary
+            .warnings
+            .extend(ck.skipped.iter().map(|s| format!("skipped {s}")));
+    }
     if st.stats.is_some() {
         summary.measured = Some(series.measured());
     }
@@ -614,7 +623,7 @@ impl Samples {
 }
 
 /// Measurements of the `[measure]` table, in `summary.json` under `measured`.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Measured {
     /// `T_cell`: mean over coarse-graining cells of `½⟨|v − V_cell|²⟩`, over the snapshots
     /// (only when snapshots are written).

@@ -1,13 +1,15 @@
 //! Statistics of time series: means with standard errors from block averaging.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A mean with its standard error.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Estimate {
     /// Sample mean.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub mean: f64,
     /// Standard error of the mean (`NaN`, written as `null`, with fewer than two samples).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub stderr: f64,
     /// Samples per block at the chosen blocking level.
     pub block_size: usize,

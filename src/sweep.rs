@@ -64,6 +64,10 @@ pub struct SweepSpec {
     pub values: Vec<String>,
     /// Runs at a time.
     pub jobs: usize,
+    /// Continue an earlier sweep in the same folder: a task with checkpoints resumes from
+    /// them, a task whose folder holds a complete run of the same scene is taken as done,
+    /// the others start afresh.
+    pub resume: bool,
 }
 
 /// Runs the scene once per value, `jobs` at a time, writing each run to
@@ -81,6 +85,7 @@ pub fn sweep(
         key,
         values,
         jobs,
+        resume,
     } = spec;
     let jobs = *jobs;
     if values.is_empty() {
@@ -136,7 +141,18 @@ pub fn sweep(
     let task = |k: usize, (scene, value): (&Scene, &String)| -> Result<SweepRun> {
         let dir = out.join(format!("{key}={value}"));
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-        let summary = run(scene, Some(&dir), &mut |p| progress(k, p))?;
+        let mut show = |p| progress(k, p);
+        let summary = match *resume {
+            true if dir.join(crate::checkpoint::FOLDER).is_dir() => {
+                let checkpoint = crate::checkpoint::latest(&dir)?;
+                crate::run::resume(scene, &checkpoint, &dir, &mut show)?
+            }
+            true => match finished(&dir, scene)? {
+                Some(summary) => summary,
+                None => run(scene, Some(&dir), &mut show)?,
+            },
+            false => run(scene, Some(&dir), &mut show)?,
+        };
         Ok(SweepRun {
             value: value.clone(),
             summary,
@@ -171,6 +187,25 @@ pub fn sweep(
     crate::io::write_atomic(&out.join("sweep.json"), json.as_bytes())?;
     crate::io::write_atomic(&out.join("sweep.csv"), table(&key, &runs).as_bytes())?;
     Ok(runs)
+}
+
+/// The summary of a complete run of `scene` in `dir`, if that is what `dir` holds; a
+/// folder holding a run of another scene is an error naming the keys that differ.
+fn finished(dir: &Path, scene: &Scene) -> Result<Option<RunSummary>> {
+    let here = crate::checkpoint::SavedScene::Periodic(scene.clone());
+    let Some(saved) = crate::checkpoint::read_scene(dir, &here)? else {
+        return Ok(None);
+    };
+    saved
+        .check_same(&here)
+        .map_err(|e| Error::Input(format!("{}: a run of another scene: {e}", dir.display())))?;
+    let path = dir.join("summary.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    let summary: RunSummary = serde_json::from_str(&text)
+        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+    Ok(summary.complete.then_some(summary))
 }
 
 /// The sweep as CSV: the value, then each scalar with its standard error.

@@ -222,12 +222,23 @@ fn start(
 ) -> Result<CouetteRunOutput> {
     scene.validate()?;
     scene.check_memory()?;
+    if let Some(dir) = out {
+        crate::checkpoint::write_scene(
+            dir,
+            &crate::checkpoint::SavedScene::Couette(scene.clone()),
+        )?;
+    }
     let e = scene.channel.restitution;
-    match scene.channel.tc {
+    let mut result = match scene.channel.tc {
         Some(tc) => run_with(scene, TcModel { e, tc }, out, resume, progress),
         None => run_with(scene, ConstantRestitution { e }, out, resume, progress),
     }
-    .map_err(|e| e.naming_keys(&REMEDY_KEYS))
+    .map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
+    if let Some(ck) = resume {
+        let skipped = ck.skipped.iter().map(|s| format!("skipped {s}"));
+        result.summary.warnings.extend(skipped);
+    }
+    Ok(result)
 }
 
 /// The keys of a Couette scene that collapse and stall advice names.

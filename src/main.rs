@@ -153,6 +153,13 @@ fn dispatch(command: Command) -> Result<()> {
                 let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
                 return run_any(&scene, &out, None, quiet);
             };
+            if !dir.join(granular_edmd::checkpoint::FOLDER).exists() && complete(&dir) {
+                println!(
+                    "{}: the run there is complete (summary.json); nothing to resume",
+                    dir.display()
+                );
+                return Ok(());
+            }
             let checkpoint = granular_edmd::checkpoint::latest(&dir)?;
             for s in &checkpoint.skipped {
                 eprintln!("warning: skipped {s}");
@@ -409,6 +416,14 @@ fn run_any(
         SavedScene::Periodic(s) => run_scene(s, out, checkpoint, quiet),
         SavedScene::Couette(s) => run_couette(s, out, checkpoint, quiet),
     }
+}
+
+/// Whether `dir` holds a complete run (`summary.json` with `"complete": true`).
+fn complete(dir: &Path) -> bool {
+    std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v["complete"] == true)
 }
 
 /// What to tell a user whose run stopped early.

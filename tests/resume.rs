@@ -171,16 +171,20 @@ fn assert_same_outputs(a: &Path, b: &Path) {
 /// Kills the run `delays.len()` times at the given moments, resuming each time, then lets
 /// it finish; returns how many kills fell inside a checkpoint write.
 fn kill_and_resume(first: &[String], out: &Path, delays: &[f64]) -> usize {
-    let mut during_write = 0;
-    for (k, &d) in delays.iter().enumerate() {
-        let c = if k == 0 || !out.join("checkpoints").is_dir() {
-            cli(first)
-        } else {
+    // What a job script does: resume if there is something to resume (a checkpoint, or a
+    // run that already completed), start afresh otherwise.
+    let next = || {
+        if out.join("checkpoints").is_dir() || out.join("summary.json").is_file() {
             cli(&resume_args(out))
-        };
-        during_write += kill_after(c, d, out) as usize;
+        } else {
+            cli(first)
+        }
+    };
+    let mut during_write = 0;
+    for &d in delays {
+        during_write += kill_after(next(), d, out) as usize;
     }
-    finish(cli(&resume_args(out)));
+    finish(next());
     during_write
 }
 
@@ -202,6 +206,9 @@ fn a_run_killed_at_random_moments_and_resumed_writes_the_uninterrupted_outputs()
     let delays = random_delays(12, 5, 0.15..0.9);
     let during = kill_and_resume(&periodic(&cut, SCHEDULE), &cut, &delays);
     eprintln!("kills at {delays:.2?} s, {during} of them during a checkpoint write");
+    assert_same_outputs(&whole, &cut);
+    // Resuming a complete run is no error and changes nothing.
+    finish(cli(&resume_args(&cut)));
     assert_same_outputs(&whole, &cut);
     for d in [whole, cut] {
         std::fs::remove_dir_all(d).ok();

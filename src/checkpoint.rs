@@ -226,6 +226,12 @@ pub(crate) fn validate_schedule(table: &str, s: Schedule) -> Result<()> {
     Ok(())
 }
 
+/// Whether `progress` is `every` past `last` (to within rounding: progress is counted in
+/// whole sample intervals).
+pub(crate) fn reached(progress: f64, last: f64, every: f64) -> bool {
+    progress - last >= every * (1.0 - 1e-9)
+}
+
 /// Writes one run's checkpoints into `<out>/checkpoints`.
 pub(crate) struct Writer {
     dir: PathBuf,
@@ -261,7 +267,7 @@ impl Writer {
         let by_progress = self
             .schedule
             .every
-            .is_some_and(|e| progress - self.last_progress >= e * (1.0 - 1e-9));
+            .is_some_and(|e| reached(progress, self.last_progress, e));
         let by_clock = self.schedule.minutes > 0.0
             && self.last_time.elapsed().as_secs_f64() >= 60.0 * self.schedule.minutes;
         by_progress || by_clock

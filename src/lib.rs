@@ -71,6 +71,7 @@ pub mod scene;
 pub mod stats;
 pub mod sweep;
 pub mod theory;
+pub mod trajectory;
 pub mod wall;
 
 /// The types most programs need.

@@ -265,6 +265,8 @@ struct Driver {
     t_start: f64,
     /// Number of the next checkpoint.
     next_checkpoint: u64,
+    /// Where the trajectory file stands.
+    trajectory: crate::trajectory::Mark,
 }
 
 impl PhaseSeconds {
@@ -356,6 +358,7 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
                 wall_before: 0.0,
                 t_start: 0.0,
                 next_checkpoint: 0,
+                trajectory: Default::default(),
             };
             (sim, st)
         }
@@ -371,8 +374,37 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
             st.next_checkpoint,
         )
     });
+    let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
+    let mut trajectory = match (
+        out,
+        scene.output.as_ref().and_then(|o| o.trajectory.as_ref()),
+    ) {
+        (Some(dir), Some(spec)) => Some(crate::trajectory::Writer::new(
+            dir,
+            spec,
+            &diameters,
+            st.trajectory,
+        )?),
+        _ => None,
+    };
     let mut clock = Instant::now();
     loop {
+        if let Some(tr) = trajectory.as_mut()
+            && tr.due(cpp(&sim))
+        {
+            let cell = crate::trajectory::Cell {
+                size,
+                tilt: sim.shift(),
+                periodic: [true, true],
+            };
+            tr.frame(
+                &sim.particles(),
+                cell,
+                sim.time(),
+                ("collisions_per_particle", cpp(&sim)),
+            )?;
+            st.trajectory = tr.mark;
+        }
         if st.phase == Phase::Sampling && st.sample == samples {
             break;
         }
@@ -506,7 +538,7 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
         complete: st.taken == samples,
         n_particles: n,
         area_fraction: scene.system.area_fraction,
-        diameters: species.iter().map(|s| s.diameter).collect(),
+        diameters,
         box_size: size,
         restitution: scene.collision.restitution,
         shear_rate: sim.boundary().shear_rate(),

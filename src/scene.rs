@@ -34,6 +34,9 @@ pub struct Scene {
     /// absent: none, and none of their cost.
     #[serde(default)]
     pub measure: Option<MeasureSpec>,
+    /// Files beyond the summary and measurements: trajectories (see [`crate::trajectory`]).
+    #[serde(default)]
+    pub output: Option<crate::trajectory::OutputSpec>,
 }
 
 /// Measurements of Goldhirsch & Tan §II B.
@@ -426,6 +429,7 @@ impl Scene {
             ));
         }
         crate::checkpoint::validate_schedule("run", self.checkpoint_schedule())?;
+        crate::trajectory::validate(&self.output, "collisions per particle")?;
         self.engine.validate()?;
         if let Some(m) = &self.measure
             && m.grid == 0
@@ -518,6 +522,21 @@ impl Scene {
                      event tests the disks of nine cells, so the run is ~{:.0}× slower — leave \
                      the key out unless you measured otherwise",
                     per_cell / 0.57
+                ));
+            }
+        }
+        if let Some(t) = self.output.as_ref().and_then(|o| o.trajectory.as_ref()) {
+            let r = &self.run;
+            let cpp = r.elastic_collisions_per_particle
+                + r.transient_collisions_per_particle
+                + r.sampling_collisions_per_particle;
+            // Frames come at most once per sample interval; ~90 bytes per disk and frame.
+            let frames = 1.0 + cpp / t.every.max(r.sample_interval);
+            let gb = frames * self.system.n_particles as f64 * 90.0 / 1e9;
+            if gb > 10.0 {
+                w.push(format!(
+                    "output.trajectory.every = {}: ~{frames:.0} frames of {} disks, ~{gb:.0} GB on disk",
+                    t.every, self.system.n_particles
                 ));
             }
         }

@@ -10,8 +10,8 @@ use std::time::Duration;
 
 const BIN: &str = env!("CARGO_BIN_EXE_granular-edmd");
 
-/// System I at N = 20000, 50 collisions per particle, fields on a 20 × 20 grid, plots on:
-/// ~1.5 s.
+/// System I at N = 20000, 50 collisions per particle, fields on a 20 × 20 grid, plots on,
+/// a trajectory frame every 2 collisions per particle: ~1.5 s.
 const PERIODIC: &[&str] = &[
     "--set",
     "system.n_particles=20000",
@@ -23,6 +23,8 @@ const PERIODIC: &[&str] = &[
     "measure.grid=20",
     "--set",
     "measure.snapshots=3",
+    "--set",
+    "output.trajectory.every=2",
 ];
 
 /// A checkpoint every collision per particle, none by the clock.
@@ -220,8 +222,11 @@ fn a_couette_run_killed_and_resumed_writes_the_uninterrupted_outputs() {
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/babic_case_i.toml");
     let (whole, cut) = (dir("couette-whole"), dir("couette-cut"));
     let couette = |out: &Path| {
-        let every = "run.checkpoint_every=1";
-        args(&[&"run", &"--quiet", &scene, &"--set", &every, &"--out", &out])
+        let (every, frames) = ("run.checkpoint_every=1", "output.trajectory.every=0.5");
+        let set = "--set";
+        args(&[
+            &"run", &"--quiet", &scene, &set, &every, &set, &frames, &"--out", &out,
+        ])
     };
     finish(cli(&couette(&whole)));
     let delays = random_delays(5, 4, 0.1..0.6);

@@ -273,6 +273,8 @@ struct Driver {
     wall_before: f64,
     /// Number of the next checkpoint.
     next_checkpoint: u64,
+    /// Where the trajectory file stands.
+    trajectory: crate::trajectory::Mark,
 }
 
 fn run_with<L: CollisionLaw>(
@@ -334,6 +336,7 @@ fn run_with<L: CollisionLaw>(
                 loop_seconds: 0.0,
                 wall_before: 0.0,
                 next_checkpoint: 0,
+                trajectory: Default::default(),
             };
             (sim, st)
         }
@@ -349,9 +352,38 @@ fn run_with<L: CollisionLaw>(
             st.next_checkpoint,
         )
     });
+    let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
+    let mut trajectory = match (
+        checkpoints,
+        scene.output.as_ref().and_then(|o| o.trajectory.as_ref()),
+    ) {
+        (Some(dir), Some(spec)) => Some(crate::trajectory::Writer::new(
+            dir,
+            spec,
+            &diameters,
+            st.trajectory,
+        )?),
+        _ => None,
+    };
     let mut loop_start = Instant::now();
     let mut complete = true;
-    while st.sample < samples {
+    loop {
+        let now = st.sample as f64 * interval;
+        if let Some(tr) = trajectory.as_mut()
+            && tr.due(now)
+        {
+            let t = st.sample as f64 * dt;
+            let cell = crate::trajectory::Cell {
+                size: [lx, ly],
+                tilt: 0.0,
+                periodic: [true, false],
+            };
+            tr.frame(&sim.particles_at(t), cell, t, ("t_r", now))?;
+            st.trajectory = tr.mark;
+        }
+        if st.sample >= samples {
+            break;
+        }
         let stop = crate::run::stop_requested();
         if let Some(w) = writer.as_mut()
             && (stop || w.due(st.sample as f64 * interval))

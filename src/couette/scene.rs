@@ -30,6 +30,9 @@ pub struct CouetteScene {
     /// Engine tuning (cost only).
     #[serde(default)]
     pub engine: crate::scene::EngineSpec,
+    /// Trajectories (see [`crate::trajectory`]; `every` in `t_r`).
+    #[serde(default)]
+    pub output: Option<crate::trajectory::OutputSpec>,
 }
 
 /// The channel: half-width, length, packing, restitutions, walls.
@@ -273,6 +276,7 @@ impl CouetteScene {
             ));
         }
         crate::checkpoint::validate_schedule("run", self.checkpoint_schedule())?;
+        crate::trajectory::validate(&self.output, "t_r")?;
         if let Some(m) = &self.mixture {
             pos("mixture.diameter_ratio", m.diameter_ratio)?;
             if !(m.area_share > 0.0 && m.area_share < 1.0) {

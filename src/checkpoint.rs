@@ -182,16 +182,22 @@ pub(crate) fn write_scene(out: &Path, scene: &SavedScene) -> Result<()> {
     crate::io::write_atomic(&out.join(SCENE_FILE), scene.to_toml()?.as_bytes())
 }
 
-/// The scene a run wrote into `out` ([`SCENE_FILE`]), if any, of the same kind as `like`.
-pub fn read_scene(out: &Path, like: &SavedScene) -> Result<Option<SavedScene>> {
+/// The scene a run wrote into `out` ([`SCENE_FILE`]), if any.
+pub fn read_scene(out: &Path) -> Result<Option<SavedScene>> {
     let path = out.join(SCENE_FILE);
     if !path.is_file() {
         return Ok(None);
     }
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    SavedScene::from_toml(matches!(like, SavedScene::Couette(_)), &text)
+    SavedScene::from_toml(CouetteScene::is_couette(&text), &text)
         .map(Some)
         .map_err(|e| Error::Input(format!("{}: {e}", path.display())))
+}
+
+/// Whether the run in `out` has written any checkpoint file (valid or not).
+pub fn any(out: &Path) -> bool {
+    let dir = out.join(FOLDER);
+    dir.is_dir() && list(&dir).is_ok_and(|l| !l.is_empty())
 }
 
 /// When a run writes checkpoints: every `every` units of progress (collisions per particle

@@ -91,15 +91,30 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run a scene once per value of one key, in parallel; one folder per value plus
-    /// `sweep.json` and `sweep.csv`.
+    /// Run a scene over a grid of key values (and seed replicas), in parallel or one task
+    /// per process (job arrays); one folder per task plus `sweep.json` and `sweep.csv`.
+    #[command(args_conflicts_with_subcommands = true)]
     Sweep {
+        #[command(subcommand)]
+        action: Option<SweepAction>,
         /// Scene TOML file; omitted: the bundled System I.
         scene: Option<PathBuf>,
-        /// The swept key and its values, e.g. `restitution=0.3,0.6,0.9` (a bare key is
-        /// looked up among the scene's tables).
-        #[arg(long, value_name = "KEY=V1,V2,…")]
-        param: String,
+        /// A swept key and its values, e.g. `restitution=0.3,0.6,0.9` (a bare key is looked
+        /// up among the scene's tables); repeat for a grid of all combinations.
+        #[arg(long = "param", value_name = "KEY=V1,V2,…")]
+        params: Vec<String>,
+        /// Replicas per grid point, with `initial.seed` counted up from the scene's.
+        #[arg(long)]
+        seeds: Option<usize>,
+        /// Run only task I (0-based; e.g. `$SLURM_ARRAY_TASK_ID`); `sweep collect` merges.
+        #[arg(long, value_name = "I")]
+        task_index: Option<usize>,
+        /// The number of tasks the job array has: an error if the sweep has another.
+        #[arg(long, value_name = "N")]
+        tasks: Option<usize>,
+        /// Print the tasks (index and folder) and their number, run nothing.
+        #[arg(long)]
+        list: bool,
         /// Output folder (default: `out/<scene name>-sweep`).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -116,6 +131,17 @@ enum Command {
         /// No progress bars.
         #[arg(long)]
         quiet: bool,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum SweepAction {
+    /// Merge the finished tasks of a sweep folder (written by any number of processes) into
+    /// `sweep.json`, `sweep.csv` and `sweep-mean.csv` (replicas averaged, with errors); list
+    /// the failed and missing tasks.
+    Collect {
+        /// The sweep's output folder.
+        dir: PathBuf,
     },
 }
 
@@ -153,12 +179,28 @@ fn dispatch(command: Command) -> Result<()> {
                 let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
                 return run_any(&scene, &out, None, quiet);
             };
-            if !dir.join(granular_edmd::checkpoint::FOLDER).exists() && complete(&dir) {
-                println!(
-                    "{}: the run there is complete (summary.json); nothing to resume",
-                    dir.display()
-                );
-                return Ok(());
+            if !granular_edmd::checkpoint::any(&dir) {
+                if complete(&dir) {
+                    println!(
+                        "{}: the run there is complete (summary.json); nothing to resume",
+                        dir.display()
+                    );
+                    return Ok(());
+                }
+                // Killed before its first checkpoint: the same run again, from its scene.
+                if let Some(saved) = granular_edmd::checkpoint::read_scene(&dir)? {
+                    let scene = match &scene {
+                        Some(path) => load(path, &overrides)?,
+                        None => with_overrides(&saved, &overrides)?,
+                    };
+                    saved.check_same(&scene)?;
+                    eprintln!(
+                        "no checkpoint in {} yet: running {} again from the start",
+                        dir.display(),
+                        scene.name()
+                    );
+                    return run_any(&scene, &dir, None, quiet);
+                }
             }
             let checkpoint = granular_edmd::checkpoint::latest(&dir)?;
             for s in &checkpoint.skipped {
@@ -270,8 +312,17 @@ wrote {}",
             Ok(())
         }
         Command::Sweep {
+            action: Some(SweepAction::Collect { dir }),
+            ..
+        } => report_sweep(&dir, &granular_edmd::sweep::collect(&dir)?),
+        Command::Sweep {
+            action: None,
             scene,
-            param,
+            params,
+            seeds,
+            task_index,
+            tasks,
+            list,
             out,
             overrides,
             jobs,
@@ -288,65 +339,110 @@ wrote {}",
                     "<bundled system_i.toml>".to_string(),
                 ),
             };
-            let Some((key, list)) = param.split_once('=') else {
-                return Err(Error::scene(
-                    "--param",
-                    &param,
-                    "KEY=V1,V2,… e.g. restitution=0.3,0.6,0.9",
-                ));
-            };
-            let values: Vec<String> = list
-                .split(',')
-                .map(|v| v.trim().to_string())
-                .filter(|v| !v.is_empty())
-                .collect();
+            let params = params
+                .iter()
+                .map(|p| {
+                    let Some((key, list)) = p.split_once('=') else {
+                        return Err(Error::scene(
+                            "--param",
+                            p,
+                            "KEY=V1,V2,… e.g. restitution=0.3,0.6,0.9",
+                        ));
+                    };
+                    let values = list
+                        .split(',')
+                        .map(|v| v.trim().to_string())
+                        .filter(|v| !v.is_empty())
+                        .collect();
+                    Ok((key.trim().to_string(), values))
+                })
+                .collect::<Result<Vec<_>>>()?;
             let name = Scene::parse(&text, &source, &overrides)?.name;
             let out = out.unwrap_or_else(|| Path::new("out").join(format!("{name}-sweep")));
-            let bars = indicatif::MultiProgress::new();
-            if quiet {
-                bars.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-            }
-            let style = ProgressStyle::with_template(
-                "{prefix:>12} {msg:>9} [{bar:30}] {percent:>3}%  eta {eta}",
-            )
-            .expect("static template")
-            .progress_chars("=> ");
-            let handles: Vec<ProgressBar> = values
-                .iter()
-                .map(|v| {
-                    let b = bars.add(ProgressBar::new(1));
-                    b.set_style(style.clone());
-                    b.set_prefix(v.clone());
-                    b
-                })
-                .collect();
             let jobs =
                 jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let spec = granular_edmd::sweep::SweepSpec {
                 scene_text: text,
                 source_name: source,
                 overrides,
-                key: key.to_string(),
-                values,
+                params,
+                seeds,
+                task_index,
+                task_count: tasks,
                 jobs,
                 resume,
             };
-            let runs = granular_edmd::sweep::sweep(&spec, &out, &|k, p| {
+            let all = spec.scenes()?;
+            if list {
+                for (k, (t, _)) in all.iter().enumerate() {
+                    println!("{k} {}", t.name);
+                }
+                println!("{} tasks", all.len());
+                return Ok(());
+            }
+            let bars = indicatif::MultiProgress::new();
+            if quiet {
+                bars.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+            }
+            let style = ProgressStyle::with_template(
+                "{prefix:>24} {msg:>9} [{bar:30}] {percent:>3}%  eta {eta}",
+            )
+            .expect("static template")
+            .progress_chars("=> ");
+            let handles: Vec<ProgressBar> = all
+                .iter()
+                .enumerate()
+                .map(|(k, (t, _))| {
+                    if task_index.is_some_and(|i| i != k) {
+                        return ProgressBar::hidden();
+                    }
+                    let b = bars.add(ProgressBar::new(1));
+                    b.set_style(style.clone());
+                    b.set_prefix(t.name.clone());
+                    b
+                })
+                .collect();
+            let outcome = granular_edmd::sweep::sweep(&spec, &out, &|k, p| {
                 handles[k].set_length(p.total);
                 handles[k].set_position(p.collisions);
                 handles[k].set_message(p.phase);
             })?;
             handles.iter().for_each(ProgressBar::finish_and_clear);
-            for r in &runs {
-                let t = &r.summary.temperature;
-                println!(
-                    "{key}={}: T = {:.5} ± {:.5} ({:.1} s)",
-                    r.value, t.mean, t.stderr, r.summary.wall_seconds
-                );
-            }
-            println!("wrote {}", out.join("sweep.csv").display());
-            Ok(())
+            report_sweep(&out, &outcome)
         }
+    }
+}
+
+/// Prints a sweep's finished, failed and missing tasks; failed tasks make it an error.
+fn report_sweep(out: &Path, o: &granular_edmd::sweep::SweepOutcome) -> Result<()> {
+    for r in &o.runs {
+        println!(
+            "{}: T = {} ({:.1} s)",
+            r.task.name,
+            r.summary.temperature.show(|x| format!("{x:.5}")),
+            r.summary.wall_seconds
+        );
+    }
+    println!(
+        "{} finished, {} failed, {} missing; wrote {}",
+        o.runs.len(),
+        o.failed.len(),
+        o.missing.len(),
+        out.join("sweep.csv").display()
+    );
+    for t in &o.missing {
+        println!("missing: {}", t.name);
+    }
+    for (t, e) in &o.failed {
+        eprintln!("failed: {}: {e}", t.name);
+    }
+    if o.failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Input(format!(
+            "{} of the sweep's tasks failed (their folders hold error.txt)",
+            o.failed.len()
+        )))
     }
 }
 
@@ -455,9 +551,16 @@ fn run_scene(
     };
     bar.set_style(
         ProgressStyle::with_template(
-            "{msg:>9} [{bar:40}] {pos}/{len} collisions  {per_sec}  eta {eta}",
+            "{msg:>9} [{bar:40}] {pos}/{len} collisions  {rate}  eta {eta}",
         )
         .expect("static template")
+        .with_key(
+            "rate",
+            |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                // A write into the bar's line buffer cannot fail.
+                let _ = write!(w, "{:.1e} coll/s", state.per_sec());
+            },
+        )
         .progress_chars("=> "),
     );
     let mut show = |p: Progress| {

@@ -1,17 +1,67 @@
-//! Sweeps: one scene run over a list of values of one key, in parallel (rayon, feature `parallel`).
+//! Sweeps: one scene over a grid of key values and seed replicas, in parallel (feature `parallel`), task by task on a cluster, merged by `collect`.
 
 use crate::error::{Error, Result};
 use crate::run::{Progress, RunSummary, run};
 use crate::scene::Scene;
 use std::path::Path;
 
-/// One run of a sweep.
-#[derive(Clone, Debug, serde::Serialize)]
+/// One task of a sweep: a point of the parameter grid and, with replicas, a seed.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Task {
+    /// Its folder under the sweep's output folder, e.g. `collision.restitution=0.5,seed=2`.
+    pub name: String,
+    /// `(key, value)` per swept key, values as written.
+    pub values: Vec<(String, String)>,
+    /// `initial.seed` of this replica (`None` without `--seeds`).
+    pub seed: Option<u64>,
+}
+
+/// One finished run of a sweep.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct SweepRun {
-    /// The swept key's value, as written.
-    pub value: String,
+    /// The task.
+    pub task: Task,
     /// The run's summary.
     pub summary: RunSummary,
+}
+
+/// The tasks of a sweep: the Cartesian product of the swept values (the first key varying
+/// slowest), each repeated for `seeds` replicas (`initial.seed` = the scene's seed + 0, 1, …).
+pub fn tasks(params: &[(String, Vec<String>)], seeds: Option<(u64, usize)>) -> Vec<Task> {
+    let mut points: Vec<Vec<(String, String)>> = vec![Vec::new()];
+    for (key, values) in params {
+        points = points
+            .into_iter()
+            .flat_map(|p| {
+                values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push((key.clone(), v.clone()));
+                    q
+                })
+            })
+            .collect();
+    }
+    let replicas: Vec<Option<u64>> = match seeds {
+        Some((base, k)) => (0..k as u64).map(|r| Some(base + r)).collect(),
+        None => vec![None],
+    };
+    points
+        .into_iter()
+        .flat_map(|values| {
+            replicas.iter().map(move |&seed| {
+                let mut parts: Vec<String> =
+                    values.iter().map(|(k, v)| format!("{k}={v}")).collect();
+                if let Some(s) = seed {
+                    parts.push(format!("seed={s}"));
+                }
+                Task {
+                    name: parts.join(","),
+                    values: values.clone(),
+                    seed,
+                }
+            })
+        })
+        .collect()
 }
 
 /// Resolves a key: dotted keys stand as they are; a bare name (`restitution`) is looked up
@@ -56,12 +106,19 @@ pub struct SweepSpec {
     pub scene_text: String,
     /// Its name for error messages.
     pub source_name: String,
-    /// Overrides applied to every run before the swept key.
+    /// Overrides applied to every run before the swept keys.
     pub overrides: Vec<String>,
-    /// The swept key (dotted, or a bare name found in one table).
-    pub key: String,
-    /// Its values, as TOML literals.
-    pub values: Vec<String>,
+    /// The swept keys (dotted, or a bare name found in one table) and their values as TOML
+    /// literals: the tasks are the grid of all combinations.
+    pub params: Vec<(String, Vec<String>)>,
+    /// Replicas per grid point, seeds counted up from the scene's `initial.seed`.
+    pub seeds: Option<usize>,
+    /// Run only this task (0-based), e.g. one element of a cluster's job array; the others
+    /// are left to other processes and `collect` merges them.
+    pub task_index: Option<usize>,
+    /// The number of tasks the caller expects (a job array's size); a sweep of another size
+    /// is an error before anything runs.
+    pub task_count: Option<usize>,
     /// Runs at a time.
     pub jobs: usize,
     /// Continue an earlier sweep in the same folder: a task with checkpoints resumes from
@@ -70,54 +127,110 @@ pub struct SweepSpec {
     pub resume: bool,
 }
 
-/// Runs the scene once per value, `jobs` at a time, writing each run to
-/// `out/<key>=<value>/` and the combined table to `out/sweep.json` and `out/sweep.csv`.
-/// `progress` receives the run's index.
+/// File listing a sweep's tasks (written by every invocation, read by [`collect`]).
+pub const TASKS_FILE: &str = "sweep-tasks.json";
+/// File a failed task leaves in its folder, with the error.
+pub const ERROR_FILE: &str = "error.txt";
+
+/// What a sweep (or [`collect`]) ended with.
+#[derive(Clone, Debug)]
+pub struct SweepOutcome {
+    /// Finished runs, in task order.
+    pub runs: Vec<SweepRun>,
+    /// Tasks that failed, with their errors (recorded in their folders' `error.txt`).
+    pub failed: Vec<(Task, String)>,
+    /// Tasks with no complete run yet (left to other processes, running, or killed).
+    pub missing: Vec<Task>,
+}
+
+impl SweepSpec {
+    /// The scene of every task, validated, with the tasks (resolved keys).
+    pub fn scenes(&self) -> Result<Vec<(Task, Scene)>> {
+        if self.params.is_empty() || self.params.iter().any(|(_, v)| v.is_empty()) {
+            return Err(Error::scene(
+                "--param",
+                self.params
+                    .iter()
+                    .map(|(k, _)| k.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                "at least one key with values: key=v1,v2,…",
+            ));
+        }
+        if self.seeds == Some(0) {
+            return Err(Error::scene("--seeds", 0, "at least one replica"));
+        }
+        let params: Vec<(String, Vec<String>)> = self
+            .params
+            .iter()
+            .map(|(k, v)| Ok((resolve_key(&self.scene_text, k)?, v.clone())))
+            .collect::<Result<_>>()?;
+        let base = Scene::parse(&self.scene_text, &self.source_name, &self.overrides)?;
+        let tasks = tasks(&params, self.seeds.map(|k| (base.initial.seed, k)));
+        if let Some(n) = self.task_count
+            && n != tasks.len()
+        {
+            return Err(Error::scene(
+                "--tasks",
+                n,
+                format!("this sweep has {} tasks", tasks.len()),
+            ));
+        }
+        tasks
+            .into_iter()
+            .map(|t| {
+                let mut o = self.overrides.clone();
+                o.extend(t.values.iter().map(|(k, v)| format!("{k}={v}")));
+                if let Some(seed) = t.seed {
+                    o.push(format!("initial.seed={seed}"));
+                }
+                let scene = Scene::parse(&self.scene_text, &self.source_name, &o)?;
+                scene.validate()?;
+                Ok((t, scene))
+            })
+            .collect()
+    }
+}
+
+/// Runs the sweep's tasks (all, or `task_index` alone), `jobs` at a time, each into
+/// `out/<task name>/`; a failed task is recorded (`error.txt`) and the others go on. Writes
+/// the task list (`sweep-tasks.json`) and, over the tasks finished so far, `sweep.json`,
+/// `sweep.csv` and, with replicas, `sweep-mean.csv` (see [`collect`]). `progress` receives
+/// the task's index.
 pub fn sweep(
     spec: &SweepSpec,
     out: &Path,
     progress: &(dyn Fn(usize, Progress) + Sync),
-) -> Result<Vec<SweepRun>> {
-    let SweepSpec {
-        scene_text,
-        source_name,
-        overrides,
-        key,
-        values,
-        jobs,
-        resume,
-    } = spec;
-    let jobs = *jobs;
-    if values.is_empty() {
+) -> Result<SweepOutcome> {
+    let all = spec.scenes()?;
+    if let Some(i) = spec.task_index
+        && i >= all.len()
+    {
         return Err(Error::scene(
-            "--param",
-            key,
-            "at least one value: key=v1,v2,…",
+            "--task-index",
+            i,
+            format!(
+                "0 to {} (this sweep has {} tasks)",
+                all.len() - 1,
+                all.len()
+            ),
         ));
     }
-    let key = resolve_key(scene_text, key)?;
-    // Validate every scene before running any.
-    let scenes: Vec<Scene> = values
-        .iter()
-        .map(|v| {
-            let mut o = overrides.to_vec();
-            o.push(format!("{key}={v}"));
-            Scene::parse(scene_text, source_name, &o)
-        })
-        .collect::<Result<_>>()?;
+    let chosen: Vec<usize> = match spec.task_index {
+        Some(i) => vec![i],
+        None => (0..all.len()).collect(),
+    };
+    let jobs = spec.jobs.max(1).min(chosen.len());
     // Memory: the `jobs` costliest runs at once must fit the limit together.
-    for scene in &scenes {
-        scene.validate()?;
-    }
-    let mut costs: Vec<(f64, &Scene)> = scenes
+    let mut costs: Vec<(f64, &Scene)> = chosen
         .iter()
-        .map(|s| (s.memory().iter().map(|i| i.bytes).sum(), s))
+        .map(|&i| (all[i].1.memory().iter().map(|m| m.bytes).sum(), &all[i].1))
         .collect();
     costs.sort_by(|a, b| b.0.total_cmp(&a.0));
     if let Some((_, worst)) = costs.first() {
         let concurrent: Vec<crate::resources::Item> = costs
             .iter()
-            .take(jobs.max(1))
+            .take(jobs)
             .flat_map(|(_, s)| s.memory())
             .collect();
         crate::resources::check(
@@ -138,62 +251,62 @@ pub fn sweep(
         })?;
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let task = |k: usize, (scene, value): (&Scene, &String)| -> Result<SweepRun> {
-        let dir = out.join(format!("{key}={value}"));
+    let list: Vec<&Task> = all.iter().map(|(t, _)| t).collect();
+    // Plain structs with string keys: cannot fail.
+    let json = serde_json::to_string_pretty(&list).expect("tasks serialize");
+    crate::io::write_atomic(&out.join(TASKS_FILE), json.as_bytes())?;
+    // A task's failure is written to its folder and the others go on; only a failure to
+    // record it stops the sweep.
+    let task = |k: usize| -> Result<()> {
+        let (t, scene) = &all[k];
+        let dir = out.join(&t.name);
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        let error_file = dir.join(ERROR_FILE);
+        if error_file.exists() {
+            std::fs::remove_file(&error_file).map_err(|e| Error::io(&error_file, e))?;
+        }
         let mut show = |p| progress(k, p);
-        let summary = match *resume {
-            true if dir.join(crate::checkpoint::FOLDER).is_dir() => {
-                let checkpoint = crate::checkpoint::latest(&dir)?;
-                crate::run::resume(scene, &checkpoint, &dir, &mut show)?
-            }
-            true => match finished(&dir, scene)? {
-                Some(summary) => summary,
-                None => run(scene, Some(&dir), &mut show)?,
+        let result = match spec.resume {
+            true if dir.join(crate::checkpoint::FOLDER).is_dir() => crate::checkpoint::latest(&dir)
+                .and_then(|c| crate::run::resume(scene, &c, &dir, &mut show)),
+            true => match finished(&dir, scene) {
+                Ok(Some(summary)) => Ok(summary),
+                Ok(None) => run(scene, Some(&dir), &mut show),
+                Err(e) => Err(e),
             },
-            false => run(scene, Some(&dir), &mut show)?,
+            false => run(scene, Some(&dir), &mut show),
         };
-        Ok(SweepRun {
-            value: value.clone(),
-            summary,
-        })
+        match result {
+            Ok(_) => Ok(()),
+            Err(e) => crate::io::write_atomic(&error_file, format!("{e}\n").as_bytes()),
+        }
     };
     #[cfg(feature = "parallel")]
-    let runs: Vec<SweepRun> = {
+    {
         use rayon::prelude::*;
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs.max(1))
+            .num_threads(jobs)
             .build()
             .map_err(|e| Error::Input(format!("thread pool: {e}")))?;
-        pool.install(|| {
-            scenes
-                .par_iter()
-                .zip(values)
-                .enumerate()
-                .map(|(k, sv)| task(k, sv))
-                .collect::<Result<_>>()
-        })?
-    };
+        pool.install(|| chosen.par_iter().try_for_each(|&k| task(k)))?;
+    }
     // Without the `parallel` feature the tasks run one after the other.
     #[cfg(not(feature = "parallel"))]
-    let runs: Vec<SweepRun> = scenes
-        .iter()
-        .zip(values)
-        .enumerate()
-        .map(|(k, sv)| task(k, sv))
-        .collect::<Result<_>>()?;
-    // Plain structs with string keys (NaN becomes null): cannot fail.
-    let json = serde_json::to_string_pretty(&runs).expect("sweep serializes");
-    crate::io::write_atomic(&out.join("sweep.json"), json.as_bytes())?;
-    crate::io::write_atomic(&out.join("sweep.csv"), table(&key, &runs).as_bytes())?;
-    Ok(runs)
+    chosen.iter().try_for_each(|&k| task(k))?;
+    // One task of a job array leaves the merged tables to `collect` (other tasks may be
+    // finishing at the same moment).
+    if spec.task_index.is_some() {
+        scan(out)
+    } else {
+        collect(out)
+    }
 }
 
 /// The summary of a complete run of `scene` in `dir`, if that is what `dir` holds; a
 /// folder holding a run of another scene is an error naming the keys that differ.
 fn finished(dir: &Path, scene: &Scene) -> Result<Option<RunSummary>> {
     let here = crate::checkpoint::SavedScene::Periodic(scene.clone());
-    let Some(saved) = crate::checkpoint::read_scene(dir, &here)? else {
+    let Some(saved) = crate::checkpoint::read_scene(dir)? else {
         return Ok(None);
     };
     saved
@@ -208,49 +321,164 @@ fn finished(dir: &Path, scene: &Scene) -> Result<Option<RunSummary>> {
     Ok(summary.complete.then_some(summary))
 }
 
-/// The sweep as CSV: the value, then each scalar with its standard error.
-pub fn table(key: &str, runs: &[SweepRun]) -> String {
-    let mut s = format!(
-        "{key},temperature,temperature_err,temperature_cell,temperature_cell_err,flatness,flatness_err,\
-         pressure,pressure_err,normal_stress_difference_ratio,nsd_err,shear_stress_ratio,ssr_err,\
-         collisions_per_particle,wall_seconds,collisions_per_second\n"
-    );
+/// Merges the finished tasks of the sweep in `out` (from any number of processes or
+/// machines) into `sweep.json` and `sweep.csv`, and, with replicas, `sweep-mean.csv`:
+/// per grid point the mean over its replicas with the standard error of that mean
+/// (`s/√K`); lists failed tasks (their `error.txt`) and missing ones.
+pub fn collect(out: &Path) -> Result<SweepOutcome> {
+    let outcome = scan(out)?;
+    // Plain structs with string keys (NaN becomes null): cannot fail.
+    let json = serde_json::to_string_pretty(&outcome.runs).expect("sweep serializes");
+    crate::io::write_atomic(&out.join("sweep.json"), json.as_bytes())?;
+    crate::io::write_atomic(&out.join("sweep.csv"), table(&outcome.runs).as_bytes())?;
+    if outcome.runs.iter().any(|r| r.task.seed.is_some()) {
+        crate::io::write_atomic(
+            &out.join("sweep-mean.csv"),
+            replica_means(&outcome.runs).as_bytes(),
+        )?;
+    }
+    Ok(outcome)
+}
+
+/// The state of every task of the sweep in `out`, from its folders.
+fn scan(out: &Path) -> Result<SweepOutcome> {
+    let path = out.join(TASKS_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let tasks: Vec<Task> = serde_json::from_str(&text)
+        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+    let mut outcome = SweepOutcome {
+        runs: Vec::new(),
+        failed: Vec::new(),
+        missing: Vec::new(),
+    };
+    for t in tasks {
+        let dir = out.join(&t.name);
+        if let Ok(e) = std::fs::read_to_string(dir.join(ERROR_FILE)) {
+            outcome.failed.push((t, e.trim().to_string()));
+            continue;
+        }
+        let summary = std::fs::read_to_string(dir.join("summary.json"))
+            .ok()
+            .and_then(|text| serde_json::from_str::<RunSummary>(&text).ok())
+            .filter(|s| s.complete);
+        match summary {
+            Some(summary) => outcome.runs.push(SweepRun { task: t, summary }),
+            None => outcome.missing.push(t),
+        }
+    }
+    Ok(outcome)
+}
+
+/// The scalar results of a run that the tables report, by column name.
+fn scalars(m: &RunSummary) -> Vec<(&'static str, f64, f64)> {
+    let e = |x: &crate::stats::Estimate| (x.mean, x.stderr);
+    let nan = (f64::NAN, f64::NAN);
+    let (tc, nsd, ssr) = match &m.measured {
+        Some(x) => (
+            x.temperature_cell.as_ref().map_or(nan, e),
+            e(&x.normal_stress_difference_ratio),
+            e(&x.shear_stress_ratio),
+        ),
+        None => (nan, nan, nan),
+    };
+    [
+        ("temperature", e(&m.temperature)),
+        ("temperature_cell", tc),
+        ("flatness", e(&m.flatness)),
+        ("pressure", e(&m.pressure)),
+        ("normal_stress_difference_ratio", nsd),
+        ("shear_stress_ratio", ssr),
+    ]
+    .into_iter()
+    .map(|(n, (v, s))| (n, v, s))
+    .collect()
+}
+
+/// Replicas averaged per grid point: mean of each scalar over the replicas and the standard
+/// error of that mean from their spread (`s/√K`; empty with one replica).
+pub fn replica_means(runs: &[SweepRun]) -> String {
+    let Some(first) = runs.first() else {
+        return String::new();
+    };
+    let keys: Vec<&str> = first.task.values.iter().map(|(k, _)| k.as_str()).collect();
+    let mut s = keys.join(",");
+    s += ",replicas";
+    for (name, _, _) in scalars(&first.summary) {
+        s += &format!(",{name},{name}_err");
+    }
+    s += "\n";
+    let mut points: Vec<&Vec<(String, String)>> = Vec::new();
+    for r in runs {
+        if !points.contains(&&r.task.values) {
+            points.push(&r.task.values);
+        }
+    }
+    for p in points {
+        let group: Vec<&SweepRun> = runs.iter().filter(|r| &r.task.values == p).collect();
+        let k = group.len() as f64;
+        let cols: Vec<Vec<f64>> = group
+            .iter()
+            .map(|r| scalars(&r.summary).iter().map(|c| c.1).collect())
+            .collect();
+        s += &p
+            .iter()
+            .map(|(_, v)| v.as_str())
+            .collect::<Vec<_>>()
+            .join(",");
+        s += &format!(",{}", group.len());
+        for c in 0..cols[0].len() {
+            let mean = cols.iter().map(|r| r[c]).sum::<f64>() / k;
+            let var = cols.iter().map(|r| (r[c] - mean).powi(2)).sum::<f64>() / (k - 1.0);
+            let err = if group.len() > 1 {
+                (var / k).sqrt()
+            } else {
+                f64::NAN
+            };
+            s += &format!(",{mean},{err}");
+        }
+        s += "\n";
+    }
+    s
+}
+
+/// The sweep as CSV: the swept values (and the seed), each scalar with its standard error,
+/// then the run's length and cost.
+pub fn table(runs: &[SweepRun]) -> String {
+    let Some(first) = runs.first() else {
+        return String::new();
+    };
+    let mut s: String = first
+        .task
+        .values
+        .iter()
+        .map(|(k, _)| k.clone())
+        .collect::<Vec<_>>()
+        .join(",");
+    if first.task.seed.is_some() {
+        s += ",seed";
+    }
+    for (name, _, _) in scalars(&first.summary) {
+        s += &format!(",{name},{name}_err");
+    }
+    s += ",collisions_per_particle,wall_seconds,collisions_per_second\n";
     for r in runs {
         let m = &r.summary;
-        let (tc, nsd, ssr) = match &m.measured {
-            Some(x) => (
-                x.temperature_cell
-                    .map_or((f64::NAN, f64::NAN), |e| (e.mean, e.stderr)),
-                (
-                    x.normal_stress_difference_ratio.mean,
-                    x.normal_stress_difference_ratio.stderr,
-                ),
-                (x.shear_stress_ratio.mean, x.shear_stress_ratio.stderr),
-            ),
-            None => (
-                (f64::NAN, f64::NAN),
-                (f64::NAN, f64::NAN),
-                (f64::NAN, f64::NAN),
-            ),
-        };
+        s += &r
+            .task
+            .values
+            .iter()
+            .map(|(_, v)| v.as_str())
+            .collect::<Vec<_>>()
+            .join(",");
+        if let Some(seed) = r.task.seed {
+            s += &format!(",{seed}");
+        }
+        for (_, v, e) in scalars(m) {
+            s += &format!(",{v},{e}");
+        }
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.3},{:.1}\n",
-            r.value,
-            m.temperature.mean,
-            m.temperature.stderr,
-            tc.0,
-            tc.1,
-            m.flatness.mean,
-            m.flatness.stderr,
-            m.pressure.mean,
-            m.pressure.stderr,
-            nsd.0,
-            nsd.1,
-            ssr.0,
-            ssr.1,
-            m.collisions_per_particle,
-            m.wall_seconds,
-            m.collisions_per_second
+            ",{},{:.3},{:.1}\n",
+            m.collisions_per_particle, m.wall_seconds, m.collisions_per_second
         );
     }
     s
@@ -259,6 +487,23 @@ pub fn table(key: &str, runs: &[SweepRun]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tasks_form_the_grid_with_replicas() {
+        let p = vec![
+            ("a.x".to_string(), vec!["1".to_string(), "2".to_string()]),
+            (
+                "b.y".to_string(),
+                vec!["3".to_string(), "4".to_string(), "5".to_string()],
+            ),
+        ];
+        let t = tasks(&p, Some((7, 2)));
+        assert_eq!(t.len(), 12);
+        assert_eq!(t[0].name, "a.x=1,b.y=3,seed=7");
+        assert_eq!(t[1].name, "a.x=1,b.y=3,seed=8");
+        assert_eq!(t[11].name, "a.x=2,b.y=5,seed=8");
+        assert_eq!(tasks(&p, None).len(), 6);
+    }
 
     #[test]
     fn bare_keys_resolve_to_their_table() {

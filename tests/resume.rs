@@ -173,10 +173,10 @@ fn assert_same_outputs(a: &Path, b: &Path) {
 /// Kills the run `delays.len()` times at the given moments, resuming each time, then lets
 /// it finish; returns how many kills fell inside a checkpoint write.
 fn kill_and_resume(first: &[String], out: &Path, delays: &[f64]) -> usize {
-    // What a job script does: resume if there is something to resume (a checkpoint, or a
-    // run that already completed), start afresh otherwise.
+    // What a job script does: `--resume` once the run has started (a run killed before
+    // its first checkpoint starts again from the scene.toml it left).
     let next = || {
-        if out.join("checkpoints").is_dir() || out.join("summary.json").is_file() {
+        if out.join("scene.toml").is_file() {
             cli(&resume_args(out))
         } else {
             cli(first)

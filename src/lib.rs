@@ -56,6 +56,7 @@ pub mod analysis;
 pub mod boundary;
 pub mod checkpoint;
 pub mod couette;
+pub mod dispatch;
 pub mod engine;
 pub mod error;
 pub mod geometry;

@@ -23,115 +23,131 @@ struct Cli {
 enum Command {
     /// Run a scene (default: the bundled System I) and write `summary.json`. A scene with a
     /// `[channel]` table is a wall-driven Couette flow (e.g. `data/scenes/babic_case_i.toml`).
-    Run {
-        /// Scene TOML file; omitted: the bundled `data/scenes/system_i.toml` (with `--resume`:
-        /// the checkpoint's scene).
-        scene: Option<PathBuf>,
-        /// Output folder (default: `out/<scene name>`).
-        #[arg(long, conflicts_with = "resume")]
-        out: Option<PathBuf>,
-        /// Override a scene key, e.g. `--set collision.restitution=0.9` (repeatable). With
-        /// `--resume`, only the checkpoint schedule, `engine.max_events` and
-        /// `engine.memory_limit_gib` may change.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
-        /// Continue the run in this output folder from its newest valid checkpoint (written
-        /// every `run.checkpoint_minutes`, `run.checkpoint_every` and on Ctrl-C).
-        #[arg(long, value_name = "DIR")]
-        resume: Option<PathBuf>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Run(RunArgs),
     /// Fit the velocity distribution f1 = exp(−b0 − b1 v − b2 v²) (maximum likelihood and
     /// Goldhirsch–Tan) to an `(M, 2)` NPY array of fluctuating velocities or to a run's
     /// windows; writes `fit.json`, NPY tables and plots.
-    Fit {
-        /// NPY file of fluctuating velocities, shape (M, 2), float32 or float64.
-        #[arg(long, conflicts_with = "run")]
-        velocities: Option<PathBuf>,
-        /// A measured run's folder (snapshots/ and summary.json, for the box): fit the cells
-        /// in the density and temperature windows.
-        #[arg(long, requires_all = ["density", "temperature"])]
-        run: Option<PathBuf>,
-        /// Density window CENTRE:HALF_WIDTH (number per unit area), e.g. 2.8e5:0.2e5.
-        #[arg(long, value_parser = window)]
-        density: Option<granular_edmd::analysis::velocities::Window>,
-        /// Temperature window CENTRE:HALF_WIDTH, e.g. 0.11:0.0075.
-        #[arg(long, value_parser = window)]
-        temperature: Option<granular_edmd::analysis::velocities::Window>,
-        /// Coarse-graining cells per side for the windows.
-        #[arg(long, default_value_t = 100)]
-        grid: usize,
-        /// Output folder.
-        #[arg(long, default_value = "out/fit")]
-        out: PathBuf,
-        /// Bootstrap replicates for the Goldhirsch–Tan uncertainties.
-        #[arg(long, default_value_t = 16)]
-        bootstrap: usize,
-        /// Estimators: gt, mle or both.
-        #[arg(long, default_value = "both")]
-        method: granular_edmd::analysis::f1_report::Method,
-        /// Harmonics J of the likelihood fit (default: chosen by BIC among 0..=6).
-        #[arg(long)]
-        harmonics: Option<usize>,
-        /// Speed window of the likelihood fit, VMIN:VMAX (truncated likelihood), e.g. 0.05:0.6.
-        #[arg(long, value_parser = speed_window)]
-        speed_window: Option<[f64; 2]>,
-    },
+    Fit(FitArgs),
     /// Babic's steady kinetic theory for a Couette scene, without running it: mean w/w_s,
     /// S_yx*, S_yy*, c at the centre line and at the wall (and `--json` for the profiles).
-    Theory {
-        /// Couette scene TOML file (with a `[channel]` table).
-        scene: PathBuf,
-        /// Override a scene key (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
-        /// Print the whole solution (profiles included) as JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    Theory(TheoryArgs),
     /// Run a scene over a grid of key values (and seed replicas), in parallel or one task
     /// per process (job arrays); one folder per task plus `sweep.json` and `sweep.csv`.
-    #[command(args_conflicts_with_subcommands = true)]
-    Sweep {
-        #[command(subcommand)]
-        action: Option<SweepAction>,
-        /// Scene TOML file; omitted: the bundled System I.
-        scene: Option<PathBuf>,
-        /// A swept key and its values, e.g. `restitution=0.3,0.6,0.9` (a bare key is looked
-        /// up among the scene's tables); repeat for a grid of all combinations.
-        #[arg(long = "param", value_name = "KEY=V1,V2,…")]
-        params: Vec<String>,
-        /// Replicas per grid point, with `initial.seed` counted up from the scene's.
-        #[arg(long)]
-        seeds: Option<usize>,
-        /// Run only task I (0-based; e.g. `$SLURM_ARRAY_TASK_ID`); `sweep collect` merges.
-        #[arg(long, value_name = "I")]
-        task_index: Option<usize>,
-        /// The number of tasks the job array has: an error if the sweep has another.
-        #[arg(long, value_name = "N")]
-        tasks: Option<usize>,
-        /// Print the tasks (index and folder) and their number, run nothing.
-        #[arg(long)]
-        list: bool,
-        /// Output folder (default: `out/<scene name>-sweep`).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Override a scene key for every run (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
-        /// Runs at a time (default: one per core).
-        #[arg(long)]
-        jobs: Option<usize>,
-        /// Continue a sweep in its folder: unfinished tasks resume from their checkpoints,
-        /// finished ones are kept, the rest start.
-        #[arg(long)]
-        resume: bool,
-        /// No progress bars.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Sweep(SweepArgs),
+}
+
+/// Arguments of `run`.
+#[derive(clap::Args, Debug)]
+struct RunArgs {
+    /// Scene TOML file; omitted: the bundled `data/scenes/system_i.toml` (with `--resume`:
+    /// the checkpoint's scene).
+    scene: Option<PathBuf>,
+    /// Output folder (default: `out/<scene name>`).
+    #[arg(long, conflicts_with = "resume")]
+    out: Option<PathBuf>,
+    /// Override a scene key, e.g. `--set collision.restitution=0.9` (repeatable). With
+    /// `--resume`, only the checkpoint schedule, `engine.max_events` and
+    /// `engine.memory_limit_gib` may change.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Continue the run in this output folder from its newest valid checkpoint (written
+    /// every `run.checkpoint_minutes`, `run.checkpoint_every` and on Ctrl-C).
+    #[arg(long, value_name = "DIR")]
+    resume: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Arguments of `fit`.
+#[derive(clap::Args, Debug)]
+struct FitArgs {
+    /// NPY file of fluctuating velocities, shape (M, 2), float32 or float64.
+    #[arg(long, conflicts_with = "run")]
+    velocities: Option<PathBuf>,
+    /// A measured run's folder (snapshots/ and summary.json, for the box): fit the cells
+    /// in the density and temperature windows.
+    #[arg(long, requires_all = ["density", "temperature"])]
+    run: Option<PathBuf>,
+    /// Density window CENTRE:HALF_WIDTH (number per unit area), e.g. 2.8e5:0.2e5.
+    #[arg(long, value_parser = window)]
+    density: Option<granular_edmd::analysis::velocities::Window>,
+    /// Temperature window CENTRE:HALF_WIDTH, e.g. 0.11:0.0075.
+    #[arg(long, value_parser = window)]
+    temperature: Option<granular_edmd::analysis::velocities::Window>,
+    /// Coarse-graining cells per side for the windows.
+    #[arg(long, default_value_t = 100)]
+    grid: usize,
+    /// Output folder.
+    #[arg(long, default_value = "out/fit")]
+    out: PathBuf,
+    /// Bootstrap replicates for the Goldhirsch–Tan uncertainties.
+    #[arg(long, default_value_t = 16)]
+    bootstrap: usize,
+    /// Estimators: gt, mle or both.
+    #[arg(long, default_value = "both")]
+    method: granular_edmd::analysis::f1_report::Method,
+    /// Harmonics J of the likelihood fit (default: chosen by BIC among 0..=6).
+    #[arg(long)]
+    harmonics: Option<usize>,
+    /// Speed window of the likelihood fit, VMIN:VMAX (truncated likelihood), e.g. 0.05:0.6.
+    #[arg(long, value_parser = speed_window)]
+    speed_window: Option<[f64; 2]>,
+}
+
+/// Arguments of `theory`.
+#[derive(clap::Args, Debug)]
+struct TheoryArgs {
+    /// Couette scene TOML file (with a `[channel]` table).
+    scene: PathBuf,
+    /// Override a scene key (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Print the whole solution (profiles included) as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Arguments of `sweep`.
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+struct SweepArgs {
+    #[command(subcommand)]
+    action: Option<SweepAction>,
+    /// Scene TOML file; omitted: the bundled System I.
+    scene: Option<PathBuf>,
+    /// A swept key and its values, e.g. `restitution=0.3,0.6,0.9` (a bare key is looked
+    /// up among the scene's tables); repeat for a grid of all combinations.
+    #[arg(long = "param", value_name = "KEY=V1,V2,…")]
+    params: Vec<String>,
+    /// Replicas per grid point, with `initial.seed` counted up from the scene's.
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Run only task I (0-based; e.g. `$SLURM_ARRAY_TASK_ID`); `sweep collect` merges.
+    #[arg(long, value_name = "I")]
+    task_index: Option<usize>,
+    /// The number of tasks the job array has: an error if the sweep has another.
+    #[arg(long, value_name = "N")]
+    tasks: Option<usize>,
+    /// Print the tasks (index and folder) and their number, run nothing.
+    #[arg(long)]
+    list: bool,
+    /// Output folder (default: `out/<scene name>-sweep`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override a scene key for every run (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Runs at a time (default: one per core).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Continue a sweep in its folder: unfinished tasks resume from their checkpoints,
+    /// finished ones are kept, the rest start.
+    #[arg(long)]
+    resume: bool,
+    /// No progress bars.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -149,13 +165,13 @@ fn main() {
     let cli = Cli::parse();
     // Ctrl-C: stop at the next sample, write what there is (summary marked incomplete).
     let _ = ctrlc::set_handler(granular_edmd::run::request_stop);
-    let command = cli.command.unwrap_or(Command::Run {
+    let command = cli.command.unwrap_or(Command::Run(RunArgs {
         scene: None,
         out: None,
         overrides: vec![],
         resume: None,
         quiet: false,
-    });
+    }));
     if let Err(e) = dispatch(command) {
         eprintln!("error: {e}");
         std::process::exit(1);
@@ -164,253 +180,270 @@ fn main() {
 
 fn dispatch(command: Command) -> Result<()> {
     match command {
-        Command::Run {
-            scene,
-            out,
-            overrides,
-            resume,
-            quiet,
-        } => {
-            let Some(dir) = resume else {
-                let scene = match &scene {
-                    Some(path) => load(path, &overrides)?,
-                    None => SavedScene::Periodic(Scene::system_i(&overrides)?),
-                };
-                let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
-                return run_any(&scene, &out, None, quiet);
-            };
-            if !granular_edmd::checkpoint::any(&dir) {
-                if complete(&dir) {
-                    println!(
-                        "{}: the run there is complete (summary.json); nothing to resume",
-                        dir.display()
-                    );
-                    return Ok(());
-                }
-                // Killed before its first checkpoint: the same run again, from its scene.
-                if let Some(saved) = granular_edmd::checkpoint::read_scene(&dir)? {
-                    let scene = match &scene {
-                        Some(path) => load(path, &overrides)?,
-                        None => with_overrides(&saved, &overrides)?,
-                    };
-                    saved.check_same(&scene)?;
-                    eprintln!(
-                        "no checkpoint in {} yet: running {} again from the start",
-                        dir.display(),
-                        scene.name()
-                    );
-                    return run_any(&scene, &dir, None, quiet);
-                }
-            }
-            let checkpoint = granular_edmd::checkpoint::latest(&dir)?;
-            for s in &checkpoint.skipped {
-                eprintln!("warning: skipped {s}");
-            }
-            let scene = match &scene {
-                Some(path) => load(path, &overrides)?,
-                None if overrides.is_empty() => checkpoint.scene.clone(),
-                None => with_overrides(&checkpoint.scene, &overrides)?,
-            };
-            checkpoint.scene.check_same(&scene)?;
-            eprintln!(
-                "resuming {} from {}",
-                checkpoint.scene.name(),
-                checkpoint.path.display()
-            );
-            run_any(&scene, &dir, Some(&checkpoint), quiet)
-        }
-        Command::Fit {
-            velocities,
-            run,
-            density,
-            temperature,
-            grid,
-            out,
-            bootstrap,
-            method,
-            harmonics,
-            speed_window,
-        } => {
-            use granular_edmd::analysis::goldhirsch_tan as gt;
-            let window = density.zip(temperature).map(|(d, t)| [d, t]);
-            let c = match (velocities, run, density, temperature) {
-                (Some(v), _, _, _) => granular_edmd::analysis::velocities::velocities_from_npy(&v)?,
-                (None, Some(dir), Some(d), Some(t)) => {
-                    let path = dir.join("summary.json");
-                    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-                    let summary: serde_json::Value = serde_json::from_str(&text)
-                        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
-                    let size = [summary["box"][0].as_f64(), summary["box"][1].as_f64()];
-                    let [Some(lx), Some(ly)] = size else {
-                        return Err(Error::Input(format!("{}: no box size", path.display())));
-                    };
-                    let snaps = granular_edmd::analysis::velocities::read_snapshots(&dir)?;
-                    granular_edmd::analysis::velocities::window_velocities(
-                        &snaps,
-                        &[1.0],
-                        [lx, ly],
-                        grid,
-                        d,
-                        t,
-                    )?
-                }
-                _ => {
-                    return Err(Error::Input(
-                        "give --velocities FILE, or --run DIR with --density and --temperature"
-                            .into(),
-                    ));
-                }
-            };
-            use granular_edmd::analysis::f1_report as report;
-            let mle_options = granular_edmd::analysis::f1_likelihood::LikelihoodOptions {
-                harmonics,
-                speed_window: speed_window.unwrap_or([0.0, f64::INFINITY]),
-            };
-            let (mut rep, tables) = report::fit(
-                &c,
-                method,
-                gt::FitOptions { bootstrap, seed: 1 },
-                &mle_options,
-            )?;
-            rep.window = window;
-            warn(&rep.warnings);
-            warn(&report::write(&out, &rep, tables.as_ref())?);
-            println!(
-                "{}
-wrote {}",
-                report::summary_line(&rep),
-                out.join("fit.json").display()
-            );
-            Ok(())
-        }
-        Command::Theory {
-            scene,
-            overrides,
-            json,
-        } => {
-            let text = std::fs::read_to_string(&scene).map_err(|e| Error::io(&scene, e))?;
-            if !CouetteScene::is_couette(&text) {
-                return Err(Error::Input(format!(
-                    "{}: Babic's theory is for Couette scenes (with a [channel] table)",
-                    scene.display()
-                )));
-            }
-            let scene = CouetteScene::parse(&text, &scene.display().to_string(), &overrides)?;
-            scene.validate()?;
-            let t = std::time::Instant::now();
-            let s = scene.theory()?;
-            let ms = 1e3 * t.elapsed().as_secs_f64();
-            if json {
-                // Plain data (NaN becomes null): cannot fail.
-                println!("{}", serde_json::to_string_pretty(&s).expect("plain data"));
-            } else {
-                println!(
-                    "{}: Babic's steady theory: w/w_s = {:.4}, S_yx* = {:.4}, S_yy* = {:.4}, c centre {:.4}, c wall {:.4}, slip {:.4} ({ms:.1} ms)",
-                    scene.name, s.w_over_ws, s.s_yx, s.s_yy, s.c_centre, s.c_wall, s.slip
-                );
-            }
-            Ok(())
-        }
-        Command::Sweep {
+        Command::Run(a) => run_command(a),
+        Command::Fit(a) => fit_command(a),
+        Command::Theory(a) => theory_command(a),
+        Command::Sweep(SweepArgs {
             action: Some(SweepAction::Collect { dir }),
             ..
-        } => report_sweep(&dir, &granular_edmd::sweep::collect(&dir)?),
-        Command::Sweep {
-            action: None,
-            scene,
-            params,
-            seeds,
-            task_index,
-            tasks,
-            list,
-            out,
-            overrides,
-            jobs,
-            resume,
-            quiet,
-        } => {
-            let (text, source) = match &scene {
-                Some(path) => (
-                    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?,
-                    path.display().to_string(),
-                ),
-                None => (
-                    granular_edmd::scene::SYSTEM_I.to_string(),
-                    "<bundled system_i.toml>".to_string(),
-                ),
+        }) => report_sweep(&dir, &granular_edmd::sweep::collect(&dir)?),
+        Command::Sweep(a) => sweep_command(a),
+    }
+}
+
+/// `granular-edmd run`.
+fn run_command(
+    RunArgs {
+        scene,
+        out,
+        overrides,
+        resume,
+        quiet,
+    }: RunArgs,
+) -> Result<()> {
+    let Some(dir) = resume else {
+        let scene = match &scene {
+            Some(path) => load(path, &overrides)?,
+            None => SavedScene::Periodic(Scene::system_i(&overrides)?),
+        };
+        let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
+        return run_any(&scene, &out, None, quiet);
+    };
+    if !granular_edmd::checkpoint::any(&dir) {
+        if complete(&dir) {
+            println!(
+                "{}: the run there is complete (summary.json); nothing to resume",
+                dir.display()
+            );
+            return Ok(());
+        }
+        // Killed before its first checkpoint: the same run again, from its scene.
+        if let Some(saved) = granular_edmd::checkpoint::read_scene(&dir)? {
+            let scene = match &scene {
+                Some(path) => load(path, &overrides)?,
+                None => with_overrides(&saved, &overrides)?,
             };
-            let params = params
-                .iter()
-                .map(|p| {
-                    let Some((key, list)) = p.split_once('=') else {
-                        return Err(Error::scene(
-                            "--param",
-                            p,
-                            "KEY=V1,V2,… e.g. restitution=0.3,0.6,0.9",
-                        ));
-                    };
-                    let values = list
-                        .split(',')
-                        .map(|v| v.trim().to_string())
-                        .filter(|v| !v.is_empty())
-                        .collect();
-                    Ok((key.trim().to_string(), values))
-                })
-                .collect::<Result<Vec<_>>>()?;
-            let name = Scene::parse(&text, &source, &overrides)?.name;
-            let out = out.unwrap_or_else(|| Path::new("out").join(format!("{name}-sweep")));
-            let jobs =
-                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let spec = granular_edmd::sweep::SweepSpec {
-                scene_text: text,
-                source_name: source,
-                overrides,
-                params,
-                seeds,
-                task_index,
-                task_count: tasks,
-                jobs,
-                resume,
-            };
-            let all = spec.scenes()?;
-            if list {
-                for (k, (t, _)) in all.iter().enumerate() {
-                    println!("{k} {}", t.name);
-                }
-                println!("{} tasks", all.len());
-                return Ok(());
-            }
-            let bars = indicatif::MultiProgress::new();
-            if quiet {
-                bars.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-            }
-            let style = ProgressStyle::with_template(
-                "{prefix:>24} {msg:>9} [{bar:30}] {percent:>3}%  eta {eta}",
-            )
-            .expect("static template")
-            .progress_chars("=> ");
-            let handles: Vec<ProgressBar> = all
-                .iter()
-                .enumerate()
-                .map(|(k, (t, _))| {
-                    if task_index.is_some_and(|i| i != k) {
-                        return ProgressBar::hidden();
-                    }
-                    let b = bars.add(ProgressBar::new(1));
-                    b.set_style(style.clone());
-                    b.set_prefix(t.name.clone());
-                    b
-                })
-                .collect();
-            let outcome = granular_edmd::sweep::sweep(&spec, &out, &|k, p| {
-                handles[k].set_length(p.total);
-                handles[k].set_position(p.collisions);
-                handles[k].set_message(p.phase);
-            })?;
-            handles.iter().for_each(ProgressBar::finish_and_clear);
-            report_sweep(&out, &outcome)
+            saved.check_same(&scene)?;
+            eprintln!(
+                "no checkpoint in {} yet: running {} again from the start",
+                dir.display(),
+                scene.name()
+            );
+            return run_any(&scene, &dir, None, quiet);
         }
     }
+    let checkpoint = granular_edmd::checkpoint::latest(&dir)?;
+    for s in &checkpoint.skipped {
+        eprintln!("warning: skipped {s}");
+    }
+    let scene = match &scene {
+        Some(path) => load(path, &overrides)?,
+        None if overrides.is_empty() => checkpoint.scene.clone(),
+        None => with_overrides(&checkpoint.scene, &overrides)?,
+    };
+    checkpoint.scene.check_same(&scene)?;
+    eprintln!(
+        "resuming {} from {}",
+        checkpoint.scene.name(),
+        checkpoint.path.display()
+    );
+    run_any(&scene, &dir, Some(&checkpoint), quiet)
+}
+
+/// `granular-edmd fit`.
+fn fit_command(
+    FitArgs {
+        velocities,
+        run,
+        density,
+        temperature,
+        grid,
+        out,
+        bootstrap,
+        method,
+        harmonics,
+        speed_window,
+    }: FitArgs,
+) -> Result<()> {
+    use granular_edmd::analysis::goldhirsch_tan as gt;
+    let window = density.zip(temperature).map(|(d, t)| [d, t]);
+    let c = match (velocities, run, density, temperature) {
+        (Some(v), _, _, _) => granular_edmd::analysis::velocities::velocities_from_npy(&v)?,
+        (None, Some(dir), Some(d), Some(t)) => {
+            let path = dir.join("summary.json");
+            let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+            let summary: serde_json::Value = serde_json::from_str(&text)
+                .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+            let size = [summary["box"][0].as_f64(), summary["box"][1].as_f64()];
+            let [Some(lx), Some(ly)] = size else {
+                return Err(Error::Input(format!("{}: no box size", path.display())));
+            };
+            let snaps = granular_edmd::analysis::velocities::read_snapshots(&dir)?;
+            granular_edmd::analysis::velocities::window_velocities(
+                &snaps,
+                &[1.0],
+                [lx, ly],
+                grid,
+                d,
+                t,
+            )?
+        }
+        _ => {
+            return Err(Error::Input(
+                "give --velocities FILE, or --run DIR with --density and --temperature".into(),
+            ));
+        }
+    };
+    use granular_edmd::analysis::f1_report as report;
+    let mle_options = granular_edmd::analysis::f1_likelihood::LikelihoodOptions {
+        harmonics,
+        speed_window: speed_window.unwrap_or([0.0, f64::INFINITY]),
+    };
+    let (mut rep, tables) = report::fit(
+        &c,
+        method,
+        gt::FitOptions { bootstrap, seed: 1 },
+        &mle_options,
+    )?;
+    rep.window = window;
+    warn(&rep.warnings);
+    warn(&report::write(&out, &rep, tables.as_ref())?);
+    println!(
+        "{}
+wrote {}",
+        report::summary_line(&rep),
+        out.join("fit.json").display()
+    );
+    Ok(())
+}
+
+/// `granular-edmd theory`.
+fn theory_command(
+    TheoryArgs {
+        scene,
+        overrides,
+        json,
+    }: TheoryArgs,
+) -> Result<()> {
+    let text = std::fs::read_to_string(&scene).map_err(|e| Error::io(&scene, e))?;
+    if !CouetteScene::is_couette(&text) {
+        return Err(Error::Input(format!(
+            "{}: Babic's theory is for Couette scenes (with a [channel] table)",
+            scene.display()
+        )));
+    }
+    let scene = CouetteScene::parse(&text, &scene.display().to_string(), &overrides)?;
+    scene.validate()?;
+    let t = std::time::Instant::now();
+    let s = scene.theory()?;
+    let ms = 1e3 * t.elapsed().as_secs_f64();
+    if json {
+        // Plain data (NaN becomes null): cannot fail.
+        println!("{}", serde_json::to_string_pretty(&s).expect("plain data"));
+    } else {
+        println!(
+            "{}: Babic's steady theory: w/w_s = {:.4}, S_yx* = {:.4}, S_yy* = {:.4}, c centre {:.4}, c wall {:.4}, slip {:.4} ({ms:.1} ms)",
+            scene.name, s.w_over_ws, s.s_yx, s.s_yy, s.c_centre, s.c_wall, s.slip
+        );
+    }
+    Ok(())
+}
+
+/// `granular-edmd sweep`.
+fn sweep_command(
+    SweepArgs {
+        action: _,
+        scene,
+        params,
+        seeds,
+        task_index,
+        tasks,
+        list,
+        out,
+        overrides,
+        jobs,
+        resume,
+        quiet,
+    }: SweepArgs,
+) -> Result<()> {
+    let (text, source) = match &scene {
+        Some(path) => (
+            std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?,
+            path.display().to_string(),
+        ),
+        None => (
+            granular_edmd::scene::SYSTEM_I.to_string(),
+            "<bundled system_i.toml>".to_string(),
+        ),
+    };
+    let params = params
+        .iter()
+        .map(|p| {
+            let Some((key, list)) = p.split_once('=') else {
+                return Err(Error::scene(
+                    "--param",
+                    p,
+                    "KEY=V1,V2,… e.g. restitution=0.3,0.6,0.9",
+                ));
+            };
+            let values = list
+                .split(',')
+                .map(|v| v.trim().to_string())
+                .filter(|v| !v.is_empty())
+                .collect();
+            Ok((key.trim().to_string(), values))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let name = Scene::parse(&text, &source, &overrides)?.name;
+    let out = out.unwrap_or_else(|| Path::new("out").join(format!("{name}-sweep")));
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let spec = granular_edmd::sweep::SweepSpec {
+        scene_text: text,
+        source_name: source,
+        overrides,
+        params,
+        seeds,
+        task_index,
+        task_count: tasks,
+        jobs,
+        resume,
+    };
+    let all = spec.scenes()?;
+    if list {
+        for (k, (t, _)) in all.iter().enumerate() {
+            println!("{k} {}", t.name);
+        }
+        println!("{} tasks", all.len());
+        return Ok(());
+    }
+    let bars = indicatif::MultiProgress::new();
+    if quiet {
+        bars.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let style =
+        ProgressStyle::with_template("{prefix:>24} {msg:>9} [{bar:30}] {percent:>3}%  eta {eta}")
+            .expect("static template")
+            .progress_chars("=> ");
+    let handles: Vec<ProgressBar> = all
+        .iter()
+        .enumerate()
+        .map(|(k, (t, _))| {
+            if task_index.is_some_and(|i| i != k) {
+                return ProgressBar::hidden();
+            }
+            let b = bars.add(ProgressBar::new(1));
+            b.set_style(style.clone());
+            b.set_prefix(t.name.clone());
+            b
+        })
+        .collect();
+    let outcome = granular_edmd::sweep::sweep(&spec, &out, &|k, p| {
+        handles[k].set_length(p.total);
+        handles[k].set_position(p.collisions);
+        handles[k].set_message(p.phase);
+    })?;
+    handles.iter().for_each(ProgressBar::finish_and_clear);
+    report_sweep(&out, &outcome)
 }
 
 /// Prints a sweep's finished, failed and missing tasks; failed tasks make it an error.

@@ -1,13 +1,13 @@
 //! Running a scene: initial condition, elastic phase, transient, sampling, summary.
 
 use crate::boundary::{Boundary, Periodic};
-use crate::engine::calendar::{Calendar, CalendarQueue, IndexedHeap, TournamentTree};
+use crate::engine::calendar::Calendar;
 use crate::engine::observer::Virial;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
 use crate::error::{RemedyKeys, Result};
-use crate::law::{CollisionLaw, ConstantRestitution, Elastic, SpeedThreshold, TcModel};
+use crate::law::CollisionLaw;
 use crate::measure::{CollisionStats, Fields};
-use crate::scene::{BoundaryKind, CalendarKind, Scene};
+use crate::scene::{BoundaryKind, Scene};
 use crate::stats::{Estimate, block_average};
 use crate::{npy, plot};
 use serde::{Deserialize, Serialize};
@@ -179,9 +179,22 @@ fn start(
         resume,
         progress,
     };
+    let c = &scene.collision;
+    let law = crate::dispatch::LawChoice {
+        restitution: c.restitution,
+        tc: c.tc,
+        g_min: c.g_min,
+    };
+    let calendar = scene.engine.calendar;
     match scene.boundary.kind {
-        BoundaryKind::Periodic => with_law(ctx, Periodic { size: [lx, ly] }),
-        BoundaryKind::LeesEdwards => with_law(ctx, scene.lees_edwards()),
+        BoundaryKind::Periodic => {
+            let boundary = Periodic { size: [lx, ly] };
+            crate::dispatch::dispatch(law, calendar, Typed { ctx, boundary })
+        }
+        BoundaryKind::LeesEdwards => {
+            let boundary = scene.lees_edwards();
+            crate::dispatch::dispatch(law, calendar, Typed { ctx, boundary })
+        }
     }
     .map_err(|e| e.naming_keys(&REMEDY_KEYS))
 }
@@ -201,22 +214,16 @@ struct Context<'a> {
     progress: &'a mut dyn FnMut(Progress),
 }
 
-fn with_law<B: Boundary>(ctx: Context, b: B) -> Result<RunSummary> {
-    let c = &ctx.scene.collision;
-    let e = c.restitution;
-    match (c.tc, c.g_min) {
-        (Some(tc), _) => with_calendar(ctx, b, TcModel { e, tc }),
-        (None, Some(g_min)) => with_calendar(ctx, b, SpeedThreshold { e, g_min }),
-        (None, None) if e == 1.0 => with_calendar(ctx, b, Elastic),
-        (None, None) => with_calendar(ctx, b, ConstantRestitution { e }),
-    }
+/// A periodic run waiting for its law and calendar types.
+struct Typed<'a, B> {
+    ctx: Context<'a>,
+    boundary: B,
 }
 
-fn with_calendar<B: Boundary, L: CollisionLaw>(ctx: Context, b: B, law: L) -> Result<RunSummary> {
-    match ctx.scene.engine.calendar {
-        CalendarKind::Tournament => run_typed::<B, L, TournamentTree>(ctx, b, law),
-        CalendarKind::Heap => run_typed::<B, L, IndexedHeap>(ctx, b, law),
-        CalendarKind::CalendarQueue => run_typed::<B, L, CalendarQueue>(ctx, b, law),
+impl<B: Boundary> crate::dispatch::WithEngineTypes for Typed<'_, B> {
+    type Output = Result<RunSummary>;
+    fn run<L: CollisionLaw, C: Calendar + Default>(self, law: L) -> Result<RunSummary> {
+        run_typed::<B, L, C>(self.ctx, self.boundary, law)
     }
 }
 

@@ -2,9 +2,10 @@
 
 use super::scene::{CouetteScene, Scales, SpeedSpec, initial_particles};
 use crate::checkpoint::Checkpoint;
+use crate::engine::calendar::Calendar;
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{Error, RemedyKeys, Result};
-use crate::law::{CollisionLaw, ConstantRestitution, TcModel};
+use crate::law::CollisionLaw;
 use crate::measure::{KineticStrips, StripFlux, Strips};
 use crate::stats::{Estimate, block_average};
 use crate::wall::Walls;
@@ -228,12 +229,20 @@ fn start(
             &crate::checkpoint::SavedScene::Couette(scene.clone()),
         )?;
     }
-    let e = scene.channel.restitution;
-    let mut result = match scene.channel.tc {
-        Some(tc) => run_with(scene, TcModel { e, tc }, out, resume, progress),
-        None => run_with(scene, ConstantRestitution { e }, out, resume, progress),
-    }
-    .map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
+    let c = &scene.channel;
+    let law = crate::dispatch::LawChoice {
+        restitution: c.restitution,
+        tc: c.tc,
+        g_min: c.g_min,
+    };
+    let work = Typed {
+        scene,
+        checkpoints: out,
+        resume,
+        progress,
+    };
+    let mut result = crate::dispatch::dispatch(law, scene.engine.calendar, work)
+        .map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
     if let Some(ck) = resume {
         let skipped = ck.skipped.iter().map(|s| format!("skipped {s}"));
         result.summary.warnings.extend(skipped);
@@ -241,10 +250,31 @@ fn start(
     Ok(result)
 }
 
+/// A Couette run waiting for its law and calendar types.
+struct Typed<'a> {
+    scene: &'a CouetteScene,
+    checkpoints: Option<&'a Path>,
+    resume: Option<&'a Checkpoint>,
+    progress: &'a mut dyn FnMut(f64, f64),
+}
+
+impl crate::dispatch::WithEngineTypes for Typed<'_> {
+    type Output = Result<CouetteRunOutput>;
+    fn run<L: CollisionLaw, C: Calendar + Default>(self, law: L) -> Self::Output {
+        run_with::<L, C>(
+            self.scene,
+            law,
+            self.checkpoints,
+            self.resume,
+            self.progress,
+        )
+    }
+}
+
 /// The keys of a Couette scene that collapse and stall advice names.
 const REMEDY_KEYS: RemedyKeys = RemedyKeys {
     tc: "channel.tc",
-    speed_threshold: None,
+    speed_threshold: Some("channel.g_min"),
     restitution: "channel.restitution",
     wall_restitution: Some("channel.wall_restitution"),
 };
@@ -277,7 +307,7 @@ struct Driver {
     trajectory: crate::trajectory::Mark,
 }
 
-fn run_with<L: CollisionLaw>(
+fn run_with<L: CollisionLaw, C: Calendar + Default>(
     scene: &CouetteScene,
     law: L,
     checkpoints: Option<&Path>,
@@ -307,7 +337,7 @@ fn run_with<L: CollisionLaw>(
     let samples = (scene.run.duration / scene.run.sample_interval).round() as usize;
     let [w0, w1] = scene.run.profile_window;
     let tracer_ids: Vec<usize> = (0..scene.run.tracers.min(counts[0])).collect();
-    let (mut sim, mut st): (Simulation<Walls, L>, Driver) = match resume {
+    let (mut sim, mut st): (Simulation<Walls, L, C>, Driver) = match resume {
         Some(ck) => {
             let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             (Simulation::restore(&engine)?, st)

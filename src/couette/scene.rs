@@ -62,6 +62,10 @@ pub struct Channel {
     /// TC model duration `t_c` (absolute time) against inelastic collapse; absent: none.
     #[serde(default)]
     pub tc: Option<f64>,
+    /// Normal speed below which binary collisions are elastic (the other protection against
+    /// collapse; not with `tc`); absent: none.
+    #[serde(default)]
+    pub g_min: Option<f64>,
 }
 
 fn smooth() -> f64 {
@@ -259,6 +263,16 @@ impl CouetteScene {
         pos("run.temperature", r.temperature)?;
         if let Some(tc) = c.tc {
             pos("channel.tc", tc)?;
+        }
+        if let Some(g) = c.g_min {
+            pos("channel.g_min", g)?;
+            if c.tc.is_some() {
+                return Err(Error::scene(
+                    "channel.g_min",
+                    g,
+                    "the TC model (channel.tc) or a speed threshold, not both",
+                ));
+            }
         }
         let [a, b] = r.profile_window;
         if !(a >= 0.0 && b > a && b <= r.duration) {

@@ -13,13 +13,11 @@
 
 use granular_edmd::scene::Scene;
 
+#[path = "common/args.rs"]
+mod args;
+
 fn flag(name: &str, default: f64) -> f64 {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter()
-        .position(|a| a == name)
-        .and_then(|k| args.get(k + 1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
+    args::arg(name, "").parse().unwrap_or(default)
 }
 
 fn main() -> granular_edmd::error::Result<()> {

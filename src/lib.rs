@@ -30,10 +30,10 @@
 //! |---|---|
 //! | geometry and laws | [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
 //! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs |
-//! | scenes and runs | [`scene`], [`init`], [`run`], [`couette`], [`sweep`], [`resources`] |
+//! | scenes and runs | [`scene`], [`dispatch`], [`init`], [`run`], [`couette`], [`sweep`], [`resources`], [`checkpoint`] |
 //! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages) |
 //! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
-//! | files | [`npy`], [`io`], [`plot`] (feature `plots`) |
+//! | files | [`npy`], [`io`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |
 //!
 //! Errors are typed ([`error::Error`]); no user input makes the library panic.
 //!

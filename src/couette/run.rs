@@ -190,7 +190,7 @@ pub fn run(scene: &CouetteScene, progress: &mut dyn FnMut(f64, f64)) -> Result<C
 
 /// Runs a Couette scene writing checkpoints into `out/checkpoints` as `run.checkpoint_every`
 /// and `run.checkpoint_minutes` ask and when a stop is requested; the outputs are written by
-/// [`write`], which removes the checkpoints of a complete run.
+/// [`write()`], which removes the checkpoints of a complete run.
 pub fn run_in(
     scene: &CouetteScene,
     out: &Path,

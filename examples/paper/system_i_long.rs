@@ -9,7 +9,7 @@
 //! block-averaging errors, and the density structure (the variance of coarse-cell densities
 //! over its value for uncorrelated disks) against time.
 
-#[path = "common/args.rs"]
+#[path = "../common/args.rs"]
 mod args;
 
 use args::arg;

@@ -5,7 +5,7 @@
 //!
 //! `cargo run --release --example intruder [-- --out out/intruder --img out/intruder --duration 400]`
 
-#[path = "common/args.rs"]
+#[path = "../common/args.rs"]
 mod args;
 use args::arg;
 

@@ -6,7 +6,7 @@
 //! Runs the sweep in parallel (one run per core), then writes `fig1.npy`, `fig1.png`,
 //! `fig1_stress.png`, `fig1.json` and prints a Markdown table.
 
-#[path = "common/args.rs"]
+#[path = "../common/args.rs"]
 mod args;
 use args::arg;
 

@@ -8,7 +8,7 @@
 //! steady channels over e = 0.99 … 0.8 and L/σ = 5, 10, 20 and prints simulation over theory
 //! against ε = (1 − e)(L/σ)², with `babic_ratio.png`.
 
-#[path = "common/args.rs"]
+#[path = "../common/args.rs"]
 mod args;
 use args::arg;
 

@@ -1,9 +1,9 @@
 //! Initial conditions (Goldhirsch–Tan §II A): non-overlapping positions, Gaussian velocities.
 
 use crate::boundary::Boundary;
-use crate::engine::{Particle, Species};
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
+use crate::particle::{Particle, Species};
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;

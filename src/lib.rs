@@ -28,9 +28,9 @@
 //!
 //! | layer | modules |
 //! |---|---|
-//! | geometry and laws | [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
+//! | plain data, geometry and laws | [`particle`] (disks, species), [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
 //! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs |
-//! | scenes and runs | [`scene`], [`dispatch`], [`init`], [`run`], [`couette`], [`sweep`], [`resources`], [`checkpoint`] |
+//! | scenes and runs | [`scene`], [`dispatch`], [`init`], [`run`], [`couette`], [`sweep`], [`resources`], [`checkpoint`], [`stop`] |
 //! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages) |
 //! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
 //! | files | [`npy`], [`io`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |
@@ -65,11 +65,13 @@ pub mod io;
 pub mod law;
 pub mod measure;
 pub mod npy;
+pub mod particle;
 pub mod plot;
 pub mod resources;
 pub mod run;
 pub mod scene;
 pub mod stats;
+pub mod stop;
 pub mod sweep;
 pub mod theory;
 pub mod trajectory;

@@ -164,7 +164,7 @@ enum SweepAction {
 fn main() {
     let cli = Cli::parse();
     // Ctrl-C: stop at the next sample, write what there is (summary marked incomplete).
-    let _ = ctrlc::set_handler(granular_edmd::run::request_stop);
+    let _ = ctrlc::set_handler(granular_edmd::stop::request_stop);
     let command = cli.command.unwrap_or(Command::Run(RunArgs {
         scene: None,
         out: None,

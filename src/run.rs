@@ -14,26 +14,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
-static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// Asks running scenes to stop at the next sample interval (e.g. from a Ctrl-C handler). A
-/// stopped run still returns, and writes, what it has: its summary says `complete: false`.
-pub fn request_stop() {
-    STOP.store(true, std::sync::atomic::Ordering::SeqCst);
-}
-
-pub(crate) fn stop_requested() -> bool {
-    STOP.load(std::sync::atomic::Ordering::Relaxed)
-}
-
-/// `Ok(false)` when the engine's event limit (`engine.max_events`) ended the stretch.
-pub(crate) fn within_budget(r: Result<()>) -> Result<bool> {
-    match r {
-        Ok(()) => Ok(true),
-        Err(crate::error::Error::EventLimit { .. }) => Ok(false),
-        Err(e) => Err(e),
-    }
-}
+use crate::stop::{stop_requested, within_budget};
 
 /// Where a run is, for progress reporting.
 #[derive(Clone, Copy, Debug)]
@@ -131,7 +112,7 @@ pub struct RunSummary {
 /// Runs a scene to the end, reporting progress. With `out`, `summary.json` and the
 /// measurements of the scene's `[measure]` table (snapshots, fields, profiles, plots) are
 /// written there, and checkpoints into `out/checkpoints` as `run.checkpoint_every` and
-/// `run.checkpoint_minutes` ask and when a stop is requested ([`request_stop`]); a run that
+/// `run.checkpoint_minutes` ask and when a stop is requested ([`crate::stop::request_stop`]); a run that
 /// completes removes its checkpoints.
 pub fn run(
     scene: &Scene,
@@ -728,7 +709,7 @@ impl Recorder {
 
     fn snapshot(
         &mut self,
-        particles: &[crate::engine::Particle],
+        particles: &[crate::particle::Particle],
         fields: Fields,
         cpp: f64,
     ) -> Result<()> {

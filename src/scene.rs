@@ -281,7 +281,7 @@ impl Scene {
     }
 
     /// Species counts, diameters and masses, scaled to the area fraction.
-    pub fn species(&self) -> (Vec<crate::engine::Species>, Vec<usize>) {
+    pub fn species(&self) -> (Vec<crate::particle::Species>, Vec<usize>) {
         let specs = if self.species.is_empty() {
             vec![SpeciesSpec {
                 count: self.system.n_particles,
@@ -299,7 +299,7 @@ impl Scene {
         let scale = (4.0 * area * self.system.area_fraction / (std::f64::consts::PI * sum)).sqrt();
         let species = specs
             .iter()
-            .map(|s| crate::engine::Species {
+            .map(|s| crate::particle::Species {
                 diameter: scale * s.diameter_ratio,
                 mass: s.mass,
             })

@@ -18,8 +18,8 @@
 //! Species `k` is written as the chemical symbol of atomic number `k + 1` (H, He, Li, …)
 //! because ASE reads the `species` column as chemical symbols; `type` holds `k` itself.
 
-use crate::engine::Particle;
 use crate::error::{Error, Result};
+use crate::particle::Particle;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};

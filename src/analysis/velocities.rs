@@ -1,9 +1,9 @@
 //! Velocities for the f1 fits: checks, NPY input, and Goldhirsch–Tan's density/temperature
 //! windows over a run's snapshots.
 
-use crate::engine::Particle;
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
+use crate::particle::Particle;
 use serde::Serialize;
 
 /// Fewest velocities the Goldhirsch–Tan fit takes.

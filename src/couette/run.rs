@@ -414,7 +414,7 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
         if st.sample >= samples {
             break;
         }
-        let stop = crate::run::stop_requested();
+        let stop = crate::stop::stop_requested();
         if let Some(w) = writer.as_mut()
             && (stop || w.due(st.sample as f64 * interval))
         {
@@ -436,7 +436,7 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
         let t = k as f64 * dt;
         let u_top = sim.wall_speeds()[1];
         let x_before = sim.wall_displacements();
-        if !crate::run::within_budget(sim.run_until(t, &mut flux))? {
+        if !crate::stop::within_budget(sim.run_until(t, &mut flux))? {
             complete = false;
             break;
         }

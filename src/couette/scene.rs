@@ -1,7 +1,7 @@
 //! Couette scenes: the channel, its walls and speed program, an intruder, in Babic's units.
 
-use crate::engine::{Particle, Species};
 use crate::error::{Error, Result};
+use crate::particle::{Particle, Species};
 use crate::wall::{Bumps, Wall, WallSpeed, Walls};
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -1,7 +1,7 @@
 //! Babic's strip averages across a channel: area-weighted kinetic fields, collisional and wall stresses.
 
 use crate::engine::observer::{CollisionRecord, Observer};
-use crate::engine::{Particle, Species};
+use crate::particle::{Particle, Species};
 use crate::wall::WallRecord;
 
 /// Area of a disk of radius `a` centred at height 0 that lies below height `y`.

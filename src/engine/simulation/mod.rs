@@ -17,25 +17,7 @@ mod kinematics;
 mod walls;
 mod watchdogs;
 
-/// A disk species.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Species {
-    /// Diameter `σ`.
-    pub diameter: f64,
-    /// Mass `m`.
-    pub mass: f64,
-}
-
-/// A particle as given to or read from the engine.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Particle {
-    /// Position (inside the box).
-    pub position: Vec2,
-    /// Velocity (lab frame).
-    pub velocity: Vec2,
-    /// Index into the species table.
-    pub species: u32,
-}
+pub use crate::particle::{Particle, Species};
 
 /// Engine settings that change cost, never physics.
 #[derive(Clone, Copy, Debug, PartialEq)]

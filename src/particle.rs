@@ -1,0 +1,23 @@
+//! Plain data shared by every layer: disks and their species (no engine needed to use them).
+
+use crate::geometry::Vec2;
+
+/// A disk species.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Species {
+    /// Diameter `σ`.
+    pub diameter: f64,
+    /// Mass `m`.
+    pub mass: f64,
+}
+
+/// A particle as given to or read from the engine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Particle {
+    /// Position (inside the box).
+    pub position: Vec2,
+    /// Velocity (lab frame).
+    pub velocity: Vec2,
+    /// Index into the species table.
+    pub species: u32,
+}

@@ -33,7 +33,7 @@
 //! | scenes and runs | [`scene`], [`dispatch`], [`init`], [`run`], [`couette`], [`sweep`], [`resources`], [`checkpoint`], [`stop`] |
 //! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages) |
 //! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
-//! | files | [`npy`], [`io`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |
+//! | files | [`npy`], [`io`], [`snapshot`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |
 //!
 //! Errors are typed ([`error::Error`]); no user input makes the library panic.
 //!
@@ -70,6 +70,7 @@ pub mod plot;
 pub mod resources;
 pub mod run;
 pub mod scene;
+pub mod snapshot;
 pub mod stats;
 pub mod stop;
 pub mod sweep;

@@ -272,17 +272,13 @@ fn fit_command(
         (None, Some(dir), Some(d), Some(t)) => {
             let path = dir.join("summary.json");
             let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-            let summary: serde_json::Value = serde_json::from_str(&text)
+            let summary: granular_edmd::run::RunSummary = serde_json::from_str(&text)
                 .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
-            let size = [summary["box"][0].as_f64(), summary["box"][1].as_f64()];
-            let [Some(lx), Some(ly)] = size else {
-                return Err(Error::Input(format!("{}: no box size", path.display())));
-            };
-            let snaps = granular_edmd::analysis::velocities::read_snapshots(&dir)?;
+            let snaps = granular_edmd::snapshot::read(&dir)?;
             granular_edmd::analysis::velocities::window_velocities(
-                &snaps,
-                &[1.0],
-                [lx, ly],
+                &snaps.frames,
+                &snaps.masses(),
+                summary.box_size,
                 grid,
                 d,
                 t,

@@ -105,6 +105,62 @@ pub fn parse_f64(bytes: &[u8], name: &str) -> Result<Array> {
     Ok(Array { shape, data })
 }
 
+/// Reads a one-dimensional NPY array of unsigned or signed 32- or 64-bit integers as `u32`
+/// (indices such as species); negative or larger values are errors.
+pub fn read_u32(path: &Path) -> Result<Vec<u32>> {
+    let name = path.display().to_string();
+    let bad = |m: String| Error::Input(format!("{name}: {m}"));
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let npy = npyz::NpyFile::new(&bytes[..])
+        .map_err(|e| bad(format!("not a readable NPY file ({e})")))?;
+    if npy.shape().len() != 1 {
+        return Err(bad(format!(
+            "shape {:?}, expected one dimension",
+            npy.shape()
+        )));
+    }
+    let unreadable = |e: std::io::Error| bad(format!("truncated or unreadable data ({e})"));
+    let wide: Vec<i128> = match npy.dtype() {
+        npyz::DType::Plain(t) => match (t.type_char(), t.size_field()) {
+            (npyz::TypeChar::Uint, 4) => npy
+                .into_vec::<u32>()
+                .map_err(unreadable)?
+                .into_iter()
+                .map(i128::from)
+                .collect(),
+            (npyz::TypeChar::Uint, 8) => npy
+                .into_vec::<u64>()
+                .map_err(unreadable)?
+                .into_iter()
+                .map(i128::from)
+                .collect(),
+            (npyz::TypeChar::Int, 4) => npy
+                .into_vec::<i32>()
+                .map_err(unreadable)?
+                .into_iter()
+                .map(i128::from)
+                .collect(),
+            (npyz::TypeChar::Int, 8) => npy
+                .into_vec::<i64>()
+                .map_err(unreadable)?
+                .into_iter()
+                .map(i128::from)
+                .collect(),
+            _ => return Err(bad(format!("dtype {} is not a 32- or 64-bit integer", t))),
+        },
+        other => {
+            return Err(bad(format!(
+                "dtype {} is not a 32- or 64-bit integer",
+                other.descr()
+            )));
+        }
+    };
+    wide.into_iter()
+        .enumerate()
+        .map(|(i, v)| u32::try_from(v).map_err(|_| bad(format!("value {i} is {v}, not a u32"))))
+        .collect()
+}
+
 fn fortran_to_c(data: &[f64], shape: &[usize]) -> Vec<f64> {
     let mut out = vec![0.0; data.len()];
     let mut idx = vec![0usize; shape.len()];

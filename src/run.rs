@@ -561,7 +561,7 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
         summary.measured = Some(series.measured());
     }
     if let Some(rec) = st.recorder {
-        let notes = rec.finish(&summary, &st.timeseries, sampled_time, n)?;
+        let notes = rec.finish(&summary, &species, &st.timeseries, sampled_time, n)?;
         summary.warnings.extend(notes);
     }
     if let Some(dir) = out {
@@ -713,16 +713,7 @@ impl Recorder {
         fields: Fields,
         cpp: f64,
     ) -> Result<()> {
-        let dir = self.dir.join("snapshots");
-        std::fs::create_dir_all(&dir).map_err(|e| crate::error::Error::io(&dir, e))?;
-        let k = self.fields.len();
-        let n = particles.len();
-        let pos: Vec<f64> = particles.iter().flat_map(|p| p.position).collect();
-        let vel: Vec<f64> = particles.iter().flat_map(|p| p.velocity).collect();
-        let spe: Vec<u32> = particles.iter().map(|p| p.species).collect();
-        npy::write_f64(&dir.join(format!("{k:03}_positions.npy")), &[n, 2], &pos)?;
-        npy::write_f64(&dir.join(format!("{k:03}_velocities.npy")), &[n, 2], &vel)?;
-        npy::write_u32(&dir.join(format!("{k:03}_species.npy")), &[n], &spe)?;
+        crate::snapshot::write(&self.dir, self.fields.len(), particles)?;
         self.fields.push(fields);
         self.snapshot_cpp.push(cpp);
         Ok(())
@@ -731,6 +722,7 @@ impl Recorder {
     fn finish(
         mut self,
         summary: &RunSummary,
+        species: &[crate::particle::Species],
         timeseries: &[f64],
         sampled_time: f64,
         n: usize,
@@ -746,11 +738,7 @@ impl Recorder {
         if s == 0 {
             return Ok(Vec::new());
         }
-        npy::write_f64(
-            &d.join("snapshots").join("collisions_per_particle.npy"),
-            &[s],
-            &self.snapshot_cpp,
-        )?;
+        crate::snapshot::write_index(d, &self.snapshot_cpp, species)?;
         let fd = d.join("fields");
         std::fs::create_dir_all(&fd).map_err(|e| crate::error::Error::io(&fd, e))?;
         let stack = |f: &dyn Fn(&Fields) -> Vec<f64>| -> Vec<f64> {

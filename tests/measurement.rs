@@ -154,3 +154,38 @@ fn a_measured_run_writes_fields_that_add_up() {
     assert!(m.temperature_cell.is_some() && m.stress_xy.mean < 0.0);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn snapshots_read_back_with_their_species_and_masses() {
+    let dir = std::env::temp_dir().join(format!("gedmd-snap-species-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let text = format!(
+        "{}\n[[species]]\ncount = 1900\n[[species]]\ncount = 100\ndiameter_ratio = 2.0\nmass = 4.0\n",
+        granular_edmd::scene::SYSTEM_I
+    );
+    let scene = granular_edmd::scene::Scene::parse(
+        &text,
+        "mixture",
+        &[
+            "system.n_particles=2000".into(),
+            "run.transient_collisions_per_particle=1".into(),
+            "run.sampling_collisions_per_particle=2".into(),
+            "measure.grid=10".into(),
+            "measure.snapshots=2".into(),
+            "measure.plots=false".into(),
+        ],
+    )
+    .unwrap();
+    let summary = granular_edmd::run::run(&scene, Some(&dir), &mut |_| {}).unwrap();
+    let snaps = granular_edmd::snapshot::read(&dir).unwrap();
+    assert_eq!(snaps.frames.len(), 2);
+    assert_eq!(snaps.masses(), vec![1.0, 4.0]);
+    let d: Vec<f64> = snaps.species.iter().map(|s| s.diameter).collect();
+    assert_eq!(d, summary.diameters);
+    for f in &snaps.frames {
+        assert_eq!(f.iter().filter(|p| p.species == 1).count(), 100);
+        // Species in id order: the first 1900 ids are species 0.
+        assert!(f[..1900].iter().all(|p| p.species == 0));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

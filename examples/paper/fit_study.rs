@@ -78,7 +78,9 @@ fn main() {
     let out = Path::new("out/fit_study");
     std::fs::create_dir_all(out).unwrap();
     let si = Path::new("out/system_i");
-    let snaps = vel::read_snapshots(si).expect("run `cargo run --release` first");
+    let snaps = granular_edmd::snapshot::read(si)
+        .expect("run `cargo run --release` first")
+        .frames;
     let rel = 0.0075 / 0.11;
     let names = ["b0,0", "√(2T) b1,0", "2T b2,0"];
 
@@ -174,7 +176,7 @@ fn main() {
     println!("\n| e | mean T_cell | (b1,0)²/b2,0 at ρ = 1.6, 2.0, 2.4, 2.8 ×10⁵ |\n|---|---|---|");
     for &e in &es {
         let dir = Path::new("out/fig1").join(format!("e={e}"));
-        let Ok(snaps) = vel::read_snapshots(&dir) else {
+        let Ok(snaps) = granular_edmd::snapshot::read(&dir).map(|s| s.frames) else {
             continue;
         };
         let t = summary(&dir)["measured"]["temperature_cell"]["mean"]
@@ -234,7 +236,7 @@ fn main() {
         serde_json::to_string(&s_small).unwrap(),
     )
     .unwrap();
-    let small_snaps = vel::read_snapshots(&small_dir).unwrap();
+    let small_snaps = granular_edmd::snapshot::read(&small_dir).unwrap().frames;
     let small_t = s_small
         .measured
         .as_ref()

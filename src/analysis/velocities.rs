@@ -179,44 +179,6 @@ fn suggest(cells: &[(f64, f64)]) -> String {
     )
 }
 
-/// Reads the snapshots a measured run wrote (`DIR/snapshots/NNN_{positions,velocities,species}.npy`).
-pub fn read_snapshots(dir: &std::path::Path) -> Result<Vec<Vec<Particle>>> {
-    let mut out = Vec::new();
-    for k in 0.. {
-        let base = dir.join("snapshots");
-        let pos = base.join(format!("{k:03}_positions.npy"));
-        if !pos.exists() {
-            break;
-        }
-        let r = velocities_from_npy(&pos)?;
-        let v = velocities_from_npy(&base.join(format!("{k:03}_velocities.npy")))?;
-        if r.len() != v.len() {
-            return Err(Error::Input(format!(
-                "snapshot {k}: {} positions but {} velocities",
-                r.len(),
-                v.len()
-            )));
-        }
-        out.push(
-            r.into_iter()
-                .zip(v)
-                .map(|(position, velocity)| Particle {
-                    position,
-                    velocity,
-                    species: 0,
-                })
-                .collect(),
-        );
-    }
-    if out.is_empty() {
-        return Err(Error::Input(format!(
-            "{}: no snapshots/000_positions.npy",
-            dir.display()
-        )));
-    }
-    Ok(out)
-}
-
 /// Velocities from an NPY array of shape `(M, 2)` (float32 or float64, C or Fortran order).
 pub fn velocities_from_npy(path: &std::path::Path) -> Result<Vec<Vec2>> {
     let a = crate::npy::read_f64(path)?;

@@ -632,51 +632,13 @@ pub(crate) fn initial_particles(scene: &CouetteScene, walls: &Walls) -> Result<V
         let t0 = scene.run.temperature * scene.scales().w_s.powi(2);
         return crate::init::particles(walls, &species, &counts, t0, scene.run.seed);
     };
-    let mut rng = crate::init::rng(scene.run.seed);
     let d = intruder.diameter_ratio;
     let ly = walls.size[1];
-    let band = crate::boundary::Boundary::placement_band(walls, 0.5);
+    let [lo, hi] = crate::boundary::Boundary::placement_band(walls, 0.5 * d);
     let centre = [
         0.5 * walls.size[0],
-        (0.5 * ly + intruder.height * scene.channel.half_width).clamp(
-            crate::boundary::Boundary::placement_band(walls, 0.5 * d)[0],
-            crate::boundary::Boundary::placement_band(walls, 0.5 * d)[1],
-        ),
+        (0.5 * ly + intruder.height * scene.channel.half_width).clamp(lo, hi),
     ];
-    // Extra flow disks for the intruder's area (and its excluded shell), then dropped.
-    let shell = std::f64::consts::PI * (0.5 * d + 0.5).powi(2);
-    let density = counts[0] as f64 / (walls.size[0] * (band[1] - band[0]));
-    let extra = (1.5 * shell * density).ceil() as usize + 4;
-    let sizes = vec![1.0; counts[0] + extra];
-    let mut pos = crate::init::positions(&sizes, [walls.size[0], band[1] - band[0]], &mut rng)?;
-    for p in &mut pos {
-        p[1] += band[0];
-    }
-    pos.retain(|p| {
-        let dx = crate::boundary::fold_centered(p[0] - centre[0], walls.size[0]);
-        (dx * dx + (p[1] - centre[1]).powi(2)).sqrt() >= 0.5 * (d + 1.0) * (1.0 + 1e-9)
-    });
-    if pos.len() < counts[0] {
-        return Err(Error::InfeasiblePacking(format!(
-            "could not place {} flow disks around the intruder",
-            counts[0]
-        )));
-    }
-    pos.truncate(counts[0]);
-    pos.push(centre);
-    let masses: Vec<f64> = (0..pos.len())
-        .map(|i| species[usize::from(i == counts[0])].mass)
-        .collect();
     let t0 = scene.run.temperature * scene.scales().w_s.powi(2);
-    let vel = crate::init::velocities(walls, &pos, &masses, t0, &mut rng);
-    Ok(pos
-        .into_iter()
-        .zip(vel)
-        .enumerate()
-        .map(|(i, (position, velocity))| Particle {
-            position,
-            velocity,
-            species: u32::from(i == counts[0]),
-        })
-        .collect())
+    crate::init::particles_around(walls, &species, counts[0], centre, t0, scene.run.seed)
 }

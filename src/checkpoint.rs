@@ -297,11 +297,18 @@ impl Writer {
 
     /// Removes the run's checkpoints (after it has completed and written its outputs).
     pub(crate) fn clear(&self) -> Result<()> {
-        if self.dir.exists() {
-            std::fs::remove_dir_all(&self.dir).map_err(|e| Error::io(&self.dir, e))?;
-        }
-        Ok(())
+        self.dir.parent().map_or(Ok(()), clear_folder)
     }
+}
+
+/// Removes the checkpoints in `out` of an earlier run, so that a run started afresh there
+/// never leaves them to be resumed.
+pub(crate) fn clear_folder(out: &Path) -> Result<()> {
+    let dir = out.join(FOLDER);
+    if dir.exists() {
+        std::fs::remove_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    }
+    Ok(())
 }
 
 /// Temporary file, `fsync`, rename, `fsync` of the folder: after a crash the file is either

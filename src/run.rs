@@ -152,6 +152,9 @@ fn start(
             dir,
             &crate::checkpoint::SavedScene::Periodic(scene.clone()),
         )?;
+        if resume.is_none() {
+            crate::checkpoint::clear_folder(dir)?;
+        }
     }
     let [lx, ly] = scene.system.box_size;
     let ctx = Context {

@@ -437,3 +437,26 @@ fn a_killed_sweep_resumes_task_by_task() {
         std::fs::remove_dir_all(d).ok();
     }
 }
+
+#[test]
+fn a_fresh_run_removes_an_earlier_runs_checkpoints() {
+    let out = stopped_run("fresh");
+    let a = args(&[
+        &"run",
+        &"--quiet",
+        &"--out",
+        &out,
+        &"--set",
+        &"system.n_particles=2000",
+        &"--set",
+        &"measure.plots=false",
+        &"--set",
+        &"engine.max_events=100000",
+    ]);
+    finish(cli(&a));
+    assert!(
+        !out.join("checkpoints").exists(),
+        "the earlier run's checkpoints could be resumed by mistake"
+    );
+    std::fs::remove_dir_all(out).ok();
+}

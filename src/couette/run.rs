@@ -228,6 +228,9 @@ fn start(
             dir,
             &crate::checkpoint::SavedScene::Couette(scene.clone()),
         )?;
+        if resume.is_none() {
+            crate::checkpoint::clear_folder(dir)?;
+        }
     }
     let c = &scene.channel;
     let law = crate::dispatch::LawChoice {
@@ -789,9 +792,8 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<Stri
     summary.warnings.extend(notes.iter().cloned());
     json("summary.json", pretty(&summary))?;
     // A complete run needs its checkpoints no more (see `run_in`).
-    let checkpoints = dir.join(crate::checkpoint::FOLDER);
-    if summary.complete && checkpoints.is_dir() {
-        std::fs::remove_dir_all(&checkpoints).map_err(|e| Error::io(&checkpoints, e))?;
+    if summary.complete {
+        crate::checkpoint::clear_folder(dir)?;
     }
     Ok(notes)
 }

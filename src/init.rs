@@ -264,6 +264,57 @@ pub fn particles<B: Boundary>(
         .collect())
 }
 
+/// `count` disks of species 0 (unit diameter) around one disk of species 1 pinned at
+/// `centre` (an intruder; it comes last, id `count`), at temperature `t0`. The flow disks
+/// are placed by random sequential addition in the boundary's band with extra disks for the
+/// intruder's area and its excluded shell; those overlapping the intruder are dropped.
+pub fn particles_around<B: Boundary>(
+    boundary: &B,
+    species: &[Species],
+    count: usize,
+    centre: Vec2,
+    t0: f64,
+    seed: u64,
+) -> Result<Vec<Particle>> {
+    let mut rng = rng(seed);
+    let d = species[1].diameter;
+    let size = boundary.size();
+    let band = boundary.placement_band(0.5);
+    let shell = std::f64::consts::PI * (0.5 * d + 0.5).powi(2);
+    let density = count as f64 / (size[0] * (band[1] - band[0]));
+    let extra = (1.5 * shell * density).ceil() as usize + 4;
+    let sizes = vec![1.0; count + extra];
+    let mut pos = positions(&sizes, [size[0], band[1] - band[0]], &mut rng)?;
+    for p in &mut pos {
+        p[1] += band[0];
+    }
+    pos.retain(|p| {
+        let dx = crate::boundary::fold_centered(p[0] - centre[0], size[0]);
+        (dx * dx + (p[1] - centre[1]).powi(2)).sqrt() >= 0.5 * (d + 1.0) * (1.0 + 1e-9)
+    });
+    if pos.len() < count {
+        return Err(Error::InfeasiblePacking(format!(
+            "could not place {count} flow disks around the intruder"
+        )));
+    }
+    pos.truncate(count);
+    pos.push(centre);
+    let masses: Vec<f64> = (0..pos.len())
+        .map(|i| species[usize::from(i == count)].mass)
+        .collect();
+    let vel = velocities(boundary, &pos, &masses, t0, &mut rng);
+    Ok(pos
+        .into_iter()
+        .zip(vel)
+        .enumerate()
+        .map(|(i, (position, velocity))| Particle {
+            position,
+            velocity,
+            species: u32::from(i == count),
+        })
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -328,55 +379,4 @@ mod tests {
         assert!(p[0].abs() < 1e-12 && p[1].abs() < 1e-12, "{p:?}");
         assert!((ke / 1000.0 - 0.3).abs() < 1e-12);
     }
-}
-
-/// `count` disks of species 0 (unit diameter) around one disk of species 1 pinned at
-/// `centre` (an intruder; it comes last, id `count`), at temperature `t0`. The flow disks
-/// are placed by random sequential addition in the boundary's band with extra disks for the
-/// intruder's area and its excluded shell; those overlapping the intruder are dropped.
-pub fn particles_around<B: Boundary>(
-    boundary: &B,
-    species: &[Species],
-    count: usize,
-    centre: Vec2,
-    t0: f64,
-    seed: u64,
-) -> Result<Vec<Particle>> {
-    let mut rng = rng(seed);
-    let d = species[1].diameter;
-    let size = boundary.size();
-    let band = boundary.placement_band(0.5);
-    let shell = std::f64::consts::PI * (0.5 * d + 0.5).powi(2);
-    let density = count as f64 / (size[0] * (band[1] - band[0]));
-    let extra = (1.5 * shell * density).ceil() as usize + 4;
-    let sizes = vec![1.0; count + extra];
-    let mut pos = positions(&sizes, [size[0], band[1] - band[0]], &mut rng)?;
-    for p in &mut pos {
-        p[1] += band[0];
-    }
-    pos.retain(|p| {
-        let dx = crate::boundary::fold_centered(p[0] - centre[0], size[0]);
-        (dx * dx + (p[1] - centre[1]).powi(2)).sqrt() >= 0.5 * (d + 1.0) * (1.0 + 1e-9)
-    });
-    if pos.len() < count {
-        return Err(Error::InfeasiblePacking(format!(
-            "could not place {count} flow disks around the intruder"
-        )));
-    }
-    pos.truncate(count);
-    pos.push(centre);
-    let masses: Vec<f64> = (0..pos.len())
-        .map(|i| species[usize::from(i == count)].mass)
-        .collect();
-    let vel = velocities(boundary, &pos, &masses, t0, &mut rng);
-    Ok(pos
-        .into_iter()
-        .zip(vel)
-        .enumerate()
-        .map(|(i, (position, velocity))| Particle {
-            position,
-            velocity,
-            species: u32::from(i == count),
-        })
-        .collect())
 }

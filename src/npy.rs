@@ -105,6 +105,20 @@ pub fn parse_f64(bytes: &[u8], name: &str) -> Result<Array> {
     Ok(Array { shape, data })
 }
 
+/// Reads an `(M, 2)` array (float32 or float64) as pairs; `what` says what the file should
+/// hold, for the error.
+pub fn read_pairs(path: &Path, what: &str) -> Result<Vec<[f64; 2]>> {
+    let a = read_f64(path)?;
+    if a.shape.len() != 2 || a.shape[1] != 2 {
+        return Err(Error::Input(format!(
+            "{}: shape {:?}; expected (M, 2) {what}",
+            path.display(),
+            a.shape
+        )));
+    }
+    Ok(a.data.chunks_exact(2).map(|v| [v[0], v[1]]).collect())
+}
+
 /// Reads a one-dimensional NPY array of unsigned or signed 32- or 64-bit integers as `u32`
 /// (indices such as species); negative or larger values are errors.
 pub fn read_u32(path: &Path) -> Result<Vec<u32>> {

@@ -366,18 +366,8 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
         )
     });
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
-    let mut trajectory = match (
-        out,
-        scene.output.as_ref().and_then(|o| o.trajectory.as_ref()),
-    ) {
-        (Some(dir), Some(spec)) => Some(crate::trajectory::Writer::new(
-            dir,
-            spec,
-            &diameters,
-            st.trajectory,
-        )?),
-        _ => None,
-    };
+    let mut trajectory =
+        crate::trajectory::Writer::for_scene(out, &scene.output, &diameters, st.trajectory)?;
     let mut clock = Instant::now();
     loop {
         if let Some(tr) = trajectory.as_mut()

@@ -69,8 +69,8 @@ pub fn read(run: &Path) -> Result<Snapshots> {
         if !pos.exists() {
             break;
         }
-        let r = pairs(&pos)?;
-        let v = pairs(&dir.join(format!("{k:03}_velocities.npy")))?;
+        let r = npy::read_pairs(&pos, "positions")?;
+        let v = npy::read_pairs(&dir.join(format!("{k:03}_velocities.npy")), "velocities")?;
         let spe_path = dir.join(format!("{k:03}_species.npy"));
         let s = if spe_path.exists() {
             npy::read_u32(&spe_path)?
@@ -145,16 +145,4 @@ pub fn read(run: &Path) -> Result<Snapshots> {
         )));
     }
     Ok(Snapshots { frames, species })
-}
-
-fn pairs(path: &Path) -> Result<Vec<[f64; 2]>> {
-    let a = npy::read_f64(path)?;
-    if a.shape.len() != 2 || a.shape[1] != 2 {
-        return Err(Error::Input(format!(
-            "{}: shape {:?}, expected (N, 2)",
-            path.display(),
-            a.shape
-        )));
-    }
-    Ok(a.data.chunks_exact(2).map(|v| [v[0], v[1]]).collect())
 }

@@ -101,6 +101,20 @@ pub(crate) struct Writer {
 }
 
 impl Writer {
+    /// The writer a scene's `[output]` table asks for in `out` (none without a folder or a
+    /// trajectory), continuing from `mark`.
+    pub(crate) fn for_scene(
+        out: Option<&Path>,
+        output: &Option<OutputSpec>,
+        diameters: &[f64],
+        mark: Mark,
+    ) -> Result<Option<Self>> {
+        match (out, output.as_ref().and_then(|o| o.trajectory.as_ref())) {
+            (Some(dir), Some(spec)) => Self::new(dir, spec, diameters, mark).map(Some),
+            _ => Ok(None),
+        }
+    }
+
     /// A writer for `spec` in `out` that continues from `mark` (the default for a new run):
     /// the file is cut back to `mark.bytes`.
     pub(crate) fn new(

@@ -271,10 +271,10 @@ fn ctrl_c_writes_a_checkpoint_that_resumes_to_the_uninterrupted_outputs() {
     }
 }
 
-/// A small run stopped by its event budget, leaving its two newest checkpoints behind.
-fn stopped_run(name: &str) -> PathBuf {
-    let out = dir(name);
-    let a = args(&[
+/// A small run of 2000 disks in `out` stopped by an event budget of `events`.
+fn small_run(out: &Path, events: u64) -> Vec<String> {
+    let budget = format!("engine.max_events={events}");
+    args(&[
         &"run",
         &"--quiet",
         &"--out",
@@ -284,9 +284,14 @@ fn stopped_run(name: &str) -> PathBuf {
         &"--set",
         &"measure.plots=false",
         &"--set",
-        &"engine.max_events=300000",
-    ]);
-    let mut a = a;
+        &budget,
+    ])
+}
+
+/// A small run stopped by its event budget, leaving its two newest checkpoints behind.
+fn stopped_run(name: &str) -> PathBuf {
+    let out = dir(name);
+    let mut a = small_run(&out, 300_000);
     a.extend(SCHEDULE.iter().map(|s| s.to_string()));
     finish(cli(&a));
     assert_eq!(files(&out.join("checkpoints")).len(), 2);
@@ -441,18 +446,7 @@ fn a_killed_sweep_resumes_task_by_task() {
 #[test]
 fn a_fresh_run_removes_an_earlier_runs_checkpoints() {
     let out = stopped_run("fresh");
-    let a = args(&[
-        &"run",
-        &"--quiet",
-        &"--out",
-        &out,
-        &"--set",
-        &"system.n_particles=2000",
-        &"--set",
-        &"measure.plots=false",
-        &"--set",
-        &"engine.max_events=100000",
-    ]);
+    let a = small_run(&out, 100_000);
     finish(cli(&a));
     assert!(
         !out.join("checkpoints").exists(),

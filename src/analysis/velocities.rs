@@ -181,13 +181,5 @@ fn suggest(cells: &[(f64, f64)]) -> String {
 
 /// Velocities from an NPY array of shape `(M, 2)` (float32 or float64, C or Fortran order).
 pub fn velocities_from_npy(path: &std::path::Path) -> Result<Vec<Vec2>> {
-    let a = crate::npy::read_f64(path)?;
-    if a.shape.len() != 2 || a.shape[1] != 2 {
-        return Err(Error::Input(format!(
-            "{}: shape {:?}; expected (M, 2) fluctuating velocities",
-            path.display(),
-            a.shape
-        )));
-    }
-    Ok(a.data.chunks_exact(2).map(|v| [v[0], v[1]]).collect())
+    crate::npy::read_pairs(path, "fluctuating velocities")
 }

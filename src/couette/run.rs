@@ -386,18 +386,12 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
         )
     });
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
-    let mut trajectory = match (
+    let mut trajectory = crate::trajectory::Writer::for_scene(
         checkpoints,
-        scene.output.as_ref().and_then(|o| o.trajectory.as_ref()),
-    ) {
-        (Some(dir), Some(spec)) => Some(crate::trajectory::Writer::new(
-            dir,
-            spec,
-            &diameters,
-            st.trajectory,
-        )?),
-        _ => None,
-    };
+        &scene.output,
+        &diameters,
+        st.trajectory,
+    )?;
     let mut loop_start = Instant::now();
     let mut complete = true;
     loop {

@@ -13,8 +13,15 @@ pub trait Boundary:
     /// Whether the box has walls at `y = 0` and `y = Ly` instead of being periodic in y;
     /// enables wall events. Boxes without walls compile without any wall code.
     const WALLS: bool = false;
+    /// Whether a uniform acceleration acts on every disk (free flights are parabolas);
+    /// boxes without it compile without any gravity code.
+    const GRAVITY: bool = false;
     /// Box size `[Lx, Ly]`.
     fn size(&self) -> Vec2;
+    /// The uniform acceleration `g` of every disk (`[0, 0]` without gravity).
+    fn gravity(&self) -> Vec2 {
+        [0.0; 2]
+    }
     /// Velocity `U` of the image row above the box relative to the box (0 if unsheared).
     fn shear_velocity(&self) -> f64;
     /// The bottom and top walls (empty without walls).

@@ -2,6 +2,7 @@
 
 pub mod calendar;
 mod cells;
+pub mod flight;
 #[cfg(test)]
 mod digest;
 pub mod observer;

@@ -1,6 +1,7 @@
 //! Pair kinematics: relative positions and velocities through the boundary, contact and crossing predictions.
 
 use super::*;
+use crate::engine::flight::{self, exit_time, fly, reach_time};
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     #[inline(always)]
@@ -8,15 +9,34 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.species[a.species as usize].radius + self.species[b.species as usize].radius
     }
 
+    /// Position and velocity of `d` at clock `t` (x not folded).
+    #[inline(always)]
+    pub(super) fn flight(&self, d: &Disk, t: f64) -> (Vec2, Vec2) {
+        let dt = t - d.t;
+        if B::GRAVITY {
+            fly(d.r, d.v, self.boundary.gravity(), dt)
+        } else {
+            ([d.r[0] + d.v[0] * dt, d.r[1] + d.v[1] * dt], d.v)
+        }
+    }
+
     /// `r_b − r_a` and `v_b − v_a` at time `t`, through the nearest image in y, then in x.
     #[inline(always)]
     pub(super) fn relative(&self, a: &Disk, b: &Disk, t: f64) -> (Vec2, Vec2) {
-        let (da, db) = (t - a.t, t - b.t);
-        let mut r = [
-            (b.r[0] + b.v[0] * db) - (a.r[0] + a.v[0] * da),
-            (b.r[1] + b.v[1] * db) - (a.r[1] + a.v[1] * da),
-        ];
-        let mut v = [b.v[0] - a.v[0], b.v[1] - a.v[1]];
+        let (mut r, mut v) = if B::GRAVITY {
+            // Both accelerate alike: the relative motion is straight.
+            let ((ra, va), (rb, vb)) = (self.flight(a, t), self.flight(b, t));
+            ([rb[0] - ra[0], rb[1] - ra[1]], [vb[0] - va[0], vb[1] - va[1]])
+        } else {
+            let (da, db) = (t - a.t, t - b.t);
+            (
+                [
+                    (b.r[0] + b.v[0] * db) - (a.r[0] + a.v[0] * da),
+                    (b.r[1] + b.v[1] * db) - (a.r[1] + a.v[1] * da),
+                ],
+                [b.v[0] - a.v[0], b.v[1] - a.v[1]],
+            )
+        };
         let ly = self.size[1];
         if B::WALLS {
             // No image in y.
@@ -103,6 +123,20 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         );
         let vxi = d.v[0] - self.grid.speed[row];
         let yi = d.r[1] - row as f64 * h;
+        if B::GRAVITY {
+            // Parabolas: the first exit from the cell, [0, w] × [0, h]; walls close the grid
+            // below, and the top row holds everything above it.
+            let g = self.boundary.gravity();
+            let (tx, up_x) = exit_time(xi, vxi, g[0], w, [false, false]);
+            let open = [row == 0, row + 1 == self.grid.nrows];
+            let (ty, up_y) = exit_time(yi, d.v[1], g[1], h, open);
+            let (dt, side) = if tx <= ty {
+                (tx, if up_x { Side::XPlus } else { Side::XMinus })
+            } else {
+                (ty, if up_y { Side::YPlus } else { Side::YMinus })
+            };
+            return (d.t + dt, Transit::Cross(side), NONE);
+        }
         let (tx, kx) = if vxi > 0.0 {
             ((w - xi) / vxi, Side::XPlus)
         } else if vxi < 0.0 {
@@ -141,12 +175,19 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let kind = Transit::Wall(w as u8);
         let mut best = (f64::INFINITY, kind, NONE);
         let vn = s.normal * d.v[1];
-        if vn < 0.0 {
+        if B::GRAVITY {
+            let gap = s.normal * (d.r[1] - s.y) - radius;
+            let an = s.normal * self.boundary.gravity()[1];
+            best.0 = d.t + reach_time(gap, -vn, -an);
+        } else if vn < 0.0 {
             let gap = s.normal * (d.r[1] - s.y) - radius;
             best.0 = d.t + (gap / -vn).max(0.0);
         }
         if s.bumps == 0 {
             return best;
+        }
+        if B::GRAVITY {
+            return self.predict_bumps_under_gravity(i, w, best);
         }
         let t = self.now;
         let dt = t - d.t;
@@ -167,6 +208,42 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         // Past the examined bumps after a relative travel of the margin: look again then.
         let recheck = t + self.bump_margin / v[0].abs();
+        if recheck < best.0 {
+            best = (recheck, Transit::WallRecheck, NONE);
+        }
+        best
+    }
+
+    /// [`Self::predict_wall`]'s bump part under gravity: the disk's path relative to the
+    /// bumps is a parabola, contacts are the first roots of quartics (see [`flight`]).
+    fn predict_bumps_under_gravity(
+        &self,
+        i: usize,
+        w: usize,
+        mut best: (f64, Transit, u32),
+    ) -> (f64, Transit, u32) {
+        let (d, s) = (&self.disks[i], &self.walls[w]);
+        let radius = self.species[d.species as usize].radius;
+        let t = self.now;
+        let ((p, v), g) = (self.flight(d, t), self.boundary.gravity());
+        let xr = fold(p[0] - s.displacement(t), self.size[0]);
+        let reach = radius + s.bump_radius;
+        let k0 = (xr / s.pitch).floor() as i64;
+        let span = ((reach + self.bump_margin) / s.pitch).ceil() as i64;
+        // Bump minus disk: velocity and acceleration.
+        let (u, a) = ([s.speed - v[0], -v[1]], [-g[0], -g[1]]);
+        // Past the examined bumps after a relative travel of the margin: look again then.
+        let recheck = t + reach_time(self.bump_margin, u[0], a[0])
+            .min(reach_time(self.bump_margin, -u[0], -a[0]));
+        let horizon = recheck.min(best.0) - t;
+        for k in (k0 - span)..=(k0 + 1 + span) {
+            let r = [k as f64 * s.pitch - xr, s.y - p[1]];
+            if let Some(dt) = flight::first_contact(r, u, a, reach, horizon)
+                && t + dt < best.0
+            {
+                best = (t + dt, Transit::Wall(w as u8), k.rem_euclid(s.bumps as i64) as u32);
+            }
+        }
         if recheck < best.0 {
             best = (recheck, Transit::WallRecheck, NONE);
         }

@@ -230,7 +230,7 @@ fn collapse_streaks<L: CollisionLaw>(n: usize) -> Vec<u16> {
 
 /// Row speeds of the linear profile between the walls' current speeds.
 fn wall_profile(walls: &[WallState], nrows: usize) -> Vec<f64> {
-    let (ub, ut) = (walls[0].speed, walls[1].speed);
+    let (ub, ut) = (walls[0].speed, walls.get(1).map_or(walls[0].speed, |w| w.speed));
     (0..nrows)
         .map(|r| ub + (ut - ub) * (r as f64 + 0.5) / nrows as f64)
         .collect()
@@ -440,7 +440,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 Ok(WallState::new(wall, y, normal, size[0]))
             })
             .collect::<Result<_>>()?;
-        let rows_follow_walls = B::WALLS && walls.iter().all(|w| !w.wall.speed.oscillates());
+        let rows_follow_walls =
+            B::WALLS && !B::GRAVITY && walls.iter().all(|w| !w.wall.speed.oscillates());
         let grid = if B::WALLS {
             let speeds = rows_follow_walls.then(|| wall_profile(&walls, nrows));
             Grid::with_rows(size, ncols, nrows, speeds, false)
@@ -675,9 +676,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.disks.len()
         ];
         for (d, &id) in self.disks.iter().zip(&self.ids) {
-            let dt = now - d.t;
-            let mut r = [d.r[0] + d.v[0] * dt, d.r[1] + d.v[1] * dt];
-            let mut v = d.v;
+            let (mut r, mut v) = self.flight(d, now);
             // A particle exactly at its wrap time is still on the old side; report it inside.
             if B::SHEARED && r[1] >= self.size[1] {
                 r[1] -= self.size[1];
@@ -687,7 +686,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 r[1] += self.size[1];
                 r[0] += self.shift_at(now);
                 v[0] += self.shear_velocity;
-            } else {
+            } else if !B::WALLS {
                 r[1] = fold(r[1], self.size[1]);
             }
             r[0] = fold(r[0], self.size[0]);
@@ -705,10 +704,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let mut out = vec![([0.0; 2], 0.0); self.disks.len()];
         for (d, &id) in self.disks.iter().zip(&self.ids) {
             // `v_x − γ y` is invariant under the Lees–Edwards wrap, so the unfolded y serves.
-            let y = d.r[1] + d.v[1] * (self.now - d.t);
-            let u = self.boundary.streaming_velocity(y);
+            let (r, v) = self.flight(d, self.now);
+            let u = self.boundary.streaming_velocity(r[1]);
             out[id as usize] = (
-                [d.v[0] - u, d.v[1]],
+                [v[0] - u, v[1]],
                 1.0 / self.species[d.species as usize].inv_mass,
             );
         }
@@ -883,7 +882,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             } else {
                 self.wall_rows[row as usize]
             };
-            for w in 0..2 {
+            for w in 0..self.walls.len() {
                 if bits & (1 << w) != 0 {
                     let c = self.predict_wall(i, w);
                     if c.0 < next.0 {
@@ -938,6 +937,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     #[inline]
     fn advance(&mut self, i: usize, t: f64) {
         let lx = self.size[0];
+        if B::GRAVITY {
+            let (r, v) = self.flight(&self.disks[i], t);
+            let d = &mut self.disks[i];
+            (d.r, d.v, d.t) = ([fold(r[0], lx), r[1]], v, t);
+            return;
+        }
         let d = &mut self.disks[i];
         let dt = t - d.t;
         d.r[0] = fold(d.r[0] + d.v[0] * dt, lx);

@@ -6,12 +6,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Vector from bump `k` of wall `w` to particle `i` at clock `t` (nearest image in x).
     pub(super) fn bump_to_disk(&self, i: usize, w: usize, k: u32, t: f64) -> Vec2 {
         let (d, s) = (&self.disks[i], &self.walls[w]);
-        let dt = t - d.t;
+        let (p, _) = self.flight(d, t);
         let bx = s.displacement(t) + k as f64 * s.pitch;
-        [
-            fold_centered(d.r[0] + d.v[0] * dt - bx, self.size[0]),
-            d.r[1] + d.v[1] * dt - s.y,
-        ]
+        [fold_centered(p[0] - bx, self.size[0]), p[1] - s.y]
     }
 
     pub(super) fn hit_wall<O: Observer>(
@@ -175,7 +172,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     pub(super) fn wall_gap(&self, i: usize, w: usize) -> f64 {
         let (d, s) = (&self.disks[i], &self.walls[w]);
         let radius = self.species[d.species as usize].radius;
-        let y = d.r[1] + d.v[1] * (self.now - d.t);
+        let y = self.flight(d, self.now).0[1];
         let mut gap = s.normal * (y - s.y) - radius;
         if gap > 2.0 * s.bump_radius {
             // Too far above the bumps' tops to touch one.
@@ -194,19 +191,30 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let (d, s) = (&self.disks[i], &self.walls[w]);
         let radius = self.species[d.species as usize].radius;
         let mut best = f64::INFINITY;
-        let vn = s.normal * d.v[1];
-        if vn < 0.0 {
-            let gap = s.normal * (d.r[1] - s.y) - radius;
-            best = d.t + (gap / -vn).max(0.0);
+        let (p, v) = self.flight(d, self.now);
+        let g = self.boundary.gravity();
+        let gap = s.normal * (p[1] - s.y) - radius;
+        if B::GRAVITY {
+            best = self.now + crate::engine::flight::reach_time(gap, -s.normal * v[1], -s.normal * g[1]);
+        } else if s.normal * v[1] < 0.0 {
+            best = self.now + (gap / -(s.normal * v[1])).max(0.0);
         }
-        let v = [s.speed - d.v[0], -d.v[1]];
+        let (u, a) = ([s.speed - v[0], -v[1]], [-g[0], -g[1]]);
         for k in 0..s.bumps {
             let r = self.bump_to_disk(i, w, k, self.now);
             let r = [-r[0], -r[1]];
-            // Every image of the bump along x that the disk can reach.
+            // Every image of the bump along x that the disk can reach (before its pending
+            // event, which is all the audit compares: under gravity the path turns back).
             for m in -2..=2 {
                 let ri = [r[0] + m as f64 * self.size[0], r[1]];
-                if let Some(dt) = contact_time(ri, v, radius + s.bump_radius) {
+                let reach = radius + s.bump_radius;
+                let dt = if B::GRAVITY {
+                    let horizon = self.plans[i].collision.min(self.plans[i].crossing) - self.now;
+                    crate::engine::flight::first_contact(ri, u, a, reach, 2.0 * horizon + 1e-9)
+                } else {
+                    contact_time(ri, u, reach)
+                };
+                if let Some(dt) = dt {
                     best = best.min(self.now + dt);
                 }
             }

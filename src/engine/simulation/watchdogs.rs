@@ -128,8 +128,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let (mut place, mut at_wall) = (String::new(), false);
         if let Some(&(_, i)) = active.first() {
             let d = &self.disks[i];
-            let y = d.r[1] + d.v[1] * (self.now - d.t);
-            let x = fold(d.r[0] + d.v[0] * (self.now - d.t), self.size[0]);
+            let (r, _) = self.flight(d, self.now);
+            let (x, y) = (fold(r[0], self.size[0]), r[1]);
             place = format!(" around (x, y) = ({x:.4}, {y:.4})");
             let gap = |w: usize| (self.wall_gap(i, w), w);
             if let Some((g, w)) = (0..self.walls.len())

@@ -86,5 +86,5 @@ pub mod prelude {
     pub use crate::engine::{EngineOptions, EventCounts, EventKind, Particle, Simulation, Species};
     pub use crate::error::{Error, Result};
     pub use crate::law::{CollisionLaw, ConstantRestitution, Elastic, SpeedThreshold, TcModel};
-    pub use crate::wall::{Bumps, Wall, WallRecord, WallSpeed, Walls};
+    pub use crate::wall::{Bumps, Chute, Wall, WallRecord, WallSpeed, Walls};
 }

@@ -278,6 +278,53 @@ impl crate::boundary::Boundary for Walls {
     }
 }
 
+/// A chute: periodic in x, a base wall at `y = 0`, open above, under uniform gravity.
+///
+/// The cell grid spans `[0, Lx) × [0, H)`; disks thrown above `H` stay in the top row of cells,
+/// which holds everything above it (so `H` is a cost setting: a few diameters above the
+/// flowing layer). Gravity must point into the base (`g_y < 0`); `g_x` drives the flow.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Chute {
+    /// Grid size `[Lx, H]`.
+    pub size: Vec2,
+    /// The base (flat or bumpy; at rest for a chute, though it may move).
+    pub base: Wall,
+    /// Acceleration of every disk, e.g. `g (sin θ, −cos θ)` for a chute inclined by `θ`.
+    pub gravity: Vec2,
+}
+
+impl Chute {
+    /// A chute inclined by `angle` (radians) under gravity of magnitude `g`.
+    pub fn inclined(size: Vec2, base: Wall, angle: f64, g: f64) -> Self {
+        Self {
+            size,
+            base,
+            gravity: [g * angle.sin(), -g * angle.cos()],
+        }
+    }
+}
+
+impl crate::boundary::Boundary for Chute {
+    const SHEARED: bool = false;
+    const WALLS: bool = true;
+    const GRAVITY: bool = true;
+    fn size(&self) -> Vec2 {
+        self.size
+    }
+    fn gravity(&self) -> Vec2 {
+        self.gravity
+    }
+    fn shear_velocity(&self) -> f64 {
+        0.0
+    }
+    fn walls(&self) -> &[Wall] {
+        std::slice::from_ref(&self.base)
+    }
+    fn placement_band(&self, max_radius: f64) -> [f64; 2] {
+        [self.base.reach(max_radius), self.size[1] - max_radius]
+    }
+}
+
 /// A wall contact as seen by observers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WallRecord {

@@ -50,7 +50,11 @@ pub fn exit_time(x: f64, v: f64, a: f64, len: f64, open: [bool; 2]) -> (f64, boo
     } else {
         reach_time(x, -v, -a)
     };
-    if up <= down { (up, true) } else { (down, false) }
+    if up <= down {
+        (up, true)
+    } else {
+        (down, false)
+    }
 }
 
 /// Position and velocity after `τ` along `r₀ + v τ + ½ a τ²`.
@@ -69,7 +73,7 @@ pub fn fly(r: Vec2, v: Vec2, a: Vec2, tau: f64) -> (Vec2, Vec2) {
 /// decreasing (a disk at relative position `r`, velocity `u`, acceleration `a` touching a fixed
 /// disk), or `None`. A pair already touching and approaching touches at `0`.
 pub fn first_contact(r: Vec2, u: Vec2, a: Vec2, reach: f64, horizon: f64) -> Option<f64> {
-    if !(horizon > 0.0) {
+    if horizon.is_nan() || horizon <= 0.0 {
         return None;
     }
     // Cheap rejection: the distance can shrink at most by |u| τ + ½ |a| τ².
@@ -106,8 +110,7 @@ pub fn first_contact(r: Vec2, u: Vec2, a: Vec2, reach: f64, horizon: f64) -> Opt
     let mut cuts = [0.0; 5];
     let n = roots_in(&derivative(&c), 0.0, hi, &mut cuts);
     let mut lo = 0.0;
-    for k in 0..=n {
-        let b = if k < n { cuts[k] } else { hi };
+    for b in cuts[..n].iter().copied().chain([hi]) {
         if b > lo {
             let (fa, fb) = (f(lo), f(b));
             if fa > 0.0 && fb <= 0.0 {
@@ -157,8 +160,7 @@ fn roots_in(c: &[f64], lo: f64, hi: f64, out: &mut [f64; 5]) -> usize {
     let p = |t: f64| horner(c, t);
     let mut n = 0;
     let mut a = lo;
-    for k in 0..=m {
-        let b = if k < m { cuts[k] } else { hi };
+    for b in cuts[..m].iter().copied().chain([hi]) {
         if b > a {
             let (pa, pb) = (p(a), p(b));
             if (pa < 0.0 && pb >= 0.0) || (pa > 0.0 && pb <= 0.0) {
@@ -251,7 +253,10 @@ mod tests {
         assert!(!up && t > 0.0);
         let (p, _) = fly([0.5, 0.0], [0.1, 0.0], [-1.0, 0.0], t);
         assert!(p[0].abs() < 1e-15);
-        assert_eq!(exit_time(0.5, 1.0, 0.0, 1.0, [false, true]).0, f64::INFINITY);
+        assert_eq!(
+            exit_time(0.5, 1.0, 0.0, 1.0, [false, true]).0,
+            f64::INFINITY
+        );
     }
 
     #[test]
@@ -288,7 +293,11 @@ mod tests {
                     assert!(t <= s + 1e-12, "{t} after stepped {s}");
                     assert!(t > s - dt - 1e-12 || graze(t), "{t} vs stepped {s}");
                     let (p, v) = fly(r, u, a, t);
-                    assert!((dot(p, p).sqrt() - reach).abs() < 1e-9, "t {t} s {s} dist {} r {r:?} u {u:?} a {a:?}", dot(p, p).sqrt());
+                    assert!(
+                        (dot(p, p).sqrt() - reach).abs() < 1e-9,
+                        "t {t} s {s} dist {} r {r:?} u {u:?} a {a:?}",
+                        dot(p, p).sqrt()
+                    );
                     assert!(dot(p, v) <= 1e-9, "approaching at contact");
                 }
                 (None, None) => misses += 1,
@@ -303,8 +312,14 @@ mod tests {
         let (p, _) = fly([0.0, 2.0], [0.0, 1.0], [0.0, -0.5], t);
         assert!((dot(p, p).sqrt() - 1.0).abs() < 1e-12);
         // Touching and leaving: not a contact now; touching and approaching: now.
-        assert_eq!(first_contact([0.0, 1.0], [0.0, 1.0], [0.0, 0.0], 1.0, 10.0), None);
-        assert_eq!(first_contact([0.0, 1.0], [0.0, -1.0], [0.0, 0.0], 1.0, 10.0), Some(0.0));
+        assert_eq!(
+            first_contact([0.0, 1.0], [0.0, 1.0], [0.0, 0.0], 1.0, 10.0),
+            None
+        );
+        assert_eq!(
+            first_contact([0.0, 1.0], [0.0, -1.0], [0.0, 0.0], 1.0, 10.0),
+            Some(0.0)
+        );
         // Leaving with a tiny speed under gravity pulling back: a hop of 2v/g.
         let t = first_contact([0.0, 1.0], [0.0, 1e-6], [0.0, -1.0], 1.0, 10.0).unwrap();
         assert!((t - 2e-6).abs() < 1e-9, "{t}");

@@ -2,9 +2,9 @@
 
 pub mod calendar;
 mod cells;
-pub mod flight;
 #[cfg(test)]
 mod digest;
+pub mod flight;
 pub mod observer;
 mod simulation;
 pub mod stall;

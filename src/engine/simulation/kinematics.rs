@@ -26,7 +26,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let (mut r, mut v) = if B::GRAVITY {
             // Both accelerate alike: the relative motion is straight.
             let ((ra, va), (rb, vb)) = (self.flight(a, t), self.flight(b, t));
-            ([rb[0] - ra[0], rb[1] - ra[1]], [vb[0] - va[0], vb[1] - va[1]])
+            (
+                [rb[0] - ra[0], rb[1] - ra[1]],
+                [vb[0] - va[0], vb[1] - va[1]],
+            )
         } else {
             let (da, db) = (t - a.t, t - b.t);
             (
@@ -233,15 +236,22 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         // Bump minus disk: velocity and acceleration.
         let (u, a) = ([s.speed - v[0], -v[1]], [-g[0], -g[1]]);
         // Past the examined bumps after a relative travel of the margin: look again then.
-        let recheck = t + reach_time(self.bump_margin, u[0], a[0])
-            .min(reach_time(self.bump_margin, -u[0], -a[0]));
+        let recheck = t + reach_time(self.bump_margin, u[0], a[0]).min(reach_time(
+            self.bump_margin,
+            -u[0],
+            -a[0],
+        ));
         let horizon = recheck.min(best.0) - t;
         for k in (k0 - span)..=(k0 + 1 + span) {
             let r = [k as f64 * s.pitch - xr, s.y - p[1]];
             if let Some(dt) = flight::first_contact(r, u, a, reach, horizon)
                 && t + dt < best.0
             {
-                best = (t + dt, Transit::Wall(w as u8), k.rem_euclid(s.bumps as i64) as u32);
+                best = (
+                    t + dt,
+                    Transit::Wall(w as u8),
+                    k.rem_euclid(s.bumps as i64) as u32,
+                );
             }
         }
         if recheck < best.0 {

@@ -230,7 +230,10 @@ fn collapse_streaks<L: CollisionLaw>(n: usize) -> Vec<u16> {
 
 /// Row speeds of the linear profile between the walls' current speeds.
 fn wall_profile(walls: &[WallState], nrows: usize) -> Vec<f64> {
-    let (ub, ut) = (walls[0].speed, walls.get(1).map_or(walls[0].speed, |w| w.speed));
+    let (ub, ut) = (
+        walls[0].speed,
+        walls.get(1).map_or(walls[0].speed, |w| w.speed),
+    );
     (0..nrows)
         .map(|r| ub + (ut - ub) * (r as f64 + 0.5) / nrows as f64)
         .collect()
@@ -380,6 +383,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             return Err(Error::InvalidState(format!(
                 "cell size {c} (in largest diameters) must be finite and ≥ 1"
             )));
+        }
+        if B::GRAVITY {
+            let g = boundary.gravity();
+            if !(g.iter().all(|x| x.is_finite()) && (!B::WALLS || g[1] < 0.0)) {
+                return Err(Error::InvalidState(format!(
+                    "gravity {g:?} must be finite and point into the base (g_y < 0)"
+                )));
+            }
         }
         let max_diameter = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
         if size[0] < 3.0 * max_diameter || size[1] < 3.0 * max_diameter {

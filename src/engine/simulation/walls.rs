@@ -195,7 +195,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let g = self.boundary.gravity();
         let gap = s.normal * (p[1] - s.y) - radius;
         if B::GRAVITY {
-            best = self.now + crate::engine::flight::reach_time(gap, -s.normal * v[1], -s.normal * g[1]);
+            best = self.now
+                + crate::engine::flight::reach_time(gap, -s.normal * v[1], -s.normal * g[1]);
         } else if s.normal * v[1] < 0.0 {
             best = self.now + (gap / -(s.normal * v[1])).max(0.0);
         }

@@ -55,6 +55,7 @@ pub struct ReadmeDoctests;
 pub mod analysis;
 pub mod boundary;
 pub mod checkpoint;
+pub mod chute;
 pub mod couette;
 pub mod dispatch;
 pub mod engine;

@@ -201,6 +201,20 @@ fn run_command(
         quiet,
     }: RunArgs,
 ) -> Result<()> {
+    if let Some(path) = &scene
+        && let Ok(text) = std::fs::read_to_string(path)
+        && granular_edmd::chute::ChuteScene::is_chute(&text)
+    {
+        if resume.is_some() {
+            return Err(Error::Input(
+                "chute runs write no checkpoints yet, so they cannot be resumed: run the scene again".into(),
+            ));
+        }
+        let scene =
+            granular_edmd::chute::ChuteScene::parse(&text, &path.display().to_string(), &overrides)?;
+        let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
+        return run_chute(&scene, &out, quiet);
+    }
     let Some(dir) = resume else {
         let scene = match &scene {
             Some(path) => load(path, &overrides)?,
@@ -630,6 +644,57 @@ fn run_scene(
         summary.flatness.show(|x| format!("{x:.4}")),
         summary.pressure.show(|x| format!("{x:.4e}")),
         path.display()
+    );
+    Ok(())
+}
+
+fn run_chute(scene: &granular_edmd::chute::ChuteScene, out: &Path, quiet: bool) -> Result<()> {
+    use granular_edmd::chute;
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(1000)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {percent}%  eta {eta}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    let mut show = |done: f64, total: f64| {
+        bar.set_position((1000.0 * done / total) as u64);
+        bar.set_message(format!("{done:.0}/{total} √(D/g)"));
+    };
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let result = chute::run(scene, Some(out), &mut show)?;
+    bar.finish_and_clear();
+    warn(&result.summary.warnings);
+    warn(&chute::write(&result, out, true)?);
+    let s = &result.summary;
+    println!(
+        "{}: N = {}, θ = {} rad, e = {}, {:.0} √(D/g) in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
+        s.scene,
+        s.n_particles,
+        s.angle,
+        s.restitution,
+        s.time,
+        s.wall_seconds,
+        s.collisions_per_second,
+        s.events_per_collision
+    );
+    let f = |x: f64| format!("{x:.4}");
+    println!(
+        "{}: U = {} √(gD), dU/dt = {}, (power − dissipation)/power = {}, base friction/weight = {}, slip = {}; ν = 0.1 at y = {:.2} D (T = {}, u_x = {}, M_yy/M_xx = {}); wrote {}",
+        s.verdict,
+        s.flow_velocity.show(f),
+        s.acceleration.show(|x| format!("{x:.2e}")),
+        s.energy_imbalance.show(f),
+        s.base_friction_ratio.show(f),
+        s.slip_velocity.show(f),
+        s.height_at_0_1,
+        s.at_0_1[0].show(f),
+        s.at_0_1[1].show(f),
+        s.at_0_1[2].show(f),
+        out.display()
     );
     Ok(())
 }

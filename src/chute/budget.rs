@@ -1,0 +1,104 @@
+//! What a chute run's observer adds up: dissipation, the work of gravity (exactly), the base's force, collisional stress by height.
+
+use crate::engine::observer::{CollisionRecord, Observer};
+use crate::geometry::Vec2;
+use crate::wall::WallRecord;
+
+/// Energy and momentum budget of a chute of unit-mass disks, plus the collisional stress
+/// in height bins while `block` is set.
+///
+/// Collisions conserve momentum, so the total momentum `P` changes only by gravity
+/// (`N g` per unit time) and by the impulses of base contacts; between those it grows
+/// linearly, and `∫ P dt = Δ Σ r` (unwrapped) is integrated exactly. The work of gravity
+/// is then `g · ∫ P dt`, and `K(t) − K(0) = W_g − D` holds to round-off.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub(crate) struct Budget {
+    gravity: Vec2,
+    /// Number of disks (= total mass).
+    mass: f64,
+    /// Total momentum at `t_last`.
+    pub(crate) momentum: Vec2,
+    t_last: f64,
+    /// `∫ P dt` since the start.
+    pub(crate) displacement: Vec2,
+    /// Energy lost in collisions and at the base since the start.
+    pub(crate) dissipated: f64,
+    /// Of which at the base.
+    pub(crate) dissipated_base: f64,
+    /// Momentum given to the disks by the base since the start.
+    pub(crate) base_impulse: Vec2,
+    /// Bins of the collisional stress: bottom, width, count.
+    bin: f64,
+    bins: usize,
+    /// Current block of the profile window (`None` outside it).
+    pub(crate) block: Option<usize>,
+    /// Per block, per bin: `Σ r_a J n_b` for `[xx, xy, yy]`.
+    pub(crate) collisional: Vec<Vec<[f64; 3]>>,
+}
+
+impl Budget {
+    pub(crate) fn new(gravity: Vec2, momentum: Vec2, n: usize, bin: f64, bins: usize, blocks: usize) -> Self {
+        Self {
+            gravity,
+            mass: n as f64,
+            momentum,
+            t_last: 0.0,
+            displacement: [0.0; 2],
+            dissipated: 0.0,
+            dissipated_base: 0.0,
+            base_impulse: [0.0; 2],
+            bin,
+            bins,
+            block: None,
+            collisional: vec![vec![[0.0; 3]; bins]; blocks],
+        }
+    }
+
+    /// Moves the momentum integral on to time `t`.
+    pub(crate) fn advance_to(&mut self, t: f64) {
+        let dt = t - self.t_last;
+        for k in 0..2 {
+            let mg = self.mass * self.gravity[k];
+            self.displacement[k] += (self.momentum[k] + 0.5 * mg * dt) * dt;
+            self.momentum[k] += mg * dt;
+        }
+        self.t_last = t;
+    }
+
+    /// Work done by gravity since the start.
+    pub(crate) fn gravity_work(&self) -> f64 {
+        self.gravity[0] * self.displacement[0] + self.gravity[1] * self.displacement[1]
+    }
+}
+
+impl Observer for Budget {
+    #[inline]
+    fn collision(&mut self, r: &CollisionRecord) {
+        let imp = &r.impulse;
+        // Unit masses: reduced mass ½, energy lost ½ μ (1 − e²) g_n².
+        let e = imp.restitution;
+        self.dissipated += 0.25 * (1.0 - e * e) * imp.normal_speed * imp.normal_speed;
+        if let Some(b) = self.block {
+            let y = r.position_i[1] + 0.5 * r.contact[1];
+            let k = (y / self.bin).floor();
+            if k >= 0.0 && (k as usize) < self.bins {
+                let (c, n, j) = (r.contact, imp.normal, imp.magnitude);
+                let s = &mut self.collisional[b][k as usize];
+                s[0] += c[0] * j * n[0];
+                s[1] += c[0] * j * n[1];
+                s[2] += c[1] * j * n[1];
+            }
+        }
+    }
+
+    #[inline]
+    fn wall(&mut self, r: &WallRecord) {
+        self.advance_to(r.time);
+        for k in 0..2 {
+            self.momentum[k] += r.impulse[k];
+            self.base_impulse[k] += r.impulse[k];
+        }
+        self.dissipated += r.energy_lost;
+        self.dissipated_base += r.energy_lost;
+    }
+}

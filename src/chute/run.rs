@@ -1,0 +1,737 @@
+//! Chute runs: the flow from its start to the end of the profile window, its series, profiles against height and verdict.
+
+use super::budget::Budget;
+use super::scene::ChuteScene;
+use crate::dispatch::WithEngineTypes;
+use crate::engine::calendar::Calendar;
+use crate::engine::{EngineOptions, EventCounts, Simulation};
+use crate::error::{Error, Result};
+use crate::law::CollisionLaw;
+use crate::stats::{Estimate, block_average, linear_fit};
+use crate::wall::Chute;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+
+/// Blocks of the profile window: profile errors are the spread of the blocks' profiles.
+pub const BLOCKS: usize = 10;
+
+/// One sample of the whole flow.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChuteSample {
+    /// Time (`√(D/g)`).
+    pub time: f64,
+    /// Mean velocity along the chute, `P_x / N`.
+    pub flow_velocity: f64,
+    /// Kinetic energy per disk.
+    pub kinetic_energy: f64,
+    /// Work of gravity per disk since the start.
+    pub gravity_work: f64,
+    /// Energy dissipated per disk since the start.
+    pub dissipated: f64,
+    /// Height of the centre of mass.
+    pub centre_height: f64,
+}
+
+/// Profiles against height over the window: pooled means, errors from the spread of
+/// [`BLOCKS`] sub-windows.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HeightProfile {
+    /// Bin centres (in `D`, above the bumps' centre line).
+    pub y: Vec<f64>,
+    /// Solid fraction: disks with their centre in the bin × π/4 over the bin's area.
+    pub solid_fraction: Vec<Estimate>,
+    /// Mean velocity along the chute.
+    pub velocity_x: Vec<Estimate>,
+    /// Mean velocity normal to the base (0 in steady flow).
+    pub velocity_y: Vec<Estimate>,
+    /// Second moments of the velocity fluctuations `⟨δv_x²⟩`, `⟨δv_y²⟩`, `⟨δv_x δv_y⟩`.
+    pub m_xx: Vec<Estimate>,
+    /// `⟨δv_y²⟩`.
+    pub m_yy: Vec<Estimate>,
+    /// `⟨δv_x δv_y⟩`.
+    pub m_xy: Vec<Estimate>,
+    /// `M_yy / M_xx`.
+    pub anisotropy: Vec<Estimate>,
+    /// Granular temperature `T = (M_xx + M_yy)/2`.
+    pub temperature: Vec<Estimate>,
+    /// Kinetic stress `ρ M` (`[xx, xy, yy]`; `ρ` = disks per unit area, unit mass).
+    pub kinetic_stress: Vec<[Estimate; 3]>,
+    /// Collisional stress: each collision's `r_a J_b` in the bin of its contact point, per
+    /// unit area and time (`[xx, xy, yy]`).
+    pub collisional_stress: Vec<[Estimate; 3]>,
+}
+
+/// A chute run's results in one place (`summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChuteSummary {
+    /// Scene name.
+    pub scene: String,
+    /// Number of disks.
+    pub n_particles: usize,
+    /// Inclination (rad).
+    pub angle: f64,
+    /// Disks per unit length.
+    pub holdup: f64,
+    /// Disk–disk restitution.
+    pub restitution: f64,
+    /// Simulated time (`√(D/g)`).
+    pub time: f64,
+    /// Profile window.
+    pub window: [f64; 2],
+    /// `"steady"`, `"accelerating"` or `"decelerating"` over the window (see the README).
+    pub verdict: String,
+    /// Mean flow velocity over the window.
+    pub flow_velocity: Estimate,
+    /// `dU/dt` over the window (linear fit to the blocks' means), with its error.
+    pub acceleration: Estimate,
+    /// Mean power of gravity per disk over the window.
+    pub gravity_power: Estimate,
+    /// Mean dissipation rate per disk over the window.
+    pub dissipation_rate: Estimate,
+    /// `(power − dissipation)/power` over the window (0 in steady flow), error from the blocks.
+    pub energy_imbalance: Estimate,
+    /// Largest `|K(t) − K(0) − W_g + D|` over the run, relative to `K(0) + W_g` (round-off).
+    pub energy_residual: f64,
+    /// Share of the dissipation at the base.
+    pub base_dissipation_share: f64,
+    /// Tangential force of the base over the weight's component along the chute, averaged over the
+    /// window (1 in steady flow: the base carries the whole tangential weight).
+    pub base_friction_ratio: Estimate,
+    /// Mean velocity of the disks touching or next to the base (centres within half a
+    /// diameter of contact).
+    pub slip_velocity: Estimate,
+    /// Height where the solid fraction falls through 0.1 (upper layer), `NaN` if it does not.
+    pub height_at_0_1: f64,
+    /// Temperature, velocity and `M_yy/M_xx` at that height (interpolated).
+    pub at_0_1: [Estimate; 3],
+    /// Decay length of the solid fraction above its maximum (fit of ln ν over 0.01–0.2).
+    pub decay_length: Estimate,
+    /// Smallest and largest `M_yy/M_xx` over bins with 0.02 < ν < 0.3 above the maximum.
+    pub anisotropy_range: [f64; 2],
+    /// Results in SI units where the scene names the experiment: `[T (m²/s²), u_x (m/s)]` at
+    /// the height above, and the velocity scale `√(gD)` (m/s).
+    pub si: Option<[f64; 3]>,
+    /// Events by kind.
+    pub events: EventCounts,
+    /// Collisions per second of wall-clock time.
+    pub collisions_per_second: f64,
+    /// Non-collision events per collision.
+    pub events_per_collision: f64,
+    /// Wall-clock seconds.
+    pub wall_seconds: f64,
+    /// Whether the run reached its duration.
+    pub complete: bool,
+    /// What the user should know.
+    pub warnings: Vec<String>,
+}
+
+/// A chute run's outputs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChuteRunOutput {
+    /// The summary.
+    pub summary: ChuteSummary,
+    /// One row per sample.
+    pub series: Vec<ChuteSample>,
+    /// Profiles against height over the window.
+    pub profile: HeightProfile,
+}
+
+/// Runs a chute scene; `progress(done, total)` in `√(D/g)`. With a folder `out`, the
+/// scene's trajectory (if any) is written there; the other outputs by [`write()`].
+pub fn run(
+    scene: &ChuteScene,
+    out: Option<&Path>,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<ChuteRunOutput> {
+    scene.validate()?;
+    let work = Typed {
+        scene,
+        out,
+        progress,
+    };
+    crate::dispatch::dispatch(scene.law(), scene.engine.calendar, work)
+        .map_err(|e| e.naming_keys(&scene.remedy_keys()))
+}
+
+struct Typed<'a> {
+    scene: &'a ChuteScene,
+    out: Option<&'a Path>,
+    progress: &'a mut dyn FnMut(f64, f64),
+}
+
+impl WithEngineTypes for Typed<'_> {
+    type Output = Result<ChuteRunOutput>;
+    fn run<L: CollisionLaw, C: Calendar + Default>(self, law: L) -> Self::Output {
+        run_with::<L, C>(self.scene, law, self.out, self.progress)
+    }
+}
+
+/// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y]`.
+type Moments = Vec<Vec<[f64; 6]>>;
+
+fn run_with<L: CollisionLaw, C: Calendar + Default>(
+    scene: &ChuteScene,
+    law: L,
+    out: Option<&Path>,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<ChuteRunOutput> {
+    let start = Instant::now();
+    let boundary = scene.boundary();
+    let species = scene.species();
+    let n = scene.n_particles();
+    let particles =
+        crate::init::particles(&boundary, &species, &[n], scene.run.temperature, scene.run.seed)?;
+    let options = EngineOptions {
+        cell_size: scene.engine.cell_size,
+        reorder: scene.engine.reorder,
+        ..EngineOptions::default()
+    };
+    let momentum = particles.iter().fold([0.0; 2], |p, q| {
+        [p[0] + q.velocity[0], p[1] + q.velocity[1]]
+    });
+    let k0 = kinetic(&particles);
+    let mut sim: Simulation<Chute, L, C> =
+        Simulation::new(boundary, law, &species, &particles, options)?;
+    sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
+    let (bin, lx) = (scene.run.bin, scene.chute.length);
+    let bins = (scene.profile_height() / bin).ceil() as usize;
+    let mut budget = Budget::new(boundary.gravity, momentum, n, bin, bins, BLOCKS);
+    let dt = scene.run.sample_interval;
+    let samples = (scene.run.duration / dt).round() as usize;
+    let [w0, w1] = scene.run.profile_window;
+    let mut moments: Moments = vec![vec![[0.0; 6]; bins]; BLOCKS];
+    let mut slip = [[0.0; 2]; BLOCKS];
+    let mut block_samples = [0usize; BLOCKS];
+    let mut block_time = [0.0; BLOCKS];
+    let mut block_energy = [[0.0; 3]; BLOCKS]; // gravity work, dissipation, base impulse x
+    let first_layer = scene.base_reach() + 0.5;
+    let mut series = Vec::with_capacity(samples);
+    let mut residual: f64 = 0.0;
+    let mut complete = true;
+    let mut trajectory =
+        crate::trajectory::Writer::for_scene(out, &scene.output, &[1.0], Default::default())?;
+    let cell = crate::trajectory::Cell {
+        size: boundary.size,
+        tilt: 0.0,
+        periodic: [true, false],
+    };
+    for k in 1..=samples {
+        let t = k as f64 * dt;
+        let t_prev = t - dt;
+        // The window's blocks: the interval (t − dt, t] belongs to the block of its middle.
+        budget.block = block_of(t - 0.5 * dt, w0, w1);
+        let before = (budget.gravity_work(), budget.dissipated, budget.base_impulse[0]);
+        let stop = crate::stop::stop_requested();
+        if stop || !crate::stop::within_budget(sim.run_until(t, &mut budget))? {
+            complete = false;
+            break;
+        }
+        budget.advance_to(t);
+        let parts = sim.particles_at(t);
+        if let Some(tr) = trajectory.as_mut()
+            && tr.due(t)
+        {
+            tr.frame(&parts, cell, t, ("t", t))?;
+        }
+        let kin = kinetic(&parts);
+        let (w, d) = (budget.gravity_work(), budget.dissipated);
+        residual = residual.max((kin - k0 - w + d).abs() / (k0 + w.abs()));
+        let (sum_vx, sum_y) = parts
+            .iter()
+            .fold((0.0, 0.0), |(a, b), p| (a + p.velocity[0], b + p.position[1]));
+        series.push(ChuteSample {
+            time: t,
+            flow_velocity: sum_vx / n as f64,
+            kinetic_energy: kin / n as f64,
+            gravity_work: w / n as f64,
+            dissipated: d / n as f64,
+            centre_height: sum_y / n as f64,
+        });
+        if let Some(b) = budget.block {
+            block_samples[b] += 1;
+            block_time[b] += t - t_prev;
+            block_energy[b][0] += w - before.0;
+            block_energy[b][1] += d - before.1;
+            block_energy[b][2] += budget.base_impulse[0] - before.2;
+            for p in &parts {
+                let [vx, vy] = p.velocity;
+                if p.position[1] < first_layer {
+                    slip[b][0] += 1.0;
+                    slip[b][1] += vx;
+                }
+                let j = (p.position[1] / bin).floor();
+                if j >= 0.0 && (j as usize) < bins {
+                    let m = &mut moments[b][j as usize];
+                    m[0] += 1.0;
+                    m[1] += vx;
+                    m[2] += vy;
+                    m[3] += vx * vx;
+                    m[4] += vy * vy;
+                    m[5] += vx * vy;
+                }
+            }
+        }
+        progress(t, scene.run.duration);
+    }
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let profile = profiles(
+        &moments,
+        &budget.collisional,
+        &block_samples,
+        &block_time,
+        bin,
+        lx,
+    );
+    let events = sim.counts();
+    let time = series.last().map_or(0.0, |s| s.time);
+    let mut summary = summarize(
+        scene,
+        &series,
+        &profile,
+        Blocks {
+            samples: &block_samples,
+            time: &block_time,
+            energy: &block_energy,
+            slip: &slip,
+        },
+    );
+    summary.time = time;
+    summary.energy_residual = residual;
+    summary.base_dissipation_share = budget.dissipated_base / budget.dissipated;
+    summary.events = events;
+    summary.wall_seconds = wall_seconds;
+    summary.collisions_per_second = events.collision as f64 / wall_seconds;
+    summary.events_per_collision =
+        (events.total() - events.collision) as f64 / events.collision.max(1) as f64;
+    summary.complete = complete;
+    if !complete {
+        summary
+            .warnings
+            .push("stopped early: the summary covers the samples taken".into());
+    }
+    Ok(ChuteRunOutput {
+        summary,
+        series,
+        profile,
+    })
+}
+
+fn kinetic(parts: &[crate::particle::Particle]) -> f64 {
+    parts
+        .iter()
+        .map(|p| 0.5 * (p.velocity[0] * p.velocity[0] + p.velocity[1] * p.velocity[1]))
+        .sum()
+}
+
+/// `mean ± spread/√B` of per-block values around a pooled mean (blocks without data left out).
+fn spread(pooled: f64, blocks: &[f64]) -> Estimate {
+    let v: Vec<f64> = blocks.iter().copied().filter(|x| x.is_finite()).collect();
+    let m = v.len();
+    let stderr = if m >= 2 {
+        let mu = v.iter().sum::<f64>() / m as f64;
+        (v.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / ((m - 1) * m) as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    Estimate {
+        mean: pooled,
+        stderr,
+        block_size: 1,
+        blocks: m,
+        converged: m == BLOCKS,
+    }
+}
+
+fn profiles(
+    moments: &Moments,
+    collisional: &[Vec<[f64; 3]>],
+    samples: &[usize; BLOCKS],
+    time: &[f64; BLOCKS],
+    bin: f64,
+    lx: f64,
+) -> HeightProfile {
+    let bins = moments.first().map_or(0, |m| m.len());
+    let area = lx * bin;
+    let quarter_pi = std::f64::consts::FRAC_PI_4;
+    // Per-bin quantities from moment sums `m` over `s` samples and collision sums `c` over `tau`.
+    let values = |m: &[f64; 6], c: &[f64; 3], s: f64, tau: f64| -> [f64; 13] {
+        let nbar = m[0] / s;
+        let (ux, uy) = (m[1] / m[0], m[2] / m[0]);
+        let mxx = m[3] / m[0] - ux * ux;
+        let myy = m[4] / m[0] - uy * uy;
+        let mxy = m[5] / m[0] - ux * uy;
+        let rho = nbar / area;
+        [
+            nbar * quarter_pi / area,
+            ux,
+            uy,
+            mxx,
+            myy,
+            mxy,
+            myy / mxx,
+            0.5 * (mxx + myy),
+            rho * mxx,
+            rho * mxy,
+            rho * myy,
+            c[0] / (area * tau),
+            c[1] / (area * tau),
+        ]
+        .map(|x| if m[0] > 0.0 || x == 0.0 { x } else { f64::NAN })
+    };
+    let yy = |c: &[f64; 3], tau: f64| c[2] / (area * tau);
+    let mut p = HeightProfile::default();
+    let total_s: f64 = samples.iter().sum::<usize>() as f64;
+    let total_t: f64 = time.iter().sum();
+    for j in 0..bins {
+        let mut pooled_m = [0.0; 6];
+        let mut pooled_c = [0.0; 3];
+        for b in 0..BLOCKS {
+            for k in 0..6 {
+                pooled_m[k] += moments[b][j][k];
+            }
+            for k in 0..3 {
+                pooled_c[k] += collisional[b][j][k];
+            }
+        }
+        let pooled = values(&pooled_m, &pooled_c, total_s, total_t);
+        let per_block: Vec<[f64; 13]> = (0..BLOCKS)
+            .filter(|&b| samples[b] > 0)
+            .map(|b| values(&moments[b][j], &collisional[b][j], samples[b] as f64, time[b]))
+            .collect();
+        let est = |k: usize| {
+            let v: Vec<f64> = per_block.iter().map(|x| x[k]).collect();
+            spread(pooled[k], &v)
+        };
+        let yy_block: Vec<f64> = (0..BLOCKS)
+            .filter(|&b| samples[b] > 0)
+            .map(|b| yy(&collisional[b][j], time[b]))
+            .collect();
+        p.y.push((j as f64 + 0.5) * bin);
+        p.solid_fraction.push(est(0));
+        p.velocity_x.push(est(1));
+        p.velocity_y.push(est(2));
+        p.m_xx.push(est(3));
+        p.m_yy.push(est(4));
+        p.m_xy.push(est(5));
+        p.anisotropy.push(est(6));
+        p.temperature.push(est(7));
+        p.kinetic_stress.push([est(8), est(9), est(10)]);
+        p.collisional_stress.push([
+            est(11),
+            est(12),
+            spread(yy(&pooled_c, total_t), &yy_block),
+        ]);
+    }
+    p
+}
+
+struct Blocks<'a> {
+    samples: &'a [usize; BLOCKS],
+    time: &'a [f64; BLOCKS],
+    energy: &'a [[f64; 3]; BLOCKS],
+    slip: &'a [[f64; 2]; BLOCKS],
+}
+
+fn summarize(
+    scene: &ChuteScene,
+    series: &[ChuteSample],
+    profile: &HeightProfile,
+    blocks: Blocks,
+) -> ChuteSummary {
+    let n = scene.n_particles() as f64;
+    let [w0, w1] = scene.run.profile_window;
+    let mut warnings = Vec::new();
+    let window: Vec<&ChuteSample> = series
+        .iter()
+        .filter(|s| s.time > w0 && s.time <= w1)
+        .collect();
+    let u: Vec<f64> = window.iter().map(|s| s.flow_velocity).collect();
+    let flow_velocity = if u.is_empty() {
+        nan_estimate()
+    } else {
+        block_average(&u)
+    };
+    // Acceleration: a line through the blocks' mean velocities.
+    let used: Vec<usize> = (0..BLOCKS).filter(|&b| blocks.samples[b] > 0).collect();
+    let mut bt = Vec::new();
+    let mut bu = Vec::new();
+    for &b in &used {
+        let rows: Vec<&&ChuteSample> = window
+            .iter()
+            .filter(|s| block_of(s.time - 0.5 * scene.run.sample_interval, w0, w1) == Some(b))
+            .collect();
+        if !rows.is_empty() {
+            bt.push(rows.iter().map(|s| s.time).sum::<f64>() / rows.len() as f64);
+            bu.push(rows.iter().map(|s| s.flow_velocity).sum::<f64>() / rows.len() as f64);
+        }
+    }
+    let acceleration = if bt.len() >= 3 {
+        let (slope, _, cov, _) = linear_fit(&bt, &bu, None);
+        Estimate {
+            mean: slope,
+            stderr: cov[0][0].sqrt(),
+            block_size: 1,
+            blocks: bt.len(),
+            converged: bt.len() == BLOCKS,
+        }
+    } else {
+        nan_estimate()
+    };
+    let span = w1 - w0;
+    let verdict = if !(acceleration.mean.abs() > 3.0 * acceleration.stderr) {
+        "steady"
+    } else if acceleration.mean > 0.0 {
+        "accelerating"
+    } else {
+        "decelerating"
+    };
+    if verdict != "steady" {
+        warnings.push(format!(
+            "the flow is {verdict} over the window: dU/dt = {:.3e} ± {:.1e} (U changes by {:.1}% over it); the profiles are not of a steady state",
+            acceleration.mean,
+            acceleration.stderr,
+            100.0 * acceleration.mean * span / flow_velocity.mean.abs().max(1e-300)
+        ));
+    }
+    let per_block = |k: usize| -> Vec<f64> {
+        used.iter()
+            .map(|&b| blocks.energy[b][k] / (n * blocks.time[b]))
+            .collect()
+    };
+    let total_t: f64 = used.iter().map(|&b| blocks.time[b]).sum();
+    let pooled = |k: usize| used.iter().map(|&b| blocks.energy[b][k]).sum::<f64>() / (n * total_t);
+    let gravity_power = spread(pooled(0), &per_block(0));
+    let dissipation_rate = spread(pooled(1), &per_block(1));
+    let imbalance_blocks: Vec<f64> = used
+        .iter()
+        .map(|&b| (blocks.energy[b][0] - blocks.energy[b][1]) / blocks.energy[b][0])
+        .collect();
+    let energy_imbalance = spread(1.0 - pooled(1) / pooled(0), &imbalance_blocks);
+    let g_x = scene.chute.angle.sin();
+    let friction_blocks: Vec<f64> = per_block(2).iter().map(|f| -f / g_x).collect();
+    let base_friction_ratio = spread(-pooled(2) / g_x, &friction_blocks);
+    let slip_blocks: Vec<f64> = used
+        .iter()
+        .map(|&b| blocks.slip[b][1] / blocks.slip[b][0])
+        .collect();
+    let slip_pooled = used.iter().map(|&b| blocks.slip[b][1]).sum::<f64>()
+        / used.iter().map(|&b| blocks.slip[b][0]).sum::<f64>();
+    let slip_velocity = spread(slip_pooled, &slip_blocks);
+    // The upper layer: above the solid fraction's maximum.
+    let nu: Vec<f64> = profile.solid_fraction.iter().map(|e| e.mean).collect();
+    let top = nu
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map_or(0, |(j, _)| j);
+    let mut height_at_0_1 = f64::NAN;
+    let mut at_0_1 = [nan_estimate(), nan_estimate(), nan_estimate()];
+    for j in top..nu.len().saturating_sub(1) {
+        if nu[j] >= 0.1 && nu[j + 1] < 0.1 {
+            let f = (nu[j] - 0.1) / (nu[j] - nu[j + 1]);
+            height_at_0_1 = profile.y[j] + f * (profile.y[j + 1] - profile.y[j]);
+            let lerp = |v: &[Estimate]| Estimate {
+                mean: v[j].mean + f * (v[j + 1].mean - v[j].mean),
+                stderr: v[j].stderr.max(v[j + 1].stderr),
+                ..v[j]
+            };
+            at_0_1 = [
+                lerp(&profile.temperature),
+                lerp(&profile.velocity_x),
+                lerp(&profile.anisotropy),
+            ];
+            break;
+        }
+    }
+    let (mut fy, mut fl, mut fs) = (Vec::new(), Vec::new(), Vec::new());
+    let mut range = [f64::INFINITY, f64::NEG_INFINITY];
+    for j in top..nu.len() {
+        let e = &profile.solid_fraction[j];
+        if nu[j] > 0.01 && nu[j] < 0.2 && e.stderr > 0.0 {
+            fy.push(profile.y[j]);
+            fl.push(nu[j].ln());
+            fs.push(e.stderr / nu[j]);
+        }
+        let a = profile.anisotropy[j].mean;
+        if nu[j] > 0.02 && nu[j] < 0.3 && a.is_finite() {
+            range = [range[0].min(a), range[1].max(a)];
+        }
+    }
+    let decay_length = if fy.len() >= 3 {
+        let (slope, _, cov, _) = linear_fit(&fy, &fl, Some(&fs));
+        Estimate {
+            mean: -1.0 / slope,
+            stderr: cov[0][0].sqrt() / (slope * slope),
+            block_size: 1,
+            blocks: fy.len(),
+            converged: true,
+        }
+    } else {
+        nan_estimate()
+    };
+    let si = scene.experiment.map(|x| {
+        let v = (x.gravity * x.diameter_m).sqrt();
+        [at_0_1[0].mean * v * v, at_0_1[1].mean * v, v]
+    });
+    ChuteSummary {
+        scene: scene.name.clone(),
+        n_particles: scene.n_particles(),
+        angle: scene.chute.angle,
+        holdup: scene.chute.holdup,
+        restitution: scene.chute.restitution,
+        time: 0.0,
+        window: [w0, w1],
+        verdict: verdict.into(),
+        flow_velocity,
+        acceleration,
+        gravity_power,
+        dissipation_rate,
+        energy_imbalance,
+        energy_residual: 0.0,
+        base_dissipation_share: 0.0,
+        base_friction_ratio,
+        slip_velocity,
+        height_at_0_1,
+        at_0_1,
+        decay_length,
+        anisotropy_range: range,
+        si,
+        events: EventCounts::default(),
+        collisions_per_second: 0.0,
+        events_per_collision: 0.0,
+        wall_seconds: 0.0,
+        complete: true,
+        warnings,
+    }
+}
+
+fn block_of(t: f64, w0: f64, w1: f64) -> Option<usize> {
+    (t > w0 && t < w1).then(|| (((t - w0) / (w1 - w0) * BLOCKS as f64) as usize).min(BLOCKS - 1))
+}
+
+fn nan_estimate() -> Estimate {
+    Estimate {
+        mean: f64::NAN,
+        stderr: f64::NAN,
+        block_size: 0,
+        blocks: 0,
+        converged: false,
+    }
+}
+
+/// Writes `summary.json`, `series.csv`, `profile.csv` and (with `plots`) `profile.png` and
+/// `series.png` into `dir`; returns the plot notes.
+pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String>> {
+    use std::fmt::Write as _;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut s = String::from("time,flow_velocity,kinetic_energy,gravity_work,dissipated,centre_height\n");
+    for r in &out.series {
+        // Writing to a String cannot fail.
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            r.time, r.flow_velocity, r.kinetic_energy, r.gravity_work, r.dissipated, r.centre_height
+        );
+    }
+    crate::io::write_atomic(&dir.join("series.csv"), s.as_bytes())?;
+    let p = &out.profile;
+    let mut s = String::from("y");
+    let names = [
+        "solid_fraction",
+        "velocity_x",
+        "velocity_y",
+        "m_xx",
+        "m_yy",
+        "m_xy",
+        "anisotropy",
+        "temperature",
+        "kinetic_xx",
+        "kinetic_xy",
+        "kinetic_yy",
+        "collisional_xx",
+        "collisional_xy",
+        "collisional_yy",
+    ];
+    for name in names {
+        let _ = write!(s, ",{name},{name}_err");
+    }
+    s.push('\n');
+    for j in 0..p.y.len() {
+        let cols = [
+            &p.solid_fraction[j],
+            &p.velocity_x[j],
+            &p.velocity_y[j],
+            &p.m_xx[j],
+            &p.m_yy[j],
+            &p.m_xy[j],
+            &p.anisotropy[j],
+            &p.temperature[j],
+            &p.kinetic_stress[j][0],
+            &p.kinetic_stress[j][1],
+            &p.kinetic_stress[j][2],
+            &p.collisional_stress[j][0],
+            &p.collisional_stress[j][1],
+            &p.collisional_stress[j][2],
+        ];
+        let _ = write!(s, "{}", p.y[j]);
+        for c in cols {
+            let _ = write!(s, ",{},{}", c.mean, c.stderr);
+        }
+        s.push('\n');
+    }
+    crate::io::write_atomic(&dir.join("profile.csv"), s.as_bytes())?;
+    let mut notes = Vec::new();
+    if plots {
+        use crate::plot::{Series, lines};
+        let flip = |v: &[Estimate]| -> Series {
+            Series::points(
+                "",
+                v.iter().zip(&p.y).map(|(e, y)| (*y, e.mean)).collect(),
+                Some(v.iter().map(|e| e.stderr).collect()),
+            )
+        };
+        let named = |name: &str, v: &[Estimate]| Series {
+            name: name.into(),
+            ..flip(v)
+        };
+        notes.extend(lines(
+            &dir.join("profile.png"),
+            &format!("{}: profiles against height", out.summary.scene),
+            "y / D",
+            "ν, u_x/√(gD), T/(gD), M_yy/M_xx",
+            &[
+                named("solid fraction ν", &p.solid_fraction),
+                named("u_x", &p.velocity_x),
+                named("T", &p.temperature),
+                named("M_yy/M_xx", &p.anisotropy),
+            ],
+        )?);
+        notes.extend(lines(
+            &dir.join("series.png"),
+            &format!("{}: the whole flow", out.summary.scene),
+            "t / √(D/g)",
+            "per disk",
+            &[
+                Series::line(
+                    "flow velocity U",
+                    out.series.iter().map(|r| (r.time, r.flow_velocity)).collect(),
+                ),
+                Series::line(
+                    "kinetic energy",
+                    out.series.iter().map(|r| (r.time, r.kinetic_energy)).collect(),
+                ),
+                Series::line(
+                    "centre height",
+                    out.series.iter().map(|r| (r.time, r.centre_height)).collect(),
+                ),
+            ],
+        )?);
+    }
+    let mut summary = out.summary.clone();
+    summary.warnings.extend(notes.iter().cloned());
+    let json = serde_json::to_string_pretty(&summary).expect("plain data serializes");
+    crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    Ok(notes)
+}

@@ -1,0 +1,339 @@
+//! Chute scenes: the incline, its base, the hold-up, the run; in units of the disk diameter and gravity.
+
+use crate::error::{Error, Result};
+use crate::particle::Species;
+use crate::wall::{Bumps, Chute, Wall, WallSpeed};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Azanza, Chevoir & Moucheront's chute (Strumendo & Canu's Table II), bundled.
+pub const AZANZA: &str = include_str!("../../data/scenes/chute_azanza.toml");
+/// Drake's chute (Strumendo & Canu's Table II), bundled.
+pub const DRAKE: &str = include_str!("../../data/scenes/chute_drake.toml");
+
+/// A chute scene. Lengths are in disk diameters `D`, times in `√(D/g)`, velocities in
+/// `√(gD)`, temperatures in `gD`, the disks' mass is 1. Every key is documented in
+/// `data/scenes/chute_azanza.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChuteScene {
+    /// Short name, used for the output folder.
+    pub name: String,
+    /// The incline, its base and the disks on it.
+    pub chute: ChuteSpec,
+    /// Duration and sampling.
+    pub run: ChuteRun,
+    /// The experiment's scales, to report results in SI units too.
+    #[serde(default)]
+    pub experiment: Option<Experiment>,
+    /// Engine tuning (cost only).
+    #[serde(default)]
+    pub engine: crate::scene::EngineSpec,
+    /// Trajectories (see [`crate::trajectory`]; `every` in `√(D/g)`).
+    #[serde(default)]
+    pub output: Option<crate::trajectory::OutputSpec>,
+}
+
+/// The incline and the disks on it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChuteSpec {
+    /// Inclination `θ` of the base to the horizontal, radians.
+    pub angle: f64,
+    /// Period along the chute, `Lx` (in `D`).
+    pub length: f64,
+    /// Hold-up: disks per unit length of chute (`N = holdup · Lx`).
+    pub holdup: f64,
+    /// Disk–disk restitution `e`.
+    pub restitution: f64,
+    /// Disk–base restitution (default `e`).
+    #[serde(default)]
+    pub base_restitution: Option<f64>,
+    /// Diameter of the base's fixed bumps (0: a flat, smooth base).
+    #[serde(default)]
+    pub bump_diameter: f64,
+    /// Gap between neighbouring bumps (0: touching).
+    #[serde(default)]
+    pub bump_gap: f64,
+    /// TC model duration `t_c` (in `√(D/g)`) against inelastic collapse; it covers base
+    /// contacts too. Absent: none.
+    #[serde(default)]
+    pub tc: Option<f64>,
+    /// Normal speed below which collisions (and base contacts) are elastic, the other
+    /// protection against collapse (not with `tc`). Absent: none.
+    #[serde(default)]
+    pub g_min: Option<f64>,
+    /// Height of the cell grid (in `D`; disks above it share the top row of cells, so this
+    /// is a cost setting only). Absent: three times the height of the hold-up at solid
+    /// fraction 0.5, at least 10.
+    #[serde(default)]
+    pub grid_height: Option<f64>,
+}
+
+/// Duration and sampling, in `√(D/g)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChuteRun {
+    /// Total simulated time.
+    pub duration: f64,
+    /// Interval between samples (flow velocity, energies; profiles inside the window).
+    pub sample_interval: f64,
+    /// Window `[start, end]` over which the profiles and the summary are averaged.
+    pub profile_window: [f64; 2],
+    /// Height bin of the profiles (in `D`).
+    #[serde(default = "default_bin")]
+    pub bin: f64,
+    /// Height up to which profiles are written (in `D`); absent: the grid height.
+    #[serde(default)]
+    pub profile_height: Option<f64>,
+    /// Initial granular temperature (in `gD`).
+    #[serde(default = "one")]
+    pub temperature: f64,
+    /// Random seed.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// An experiment's scales.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Particle diameter `D`, metres.
+    pub diameter_m: f64,
+    /// Gravity, m/s² (default 9.81).
+    #[serde(default = "standard_gravity")]
+    pub gravity: f64,
+}
+
+fn default_bin() -> f64 {
+    0.5
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn standard_gravity() -> f64 {
+    9.81
+}
+
+impl ChuteScene {
+    /// Parses and validates a scene with `key=value` overrides.
+    pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
+        let scene: Self = crate::scene::parse_toml(text, source_name, overrides)?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Reads a scene file.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&text, &path.display().to_string(), overrides)
+    }
+
+    /// Whether a TOML text is a chute scene (has a `[chute]` table).
+    pub fn is_chute(text: &str) -> bool {
+        text.parse::<toml::Table>()
+            .is_ok_and(|t| t.contains_key("chute"))
+    }
+
+    /// Number of disks, `holdup · Lx` rounded.
+    pub fn n_particles(&self) -> usize {
+        (self.chute.holdup * self.chute.length).round() as usize
+    }
+
+    /// The cell grid's height.
+    pub fn grid_height(&self) -> f64 {
+        self.chute.grid_height.unwrap_or_else(|| {
+            let packed = self.chute.holdup * std::f64::consts::FRAC_PI_4 / 0.5;
+            (3.0 * packed + self.base_reach()).max(10.0)
+        })
+    }
+
+    /// Height above the bumps' centre line at which a disk touches the base.
+    pub fn base_reach(&self) -> f64 {
+        0.5 * (1.0 + self.chute.bump_diameter)
+    }
+
+    /// The base wall.
+    pub fn base(&self) -> Wall {
+        let c = &self.chute;
+        Wall {
+            restitution: c.base_restitution.unwrap_or(c.restitution),
+            tangential: -1.0,
+            bumps: (c.bump_diameter > 0.0).then_some(Bumps {
+                diameter: c.bump_diameter,
+                gap: c.bump_gap,
+                offset: 0.0,
+            }),
+            speed: WallSpeed::Constant { speed: 0.0 },
+        }
+    }
+
+    /// The engine's boundary: gravity 1 along `(sin θ, −cos θ)`.
+    pub fn boundary(&self) -> Chute {
+        Chute::inclined(
+            [self.chute.length, self.grid_height()],
+            self.base(),
+            self.chute.angle,
+            1.0,
+        )
+    }
+
+    /// The one species: unit diameter and mass.
+    pub fn species(&self) -> [Species; 1] {
+        [Species {
+            diameter: 1.0,
+            mass: 1.0,
+        }]
+    }
+
+    /// Checks every value; errors name the key.
+    pub fn validate(&self) -> Result<()> {
+        let c = &self.chute;
+        let pos = crate::scene::positive_finite;
+        if !(c.angle.is_finite() && c.angle >= 0.0 && c.angle < 1.5) {
+            return Err(Error::scene(
+                "chute.angle",
+                c.angle,
+                "an inclination in radians, 0 ≤ θ < 1.5",
+            ));
+        }
+        pos("chute.length", c.length)?;
+        if c.length < 4.0 {
+            return Err(Error::scene("chute.length", c.length, "at least 4 diameters"));
+        }
+        pos("chute.holdup", c.holdup)?;
+        if self.n_particles() == 0 || self.n_particles() > 50_000_000 {
+            return Err(Error::scene(
+                "chute.holdup",
+                c.holdup,
+                "a hold-up giving 1 to 5×10⁷ disks (holdup × length)",
+            ));
+        }
+        let restitution = |key: &str, e: f64| {
+            if (0.0..=1.0).contains(&e) {
+                Ok(())
+            } else {
+                Err(Error::scene(key, e, "a number in [0, 1]"))
+            }
+        };
+        restitution("chute.restitution", c.restitution)?;
+        if let Some(e) = c.base_restitution {
+            restitution("chute.base_restitution", e)?;
+        }
+        if !(c.bump_diameter.is_finite() && c.bump_diameter >= 0.0) {
+            return Err(Error::scene(
+                "chute.bump_diameter",
+                c.bump_diameter,
+                "a number ≥ 0 (0: flat base)",
+            ));
+        }
+        if !(c.bump_gap.is_finite() && c.bump_gap >= 0.0) {
+            return Err(Error::scene("chute.bump_gap", c.bump_gap, "a number ≥ 0"));
+        }
+        if c.bump_diameter > 0.0 {
+            // The wall's keys come out as `chute.bump_diameter`, `chute.bump_gap`.
+            self.base().validate("chute", c.length)?;
+        }
+        if let Some(tc) = c.tc {
+            pos("chute.tc", tc)?;
+        }
+        if let Some(g) = c.g_min {
+            pos("chute.g_min", g)?;
+            if c.tc.is_some() {
+                return Err(Error::scene(
+                    "chute.g_min",
+                    g,
+                    "the TC model (chute.tc) or a speed threshold, not both",
+                ));
+            }
+        }
+        if let Some(h) = c.grid_height {
+            pos("chute.grid_height", h)?;
+            if h < 3.0 + self.base_reach() {
+                return Err(Error::scene(
+                    "chute.grid_height",
+                    h,
+                    "at least 3 diameters above the base",
+                ));
+            }
+        }
+        let r = &self.run;
+        pos("run.duration", r.duration)?;
+        pos("run.sample_interval", r.sample_interval)?;
+        pos("run.bin", r.bin)?;
+        pos("run.temperature", r.temperature)?;
+        if let Some(h) = r.profile_height {
+            pos("run.profile_height", h)?;
+        }
+        if self.profile_height() / r.bin > 1e5 {
+            return Err(Error::scene("run.bin", r.bin, "at most 10⁵ bins"));
+        }
+        let [a, b] = r.profile_window;
+        if !(a >= 0.0 && b > a && b <= r.duration) {
+            return Err(Error::scene(
+                "run.profile_window",
+                format!("[{a}, {b}]"),
+                "[start, end] with 0 ≤ start < end ≤ duration",
+            ));
+        }
+        if r.duration / r.sample_interval > 1e7 {
+            return Err(Error::scene(
+                "run.sample_interval",
+                r.sample_interval,
+                "at most 1e7 samples per run",
+            ));
+        }
+        if (b - a) / r.sample_interval < 20.0 {
+            return Err(Error::scene(
+                "run.sample_interval",
+                r.sample_interval,
+                "at least 20 samples in the profile window (for error bars)",
+            ));
+        }
+        if let Some(x) = &self.experiment {
+            pos("experiment.diameter_m", x.diameter_m)?;
+            pos("experiment.gravity", x.gravity)?;
+        }
+        self.engine.validate()?;
+        crate::trajectory::validate(&self.output, "√(D/g)")?;
+        // The disks must fit below the grid's top at a packing a placement can reach.
+        let band = self.grid_height() - self.base_reach() - 0.5;
+        let fill = self.n_particles() as f64 * std::f64::consts::FRAC_PI_4 / (c.length * band);
+        if fill > 0.5 {
+            return Err(Error::scene(
+                "chute.grid_height",
+                self.grid_height(),
+                format!(
+                    "a grid tall enough to place the disks at solid fraction ≤ 0.5 (it would be {fill:.2})"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Height up to which profiles are written.
+    pub fn profile_height(&self) -> f64 {
+        self.run.profile_height.unwrap_or_else(|| self.grid_height())
+    }
+
+    /// The collision law the scene asks for.
+    pub fn law(&self) -> crate::dispatch::LawChoice {
+        crate::dispatch::LawChoice {
+            restitution: self.chute.restitution,
+            tc: self.chute.tc,
+            g_min: self.chute.g_min,
+        }
+    }
+
+    /// Scene keys for the engine's collapse and stall advice.
+    pub fn remedy_keys(&self) -> crate::error::RemedyKeys {
+        crate::error::RemedyKeys {
+            tc: "chute.tc",
+            speed_threshold: Some("chute.g_min"),
+            restitution: "chute.restitution",
+            wall_restitution: Some("chute.base_restitution"),
+        }
+    }
+}

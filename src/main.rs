@@ -210,8 +210,11 @@ fn run_command(
                 "chute runs write no checkpoints yet, so they cannot be resumed: run the scene again".into(),
             ));
         }
-        let scene =
-            granular_edmd::chute::ChuteScene::parse(&text, &path.display().to_string(), &overrides)?;
+        let scene = granular_edmd::chute::ChuteScene::parse(
+            &text,
+            &path.display().to_string(),
+            &overrides,
+        )?;
         let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
         return run_chute(&scene, &out, quiet);
     }

@@ -37,7 +37,14 @@ pub(crate) struct Budget {
 }
 
 impl Budget {
-    pub(crate) fn new(gravity: Vec2, momentum: Vec2, n: usize, bin: f64, bins: usize, blocks: usize) -> Self {
+    pub(crate) fn new(
+        gravity: Vec2,
+        momentum: Vec2,
+        n: usize,
+        bin: f64,
+        bins: usize,
+        blocks: usize,
+    ) -> Self {
         Self {
             gravity,
             mass: n as f64,

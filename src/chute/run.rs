@@ -79,7 +79,8 @@ pub struct ChuteSummary {
     pub time: f64,
     /// Profile window.
     pub window: [f64; 2],
-    /// `"steady"`, `"accelerating"` or `"decelerating"` over the window (see the README).
+    /// `"steady"` (`|dU/dt|` within three errors of 0 over the window), `"accelerating"`,
+    /// `"decelerating"`, or `"undetermined"` (too few samples).
     pub verdict: String,
     /// Mean flow velocity over the window.
     pub flow_velocity: Estimate,
@@ -180,8 +181,13 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
     let boundary = scene.boundary();
     let species = scene.species();
     let n = scene.n_particles();
-    let particles =
-        crate::init::particles(&boundary, &species, &[n], scene.run.temperature, scene.run.seed)?;
+    let particles = crate::init::particles(
+        &boundary,
+        &species,
+        &[n],
+        scene.run.temperature,
+        scene.run.seed,
+    )?;
     let options = EngineOptions {
         cell_size: scene.engine.cell_size,
         reorder: scene.engine.reorder,
@@ -221,7 +227,11 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
         let t_prev = t - dt;
         // The window's blocks: the interval (t − dt, t] belongs to the block of its middle.
         budget.block = block_of(t - 0.5 * dt, w0, w1);
-        let before = (budget.gravity_work(), budget.dissipated, budget.base_impulse[0]);
+        let before = (
+            budget.gravity_work(),
+            budget.dissipated,
+            budget.base_impulse[0],
+        );
         let stop = crate::stop::stop_requested();
         if stop || !crate::stop::within_budget(sim.run_until(t, &mut budget))? {
             complete = false;
@@ -237,9 +247,9 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
         let kin = kinetic(&parts);
         let (w, d) = (budget.gravity_work(), budget.dissipated);
         residual = residual.max((kin - k0 - w + d).abs() / (k0 + w.abs()));
-        let (sum_vx, sum_y) = parts
-            .iter()
-            .fold((0.0, 0.0), |(a, b), p| (a + p.velocity[0], b + p.position[1]));
+        let (sum_vx, sum_y) = parts.iter().fold((0.0, 0.0), |(a, b), p| {
+            (a + p.velocity[0], b + p.position[1])
+        });
         series.push(ChuteSample {
             time: t,
             flow_velocity: sum_vx / n as f64,
@@ -397,7 +407,14 @@ fn profiles(
         let pooled = values(&pooled_m, &pooled_c, total_s, total_t);
         let per_block: Vec<[f64; 13]> = (0..BLOCKS)
             .filter(|&b| samples[b] > 0)
-            .map(|b| values(&moments[b][j], &collisional[b][j], samples[b] as f64, time[b]))
+            .map(|b| {
+                values(
+                    &moments[b][j],
+                    &collisional[b][j],
+                    samples[b] as f64,
+                    time[b],
+                )
+            })
             .collect();
         let est = |k: usize| {
             let v: Vec<f64> = per_block.iter().map(|x| x[k]).collect();
@@ -417,11 +434,8 @@ fn profiles(
         p.anisotropy.push(est(6));
         p.temperature.push(est(7));
         p.kinetic_stress.push([est(8), est(9), est(10)]);
-        p.collisional_stress.push([
-            est(11),
-            est(12),
-            spread(yy(&pooled_c, total_t), &yy_block),
-        ]);
+        p.collisional_stress
+            .push([est(11), est(12), spread(yy(&pooled_c, total_t), &yy_block)]);
     }
     p
 }
@@ -479,14 +493,18 @@ fn summarize(
         nan_estimate()
     };
     let span = w1 - w0;
-    let verdict = if !(acceleration.mean.abs() > 3.0 * acceleration.stderr) {
+    let verdict = if acceleration.mean.is_nan() {
+        "undetermined"
+    } else if acceleration.mean.abs() <= 3.0 * acceleration.stderr {
         "steady"
     } else if acceleration.mean > 0.0 {
         "accelerating"
     } else {
         "decelerating"
     };
-    if verdict != "steady" {
+    if verdict == "undetermined" {
+        warnings.push("too few samples in the window to tell whether the flow is steady".into());
+    } else if verdict != "steady" {
         warnings.push(format!(
             "the flow is {verdict} over the window: dU/dt = {:.3e} ± {:.1e} (U changes by {:.1}% over it); the profiles are not of a steady state",
             acceleration.mean,
@@ -547,15 +565,15 @@ fn summarize(
     }
     let (mut fy, mut fl, mut fs) = (Vec::new(), Vec::new(), Vec::new());
     let mut range = [f64::INFINITY, f64::NEG_INFINITY];
-    for j in top..nu.len() {
+    for (j, &v) in nu.iter().enumerate().skip(top) {
         let e = &profile.solid_fraction[j];
-        if nu[j] > 0.01 && nu[j] < 0.2 && e.stderr > 0.0 {
+        if v > 0.01 && v < 0.2 && e.stderr > 0.0 {
             fy.push(profile.y[j]);
-            fl.push(nu[j].ln());
-            fs.push(e.stderr / nu[j]);
+            fl.push(v.ln());
+            fs.push(e.stderr / v);
         }
         let a = profile.anisotropy[j].mean;
-        if nu[j] > 0.02 && nu[j] < 0.3 && a.is_finite() {
+        if v > 0.02 && v < 0.3 && a.is_finite() {
             range = [range[0].min(a), range[1].max(a)];
         }
     }
@@ -626,13 +644,19 @@ fn nan_estimate() -> Estimate {
 pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String>> {
     use std::fmt::Write as _;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let mut s = String::from("time,flow_velocity,kinetic_energy,gravity_work,dissipated,centre_height\n");
+    let mut s =
+        String::from("time,flow_velocity,kinetic_energy,gravity_work,dissipated,centre_height\n");
     for r in &out.series {
         // Writing to a String cannot fail.
         let _ = writeln!(
             s,
             "{},{},{},{},{},{}",
-            r.time, r.flow_velocity, r.kinetic_energy, r.gravity_work, r.dissipated, r.centre_height
+            r.time,
+            r.flow_velocity,
+            r.kinetic_energy,
+            r.gravity_work,
+            r.dissipated,
+            r.centre_height
         );
     }
     crate::io::write_atomic(&dir.join("series.csv"), s.as_bytes())?;
@@ -716,15 +740,24 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
             &[
                 Series::line(
                     "flow velocity U",
-                    out.series.iter().map(|r| (r.time, r.flow_velocity)).collect(),
+                    out.series
+                        .iter()
+                        .map(|r| (r.time, r.flow_velocity))
+                        .collect(),
                 ),
                 Series::line(
                     "kinetic energy",
-                    out.series.iter().map(|r| (r.time, r.kinetic_energy)).collect(),
+                    out.series
+                        .iter()
+                        .map(|r| (r.time, r.kinetic_energy))
+                        .collect(),
                 ),
                 Series::line(
                     "centre height",
-                    out.series.iter().map(|r| (r.time, r.centre_height)).collect(),
+                    out.series
+                        .iter()
+                        .map(|r| (r.time, r.centre_height))
+                        .collect(),
                 ),
             ],
         )?);

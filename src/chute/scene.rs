@@ -89,6 +89,10 @@ pub struct ChuteRun {
     /// Initial granular temperature (in `gD`).
     #[serde(default = "one")]
     pub temperature: f64,
+    /// Initial mean velocity along the chute (in `√(gD)`): a flowing start, so that a chute
+    /// near its lowest flowing angle is not jammed by the first settling.
+    #[serde(default)]
+    pub initial_flow: f64,
     /// Random seed.
     #[serde(default)]
     pub seed: u64,
@@ -201,7 +205,11 @@ impl ChuteScene {
         }
         pos("chute.length", c.length)?;
         if c.length < 4.0 {
-            return Err(Error::scene("chute.length", c.length, "at least 4 diameters"));
+            return Err(Error::scene(
+                "chute.length",
+                c.length,
+                "at least 4 diameters",
+            ));
         }
         pos("chute.holdup", c.holdup)?;
         if self.n_particles() == 0 || self.n_particles() > 50_000_000 {
@@ -264,6 +272,13 @@ impl ChuteScene {
         pos("run.sample_interval", r.sample_interval)?;
         pos("run.bin", r.bin)?;
         pos("run.temperature", r.temperature)?;
+        if !(r.initial_flow.is_finite() && r.initial_flow.abs() < 1e6) {
+            return Err(Error::scene(
+                "run.initial_flow",
+                r.initial_flow,
+                "a finite speed (√(gD))",
+            ));
+        }
         if let Some(h) = r.profile_height {
             pos("run.profile_height", h)?;
         }
@@ -315,7 +330,9 @@ impl ChuteScene {
 
     /// Height up to which profiles are written.
     pub fn profile_height(&self) -> f64 {
-        self.run.profile_height.unwrap_or_else(|| self.grid_height())
+        self.run
+            .profile_height
+            .unwrap_or_else(|| self.grid_height())
     }
 
     /// The collision law the scene asks for.

@@ -165,6 +165,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if at_wall {
             advice.push_str("; at a wall, a wall restitution above 0 lets disks leave it");
         }
+        if B::GRAVITY {
+            advice.push_str(
+                ". Under gravity, disks coming to rest (a static pile: infinitely many ever \
+                 smaller bounces) stall any event-driven run; a chute may be below the angle at \
+                 which it keeps flowing",
+            );
+        }
         Error::Stall {
             time: self.time(),
             events,

@@ -1,0 +1,156 @@
+//! Chute scenes: key errors, the exact energy budget, steady flow's balances, the command line.
+
+use granular_edmd::chute::{self, ChuteScene};
+
+fn azanza(overrides: &[&str]) -> granular_edmd::error::Result<ChuteScene> {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    ChuteScene::parse(chute::scene::AZANZA, "chute_azanza.toml", &o)
+}
+
+#[test]
+fn the_bundled_chutes_parse_and_bad_keys_are_errors_naming_them() {
+    azanza(&[]).unwrap();
+    ChuteScene::parse(chute::scene::DRAKE, "chute_drake.toml", &[]).unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["chute.angle=-0.1"], "chute.angle"),
+        (&["chute.angle=1.6"], "chute.angle"),
+        (&["chute.holdup=0"], "chute.holdup"),
+        (&["chute.length=2"], "chute.length"),
+        (&["chute.restitution=1.2"], "chute.restitution"),
+        (&["chute.base_restitution=-0.5"], "chute.base_restitution"),
+        (&["chute.bump_diameter=-1"], "chute.bump_diameter"),
+        (&["chute.bump_diameter=20"], "chute.bump_diameter"),
+        (&["chute.bump_gap=0.3"], "chute.bump_gap"),
+        (&["chute.tc=0"], "chute.tc"),
+        (&["chute.g_min=0.01"], "chute.g_min"),
+        (&["chute.grid_height=2"], "chute.grid_height"),
+        (&["chute.grid_height=5"], "chute.grid_height"),
+        (&["run.duration=-1"], "run.duration"),
+        (&["run.profile_window=[10, 5]"], "run.profile_window"),
+        (&["run.sample_interval=400"], "run.sample_interval"),
+        (&["run.bin=0"], "run.bin"),
+        (&["experiment.diameter_m=0"], "experiment.diameter_m"),
+        (&["chute.slope=0.3"], "slope"),
+        (&["engine.cell_size=0.5"], "engine.cell_size"),
+    ];
+    for (set, key) in cases {
+        let err = azanza(set)
+            .err()
+            .unwrap_or_else(|| panic!("{set:?} accepted"));
+        assert!(err.to_string().contains(key), "{set:?}: {err}");
+    }
+}
+
+/// A small chute at a given angle; its window is the second half of the run.
+fn small(angle: f64, duration: f64) -> ChuteScene {
+    let d = duration.to_string();
+    let w = format!("run.profile_window=[{}, {duration}]", 0.5 * duration);
+    let a = format!("chute.angle={angle}");
+    azanza(&[&a, "chute.length=20", &format!("run.duration={d}"), &w]).unwrap()
+}
+
+#[test]
+fn the_energy_budget_closes_to_round_off() {
+    // An accelerating flow (steep chute): K(t) − K(0) = W_g − D at every sample, where W_g is
+    // integrated exactly from the momentum (changed only by gravity and base impulses). Each
+    // of the ~10⁶ events rounds at 1e-16 relative, so even adding up they stay below 1e-9.
+    let out = chute::run(&small(0.35, 200.0), None, &mut |_, _| {}).unwrap();
+    let s = &out.summary;
+    assert!(s.energy_residual < 1e-9, "residual {:e}", s.energy_residual);
+    assert_eq!(s.verdict, "accelerating", "{s:?}");
+    assert!(s.warnings.iter().any(|w| w.contains("accelerating")));
+    // The series says the same per sample.
+    for r in &out.series {
+        let k0 =
+            out.series[0].kinetic_energy - out.series[0].gravity_work + out.series[0].dissipated;
+        let lhs = r.kinetic_energy - r.gravity_work + r.dissipated;
+        assert!((lhs - k0).abs() < 1e-9 * (k0 + r.gravity_work), "{r:?}");
+    }
+}
+
+#[test]
+fn in_steady_flow_gravity_power_equals_dissipation_and_the_base_carries_the_weight() {
+    // In a steady state the mean power of gravity equals the mean dissipation, and the base's
+    // mean tangential force balances the weight's component along the chute. Both are checked
+    // within three standard errors of the blocks' spread (plus the window's residual
+    // acceleration, which the verdict requires to be within its own three errors).
+    let out = chute::run(&steady_scene(), None, &mut |_, _| {}).unwrap();
+    let s = &out.summary;
+    assert_eq!(s.verdict, "steady", "{s:#?}");
+    let imbalance = &s.energy_imbalance;
+    assert!(
+        imbalance.mean.abs() < 3.0 * imbalance.stderr,
+        "power − dissipation: {imbalance:?}"
+    );
+    let f = &s.base_friction_ratio;
+    assert!(
+        (f.mean - 1.0).abs() < 3.0 * f.stderr,
+        "base friction/weight {f:?}"
+    );
+    // Profiles: the mean normal velocity vanishes where there are disks.
+    for (v, nu) in out
+        .profile
+        .velocity_y
+        .iter()
+        .zip(&out.profile.solid_fraction)
+    {
+        if nu.mean > 0.05 {
+            assert!(
+                v.mean.abs() < 4.0 * v.stderr + 1e-3,
+                "u_y {v:?} at ν {nu:?}"
+            );
+        }
+    }
+}
+
+/// A chute that flows steadily (see the README's angle scan): Azanza's base and hold-up at
+/// θ = 0.19 with a TC duration of 10⁻³ √(D/g).
+fn steady_scene() -> ChuteScene {
+    azanza(&[
+        "chute.angle=0.19",
+        "chute.tc=1e-3",
+        "run.duration=800",
+        "run.profile_window=[400, 800]",
+    ])
+    .unwrap()
+}
+
+#[test]
+fn a_chute_below_its_flowing_angle_stops_with_a_clear_error() {
+    let err = chute::run(&small(0.05, 400.0), None, &mut |_, _| {})
+        .expect_err("a static pile cannot be run");
+    let text = err.to_string();
+    assert!(text.contains("chute.tc"), "{text}");
+    assert!(text.contains("static pile"), "{text}");
+}
+
+#[cfg(feature = "cli")]
+#[test]
+fn the_command_line_runs_a_chute_and_writes_its_outputs() {
+    let dir = std::env::temp_dir().join(format!("gedmd-chute-{}", std::process::id()));
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_granular-edmd"))
+        .args(["run", "data/scenes/chute_azanza.toml", "--quiet", "--out"])
+        .arg(&dir)
+        .args([
+            "--set",
+            "run.duration=60",
+            "--set",
+            "run.profile_window=[30, 60]",
+        ])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    for f in ["summary.json", "profile.csv", "series.csv"] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    let summary: chute::ChuteSummary =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary.n_particles, 360);
+    let resume = std::process::Command::new(env!("CARGO_BIN_EXE_granular-edmd"))
+        .args(["run", "data/scenes/chute_azanza.toml", "--resume"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(resume.status.code(), Some(1));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -578,6 +578,9 @@ mod tests {
             let path = entry.unwrap().path();
             let text = std::fs::read_to_string(&path).unwrap();
             let name = path.display().to_string();
+            if crate::chute::ChuteScene::is_chute(&text) {
+                continue; // chute runs write no checkpoints (yet)
+            }
             let scene = if CouetteScene::is_couette(&text) {
                 SavedScene::Couette(CouetteScene::parse(&text, &name, &[]).unwrap())
             } else {

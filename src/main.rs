@@ -22,7 +22,8 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Run a scene (default: the bundled System I) and write `summary.json`. A scene with a
-    /// `[channel]` table is a wall-driven Couette flow (e.g. `data/scenes/babic_case_i.toml`).
+    /// `[channel]` table is a wall-driven Couette flow (e.g. `data/scenes/babic_case_i.toml`),
+    /// one with a `[chute]` table a gravity-driven chute flow (`data/scenes/chute_azanza.toml`).
     Run(RunArgs),
     /// Fit the velocity distribution f1 = exp(−b0 − b1 v − b2 v²) (maximum likelihood and
     /// Goldhirsch–Tan) to an `(M, 2)` NPY array of fluctuating velocities or to a run's

@@ -181,13 +181,16 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
     let boundary = scene.boundary();
     let species = scene.species();
     let n = scene.n_particles();
-    let particles = crate::init::particles(
+    let mut particles = crate::init::particles(
         &boundary,
         &species,
         &[n],
         scene.run.temperature,
         scene.run.seed,
     )?;
+    for p in &mut particles {
+        p.velocity[0] += scene.run.initial_flow;
+    }
     let options = EngineOptions {
         cell_size: scene.engine.cell_size,
         reorder: scene.engine.reorder,

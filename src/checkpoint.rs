@@ -18,6 +18,7 @@
 //! version is checked before the body is decoded, so a checkpoint of another version is a
 //! clear error, never a misread.
 
+use crate::chute::ChuteScene;
 use crate::couette::CouetteScene;
 use crate::error::{Error, Result};
 use crate::scene::Scene;
@@ -27,7 +28,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Version of the file layout above.
-pub const FILE_FORMAT: u32 = 1;
+pub const FILE_FORMAT: u32 = 2;
 const MAGIC: &[u8; 8] = b"GEDMDCKP";
 /// Sub-folder of a run's output folder that holds its checkpoints.
 pub const FOLDER: &str = "checkpoints";
@@ -55,6 +56,8 @@ pub enum SavedScene {
     Periodic(Scene),
     /// A wall-driven Couette scene.
     Couette(CouetteScene),
+    /// A gravity-driven chute scene.
+    Chute(ChuteScene),
 }
 
 impl SavedScene {
@@ -63,6 +66,7 @@ impl SavedScene {
         match self {
             SavedScene::Periodic(s) => &s.name,
             SavedScene::Couette(s) => &s.name,
+            SavedScene::Chute(s) => &s.name,
         }
     }
 
@@ -71,17 +75,39 @@ impl SavedScene {
         match self {
             SavedScene::Periodic(s) => toml::to_string(s),
             SavedScene::Couette(s) => toml::to_string(s),
+            SavedScene::Chute(s) => toml::to_string(s),
         }
         .map_err(|e| Error::Input(format!("scene `{}` as TOML: {e}", self.name())))
     }
 
-    /// The scene of this kind from TOML written by [`Self::to_toml`] (not validated).
-    fn from_toml(couette: bool, text: &str) -> std::result::Result<Self, String> {
-        let e = |e: toml::de::Error| e.to_string();
-        Ok(if couette {
-            SavedScene::Couette(toml::from_str(text).map_err(e)?)
+    /// The scene's kind as stored in a checkpoint.
+    fn kind(&self) -> u8 {
+        match self {
+            SavedScene::Periodic(_) => 0,
+            SavedScene::Couette(_) => 1,
+            SavedScene::Chute(_) => 2,
+        }
+    }
+
+    /// The kind of scene a TOML text is (by its tables).
+    fn kind_of(text: &str) -> u8 {
+        if ChuteScene::is_chute(text) {
+            2
+        } else if CouetteScene::is_couette(text) {
+            1
         } else {
-            SavedScene::Periodic(toml::from_str(text).map_err(e)?)
+            0
+        }
+    }
+
+    /// The scene of this kind from TOML written by [`Self::to_toml`] (not validated).
+    fn from_toml(kind: u8, text: &str) -> std::result::Result<Self, String> {
+        let e = |e: toml::de::Error| e.to_string();
+        Ok(match kind {
+            0 => SavedScene::Periodic(toml::from_str(text).map_err(e)?),
+            1 => SavedScene::Couette(toml::from_str(text).map_err(e)?),
+            2 => SavedScene::Chute(toml::from_str(text).map_err(e)?),
+            k => return Err(format!("unknown scene kind {k}")),
         })
     }
 
@@ -97,6 +123,12 @@ impl SavedScene {
                 a.engine.memory_limit_gib = b.engine.memory_limit_gib;
             }
             (SavedScene::Couette(a), SavedScene::Couette(b)) => {
+                a.run.checkpoint_every = b.run.checkpoint_every;
+                a.run.checkpoint_minutes = b.run.checkpoint_minutes;
+                a.engine.max_events = b.engine.max_events;
+                a.engine.memory_limit_gib = b.engine.memory_limit_gib;
+            }
+            (SavedScene::Chute(a), SavedScene::Chute(b)) => {
                 a.run.checkpoint_every = b.run.checkpoint_every;
                 a.run.checkpoint_minutes = b.run.checkpoint_minutes;
                 a.engine.max_events = b.engine.max_events;
@@ -119,6 +151,7 @@ impl SavedScene {
         let kind = |s: &SavedScene| match s {
             SavedScene::Periodic(_) => "periodic or Lees–Edwards",
             SavedScene::Couette(_) => "Couette",
+            SavedScene::Chute(_) => "chute",
         };
         if std::mem::discriminant(&saved) != std::mem::discriminant(given) {
             return Err(Error::Input(format!(
@@ -131,6 +164,7 @@ impl SavedScene {
             match s {
                 SavedScene::Periodic(s) => serde_json::to_value(s),
                 SavedScene::Couette(s) => serde_json::to_value(s),
+                SavedScene::Chute(s) => serde_json::to_value(s),
             }
             .unwrap_or_default()
         };
@@ -189,7 +223,7 @@ pub fn read_scene(out: &Path) -> Result<Option<SavedScene>> {
         return Ok(None);
     }
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    SavedScene::from_toml(CouetteScene::is_couette(&text), &text)
+    SavedScene::from_toml(SavedScene::kind_of(&text), &text)
         .map(Some)
         .map_err(|e| Error::Input(format!("{}: {e}", path.display())))
 }
@@ -333,7 +367,8 @@ fn write_durably(path: &Path, bytes: &[u8]) -> Result<()> {
 /// postcard cannot read back, and TOML is what a user can read in the file.
 #[derive(Serialize, Deserialize)]
 struct Body<'a> {
-    couette: bool,
+    /// 0 periodic, 1 Couette, 2 chute.
+    kind: u8,
     scene: String,
     sequence: u64,
     #[serde(borrow)]
@@ -342,7 +377,7 @@ struct Body<'a> {
 
 fn encode(scene: &SavedScene, sequence: u64, state: &[u8]) -> Result<Vec<u8>> {
     let body = Body {
-        couette: matches!(scene, SavedScene::Couette(_)),
+        kind: scene.kind(),
         scene: scene.to_toml()?,
         sequence,
         state,
@@ -439,7 +474,7 @@ fn decode(bytes: &[u8]) -> std::result::Result<(SavedScene, u64, Vec<u8>), Bad> 
     }
     let body: Body = postcard::from_bytes(&bytes[header..end])
         .map_err(|e| damaged(format!("its body does not decode ({e})")))?;
-    let scene = SavedScene::from_toml(body.couette, &body.scene)
+    let scene = SavedScene::from_toml(body.kind, &body.scene)
         .map_err(|e| damaged(format!("its scene does not read back ({e})")))?;
     Ok((scene, body.sequence, body.state.to_vec()))
 }
@@ -578,10 +613,9 @@ mod tests {
             let path = entry.unwrap().path();
             let text = std::fs::read_to_string(&path).unwrap();
             let name = path.display().to_string();
-            if crate::chute::ChuteScene::is_chute(&text) {
-                continue; // chute runs write no checkpoints (yet)
-            }
-            let scene = if CouetteScene::is_couette(&text) {
+            let scene = if ChuteScene::is_chute(&text) {
+                SavedScene::Chute(ChuteScene::parse(&text, &name, &[]).unwrap())
+            } else if CouetteScene::is_couette(&text) {
                 SavedScene::Couette(CouetteScene::parse(&text, &name, &[]).unwrap())
             } else {
                 SavedScene::Periodic(Scene::parse(&text, &name, &[]).unwrap())

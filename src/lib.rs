@@ -1,6 +1,6 @@
 //! Event-driven molecular dynamics of smooth inelastic hard disks — exact collisions, no time
-//! step — with Lees–Edwards shear or moving flat and bumpy walls, and the analysis of granular
-//! shear flows built in (Goldhirsch & Tan's f1 fit, Babic's kinetic theory, Jenkins–Richman).
+//! step — with Lees–Edwards shear, moving flat and bumpy walls or gravity down a bumpy chute,
+//! and the analysis of granular flows built in (Goldhirsch & Tan's f1 fit, Babic's kinetic theory, Jenkins–Richman).
 //!
 //! # Quick start
 //!
@@ -22,15 +22,16 @@
 //! ```
 //!
 //! Whole scenes (TOML files, as the command line runs them) go through [`scene::Scene`] and
-//! [`run::run`] (periodic and Lees–Edwards) or [`couette::run`] (wall-driven channels).
+//! [`run::run`] (periodic and Lees–Edwards), [`couette::run`] (wall-driven channels) or
+//! [`chute::run`] (gravity-driven chute flows).
 //!
 //! # Module map
 //!
 //! | layer | modules |
 //! |---|---|
 //! | plain data, geometry and laws | [`particle`] (disks, species), [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
-//! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs |
-//! | scenes and runs | [`scene`], [`dispatch`], [`init`], [`run`], [`couette`], [`sweep`], [`resources`], [`checkpoint`], [`stop`] |
+//! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs, [`engine::flight`] (parabolic flights) |
+//! | scenes and runs | [`scene`], [`dispatch`], [`init`], [`run`], [`couette`], [`chute`], [`sweep`], [`resources`], [`checkpoint`], [`stop`] |
 //! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages) |
 //! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
 //! | files | [`npy`], [`io`], [`snapshot`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |

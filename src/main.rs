@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use granular_edmd::checkpoint::{Checkpoint, SavedScene};
+use granular_edmd::chute::ChuteScene;
 use granular_edmd::couette::CouetteScene;
 use granular_edmd::error::{Error, Result};
 use granular_edmd::run::Progress;
@@ -202,23 +203,6 @@ fn run_command(
         quiet,
     }: RunArgs,
 ) -> Result<()> {
-    if let Some(path) = &scene
-        && let Ok(text) = std::fs::read_to_string(path)
-        && granular_edmd::chute::ChuteScene::is_chute(&text)
-    {
-        if resume.is_some() {
-            return Err(Error::Input(
-                "chute runs write no checkpoints yet, so they cannot be resumed: run the scene again".into(),
-            ));
-        }
-        let scene = granular_edmd::chute::ChuteScene::parse(
-            &text,
-            &path.display().to_string(),
-            &overrides,
-        )?;
-        let out = out.unwrap_or_else(|| Path::new("out").join(&scene.name));
-        return run_chute(&scene, &out, quiet);
-    }
     let Some(dir) = resume else {
         let scene = match &scene {
             Some(path) => load(path, &overrides)?,
@@ -532,7 +516,9 @@ fn warn(warnings: &[String]) {
 fn load(path: &Path, overrides: &[String]) -> Result<SavedScene> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let name = path.display().to_string();
-    Ok(if CouetteScene::is_couette(&text) {
+    Ok(if ChuteScene::is_chute(&text) {
+        SavedScene::Chute(ChuteScene::parse(&text, &name, overrides)?)
+    } else if CouetteScene::is_couette(&text) {
         SavedScene::Couette(CouetteScene::parse(&text, &name, overrides)?)
     } else {
         SavedScene::Periodic(Scene::parse(&text, &name, overrides)?)
@@ -546,6 +532,7 @@ fn with_overrides(scene: &SavedScene, overrides: &[String]) -> Result<SavedScene
     Ok(match scene {
         SavedScene::Periodic(_) => SavedScene::Periodic(Scene::parse(&text, name, overrides)?),
         SavedScene::Couette(_) => SavedScene::Couette(CouetteScene::parse(&text, name, overrides)?),
+        SavedScene::Chute(_) => SavedScene::Chute(ChuteScene::parse(&text, name, overrides)?),
     })
 }
 
@@ -558,6 +545,7 @@ fn run_any(
     match scene {
         SavedScene::Periodic(s) => run_scene(s, out, checkpoint, quiet),
         SavedScene::Couette(s) => run_couette(s, out, checkpoint, quiet),
+        SavedScene::Chute(s) => run_chute(s, out, checkpoint, quiet),
     }
 }
 
@@ -652,7 +640,12 @@ fn run_scene(
     Ok(())
 }
 
-fn run_chute(scene: &granular_edmd::chute::ChuteScene, out: &Path, quiet: bool) -> Result<()> {
+fn run_chute(
+    scene: &ChuteScene,
+    out: &Path,
+    checkpoint: Option<&Checkpoint>,
+    quiet: bool,
+) -> Result<()> {
     use granular_edmd::chute;
     let bar = if quiet {
         ProgressBar::hidden()
@@ -668,11 +661,19 @@ fn run_chute(scene: &granular_edmd::chute::ChuteScene, out: &Path, quiet: bool) 
         bar.set_position((1000.0 * done / total) as u64);
         bar.set_message(format!("{done:.0}/{total} √(D/g)"));
     };
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let result = chute::run(scene, Some(out), &mut show)?;
+    let result = match checkpoint {
+        Some(c) => chute::resume(scene, c, out, &mut show)?,
+        None => chute::run(scene, Some(out), &mut show)?,
+    };
     bar.finish_and_clear();
     warn(&result.summary.warnings);
     warn(&chute::write(&result, out, true)?);
+    if !result.summary.complete {
+        eprintln!(
+            "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete){}",
+            stopped_note(out)
+        );
+    }
     let s = &result.summary;
     println!(
         "{}: N = {}, θ = {} rad, e = {}, {:.0} √(D/g) in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",

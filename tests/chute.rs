@@ -146,11 +146,17 @@ fn the_command_line_runs_a_chute_and_writes_its_outputs() {
     let summary: chute::ChuteSummary =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary.n_particles, 360);
+    assert!(
+        !dir.join("checkpoints").exists(),
+        "a complete run removes its checkpoints"
+    );
+    // Resuming a complete run says so and changes nothing.
     let resume = std::process::Command::new(env!("CARGO_BIN_EXE_granular-edmd"))
-        .args(["run", "data/scenes/chute_azanza.toml", "--resume"])
+        .args(["run", "--resume"])
         .arg(&dir)
         .output()
         .unwrap();
-    assert_eq!(resume.status.code(), Some(1));
+    assert!(resume.status.success());
+    assert!(String::from_utf8_lossy(&resume.stdout).contains("complete"));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -239,6 +239,38 @@ fn a_couette_run_killed_and_resumed_writes_the_uninterrupted_outputs() {
 }
 
 #[test]
+fn a_chute_run_killed_and_resumed_writes_the_uninterrupted_outputs() {
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/chute_azanza.toml");
+    let (whole, cut) = (dir("chute-whole"), dir("chute-cut"));
+    let chute = |out: &Path| {
+        let set = "--set";
+        args(&[
+            &"run",
+            &"--quiet",
+            &scene,
+            &set,
+            &"run.checkpoint_every=10",
+            &set,
+            &"output.trajectory.every=20",
+            &set,
+            &"run.duration=500",
+            &set,
+            &"run.profile_window=[250, 500]",
+            &"--out",
+            &out,
+        ])
+    };
+    finish(cli(&chute(&whole)));
+    let delays = random_delays(8, 4, 0.1..0.8);
+    let during = kill_and_resume(&chute(&cut), &cut, &delays);
+    eprintln!("kills at {delays:.2?} s, {during} of them during a checkpoint write");
+    assert_same_outputs(&whole, &cut);
+    for d in [whole, cut] {
+        std::fs::remove_dir_all(d).ok();
+    }
+}
+
+#[test]
 fn ctrl_c_writes_a_checkpoint_that_resumes_to_the_uninterrupted_outputs() {
     let (whole, cut) = (dir("int-whole"), dir("int-cut"));
     // No checkpoints by schedule: the only one is Ctrl-C's.

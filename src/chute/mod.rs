@@ -8,5 +8,5 @@ mod budget;
 pub mod run;
 pub mod scene;
 
-pub use run::{ChuteRunOutput, ChuteSample, ChuteSummary, HeightProfile, run, write};
+pub use run::{ChuteRunOutput, ChuteSample, ChuteSummary, HeightProfile, resume, run, write};
 pub use scene::{ChuteRun, ChuteScene, ChuteSpec, Experiment};

@@ -2,6 +2,7 @@
 
 use super::budget::Budget;
 use super::scene::ChuteScene;
+use crate::checkpoint::{Checkpoint, SavedScene};
 use crate::dispatch::WithEngineTypes;
 use crate::engine::calendar::Calendar;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
@@ -138,17 +139,53 @@ pub struct ChuteRunOutput {
     pub profile: HeightProfile,
 }
 
-/// Runs a chute scene; `progress(done, total)` in `√(D/g)`. With a folder `out`, the
-/// scene's trajectory (if any) is written there; the other outputs by [`write()`].
+/// Runs a chute scene; `progress(done, total)` in `√(D/g)`. With a folder `out`, the run
+/// writes its scene there, its trajectory (if any) and checkpoints as `run.checkpoint_every`
+/// and `run.checkpoint_minutes` ask and when a stop is requested; the other outputs are
+/// written by [`write()`], which removes the checkpoints of a complete run.
 pub fn run(
     scene: &ChuteScene,
     out: Option<&Path>,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<ChuteRunOutput> {
+    start(scene, out, None, progress)
+}
+
+/// Continues a chute run from its checkpoint (see [`crate::checkpoint::latest`]) in `out`;
+/// the result equals the uninterrupted run's (wall times aside). `scene` must be the
+/// checkpoint's (see [`crate::checkpoint::SavedScene::check_same`]).
+pub fn resume(
+    scene: &ChuteScene,
+    checkpoint: &Checkpoint,
+    out: &Path,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<ChuteRunOutput> {
+    checkpoint
+        .scene
+        .check_same(&SavedScene::Chute(scene.clone()))?;
+    let mut result = start(scene, Some(out), Some(checkpoint), progress)?;
+    let skipped = checkpoint.skipped.iter().map(|s| format!("skipped {s}"));
+    result.summary.warnings.extend(skipped);
+    Ok(result)
+}
+
+fn start(
+    scene: &ChuteScene,
+    out: Option<&Path>,
+    resume: Option<&Checkpoint>,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<ChuteRunOutput> {
     scene.validate()?;
+    if let Some(dir) = out {
+        crate::checkpoint::write_scene(dir, &SavedScene::Chute(scene.clone()))?;
+        if resume.is_none() {
+            crate::checkpoint::clear_folder(dir)?;
+        }
+    }
     let work = Typed {
         scene,
         out,
+        resume,
         progress,
     };
     crate::dispatch::dispatch(scene.law(), scene.engine.calendar, work)
@@ -158,102 +195,172 @@ pub fn run(
 struct Typed<'a> {
     scene: &'a ChuteScene,
     out: Option<&'a Path>,
+    resume: Option<&'a Checkpoint>,
     progress: &'a mut dyn FnMut(f64, f64),
 }
 
 impl WithEngineTypes for Typed<'_> {
     type Output = Result<ChuteRunOutput>;
     fn run<L: CollisionLaw, C: Calendar + Default>(self, law: L) -> Self::Output {
-        run_with::<L, C>(self.scene, law, self.out, self.progress)
+        run_with::<L, C>(self.scene, law, self.out, self.resume, self.progress)
     }
 }
 
 /// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y]`.
 type Moments = Vec<Vec<[f64; 6]>>;
 
+/// What a chute run carries from one sample to the next besides the engine: what a
+/// checkpoint saves (with the engine's own checkpoint). The run draws random numbers only
+/// for its initial condition.
+#[derive(Serialize, Deserialize)]
+struct Driver {
+    /// Samples taken.
+    sample: usize,
+    /// Kinetic energy at the start.
+    k0: f64,
+    budget: Budget,
+    moments: Moments,
+    /// Per block: disks next to the base and the sum of their `v_x`.
+    slip: [[f64; 2]; BLOCKS],
+    block_samples: [usize; BLOCKS],
+    block_time: [f64; BLOCKS],
+    /// Per block: work of gravity, dissipation, base impulse along x.
+    block_energy: [[f64; 3]; BLOCKS],
+    series: Vec<ChuteSample>,
+    /// Largest relative energy-budget residual so far.
+    residual: f64,
+    /// Wall seconds of the run before this process took it over.
+    wall_before: f64,
+    next_checkpoint: u64,
+    trajectory: crate::trajectory::Mark,
+}
+
 fn run_with<L: CollisionLaw, C: Calendar + Default>(
     scene: &ChuteScene,
     law: L,
     out: Option<&Path>,
+    resume: Option<&Checkpoint>,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<ChuteRunOutput> {
     let start = Instant::now();
     let boundary = scene.boundary();
-    let species = scene.species();
     let n = scene.n_particles();
-    let mut particles = crate::init::particles(
-        &boundary,
-        &species,
-        &[n],
-        scene.run.temperature,
-        scene.run.seed,
-    )?;
-    for p in &mut particles {
-        p.velocity[0] += scene.run.initial_flow;
-    }
-    let options = EngineOptions {
-        cell_size: scene.engine.cell_size,
-        reorder: scene.engine.reorder,
-        ..EngineOptions::default()
-    };
-    let momentum = particles.iter().fold([0.0; 2], |p, q| {
-        [p[0] + q.velocity[0], p[1] + q.velocity[1]]
-    });
-    let k0 = kinetic(&particles);
-    let mut sim: Simulation<Chute, L, C> =
-        Simulation::new(boundary, law, &species, &particles, options)?;
-    sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
     let (bin, lx) = (scene.run.bin, scene.chute.length);
     let bins = (scene.profile_height() / bin).ceil() as usize;
-    let mut budget = Budget::new(boundary.gravity, momentum, n, bin, bins, BLOCKS);
     let dt = scene.run.sample_interval;
     let samples = (scene.run.duration / dt).round() as usize;
     let [w0, w1] = scene.run.profile_window;
-    let mut moments: Moments = vec![vec![[0.0; 6]; bins]; BLOCKS];
-    let mut slip = [[0.0; 2]; BLOCKS];
-    let mut block_samples = [0usize; BLOCKS];
-    let mut block_time = [0.0; BLOCKS];
-    let mut block_energy = [[0.0; 3]; BLOCKS]; // gravity work, dissipation, base impulse x
-    let first_layer = scene.base_reach() + 0.5;
-    let mut series = Vec::with_capacity(samples);
-    let mut residual: f64 = 0.0;
-    let mut complete = true;
+    let (mut sim, mut st): (Simulation<Chute, L, C>, Driver) = match resume {
+        Some(ck) => {
+            let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
+            (Simulation::restore(&engine)?, st)
+        }
+        None => {
+            let species = scene.species();
+            let mut particles = crate::init::particles(
+                &boundary,
+                &species,
+                &[n],
+                scene.run.temperature,
+                scene.run.seed,
+            )?;
+            for p in &mut particles {
+                p.velocity[0] += scene.run.initial_flow;
+            }
+            let options = EngineOptions {
+                cell_size: scene.engine.cell_size,
+                reorder: scene.engine.reorder,
+                ..EngineOptions::default()
+            };
+            let momentum = particles.iter().fold([0.0; 2], |p, q| {
+                [p[0] + q.velocity[0], p[1] + q.velocity[1]]
+            });
+            let st = Driver {
+                sample: 0,
+                k0: kinetic(&particles),
+                budget: Budget::new(boundary.gravity, momentum, n, bin, bins, BLOCKS),
+                moments: vec![vec![[0.0; 6]; bins]; BLOCKS],
+                slip: [[0.0; 2]; BLOCKS],
+                block_samples: [0; BLOCKS],
+                block_time: [0.0; BLOCKS],
+                block_energy: [[0.0; 3]; BLOCKS],
+                series: Vec::with_capacity(samples),
+                residual: 0.0,
+                wall_before: 0.0,
+                next_checkpoint: 0,
+                trajectory: Default::default(),
+            };
+            let sim = Simulation::new(boundary, law, &species, &particles, options)?;
+            (sim, st)
+        }
+    };
+    sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
+    let mut writer = out.map(|dir| {
+        crate::checkpoint::Writer::new(
+            dir,
+            SavedScene::Chute(scene.clone()),
+            scene.checkpoint_schedule(),
+            st.sample as f64 * dt,
+            st.next_checkpoint,
+        )
+    });
     let mut trajectory =
-        crate::trajectory::Writer::for_scene(out, &scene.output, &[1.0], Default::default())?;
+        crate::trajectory::Writer::for_scene(out, &scene.output, &[1.0], st.trajectory)?;
     let cell = crate::trajectory::Cell {
         size: boundary.size,
         tilt: 0.0,
         periodic: [true, false],
     };
-    for k in 1..=samples {
+    let first_layer = scene.base_reach() + 0.5;
+    let mut complete = true;
+    while st.sample < samples {
+        let stop = crate::stop::stop_requested();
+        if let Some(w) = writer.as_mut()
+            && (stop || w.due(st.sample as f64 * dt))
+        {
+            st.next_checkpoint = w.next + 1;
+            let wall = st.wall_before;
+            st.wall_before += start.elapsed().as_secs_f64();
+            let state = crate::checkpoint::encode_state(&(&st, sim.checkpoint()));
+            st.wall_before = wall;
+            w.write(st.sample as f64 * dt, &state)?;
+        }
+        if stop {
+            complete = false;
+            break;
+        }
+        let k = st.sample + 1;
         let t = k as f64 * dt;
-        let t_prev = t - dt;
         // The window's blocks: the interval (t − dt, t] belongs to the block of its middle.
-        budget.block = block_of(t - 0.5 * dt, w0, w1);
+        st.budget.block = block_of(t - 0.5 * dt, w0, w1);
+        let budget = &mut st.budget;
         let before = (
             budget.gravity_work(),
             budget.dissipated,
             budget.base_impulse[0],
         );
-        let stop = crate::stop::stop_requested();
-        if stop || !crate::stop::within_budget(sim.run_until(t, &mut budget))? {
+        if !crate::stop::within_budget(sim.run_until(t, &mut *budget))? {
             complete = false;
             break;
         }
+        st.sample = k;
         budget.advance_to(t);
         let parts = sim.particles_at(t);
         if let Some(tr) = trajectory.as_mut()
             && tr.due(t)
         {
             tr.frame(&parts, cell, t, ("t", t))?;
+            st.trajectory = tr.mark;
         }
         let kin = kinetic(&parts);
         let (w, d) = (budget.gravity_work(), budget.dissipated);
-        residual = residual.max((kin - k0 - w + d).abs() / (k0 + w.abs()));
+        st.residual = st
+            .residual
+            .max((kin - st.k0 - w + d).abs() / (st.k0 + w.abs()));
         let (sum_vx, sum_y) = parts.iter().fold((0.0, 0.0), |(a, b), p| {
             (a + p.velocity[0], b + p.position[1])
         });
-        series.push(ChuteSample {
+        st.series.push(ChuteSample {
             time: t,
             flow_velocity: sum_vx / n as f64,
             kinetic_energy: kin / n as f64,
@@ -262,20 +369,20 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
             centre_height: sum_y / n as f64,
         });
         if let Some(b) = budget.block {
-            block_samples[b] += 1;
-            block_time[b] += t - t_prev;
-            block_energy[b][0] += w - before.0;
-            block_energy[b][1] += d - before.1;
-            block_energy[b][2] += budget.base_impulse[0] - before.2;
+            st.block_samples[b] += 1;
+            st.block_time[b] += dt;
+            st.block_energy[b][0] += w - before.0;
+            st.block_energy[b][1] += d - before.1;
+            st.block_energy[b][2] += budget.base_impulse[0] - before.2;
             for p in &parts {
                 let [vx, vy] = p.velocity;
                 if p.position[1] < first_layer {
-                    slip[b][0] += 1.0;
-                    slip[b][1] += vx;
+                    st.slip[b][0] += 1.0;
+                    st.slip[b][1] += vx;
                 }
                 let j = (p.position[1] / bin).floor();
                 if j >= 0.0 && (j as usize) < bins {
-                    let m = &mut moments[b][j as usize];
+                    let m = &mut st.moments[b][j as usize];
                     m[0] += 1.0;
                     m[1] += vx;
                     m[2] += vy;
@@ -287,31 +394,30 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
         }
         progress(t, scene.run.duration);
     }
-    let wall_seconds = start.elapsed().as_secs_f64();
+    let wall_seconds = st.wall_before + start.elapsed().as_secs_f64();
     let profile = profiles(
-        &moments,
-        &budget.collisional,
-        &block_samples,
-        &block_time,
+        &st.moments,
+        &st.budget.collisional,
+        &st.block_samples,
+        &st.block_time,
         bin,
         lx,
     );
     let events = sim.counts();
-    let time = series.last().map_or(0.0, |s| s.time);
     let mut summary = summarize(
         scene,
-        &series,
+        &st.series,
         &profile,
         Blocks {
-            samples: &block_samples,
-            time: &block_time,
-            energy: &block_energy,
-            slip: &slip,
+            samples: &st.block_samples,
+            time: &st.block_time,
+            energy: &st.block_energy,
+            slip: &st.slip,
         },
     );
-    summary.time = time;
-    summary.energy_residual = residual;
-    summary.base_dissipation_share = budget.dissipated_base / budget.dissipated;
+    summary.time = st.series.last().map_or(0.0, |s| s.time);
+    summary.energy_residual = st.residual;
+    summary.base_dissipation_share = st.budget.dissipated_base / st.budget.dissipated;
     summary.events = events;
     summary.wall_seconds = wall_seconds;
     summary.collisions_per_second = events.collision as f64 / wall_seconds;
@@ -325,7 +431,7 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
     }
     Ok(ChuteRunOutput {
         summary,
-        series,
+        series: st.series,
         profile,
     })
 }
@@ -769,5 +875,9 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
     summary.warnings.extend(notes.iter().cloned());
     let json = serde_json::to_string_pretty(&summary).expect("plain data serializes");
     crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    // A complete run needs its checkpoints no more.
+    if summary.complete {
+        crate::checkpoint::clear_folder(dir)?;
+    }
     Ok(notes)
 }

@@ -96,6 +96,13 @@ pub struct ChuteRun {
     /// Random seed.
     #[serde(default)]
     pub seed: u64,
+    /// Write a checkpoint (see [`crate::checkpoint`]) every this much simulated time (at
+    /// the next sample); absent: only by the clock.
+    #[serde(default)]
+    pub checkpoint_every: Option<f64>,
+    /// Write a checkpoint every this many wall-clock minutes (0: never by the clock).
+    #[serde(default = "crate::scene::default_checkpoint_minutes")]
+    pub checkpoint_minutes: f64,
 }
 
 /// An experiment's scales.
@@ -312,6 +319,7 @@ impl ChuteScene {
             pos("experiment.gravity", x.gravity)?;
         }
         self.engine.validate()?;
+        crate::checkpoint::validate_schedule("run", self.checkpoint_schedule())?;
         crate::trajectory::validate(&self.output, "√(D/g)")?;
         // The disks must fit below the grid's top at a packing a placement can reach.
         let band = self.grid_height() - self.base_reach() - 0.5;
@@ -326,6 +334,14 @@ impl ChuteScene {
             ));
         }
         Ok(())
+    }
+
+    /// When the run writes checkpoints (`run.checkpoint_every` in `√(D/g)`, `run.checkpoint_minutes`).
+    pub fn checkpoint_schedule(&self) -> crate::checkpoint::Schedule {
+        crate::checkpoint::Schedule {
+            every: self.run.checkpoint_every,
+            minutes: self.run.checkpoint_minutes,
+        }
     }
 
     /// Height up to which profiles are written.

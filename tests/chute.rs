@@ -87,14 +87,41 @@ fn in_steady_flow_gravity_power_equals_dissipation_and_the_base_carries_the_weig
         (f.mean - 1.0).abs() < 3.0 * f.stderr,
         "base friction/weight {f:?}"
     );
-    // Profiles: the mean normal velocity vanishes where there are disks.
+    // Momentum balance at every height: the total stress carries the weight of the disks
+    // whose centres lie above, −P_xy = g sin θ · load and P_yy = g cos θ · load (both
+    // averaged over the bin). Below the first layer the bumps carry part of it, so bins
+    // within a diameter and a half of the bumps' line are left out. Tolerance: four
+    // standard errors of the blocks plus 0.5% (the window's residual drift).
+    let p = &out.profile;
+    let theta = s.angle;
+    let mut checked = 0;
+    for j in 0..p.y.len() {
+        let (k, c) = (&p.kinetic_stress[j], &p.collisional_stress[j]);
+        if p.y[j] < 1.5 || p.load[j] < 0.5 || !(k[1].mean + k[2].mean).is_finite() {
+            continue;
+        }
+        for (comp, g) in [(1, -theta.sin()), (2, theta.cos())] {
+            let total = k[comp].mean + c[comp].mean;
+            let err = k[comp].stderr.hypot(c[comp].stderr) / total.abs();
+            let ratio = total / (g * p.load[j]);
+            assert!(
+                (ratio - 1.0).abs() < 4.0 * err + 0.005,
+                "y = {}: stress {comp} over its load {ratio} (± {err})",
+                p.y[j]
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked >= 8, "{checked} bins checked");
+    // Profiles: the mean normal velocity vanishes where disk centres are (bins between the
+    // layers of the packing may hold none: no velocity there).
     for (v, nu) in out
         .profile
         .velocity_y
         .iter()
         .zip(&out.profile.solid_fraction)
     {
-        if nu.mean > 0.05 {
+        if nu.mean > 0.05 && v.mean.is_finite() {
             assert!(
                 v.mean.abs() < 4.0 * v.stderr + 1e-3,
                 "u_y {v:?} at ν {nu:?}"

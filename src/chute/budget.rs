@@ -32,7 +32,7 @@ pub(crate) struct Budget {
     bins: usize,
     /// Current block of the profile window (`None` outside it).
     pub(crate) block: Option<usize>,
-    /// Per block, per bin: `Σ r_a J n_b` for `[xx, xy, yy]`.
+    /// Per block, per bin: `Σ r_a J n_b` for `[xx, xy, yy]`, spread along the line of centres.
     pub(crate) collisional: Vec<Vec<[f64; 3]>>,
 }
 
@@ -86,14 +86,28 @@ impl Observer for Budget {
         let e = imp.restitution;
         self.dissipated += 0.25 * (1.0 - e * e) * imp.normal_speed * imp.normal_speed;
         if let Some(b) = self.block {
-            let y = r.position_i[1] + 0.5 * r.contact[1];
-            let k = (y / self.bin).floor();
-            if k >= 0.0 && (k as usize) < self.bins {
-                let (c, n, j) = (r.contact, imp.normal, imp.magnitude);
-                let s = &mut self.collisional[b][k as usize];
-                s[0] += c[0] * j * n[0];
-                s[1] += c[0] * j * n[1];
-                s[2] += c[1] * j * n[1];
+            // Irving–Kirkwood: the collision's virial is spread along the line of centres,
+            // each bin taking the share of the line's height that lies in it.
+            let (y0, y1) = (r.position_i[1], r.position_i[1] + r.contact[1]);
+            let (lo, hi) = (y0.min(y1), y0.max(y1));
+            let (c, n, j) = (r.contact, imp.normal, imp.magnitude);
+            let v = [c[0] * j * n[0], c[0] * j * n[1], c[1] * j * n[1]];
+            let first = (lo / self.bin).floor().max(0.0) as usize;
+            let last = ((hi / self.bin).floor().max(0.0) as usize).min(self.bins.saturating_sub(1));
+            for k in first..=last {
+                if k >= self.bins {
+                    break;
+                }
+                let share = if hi - lo > 1e-12 * self.bin {
+                    let (a, z) = (k as f64 * self.bin, (k + 1) as f64 * self.bin);
+                    (hi.min(z) - lo.max(a)).max(0.0) / (hi - lo)
+                } else {
+                    1.0
+                };
+                let s = &mut self.collisional[b][k];
+                for m in 0..3 {
+                    s[m] += share * v[m];
+                }
             }
         }
     }

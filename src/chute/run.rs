@@ -40,7 +40,7 @@ pub struct ChuteSample {
 pub struct HeightProfile {
     /// Bin centres (in `D`, above the bumps' centre line).
     pub y: Vec<f64>,
-    /// Solid fraction: disks with their centre in the bin × π/4 over the bin's area.
+    /// Solid fraction: the share of the bin's area covered by disks.
     pub solid_fraction: Vec<Estimate>,
     /// Mean velocity along the chute.
     pub velocity_x: Vec<Estimate>,
@@ -58,9 +58,13 @@ pub struct HeightProfile {
     pub temperature: Vec<Estimate>,
     /// Kinetic stress `ρ M` (`[xx, xy, yy]`; `ρ` = disks per unit area, unit mass).
     pub kinetic_stress: Vec<[Estimate; 3]>,
-    /// Collisional stress: each collision's `r_a J_b` in the bin of its contact point, per
-    /// unit area and time (`[xx, xy, yy]`).
+    /// Collisional stress: each collision's `r_a J_b` spread over the bins its line of
+    /// centres crosses (Irving–Kirkwood), per unit area and time (`[xx, xy, yy]`).
     pub collisional_stress: Vec<[Estimate; 3]>,
+    /// Disks per unit length whose centre is above height y, averaged over the bin: in
+    /// steady flow the total stress (averaged over the bin likewise) carries their weight,
+    /// `−P_xy = g sin θ · load` and `P_yy = g cos θ · load`.
+    pub load: Vec<f64>,
 }
 
 /// A chute run's results in one place (`summary.json`).
@@ -206,8 +210,16 @@ impl WithEngineTypes for Typed<'_> {
     }
 }
 
-/// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y]`.
-type Moments = Vec<Vec<[f64; 6]>>;
+/// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y, area covered,
+/// Σ (y − y_bottom)/Δy]` (`n` and the sums over disks whose centre is in the bin; the area
+/// over every disk's part in the bin).
+type Moments = Vec<Vec<[f64; 8]>>;
+
+/// Area of a disk of diameter 1 centred at 0 below height `z`.
+fn area_below(z: f64) -> f64 {
+    let z = z.clamp(-0.5, 0.5);
+    0.25 * ((2.0 * z).asin() + std::f64::consts::FRAC_PI_2) + z * (0.25 - z * z).sqrt()
+}
 
 /// What a chute run carries from one sample to the next besides the engine: what a
 /// checkpoint saves (with the engine's own checkpoint). The run draws random numbers only
@@ -279,7 +291,7 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
                 sample: 0,
                 k0: kinetic(&particles),
                 budget: Budget::new(boundary.gravity, momentum, n, bin, bins, BLOCKS),
-                moments: vec![vec![[0.0; 6]; bins]; BLOCKS],
+                moments: vec![vec![[0.0; 8]; bins]; BLOCKS],
                 slip: [[0.0; 2]; BLOCKS],
                 block_samples: [0; BLOCKS],
                 block_time: [0.0; BLOCKS],
@@ -380,7 +392,8 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
                     st.slip[b][0] += 1.0;
                     st.slip[b][1] += vx;
                 }
-                let j = (p.position[1] / bin).floor();
+                let y = p.position[1];
+                let j = (y / bin).floor();
                 if j >= 0.0 && (j as usize) < bins {
                     let m = &mut st.moments[b][j as usize];
                     m[0] += 1.0;
@@ -389,6 +402,14 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
                     m[3] += vx * vx;
                     m[4] += vy * vy;
                     m[5] += vx * vy;
+                    m[7] += y / bin - j;
+                }
+                // The disk's area, bin by bin.
+                let lo = ((y - 0.5) / bin).floor().max(0.0) as usize;
+                let hi = (((y + 0.5) / bin).floor().max(0.0) as usize).min(bins.saturating_sub(1));
+                for k in lo..=hi.min(bins.saturating_sub(1)) {
+                    let (a, z) = (k as f64 * bin - y, (k + 1) as f64 * bin - y);
+                    st.moments[b][k][6] += area_below(z) - area_below(a);
                 }
             }
         }
@@ -472,9 +493,8 @@ fn profiles(
 ) -> HeightProfile {
     let bins = moments.first().map_or(0, |m| m.len());
     let area = lx * bin;
-    let quarter_pi = std::f64::consts::FRAC_PI_4;
     // Per-bin quantities from moment sums `m` over `s` samples and collision sums `c` over `tau`.
-    let values = |m: &[f64; 6], c: &[f64; 3], s: f64, tau: f64| -> [f64; 13] {
+    let values = |m: &[f64; 8], c: &[f64; 3], s: f64, tau: f64| -> [f64; 13] {
         let nbar = m[0] / s;
         let (ux, uy) = (m[1] / m[0], m[2] / m[0]);
         let mxx = m[3] / m[0] - ux * ux;
@@ -482,7 +502,7 @@ fn profiles(
         let mxy = m[5] / m[0] - ux * uy;
         let rho = nbar / area;
         [
-            nbar * quarter_pi / area,
+            m[6] / (s * area),
             ux,
             uy,
             mxx,
@@ -496,17 +516,30 @@ fn profiles(
             c[0] / (area * tau),
             c[1] / (area * tau),
         ]
-        .map(|x| if m[0] > 0.0 || x == 0.0 { x } else { f64::NAN })
+        .into_iter()
+        .enumerate()
+        // Velocities and moments need disk centres in the bin; the covered area and the
+        // collisional stress do not.
+        .map(|(k, x)| {
+            if m[0] > 0.0 || matches!(k, 0 | 11 | 12) {
+                x
+            } else {
+                f64::NAN
+            }
+        })
+        .collect::<Vec<f64>>()
+        .try_into()
+        .expect("13 values")
     };
     let yy = |c: &[f64; 3], tau: f64| c[2] / (area * tau);
     let mut p = HeightProfile::default();
     let total_s: f64 = samples.iter().sum::<usize>() as f64;
     let total_t: f64 = time.iter().sum();
     for j in 0..bins {
-        let mut pooled_m = [0.0; 6];
+        let mut pooled_m = [0.0; 8];
         let mut pooled_c = [0.0; 3];
         for b in 0..BLOCKS {
-            for k in 0..6 {
+            for k in 0..8 {
                 pooled_m[k] += moments[b][j][k];
             }
             for k in 0..3 {
@@ -545,6 +578,17 @@ fn profiles(
         p.kinetic_stress.push([est(8), est(9), est(10)]);
         p.collisional_stress
             .push([est(11), est(12), spread(yy(&pooled_c, total_t), &yy_block)]);
+    }
+    // Pooled centres per unit length, summed from the top; a centre inside the bin at
+    // fraction f of its height is above the fraction f of the bin's planes.
+    let total_s = total_s.max(1.0);
+    let pooled =
+        |j: usize, k: usize| (0..BLOCKS).map(|b| moments[b][j][k]).sum::<f64>() / (total_s * lx);
+    let mut above = 0.0;
+    p.load = vec![0.0; bins];
+    for j in (0..bins).rev() {
+        p.load[j] = above + pooled(j, 7);
+        above += pooled(j, 0);
     }
     p
 }
@@ -787,9 +831,11 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
         "collisional_xy",
         "collisional_yy",
     ];
+    let names_end = ",load";
     for name in names {
         let _ = write!(s, ",{name},{name}_err");
     }
+    s.push_str(names_end);
     s.push('\n');
     for j in 0..p.y.len() {
         let cols = [
@@ -812,6 +858,7 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
         for c in cols {
             let _ = write!(s, ",{},{}", c.mean, c.stderr);
         }
+        let _ = write!(s, ",{}", p.load[j]);
         s.push('\n');
     }
     crate::io::write_atomic(&dir.join("profile.csv"), s.as_bytes())?;

@@ -865,11 +865,21 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
     let mut notes = Vec::new();
     if plots {
         use crate::plot::{Series, lines};
+        // Up to a little above the highest bin the disks reach.
+        let reach = p
+            .solid_fraction
+            .iter()
+            .rposition(|e| e.mean > 1e-3)
+            .map_or(p.y.len(), |j| (j + 5).min(p.y.len()));
         let flip = |v: &[Estimate]| -> Series {
             Series::points(
                 "",
-                v.iter().zip(&p.y).map(|(e, y)| (*y, e.mean)).collect(),
-                Some(v.iter().map(|e| e.stderr).collect()),
+                v.iter()
+                    .zip(&p.y)
+                    .take(reach)
+                    .map(|(e, y)| (*y, e.mean))
+                    .collect(),
+                Some(v.iter().take(reach).map(|e| e.stderr).collect()),
             )
         };
         let named = |name: &str, v: &[Estimate]| Series {

@@ -59,6 +59,11 @@ fn the_energy_budget_closes_to_round_off() {
     assert!(s.energy_residual < 1e-9, "residual {:e}", s.energy_residual);
     assert_eq!(s.verdict, "accelerating", "{s:?}");
     assert!(s.warnings.iter().any(|w| w.contains("accelerating")));
+    // The summary reads back from its JSON, undefined values (null) included.
+    let back: chute::ChuteSummary =
+        serde_json::from_str(&serde_json::to_string(s).unwrap()).unwrap();
+    assert_eq!(back.height_at_0_1.is_nan(), s.height_at_0_1.is_nan());
+    assert_eq!(back.verdict, s.verdict);
     // The series says the same per sample.
     for r in &out.series {
         let k0 =
@@ -173,6 +178,7 @@ fn the_command_line_runs_a_chute_and_writes_its_outputs() {
     let summary: chute::ChuteSummary =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary.n_particles, 360);
+    assert!(summary.events.collision > 0);
     assert!(
         !dir.join("checkpoints").exists(),
         "a complete run removes its checkpoints"

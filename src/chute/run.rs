@@ -98,8 +98,10 @@ pub struct ChuteSummary {
     /// `(power − dissipation)/power` over the window (0 in steady flow), error from the blocks.
     pub energy_imbalance: Estimate,
     /// Largest `|K(t) − K(0) − W_g + D|` over the run, relative to `K(0) + W_g` (round-off).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub energy_residual: f64,
     /// Share of the dissipation at the base.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub base_dissipation_share: f64,
     /// Tangential force of the base over the weight's component along the chute, averaged over the
     /// window (1 in steady flow: the base carries the whole tangential weight).
@@ -108,15 +110,21 @@ pub struct ChuteSummary {
     /// diameter of contact).
     pub slip_velocity: Estimate,
     /// Height where the solid fraction falls through 0.1 (upper layer), `NaN` if it does not.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub height_at_0_1: f64,
     /// Temperature, velocity and `M_yy/M_xx` at that height (interpolated).
     pub at_0_1: [Estimate; 3],
     /// Decay length of the solid fraction above its maximum (fit of ln ν over 0.01–0.2).
     pub decay_length: Estimate,
-    /// Smallest and largest `M_yy/M_xx` over bins with 0.02 < ν < 0.3 above the maximum.
-    pub anisotropy_range: [f64; 2],
+    /// Smallest `M_yy/M_xx` over bins with 0.02 < ν < 0.3 above the maximum (`NaN`: none).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub anisotropy_min: f64,
+    /// Largest `M_yy/M_xx` over those bins.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub anisotropy_max: f64,
     /// Results in SI units where the scene names the experiment: `[T (m²/s²), u_x (m/s)]` at
-    /// the height above, and the velocity scale `√(gD)` (m/s).
+    /// the height above, and the velocity scale `√(gD)` (m/s); absent where ν never falls
+    /// through 0.1.
     pub si: Option<[f64; 3]>,
     /// Events by kind.
     pub events: EventCounts,
@@ -742,10 +750,13 @@ fn summarize(
     } else {
         nan_estimate()
     };
-    let si = scene.experiment.map(|x| {
-        let v = (x.gravity * x.diameter_m).sqrt();
-        [at_0_1[0].mean * v * v, at_0_1[1].mean * v, v]
-    });
+    let si = scene
+        .experiment
+        .map(|x| {
+            let v = (x.gravity * x.diameter_m).sqrt();
+            [at_0_1[0].mean * v * v, at_0_1[1].mean * v, v]
+        })
+        .filter(|v| v.iter().all(|x| x.is_finite()));
     ChuteSummary {
         scene: scene.name.clone(),
         n_particles: scene.n_particles(),
@@ -767,7 +778,8 @@ fn summarize(
         height_at_0_1,
         at_0_1,
         decay_length,
-        anisotropy_range: range,
+        anisotropy_min: if range[0].is_finite() { range[0] } else { f64::NAN },
+        anisotropy_max: if range[1].is_finite() { range[1] } else { f64::NAN },
         si,
         events: EventCounts::default(),
         collisions_per_second: 0.0,

@@ -74,6 +74,33 @@ fn the_energy_budget_closes_to_round_off() {
 }
 
 #[test]
+fn on_a_flat_smooth_base_the_flow_accelerates_at_exactly_g_sin_theta() {
+    // No x impulse from a smooth flat base and none in total from collisions: U(t) grows at
+    // g sin θ exactly, and the base carries none of the weight along the chute.
+    let scene = azanza(&[
+        "chute.angle=0.3",
+        "chute.bump_diameter=0",
+        "run.duration=10",
+        "run.profile_window=[0, 10]",
+        "run.sample_interval=0.05",
+    ])
+    .unwrap();
+    let s = chute::run(&scene, None, &mut |_, _| {}).unwrap().summary;
+    let g = 0.3f64.sin();
+    assert!(
+        (s.acceleration.mean - g).abs() < 1e-9 * g,
+        "{:?}",
+        s.acceleration
+    );
+    assert!(
+        s.base_friction_ratio.mean.abs() < 1e-12,
+        "{:?}",
+        s.base_friction_ratio
+    );
+    assert_eq!(s.verdict, "accelerating");
+}
+
+#[test]
 fn in_steady_flow_gravity_power_equals_dissipation_and_the_base_carries_the_weight() {
     // In a steady state the mean power of gravity equals the mean dissipation, and the base's
     // mean tangential force balances the weight's component along the chute. Both are checked

@@ -63,7 +63,14 @@ fn bundled_scenes_stay_far_from_the_threshold() {
         let path = entry.unwrap().path();
         let text = std::fs::read_to_string(&path).unwrap();
         let budget = "engine.max_events=2000000".to_string();
-        let slowest = if CouetteScene::is_couette(&text) {
+        let slowest = if granular_edmd::chute::ChuteScene::is_chute(&text) {
+            let scene =
+                granular_edmd::chute::ChuteScene::parse(&text, "bundled", &[budget]).unwrap();
+            granular_edmd::chute::run(&scene, None, &mut |_, _| {})
+                .unwrap()
+                .summary
+                .slowest_progress
+        } else if CouetteScene::is_couette(&text) {
             let scene = CouetteScene::parse(&text, "bundled", &[budget]).unwrap();
             couette::run(&scene, &mut |_, _| {})
                 .unwrap()

@@ -134,6 +134,10 @@ pub struct ChuteSummary {
     pub events_per_collision: f64,
     /// Wall-clock seconds.
     pub wall_seconds: f64,
+    /// Smallest ratio of simulated time to what the state's time scales predict, over the
+    /// stall watchdog's windows (see [`crate::engine::stall`]; `null` before the first).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub slowest_progress: f64,
     /// Whether the run reached its duration.
     pub complete: bool,
     /// What the user should know.
@@ -449,6 +453,7 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
     summary.base_dissipation_share = st.budget.dissipated_base / st.budget.dissipated;
     summary.events = events;
     summary.wall_seconds = wall_seconds;
+    summary.slowest_progress = sim.slowest_progress();
     summary.collisions_per_second = events.collision as f64 / wall_seconds;
     summary.events_per_collision =
         (events.total() - events.collision) as f64 / events.collision.max(1) as f64;
@@ -778,13 +783,22 @@ fn summarize(
         height_at_0_1,
         at_0_1,
         decay_length,
-        anisotropy_min: if range[0].is_finite() { range[0] } else { f64::NAN },
-        anisotropy_max: if range[1].is_finite() { range[1] } else { f64::NAN },
+        anisotropy_min: if range[0].is_finite() {
+            range[0]
+        } else {
+            f64::NAN
+        },
+        anisotropy_max: if range[1].is_finite() {
+            range[1]
+        } else {
+            f64::NAN
+        },
         si,
         events: EventCounts::default(),
         collisions_per_second: 0.0,
         events_per_collision: 0.0,
         wall_seconds: 0.0,
+        slowest_progress: f64::NAN,
         complete: true,
         warnings,
     }

@@ -23,7 +23,7 @@
 //!
 //! Whole scenes (TOML files, as the command line runs them) go through [`scene::Scene`] and
 //! [`run::run`] (periodic and Lees–Edwards), [`couette::run`] (wall-driven channels) or
-//! [`chute::run`] (gravity-driven chute flows).
+//! [`chute::run()`] (gravity-driven chute flows).
 //!
 //! # Module map
 //!

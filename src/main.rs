@@ -640,13 +640,8 @@ fn run_scene(
     Ok(())
 }
 
-fn run_chute(
-    scene: &ChuteScene,
-    out: &Path,
-    checkpoint: Option<&Checkpoint>,
-    quiet: bool,
-) -> Result<()> {
-    use granular_edmd::chute;
+/// A progress bar in thousandths of a run's simulated time (hidden when `quiet`).
+fn share_bar(quiet: bool) -> ProgressBar {
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -657,6 +652,17 @@ fn run_chute(
             .expect("static template")
             .progress_chars("=> "),
     );
+    bar
+}
+
+fn run_chute(
+    scene: &ChuteScene,
+    out: &Path,
+    checkpoint: Option<&Checkpoint>,
+    quiet: bool,
+) -> Result<()> {
+    use granular_edmd::chute;
+    let bar = share_bar(quiet);
     let mut show = |done: f64, total: f64| {
         bar.set_position((1000.0 * done / total) as u64);
         bar.set_message(format!("{done:.0}/{total} √(D/g)"));
@@ -711,16 +717,7 @@ fn run_couette(
     quiet: bool,
 ) -> Result<()> {
     use granular_edmd::couette;
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(1000)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {percent}%  eta {eta}")
-            .expect("static template")
-            .progress_chars("=> "),
-    );
+    let bar = share_bar(quiet);
     let mut show = |done: f64, total: f64| {
         bar.set_position((1000.0 * done / total) as u64);
         bar.set_message(format!("{done:.1}/{total} t_r"));

@@ -118,6 +118,14 @@ fn disks_thrown_far_above_the_grid_come_back_and_are_never_missed() {
     assert!(sim.counts().collision > 100 && sim.counts().wall > 100);
 }
 
+/// `n` disks at temperature 1 in chute `b`, restitution 0.9 under the TC model (as chute
+/// scenes run).
+fn inelastic(b: Chute, n: usize, seed: u64) -> Simulation<Chute, TcModel> {
+    let p = init::particles(&b, &UNIT, &[n], 1.0, seed).unwrap();
+    let law = TcModel { e: 0.9, tc: 1e-4 };
+    Simulation::new(b, law, &UNIT, &p, EngineOptions::default()).unwrap()
+}
+
 /// Brute-force audit (every pair, every bump, every image) at intervals over a long run.
 fn audit_run<L: CollisionLaw>(sim: &mut Simulation<Chute, L>, events: u64) {
     for k in 0..events {
@@ -147,15 +155,7 @@ fn every_bump_contact_under_gravity_is_a_first_contact() {
         let lx = 20.0;
         let h = n as f64 / (nu * lx) * std::f64::consts::FRAC_PI_4 + 3.0;
         let b = Chute::inclined([lx, h], base, angle, 1.0);
-        let p = init::particles(&b, &UNIT, &[n], 1.0, 5 + k as u64).unwrap();
-        let mut sim: Simulation<_, _> = Simulation::new(
-            b,
-            TcModel { e: 0.9, tc: 1e-4 },
-            &UNIT,
-            &p,
-            EngineOptions::default(),
-        )
-        .unwrap();
+        let mut sim = inelastic(b, n, 5 + k as u64);
         audit_run(&mut sim, 120_000);
         let c = sim.counts();
         assert!(c.wall > 500, "case {k}: the base was hit ({c:?})");
@@ -165,15 +165,7 @@ fn every_bump_contact_under_gravity_is_a_first_contact() {
 #[test]
 fn a_restored_chute_continues_bit_identically() {
     let b = Chute::inclined([20.0, 10.0], Wall::bumpy(0.9, 1.0, 0.0), 0.3, 1.0);
-    let p = init::particles(&b, &UNIT, &[90], 1.0, 9).unwrap();
-    let mut sim: Simulation<_, _> = Simulation::new(
-        b,
-        TcModel { e: 0.9, tc: 1e-4 },
-        &UNIT,
-        &p,
-        EngineOptions::default(),
-    )
-    .unwrap();
+    let mut sim = inelastic(b, 90, 9);
     let steps = |sim: &mut Simulation<Chute, TcModel>, n: usize| {
         for _ in 0..n {
             sim.step(&mut ()).unwrap();

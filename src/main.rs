@@ -374,6 +374,19 @@ fn sweep_command(
             "<bundled system_i.toml>".to_string(),
         ),
     };
+    let other_kind = if ChuteScene::is_chute(&text) {
+        Some("a chute")
+    } else if CouetteScene::is_couette(&text) {
+        Some("a Couette")
+    } else {
+        None
+    };
+    if let Some(kind) = other_kind {
+        return Err(Error::Input(format!(
+            "{source} is {kind} scene: sweeps take periodic and Lees–Edwards scenes only (run \
+             the others one by one with `granular-edmd run … --set key=value`)"
+        )));
+    }
     let params = params
         .iter()
         .map(|p| {

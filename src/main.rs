@@ -653,6 +653,14 @@ fn run_scene(
     Ok(())
 }
 
+/// Tells the user that a run measured in simulated time stopped before its end.
+fn stopped_early(out: &Path) {
+    eprintln!(
+        "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete){}",
+        stopped_note(out)
+    );
+}
+
 /// A progress bar in thousandths of a run's simulated time (hidden when `quiet`).
 fn share_bar(quiet: bool) -> ProgressBar {
     let bar = if quiet {
@@ -688,10 +696,7 @@ fn run_chute(
     warn(&result.summary.warnings);
     warn(&chute::write(&result, out, true)?);
     if !result.summary.complete {
-        eprintln!(
-            "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete){}",
-            stopped_note(out)
-        );
+        stopped_early(out);
     }
     let s = &result.summary;
     println!(
@@ -743,10 +748,7 @@ fn run_couette(
     warn(&couette::write(&result, out, true)?);
     let s = &result.summary;
     if !s.complete {
-        eprintln!(
-            "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete){}",
-            stopped_note(out)
-        );
+        stopped_early(out);
     }
     println!(
         "{}: N = {}, {:.1} t_r in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",

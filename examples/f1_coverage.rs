@@ -97,7 +97,7 @@ fn main() {
         println!("{name}: {truth:?}");
         for m in [10_000usize, 100_000, 1_000_000] {
             let k = if m >= 1_000_000 {
-                samples.div_ceil(5)
+                samples.div_ceil(3)
             } else {
                 samples
             };

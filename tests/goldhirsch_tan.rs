@@ -48,24 +48,20 @@ fn isotropic_maxwellian_gives_2t_b2_equal_one_and_no_harmonics() {
     )
     .unwrap();
     let z = |v: f64, e: f64| v / e;
-    // GT's bootstrap errors under-cover: `examples/f1_coverage` measures ⟨z²⟩ ≈ 1.5–2 at
-    // M = 10⁵ (the method's residual bias), so its errors are scaled by √2 here — stated in
-    // the README, not hidden; the likelihood fit's coverage is tested without any factor.
-    let cover = 2f64.sqrt();
     assert!(
-        z(2.0 * t * fit.b2[0] - 1.0, cover * 2.0 * t * fit.b2_err[0]).abs() < 3.0,
+        z(2.0 * t * fit.b2[0] - 1.0, 2.0 * t * fit.b2_err[0]).abs() < 3.0,
         "2T b2,0 = {} ± {}",
         2.0 * t * fit.b2[0],
         2.0 * t * fit.b2_err[0]
     );
     assert!(
-        z(fit.b1[0], cover * fit.b1_err[0]).abs() < 3.0,
+        z(fit.b1[0], fit.b1_err[0]).abs() < 3.0,
         "b1,0 = {} ± {}",
         fit.b1[0],
         fit.b1_err[0]
     );
     assert!(
-        ((fit.b0[0] - (2.0 * PI * t).ln()) / (cover * fit.b0_err[0])).abs() < 3.0,
+        ((fit.b0[0] - (2.0 * PI * t).ln()) / fit.b0_err[0]).abs() < 3.0,
         "b0,0 = {} ± {}",
         fit.b0[0],
         fit.b0_err[0]
@@ -121,9 +117,7 @@ fn isotropic_maxwellian_gives_2t_b2_equal_one_and_no_harmonics() {
     }
 }
 
-/// The angular structure is the hard part: with bootstrap errors alone this failed (the
-/// method's bias from the ψ* forms exceeds the statistical error); the reported errors add
-/// the spread over alternative second-fit speed ranges. b(θ) errors: coefficients'
+/// The angular structure: b(θ) within 3σ at every angle, σ the coefficients' bootstrap
 /// errors in quadrature.
 #[test]
 fn anisotropic_gaussian_gives_the_b2_of_its_covariance() {
@@ -315,4 +309,79 @@ fn windows_select_cells_and_explain_an_empty_selection() {
         e.contains("hold 0 cells and 0 particles") && e.contains("suggests density"),
         "{e}"
     );
+}
+
+/// z-scores `(estimate − truth)/error` of the coefficients a known f1 has: every `b_i,0`, and
+/// the `b_i,j`, `δ_j` of its harmonics (an absent harmonic's amplitude is a magnitude, not
+/// Gaussian).
+fn z_scores(
+    fit: &granular_edmd::analysis::goldhirsch_tan::Fit,
+    truth: &granular_edmd::analysis::f1_form::GtForm,
+) -> Vec<f64> {
+    let mut z = Vec::new();
+    for (f, e, t) in [
+        (&fit.b0, &fit.b0_err, &truth.b0),
+        (&fit.b1, &fit.b1_err, &truth.b1),
+        (&fit.b2, &fit.b2_err, &truth.b2),
+    ] {
+        for j in 0..=HARMONICS {
+            if j == 0 || t[j] != 0.0 {
+                z.push((f[j] - t[j]) / e[j]);
+            }
+        }
+    }
+    for j in 0..HARMONICS {
+        if truth.b2[j + 1] != 0.0 {
+            z.push((fit.delta[j] - truth.delta[j]) / fit.delta_err[j]);
+        }
+    }
+    z
+}
+
+/// Coverage of the bootstrap errors at M = 3·10⁵, where the fit before the first-fit repair
+/// had ⟨z²⟩ ≈ 2–4 (a basis too small for the data). 10 samples each of an isotropic and an
+/// anisotropic Gaussian and of a GT-like f1 with b1 ≠ 0 and two harmonics: 190 z-scores, of
+/// which some 130 independent (b1,0 and b2,0 are strongly correlated). With 16 bootstrap
+/// replicates an error is itself uncertain by ~18%, so z follows Student's t with 15 degrees
+/// of freedom: P(|z| < 2) = 0.936 (± 0.021 over 130), ⟨z²⟩ = 1.15 (± 0.16); the bounds are
+/// about 4σ.
+#[test]
+fn bootstrap_errors_cover_as_they_should() {
+    use granular_edmd::analysis::f1_form::GtForm;
+    let iso = GtForm {
+        b2: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ..Default::default()
+    };
+    let aniso = GtForm {
+        b2: [1.15, -0.52, 0.0, 0.0, 0.0, 0.0, 0.0],
+        delta: [0.46, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ..Default::default()
+    };
+    let gt_like = GtForm {
+        b0: [0.0, 0.1, 0.03, 0.0, 0.0, 0.0, 0.0],
+        b1: [0.5, 0.15, 0.05, 0.0, 0.0, 0.0, 0.0],
+        b2: [1.0, 0.25, 0.08, 0.0, 0.0, 0.0, 0.0],
+        delta: [0.3, -0.2, 0.0, 0.0, 0.0, 0.0],
+    };
+    let mut z = Vec::new();
+    for (k, truth) in [iso, aniso, gt_like].into_iter().enumerate() {
+        let truth = truth.normalized().unwrap().canonical();
+        for s in 0..10 {
+            let c = truth.sample(300_000, 500 + 10 * k as u64 + s).unwrap();
+            let options = FitOptions {
+                bootstrap: 16,
+                seed: s,
+            };
+            z.extend(z_scores(&fit_velocities(&c, options).unwrap().0, &truth));
+        }
+    }
+    let inside = z.iter().filter(|z| z.abs() < 2.0).count() as f64 / z.len() as f64;
+    let z2 = z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64;
+    eprintln!(
+        "{} z-scores: |z| < 2 in {inside:.3}, ⟨z²⟩ = {z2:.3}",
+        z.len()
+    );
+    assert_eq!(z.len(), 190);
+    assert!((0.85..=1.0).contains(&inside), "|z| < 2 in {inside}");
+    assert!((0.5..=1.8).contains(&z2), "⟨z²⟩ = {z2}");
 }

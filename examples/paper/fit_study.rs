@@ -1,11 +1,14 @@
 //! Goldhirsch & Tan §IV on our runs: b_i,0 against T at fixed ρ (Fig. 12) and against ρ at
 //! fixed T (Fig. 14), the phases δ_j against T (Fig. 10), (b1,0)²/b2,0 against e for four
-//! density windows (Fig. 15), and the fit's uncertainty against snapshots and N.
+//! density windows (Fig. 15), and the fit's uncertainty against snapshots and N. Each window
+//! is fitted three ways: Goldhirsch–Tan's method, the likelihood fit over the speeds of GT's
+//! second fit, and the likelihood fit over all speeds.
 //!
 //! Needs `cargo run --release` (System I, `out/system_i`) and
 //! `cargo run --release --example fig1` (`out/fig1/e=*`) first; then
 //! `cargo run --release --example fit_study` writes `out/fit_study/`.
 
+use granular_edmd::analysis::f1_likelihood::{self as mle, LikelihoodFit, LikelihoodOptions};
 use granular_edmd::analysis::goldhirsch_tan::{self as gt, Fit, FitOptions};
 use granular_edmd::analysis::velocities::{self as vel, Window};
 use granular_edmd::engine::Particle;
@@ -21,7 +24,62 @@ fn summary(dir: &Path) -> serde_json::Value {
     .unwrap()
 }
 
-fn fit_window(snaps: &[Vec<Particle>], rho: f64, t: f64, rel_t: f64) -> Option<Fit> {
+/// Estimator labels, in the order of [`Estimates::zeroth`].
+const ESTIMATORS: [&str; 3] = ["GT", "MLE, GT's speeds", "MLE, all speeds"];
+/// File-name tags of the estimators.
+const TAGS: [&str; 3] = ["gt", "mle_window", "mle"];
+
+/// Zeroth harmonics `b_i,0`, their errors and `δ_1 ± err` of one fit.
+struct Zeroth {
+    b: [(f64, f64); 3],
+    delta1: (f64, f64),
+}
+
+impl Zeroth {
+    fn of_gt(f: &Fit) -> Self {
+        Self {
+            b: [0, 1, 2].map(|i| {
+                let (b, e) = [(&f.b0, &f.b0_err), (&f.b1, &f.b1_err), (&f.b2, &f.b2_err)][i];
+                (b[0], e[0])
+            }),
+            delta1: (f.delta[0], f.delta_err[0]),
+        }
+    }
+
+    fn of_likelihood(f: &LikelihoodFit) -> Self {
+        Self {
+            b: [0, 1, 2].map(|i| {
+                let (b, e) = [(&f.b0, &f.b0_err), (&f.b1, &f.b1_err), (&f.b2, &f.b2_err)][i];
+                (b[0], e[0])
+            }),
+            delta1: (f.delta[0], f.delta_err[0]),
+        }
+    }
+
+    /// Nondimensional b0,0, √(2T) b1,0, 2T b2,0 with errors.
+    fn nondim(&self, t: f64) -> [(f64, f64); 3] {
+        let s = [1.0, (2.0 * t).sqrt(), 2.0 * t];
+        std::array::from_fn(|i| (s[i] * self.b[i].0, s[i] * self.b[i].1))
+    }
+
+    /// (b1,0)²/b2,0 with its error.
+    fn fig15(&self) -> (f64, f64) {
+        let ((b1, e1), (b2, e2)) = (self.b[1], self.b[2]);
+        let r = b1 * b1 / b2;
+        (
+            r,
+            (r * ((2.0 * e1 / b1).powi(2) + (e2 / b2).powi(2)).sqrt()).abs(),
+        )
+    }
+}
+
+/// One window's velocities fitted by the three estimators (`None` where one failed).
+struct Estimates {
+    particles: usize,
+    fits: [Option<Zeroth>; 3],
+}
+
+fn fit_window(snaps: &[Vec<Particle>], rho: f64, t: f64, rel_t: f64) -> Option<Estimates> {
     let c = vel::window_velocities(
         snaps,
         &[1.0],
@@ -37,42 +95,55 @@ fn fit_window(snaps: &[Vec<Particle>], rho: f64, t: f64, rel_t: f64) -> Option<F
         },
     )
     .ok()?;
-    gt::fit_velocities(
+    let gt = gt::fit_velocities(
         &c,
         FitOptions {
-            bootstrap: 8,
+            bootstrap: 16,
             seed: 3,
         },
     )
     .ok()
-    .map(|(f, _)| f)
+    .map(|(f, _)| f);
+    let likelihood = |speed_window: [f64; 2]| {
+        let options = LikelihoodOptions {
+            speed_window,
+            ..Default::default()
+        };
+        mle::fit(&c, &options)
+            .ok()
+            .map(|f| Zeroth::of_likelihood(&f))
+    };
+    let window = gt.as_ref().and_then(|g| likelihood(g.speed_range));
+    Some(Estimates {
+        particles: c.len(),
+        fits: [
+            gt.as_ref().map(Zeroth::of_gt),
+            window,
+            likelihood([0.0, f64::INFINITY]),
+        ],
+    })
 }
 
-/// Nondimensional zeroth harmonics: b0,0, √(2T) b1,0, 2T b2,0 with errors.
-fn nondim(f: &Fit, t: f64) -> [(f64, f64); 3] {
-    let s = (2.0 * t).sqrt();
-    [
-        (f.b0[0], f.b0_err[0]),
-        (s * f.b1[0], s * f.b1_err[0]),
-        (2.0 * t * f.b2[0], 2.0 * t * f.b2_err[0]),
-    ]
+fn cell((v, e): (f64, f64)) -> String {
+    format!("{v:.3} ± {e:.3}")
 }
 
-/// One Markdown row of a window's fit.
-fn row(label: &str, f: &Fit, nd: &[(f64, f64); 3]) {
-    println!(
-        "| {label} | {} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:.3} ± {:.3} |",
-        f.particles,
-        nd[0].0,
-        nd[0].1,
-        nd[1].0,
-        nd[1].1,
-        nd[2].0,
-        nd[2].1,
-        f.delta[0],
-        f.delta_err[0]
-    );
+/// Markdown rows of a window, one per estimator.
+fn rows(label: &str, f: &Estimates, t: f64) {
+    for (name, z) in ESTIMATORS.iter().zip(&f.fits) {
+        let cells = match z {
+            Some(z) => {
+                let nd = z.nondim(t);
+                format!("{} | {}", nd.map(cell).join(" | "), cell(z.delta1))
+            }
+            None => "— | — | — | —".into(),
+        };
+        println!("| {label} | {} | {name} | {cells} |", f.particles);
+    }
 }
+
+/// Per estimator, per b_i: points `(x, value, error)`.
+type Scan = [Vec<Vec<(f64, f64, f64)>>; 3];
 
 fn main() {
     let out = Path::new("out/fit_study");
@@ -84,77 +155,79 @@ fn main() {
     let rel = 0.0075 / 0.11;
     let names = ["b0,0", "√(2T) b1,0", "2T b2,0"];
 
-    // Fig. 12 and Fig. 10: against T at ρ = 2.8e5.
-    let ts = [0.08, 0.095, 0.11, 0.125, 0.14];
-    let mut fig12: Vec<Vec<(f64, f64, f64)>> = vec![vec![]; 3];
-    let mut fig10: Vec<Vec<(f64, f64, f64)>> = vec![vec![]; 6];
+    // Fig. 12 and Fig. 10: against T at ρ = 2.8e5; Fig. 14: against ρ at T = 0.11.
+    let mut fig12: Scan = std::array::from_fn(|_| vec![vec![]; 3]);
+    let mut fig14: Scan = std::array::from_fn(|_| vec![vec![]; 3]);
+    let mut fig10: Vec<Vec<(f64, f64, f64)>> = vec![vec![]; 3];
     println!(
-        "| window | particles | b0,0 | √(2T) b1,0 | 2T b2,0 | δ_1 |\n|---|---|---|---|---|---|"
+        "| window | particles | estimator | b0,0 | √(2T) b1,0 | 2T b2,0 | δ_1 |\n|---|---|---|---|---|---|---|"
     );
-    for &t in &ts {
-        if let Some(f) = fit_window(&snaps, 2.8e5, t, rel) {
-            let nd = nondim(&f, t);
-            for (series, v) in fig12.iter_mut().zip(nd) {
-                series.push((t, v.0, v.1));
+    let scans = [0.08, 0.095, 0.11, 0.125, 0.14]
+        .map(|t| (2.8e5, t, t))
+        .into_iter()
+        .chain([1.6e5, 2.0e5, 2.4e5, 2.8e5, 3.2e5].map(|r| (r, 0.11, r)));
+    for (k, (rho, t, x)) in scans.enumerate() {
+        let Some(f) = fit_window(&snaps, rho, t, rel) else {
+            continue;
+        };
+        let scan = if k < 5 { &mut fig12 } else { &mut fig14 };
+        for (e, z) in f.fits.iter().enumerate() {
+            let Some(z) = z else { continue };
+            for (series, v) in scan[e].iter_mut().zip(z.nondim(t)) {
+                series.push((x, v.0, v.1));
             }
-            for (j, series) in fig10.iter_mut().enumerate() {
-                series.push((t, f.delta[j], f.delta_err[j]));
+            if k < 5 {
+                fig10[e].push((t, z.delta1.0, z.delta1.1));
             }
-            row(&format!("ρ 2.8e5, T {t}"), &f, &nd);
         }
-    }
-    // Fig. 14: against ρ at T = 0.11.
-    let rhos = [1.6e5, 2.0e5, 2.4e5, 2.8e5, 3.2e5];
-    let mut fig14: Vec<Vec<(f64, f64, f64)>> = vec![vec![]; 3];
-    for &rho in &rhos {
-        if let Some(f) = fit_window(&snaps, rho, 0.11, rel) {
-            let nd = nondim(&f, 0.11);
-            for (series, v) in fig14.iter_mut().zip(nd) {
-                series.push((rho, v.0, v.1));
-            }
-            row(&format!("ρ {rho:.1e}, T 0.11"), &f, &nd);
-        }
+        rows(&format!("ρ {rho:.1e}, T {t}"), &f, t);
     }
     let mut report = serde_json::Map::new();
-    for (fig, data, x) in [("fig12", &fig12, "T"), ("fig14", &fig14, "ρ")] {
-        let mut series = vec![];
-        for (i, pts) in data.iter().enumerate() {
-            if pts.len() >= 3 {
-                let (xs, ys, es): (Vec<f64>, Vec<f64>, Vec<f64>) = (
-                    pts.iter().map(|p| p.0).collect(),
-                    pts.iter().map(|p| p.1).collect(),
-                    pts.iter().map(|p| p.2.max(1e-9)).collect(),
-                );
-                let (a, b, cov, chi2) = linear_fit(&xs, &ys, Some(&es));
-                println!(
-                    "{fig}: {} = ({a:.4e} ± {:.1e}) {x} + ({b:.4} ± {:.4}), χ²/dof {chi2:.2}",
+    for (fig, scan, x) in [("fig12", &fig12, "T"), ("fig14", &fig14, "ρ")] {
+        for (e, data) in scan.iter().enumerate() {
+            let mut series = vec![];
+            for (i, pts) in data.iter().enumerate() {
+                if pts.len() >= 3 {
+                    let (xs, ys, es): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+                        pts.iter().map(|p| p.0).collect(),
+                        pts.iter().map(|p| p.1).collect(),
+                        pts.iter().map(|p| p.2.max(1e-9)).collect(),
+                    );
+                    let (a, b, cov, chi2) = linear_fit(&xs, &ys, Some(&es));
+                    println!(
+                        "{fig} ({}): {} = ({a:.4e} ± {:.1e}) {x} + ({b:.4} ± {:.4}), χ²/dof {chi2:.2}",
+                        ESTIMATORS[e],
+                        names[i],
+                        cov[0][0].sqrt(),
+                        cov[1][1].sqrt()
+                    );
+                    report.insert(format!("{fig} {} {}", TAGS[e], names[i]), serde_json::json!({"slope": a, "slope_err": cov[0][0].sqrt(), "intercept": b, "intercept_err": cov[1][1].sqrt(), "chi2_per_dof": chi2, "points": pts}));
+                }
+                series.push(Series::points(
                     names[i],
-                    cov[0][0].sqrt(),
-                    cov[1][1].sqrt()
-                );
-                report.insert(format!("{fig} {}", names[i]), serde_json::json!({"slope": a, "slope_err": cov[0][0].sqrt(), "intercept": b, "intercept_err": cov[1][1].sqrt(), "chi2_per_dof": chi2, "points": pts}));
+                    pts.iter().map(|p| (p.0, p.1)).collect(),
+                    Some(pts.iter().map(|p| p.2).collect()),
+                ));
             }
-            series.push(Series::points(
-                names[i],
-                pts.iter().map(|p| (p.0, p.1)).collect(),
-                Some(pts.iter().map(|p| p.2).collect()),
-            ));
+            lines(
+                &out.join(format!("{fig}_{}.png", TAGS[e])),
+                &format!(
+                    "{fig}: nondimensional b_i,0 against {x} ({})",
+                    ESTIMATORS[e]
+                ),
+                x,
+                "b",
+                &series,
+            )
+            .unwrap();
         }
-        lines(
-            &out.join(format!("{fig}.png")),
-            &format!("{fig}: nondimensional b_i,0 against {x}"),
-            x,
-            "b",
-            &series,
-        )
-        .unwrap();
     }
     let fig10_series: Vec<Series> = fig10
         .iter()
-        .enumerate()
-        .map(|(j, pts)| {
+        .zip(ESTIMATORS)
+        .map(|(pts, name)| {
             Series::points(
-                &format!("δ_{}", j + 1),
+                &format!("δ_1, {name}"),
                 pts.iter().map(|p| (p.0, p.1)).collect(),
                 Some(pts.iter().map(|p| p.2).collect()),
             )
@@ -162,9 +235,9 @@ fn main() {
         .collect();
     lines(
         &out.join("fig10.png"),
-        "Fig. 10: phases δ_j against T (ρ = 2.8e5)",
+        "Fig. 10: phase δ_1 against T (ρ = 2.8e5)",
         "T",
-        "δ",
+        "δ_1",
         &fig10_series,
     )
     .unwrap();
@@ -172,8 +245,10 @@ fn main() {
     // Fig. 15: (b1,0)²/b2,0 against e, density windows at each system's mean T_cell.
     let es = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99];
     let windows = [1.6e5, 2.0e5, 2.4e5, 2.8e5];
-    let mut fig15: Vec<Vec<(f64, f64, f64)>> = vec![vec![]; 4];
-    println!("\n| e | mean T_cell | (b1,0)²/b2,0 at ρ = 1.6, 2.0, 2.4, 2.8 ×10⁵ |\n|---|---|---|");
+    let mut fig15: Scan = std::array::from_fn(|_| vec![vec![]; 4]);
+    println!(
+        "\n| e | mean T_cell | estimator | (b1,0)²/b2,0 at ρ = 1.6 | 2.0 | 2.4 | 2.8 ×10⁵ |\n|---|---|---|---|---|---|---|"
+    );
     for &e in &es {
         let dir = Path::new("out/fig1").join(format!("e={e}"));
         let Ok(snaps) = granular_edmd::snapshot::read(&dir).map(|s| s.frames) else {
@@ -182,42 +257,46 @@ fn main() {
         let t = summary(&dir)["measured"]["temperature_cell"]["mean"]
             .as_f64()
             .unwrap();
-        let mut cells = vec![];
+        let mut cells: [Vec<String>; 3] = Default::default();
         for (w, &rho) in windows.iter().enumerate() {
-            match fit_window(&snaps, rho, t, rel) {
-                Some(f) => {
-                    let r = f.b1[0] * f.b1[0] / f.b2[0];
-                    let err = r
-                        * ((2.0 * f.b1_err[0] / f.b1[0]).powi(2) + (f.b2_err[0] / f.b2[0]).powi(2))
-                            .sqrt();
-                    fig15[w].push((e, r, err.abs()));
-                    cells.push(format!("{r:.3} ± {:.3}", err.abs()));
+            let fits =
+                fit_window(&snaps, rho, t, rel).map(|f| f.fits.map(|z| z.map(|z| z.fig15())));
+            for k in 0..3 {
+                match fits.as_ref().and_then(|f| f[k]) {
+                    Some((r, err)) => {
+                        fig15[k][w].push((e, r, err));
+                        cells[k].push(cell((r, err)));
+                    }
+                    None => cells[k].push("—".into()),
                 }
-                None => cells.push("—".into()),
             }
         }
-        println!("| {e} | {t:.4} | {} |", cells.join(" | "));
+        for (k, row) in cells.iter().enumerate() {
+            println!("| {e} | {t:.4} | {} | {} |", ESTIMATORS[k], row.join(" | "));
+        }
     }
-    let fig15_series: Vec<Series> = fig15
-        .iter()
-        .zip(windows)
-        .map(|(pts, rho)| {
-            Series::points(
-                &format!("ρ = {rho:.1e}"),
-                pts.iter().map(|p| (p.0, p.1)).collect(),
-                Some(pts.iter().map(|p| p.2).collect()),
-            )
-        })
-        .collect();
-    lines(
-        &out.join("fig15.png"),
-        "Fig. 15: (b1,0)²/b2,0 against e",
-        "e",
-        "(b1,0)²/b2,0",
-        &fig15_series,
-    )
-    .unwrap();
-    report.insert("fig15".into(), serde_json::json!(fig15));
+    for (k, per) in fig15.iter().enumerate() {
+        let series: Vec<Series> = per
+            .iter()
+            .zip(windows)
+            .map(|(pts, rho)| {
+                Series::points(
+                    &format!("ρ = {rho:.1e}"),
+                    pts.iter().map(|p| (p.0, p.1)).collect(),
+                    Some(pts.iter().map(|p| p.2).collect()),
+                )
+            })
+            .collect();
+        lines(
+            &out.join(format!("fig15_{}.png", TAGS[k])),
+            &format!("Fig. 15: (b1,0)²/b2,0 against e ({})", ESTIMATORS[k]),
+            "e",
+            "(b1,0)²/b2,0",
+            &series,
+        )
+        .unwrap();
+        report.insert(format!("fig15 {}", TAGS[k]), serde_json::json!(per));
+    }
 
     // Step 5: the fit's uncertainty against the number of snapshots (N = 2e5) and against N.
     let per_cpp = summary(si)["phase_seconds"]["sampling"].as_f64().unwrap()

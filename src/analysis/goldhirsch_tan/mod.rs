@@ -28,17 +28,21 @@ pub const ANGLE_NODES: usize = 64;
 pub use super::f1_form::HARMONICS;
 /// At most this many `ψ*` terms `A_p(v) sin 2p(θ + δ)`.
 pub const PSI_TERMS: usize = 4;
-/// Speed quantiles between which the second fit is made: `f*` is reliable there; beyond,
-/// the saturating amplitudes `A_p(v)` of `ψ*` lose the tail's anisotropy (Goldhirsch & Tan
-/// note that `f**` underestimates the tail).
-pub const SECOND_FIT_RANGE: (f64, f64) = (0.05, 0.8);
+/// Speed quantiles between which the second fit is made. Measured on samples of known f1
+/// (isotropic and anisotropic Gaussians, a GT-like f1 with b1 ≠ 0; 10 samples of 10⁶ each):
+/// widening the range from 5–80% to 2–90% lowers the rms error of `b1(θ)`, `b2(θ)` by
+/// 1.3–1.6× with no bias detectable in any coefficient; above 90% the sparse tail's `f*`
+/// biases the harmonics of the anisotropic Gaussian (by ~1σ per sample at 95%, and the errors
+/// grow again at 98%).
+pub const SECOND_FIT_RANGE: (f64, f64) = (0.02, 0.9);
 /// A ψ* term is kept when its large-speed amplitude exceeds this over √M.
 pub const NOISE_FACTOR: f64 = 0.25;
 
 /// Options of a fit.
 #[derive(Clone, Copy, Debug)]
 pub struct FitOptions {
-    /// Bootstrap replicates (resampling particles) for the statistical part of the errors.
+    /// Bootstrap replicates (resampling particles) for the errors; 0 for the coefficients
+    /// alone (errors NaN), 1 is an error.
     pub bootstrap: usize,
     /// Seed of the bootstrap.
     pub seed: u64,
@@ -78,10 +82,12 @@ pub struct Fit {
     pub delta_err: [f64; HARMONICS],
     /// Phases `δ_p` of the first fit's `ψ*` harmonics `p = 1…4`.
     pub psi_phases: [f64; PSI_TERMS],
-    /// `ψ*` terms used: the fewest meeting Goldhirsch–Tan's tolerance (1% at speeds above
-    /// the median, 5% below) among those whose amplitude exceeds the counting noise (each
-    /// harmonic contributes an in-phase and, if significant, a quadrature term).
+    /// `ψ*` components fitted: `sin 2pθ` and `cos 2pθ` of each harmonic `p ≤ 4` (Goldhirsch
+    /// and Tan chose terms by a tolerance; here all are fitted and `psi_residual` reports it).
     pub psi_terms: usize,
+    /// Basis functions `P(m/2 + 1, a v²)` of the first fit (the Akaike-weighted mean over
+    /// the sizes averaged) for `φ*` and each `ψ*` component (`sin 2θ`, `cos 2θ`, `sin 4θ`, …).
+    pub first_fit_basis: Vec<f64>,
     /// Largest `|ψ* − ψ|` relative to `max_θ |ψ|` below and above the median speed (the
     /// tolerance is met when these are ≤ 0.05 and ≤ 0.01).
     pub psi_residual: [f64; 2],
@@ -120,21 +126,22 @@ pub struct Tables {
 
 /// The fit of fluctuating velocities `c` (already relative to their local mean).
 pub fn fit_velocities(c: &[Vec2], options: FitOptions) -> Result<(Fit, Tables)> {
-    if options.bootstrap < 2 {
-        return Err(Error::Input(format!(
-            "{} bootstrap replicates (--bootstrap): the uncertainties need at least 2 (16 by default)",
-            options.bootstrap
-        )));
+    if options.bootstrap == 1 {
+        return Err(Error::Input(
+            "1 bootstrap replicate: the uncertainties need at least 2 (16 by default; 0 for \
+             the coefficients alone)"
+                .into(),
+        ));
     }
     super::velocities::check(c, super::velocities::MIN_PARTICLES)?;
-    let (mut fit0, tables) = fit_once(c, SECOND_FIT_RANGE)?;
+    let (mut fit0, tables) = fit_once(c)?;
     let mut rng = crate::init::rng(options.seed);
     let mut reps: Vec<Fit> = Vec::new();
     for _ in 0..options.bootstrap {
         let sample: Vec<Vec2> = (0..c.len())
             .map(|_| c[rng.random_range(0..c.len())])
             .collect();
-        if let Ok((f, _)) = fit_once(&sample, SECOND_FIT_RANGE) {
+        if let Ok((f, _)) = fit_once(&sample) {
             reps.push(align(f, &fit0));
         }
     }
@@ -182,19 +189,13 @@ fn align(mut f: Fit, reference: &Fit) -> Fit {
     f
 }
 
-fn fit_once(c: &[Vec2], range: (f64, f64)) -> Result<(Fit, Tables)> {
+fn fit_once(c: &[Vec2]) -> Result<(Fit, Tables)> {
     let m = c.len() as f64;
     let vs = super::velocities::scale(c);
-    let polar: Vec<(f64, f64)> = c
-        .iter()
-        .map(|v| {
-            let (x, y) = (v[0] / vs, v[1] / vs);
-            ((x * x + y * y).sqrt(), y.atan2(x).rem_euclid(2.0 * PI))
-        })
-        .collect();
-    let cum = Cumulative::count(&polar);
+    let scaled: Vec<Vec2> = c.iter().map(|v| [v[0] / vs, v[1] / vs]).collect();
+    let cum = Cumulative::count(&scaled);
     let (once, psi_residual) = first_fit::once_fitted(&cum, m)?;
-    let (u_lo, u_hi) = (cum.quantile(range.0), cum.quantile(range.1));
+    let (u_lo, u_hi) = cum.fit_range;
     let angles = &cum.grid_t[..ANGLE_NODES];
     let b_theta = second_fit::b_theta(&once, angles, u_lo, u_hi)?;
     let (coef, deltas) = second_fit::harmonics(&b_theta, angles);
@@ -266,6 +267,7 @@ fn fit_once(c: &[Vec2], range: (f64, f64)) -> Result<(Fit, Tables)> {
         delta_err: [f64::NAN; HARMONICS],
         psi_phases: once.phases,
         psi_terms: once.terms(),
+        first_fit_basis: once.basis_sizes(),
         psi_residual,
         stress_data: data,
         stress_once_fitted: stress_once,

@@ -108,15 +108,7 @@ fn main() {
                 let t = Instant::now();
                 let f = mle::fit(&c, &LikelihoodOptions::default()).unwrap();
                 tm += t.elapsed().as_secs_f64();
-                let (g, e) = (
-                    f.form(),
-                    GtForm {
-                        b0: f.b0_err,
-                        b1: f.b1_err,
-                        b2: f.b2_err,
-                        delta: f.delta_err,
-                    },
-                );
+                let (g, e) = (f.coefficients.form(), f.coefficients.errors());
                 rm.push([
                     g.rms_relative_error(&truth, 1),
                     g.rms_relative_error(&truth, 2),
@@ -133,15 +125,7 @@ fn main() {
                 )
                 .unwrap();
                 tg += t.elapsed().as_secs_f64();
-                let (g, e) = (
-                    gt.form(),
-                    GtForm {
-                        b0: gt.b0_err,
-                        b1: gt.b1_err,
-                        b2: gt.b2_err,
-                        delta: gt.delta_err,
-                    },
-                );
+                let (g, e) = (gt.coefficients.form(), gt.coefficients.errors());
                 rg.push([
                     g.rms_relative_error(&truth, 1),
                     g.rms_relative_error(&truth, 2),

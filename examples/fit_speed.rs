@@ -23,8 +23,8 @@ fn main() {
         println!(
             "10⁶ velocities, bootstrap {bootstrap}: {:.2} s (b2,0 = {:.3} ± {:.3})",
             t.elapsed().as_secs_f64(),
-            fit.b2[0],
-            fit.b2_err[0]
+            fit.coefficients.b2[0],
+            fit.coefficients.b2_err[0]
         );
     }
 }

@@ -19,18 +19,9 @@ fn gt_like() -> GtForm {
     .unwrap()
 }
 
-fn errors(f: &LikelihoodFit) -> GtForm {
-    GtForm {
-        b0: f.b0_err,
-        b1: f.b1_err,
-        b2: f.b2_err,
-        delta: f.delta_err,
-    }
-}
-
 /// z-scores of the truth's coefficients (b_i,0 and the harmonics it has, with their phases).
 fn z_scores(f: &LikelihoodFit, truth: &GtForm) -> Vec<f64> {
-    let (g, e) = (f.form(), errors(f));
+    let (g, e) = (f.coefficients.form(), f.coefficients.errors());
     let mut z = Vec::new();
     for i in 0..3 {
         let (gf, ef, tf) = match i {
@@ -58,7 +49,7 @@ fn a_known_gt_like_f1_is_recovered_from_a_million_velocities() {
     let c = truth.sample(1_000_000, 11).unwrap();
     let f = fit(&c, &LikelihoodOptions::default()).unwrap();
     assert_eq!(f.harmonics, 2, "BIC picks the truth's J: {:?}", f.selection);
-    let g = f.form();
+    let g = f.coefficients.form();
     // Targets of the issue (the Fisher errors predict ≈ 1% and ≈ 3% here).
     let (r1, r2) = (
         g.rms_relative_error(&truth, 1),
@@ -197,7 +188,7 @@ fn a_speed_window_gives_the_truncated_likelihood() {
         assert!(z.abs() < 4.0, "z = {z}: {f:?}");
     }
     // b0,0 normalizes f over the window: ∫_window f v dv dθ = 1.
-    let g = f.form();
+    let g = f.coefficients.form();
     let (n, k) = (256, 400);
     let mut total = 0.0;
     for a in 0..n {
@@ -259,10 +250,10 @@ fn the_fit_is_scale_equivariant_over_many_decades() {
         harmonics: Some(2),
         ..Default::default()
     };
-    let f = fit(&c, &options).unwrap();
+    let f = fit(&c, &options).unwrap().coefficients;
     for s in [1e-150, 1e-8, 1e8, 1e150] {
         let cs: Vec<[f64; 2]> = c.iter().map(|v| [v[0] * s, v[1] * s]).collect();
-        let g = fit(&cs, &options).unwrap();
+        let g = fit(&cs, &options).unwrap().coefficients;
         for j in 0..7 {
             let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
             assert!(

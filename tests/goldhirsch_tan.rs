@@ -49,28 +49,33 @@ fn isotropic_maxwellian_gives_2t_b2_equal_one_and_no_harmonics() {
     .unwrap();
     let z = |v: f64, e: f64| v / e;
     assert!(
-        z(2.0 * t * fit.b2[0] - 1.0, 2.0 * t * fit.b2_err[0]).abs() < 3.0,
+        z(
+            2.0 * t * fit.coefficients.b2[0] - 1.0,
+            2.0 * t * fit.coefficients.b2_err[0]
+        )
+        .abs()
+            < 3.0,
         "2T b2,0 = {} ± {}",
-        2.0 * t * fit.b2[0],
-        2.0 * t * fit.b2_err[0]
+        2.0 * t * fit.coefficients.b2[0],
+        2.0 * t * fit.coefficients.b2_err[0]
     );
     assert!(
-        z(fit.b1[0], fit.b1_err[0]).abs() < 3.0,
+        z(fit.coefficients.b1[0], fit.coefficients.b1_err[0]).abs() < 3.0,
         "b1,0 = {} ± {}",
-        fit.b1[0],
-        fit.b1_err[0]
+        fit.coefficients.b1[0],
+        fit.coefficients.b1_err[0]
     );
     assert!(
-        ((fit.b0[0] - (2.0 * PI * t).ln()) / fit.b0_err[0]).abs() < 3.0,
+        ((fit.coefficients.b0[0] - (2.0 * PI * t).ln()) / fit.coefficients.b0_err[0]).abs() < 3.0,
         "b0,0 = {} ± {}",
-        fit.b0[0],
-        fit.b0_err[0]
+        fit.coefficients.b0[0],
+        fit.coefficients.b0_err[0]
     );
     for j in 1..=HARMONICS {
         for (name, b, e) in [
-            ("b0", fit.b0, fit.b0_err),
-            ("b1", fit.b1, fit.b1_err),
-            ("b2", fit.b2, fit.b2_err),
+            ("b0", fit.coefficients.b0, fit.coefficients.b0_err),
+            ("b1", fit.coefficients.b1, fit.coefficients.b1_err),
+            ("b2", fit.coefficients.b2, fit.coefficients.b2_err),
         ] {
             assert!(
                 b[j].abs() < 3.0 * e[j] + 1e-3,
@@ -137,11 +142,14 @@ fn anisotropic_gaussian_gives_the_b2_of_its_covariance() {
     let exact = |t: f64| {
         0.5 * (ia * t.cos() * t.cos() + 2.0 * ib * t.cos() * t.sin() + ic * t.sin() * t.sin())
     };
-    let (e1, e2) = (b_err(&fit.b1_err), b_err(&fit.b2_err));
+    let (e1, e2) = (
+        b_err(&fit.coefficients.b1_err),
+        b_err(&fit.coefficients.b2_err),
+    );
     for i in 0..32 {
         let t = PI * i as f64 / 32.0;
-        let got = b_of(&fit.b2, &fit.delta, t);
-        let b1 = b_of(&fit.b1, &fit.delta, t);
+        let got = b_of(&fit.coefficients.b2, &fit.coefficients.delta, t);
+        let b1 = b_of(&fit.coefficients.b1, &fit.coefficients.delta, t);
         assert!(
             (got - exact(t)).abs() < 3.0 * e2,
             "θ = {t}: b2 = {got}, exact {} (error {e2})",
@@ -155,16 +163,16 @@ fn anisotropic_gaussian_gives_the_b2_of_its_covariance() {
 fn known_f1_isotropic_parts_are_recovered() {
     let (fit, _, _) = known_f1_fit();
     assert!(
-        ((fit.b1[0] - 0.4) / fit.b1_err[0]).abs() < 3.0,
+        ((fit.coefficients.b1[0] - 0.4) / fit.coefficients.b1_err[0]).abs() < 3.0,
         "b1,0 = {} ± {}",
-        fit.b1[0],
-        fit.b1_err[0]
+        fit.coefficients.b1[0],
+        fit.coefficients.b1_err[0]
     );
     assert!(
-        ((fit.b2[0] - 1.0) / fit.b2_err[0]).abs() < 3.0,
+        ((fit.coefficients.b2[0] - 1.0) / fit.coefficients.b2_err[0]).abs() < 3.0,
         "b2,0 = {} ± {}",
-        fit.b2[0],
-        fit.b2_err[0]
+        fit.coefficients.b2[0],
+        fit.coefficients.b2_err[0]
     );
 }
 
@@ -175,8 +183,14 @@ fn known_f1_harmonics_are_recovered() {
     let (fit, b1, b2) = known_f1_fit();
     for i in 0..16 {
         let t = PI * i as f64 / 16.0;
-        let (g1, g2) = (b_of(&fit.b1, &fit.delta, t), b_of(&fit.b2, &fit.delta, t));
-        let (e1, e2) = (b_err(&fit.b1_err), b_err(&fit.b2_err));
+        let (g1, g2) = (
+            b_of(&fit.coefficients.b1, &fit.coefficients.delta, t),
+            b_of(&fit.coefficients.b2, &fit.coefficients.delta, t),
+        );
+        let (e1, e2) = (
+            b_err(&fit.coefficients.b1_err),
+            b_err(&fit.coefficients.b2_err),
+        );
         assert!(
             (g1 - b1(t)).abs() < 3.0 * e1,
             "θ {t}: b1 {g1} vs {} (error {e1})",
@@ -320,9 +334,9 @@ fn z_scores(
 ) -> Vec<f64> {
     let mut z = Vec::new();
     for (f, e, t) in [
-        (&fit.b0, &fit.b0_err, &truth.b0),
-        (&fit.b1, &fit.b1_err, &truth.b1),
-        (&fit.b2, &fit.b2_err, &truth.b2),
+        (&fit.coefficients.b0, &fit.coefficients.b0_err, &truth.b0),
+        (&fit.coefficients.b1, &fit.coefficients.b1_err, &truth.b1),
+        (&fit.coefficients.b2, &fit.coefficients.b2_err, &truth.b2),
     ] {
         for j in 0..=HARMONICS {
             if j == 0 || t[j] != 0.0 {
@@ -332,14 +346,15 @@ fn z_scores(
     }
     for j in 0..HARMONICS {
         if truth.b2[j + 1] != 0.0 {
-            z.push((fit.delta[j] - truth.delta[j]) / fit.delta_err[j]);
+            z.push((fit.coefficients.delta[j] - truth.delta[j]) / fit.coefficients.delta_err[j]);
         }
     }
     z
 }
 
-/// Coverage of the bootstrap errors at M = 3·10⁵, where the fit before the first-fit repair
-/// had ⟨z²⟩ ≈ 2–4 (a basis too small for the data). 10 samples each of an isotropic and an
+/// Coverage of the bootstrap errors at M = 3·10⁵ (the bias of the fit before the repair's
+/// second step is still small against the noise here: it passes too, with |z| < 2 in 0.947
+/// and ⟨z²⟩ = 1.23; `no_bias_at_a_million_velocities` is the test it fails). 10 samples each of an isotropic and an
 /// anisotropic Gaussian and of a GT-like f1 with b1 ≠ 0 and two harmonics: 190 z-scores, of
 /// which some 130 independent (b1,0 and b2,0 are strongly correlated). With 16 bootstrap
 /// replicates an error is itself uncertain by ~18%, so z follows Student's t with 15 degrees
@@ -384,4 +399,57 @@ fn bootstrap_errors_cover_as_they_should() {
     assert_eq!(z.len(), 190);
     assert!((0.85..=1.0).contains(&inside), "|z| < 2 in {inside}");
     assert!((0.5..=1.8).contains(&z2), "⟨z²⟩ = {z2}");
+}
+
+/// No bias at M = 10⁶ where the old first fit had one: 16 samples of an anisotropic Gaussian
+/// (the hardest case for a fixed basis — its directions decay at rates 0.7 to 1.8 in scaled
+/// units), coefficients only. Each coefficient's mean deviation from the truth must lie within
+/// 4.5 standard errors of the mean (the samples' own spread; Student's t with 15 degrees of
+/// freedom exceeds 4.5 with probability 4×10⁻⁴). The fit before the repair's second step fails
+/// it: on these samples b0,0 −0.0082 ± 0.0011, b1,0 +0.024 ± 0.003, b2,0 −0.015 ± 0.002,
+/// b1,1 −0.021 ± 0.004, b2,1 +0.014 ± 0.002 (5–7 standard errors).
+#[test]
+fn no_bias_at_a_million_velocities() {
+    use granular_edmd::analysis::f1_form::GtForm;
+    let truth = GtForm {
+        b2: [1.15, -0.52, 0.0, 0.0, 0.0, 0.0, 0.0],
+        delta: [0.46, 0.0, 0.0, 0.0, 0.0, 0.0],
+        ..Default::default()
+    }
+    .normalized()
+    .unwrap()
+    .canonical();
+    let n = 16;
+    let deviations: Vec<[f64; 6]> = (0..n)
+        .map(|s| {
+            let c = truth.sample(1_000_000, 900 + s).unwrap();
+            let options = FitOptions {
+                bootstrap: 0,
+                seed: 0,
+            };
+            let f = fit_velocities(&c, options).unwrap().0.coefficients;
+            [
+                f.b0[0] - truth.b0[0],
+                f.b1[0] - truth.b1[0],
+                f.b2[0] - truth.b2[0],
+                f.b1[1] - truth.b1[1],
+                f.b2[1] - truth.b2[1],
+                f.delta[0] - truth.delta[0],
+            ]
+        })
+        .collect();
+    for (k, name) in ["b0,0", "b1,0", "b2,0", "b1,1", "b2,1", "δ_1"]
+        .iter()
+        .enumerate()
+    {
+        let mean = deviations.iter().map(|d| d[k]).sum::<f64>() / n as f64;
+        let var = deviations
+            .iter()
+            .map(|d| (d[k] - mean).powi(2))
+            .sum::<f64>()
+            / (n - 1) as f64;
+        let sem = (var / n as f64).sqrt();
+        eprintln!("{name}: mean deviation {mean:+.5} ± {sem:.5}");
+        assert!(mean.abs() < 4.5 * sem, "{name}: {mean} ± {sem}");
+    }
 }

@@ -8,8 +8,9 @@
 //! `cargo run --release --example fig1` (`out/fig1/e=*`) first; then
 //! `cargo run --release --example fit_study` writes `out/fit_study/`.
 
-use granular_edmd::analysis::f1_likelihood::{self as mle, LikelihoodFit, LikelihoodOptions};
-use granular_edmd::analysis::goldhirsch_tan::{self as gt, Fit, FitOptions};
+use granular_edmd::analysis::f1_form::Coefficients;
+use granular_edmd::analysis::f1_likelihood::{self as mle, LikelihoodOptions};
+use granular_edmd::analysis::goldhirsch_tan::{self as gt, FitOptions};
 use granular_edmd::analysis::velocities::{self as vel, Window};
 use granular_edmd::engine::Particle;
 use granular_edmd::plot::{Series, lines};
@@ -36,22 +37,13 @@ struct Zeroth {
 }
 
 impl Zeroth {
-    fn of_gt(f: &Fit) -> Self {
+    fn of(f: &Coefficients) -> Self {
         Self {
-            b: [0, 1, 2].map(|i| {
-                let (b, e) = [(&f.b0, &f.b0_err), (&f.b1, &f.b1_err), (&f.b2, &f.b2_err)][i];
-                (b[0], e[0])
-            }),
-            delta1: (f.delta[0], f.delta_err[0]),
-        }
-    }
-
-    fn of_likelihood(f: &LikelihoodFit) -> Self {
-        Self {
-            b: [0, 1, 2].map(|i| {
-                let (b, e) = [(&f.b0, &f.b0_err), (&f.b1, &f.b1_err), (&f.b2, &f.b2_err)][i];
-                (b[0], e[0])
-            }),
+            b: [
+                (f.b0[0], f.b0_err[0]),
+                (f.b1[0], f.b1_err[0]),
+                (f.b2[0], f.b2_err[0]),
+            ],
             delta1: (f.delta[0], f.delta_err[0]),
         }
     }
@@ -111,13 +103,13 @@ fn fit_window(snaps: &[Vec<Particle>], rho: f64, t: f64, rel_t: f64) -> Option<E
         };
         mle::fit(&c, &options)
             .ok()
-            .map(|f| Zeroth::of_likelihood(&f))
+            .map(|f| Zeroth::of(&f.coefficients))
     };
     let window = gt.as_ref().and_then(|g| likelihood(g.speed_range));
     Some(Estimates {
         particles: c.len(),
         fits: [
-            gt.as_ref().map(Zeroth::of_gt),
+            gt.as_ref().map(|f| Zeroth::of(&f.coefficients)),
             window,
             likelihood([0.0, f64::INFINITY]),
         ],
@@ -367,10 +359,10 @@ fn main() {
             println!(
                 "| {n} | {count} | {} | {:.3} ± {:.3} | {:.3} ± {:.3} | {:+.2}% | {secs:.2} | {:.1} |",
                 f.particles,
-                f.b1[0],
-                f.b1_err[0],
-                f.b2[0],
-                f.b2_err[0],
+                f.coefficients.b1[0],
+                f.coefficients.b1_err[0],
+                f.coefficients.b2[0],
+                f.coefficients.b2_err[0],
                 100.0 * stress,
                 per * count as f64
             );
@@ -378,10 +370,10 @@ fn main() {
                 n as f64,
                 count as f64,
                 f.particles as f64,
-                f.b1[0],
-                f.b1_err[0],
-                f.b2[0],
-                f.b2_err[0],
+                f.coefficients.b1[0],
+                f.coefficients.b1_err[0],
+                f.coefficients.b2[0],
+                f.coefficients.b2_err[0],
                 stress,
                 secs,
                 per * count as f64,

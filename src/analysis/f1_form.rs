@@ -151,6 +151,65 @@ impl GtForm {
     }
 }
 
+/// Shared-phase coefficients with their standard errors, as both estimators report them
+/// (input units; serialized as `b0`, `b0_err`, `b1`, `b1_err`, `b2`, `b2_err`, `delta`,
+/// `delta_err`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Coefficients {
+    /// `b_0,0 … b_0,6`.
+    pub b0: [f64; 7],
+    /// Standard errors of `b0`.
+    pub b0_err: [f64; 7],
+    /// `b_1,0 … b_1,6`.
+    pub b1: [f64; 7],
+    /// Standard errors of `b1`.
+    pub b1_err: [f64; 7],
+    /// `b_2,0 … b_2,6`.
+    pub b2: [f64; 7],
+    /// Standard errors of `b2`.
+    pub b2_err: [f64; 7],
+    /// Shared phases `δ_1 … δ_6`.
+    pub delta: [f64; HARMONICS],
+    /// Standard errors of the phases.
+    pub delta_err: [f64; HARMONICS],
+}
+
+impl Coefficients {
+    /// A form's coefficients with the given errors.
+    pub fn new(value: &GtForm, error: &GtForm) -> Self {
+        Self {
+            b0: value.b0,
+            b0_err: error.b0,
+            b1: value.b1,
+            b1_err: error.b1,
+            b2: value.b2,
+            b2_err: error.b2,
+            delta: value.delta,
+            delta_err: error.delta,
+        }
+    }
+
+    /// The fitted f1.
+    pub fn form(&self) -> GtForm {
+        GtForm {
+            b0: self.b0,
+            b1: self.b1,
+            b2: self.b2,
+            delta: self.delta,
+        }
+    }
+
+    /// The errors, in the same layout.
+    pub fn errors(&self) -> GtForm {
+        GtForm {
+            b0: self.b0_err,
+            b1: self.b1_err,
+            b2: self.b2_err,
+            delta: self.delta_err,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

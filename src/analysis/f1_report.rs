@@ -141,7 +141,7 @@ pub fn write(dir: &Path, report: &Report, tables: Option<&Tables>) -> Result<Vec
         .map_err(|e| Error::Input(format!("fit.json could not be serialized: {e}")))?;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     crate::io::write_atomic(&dir.join("fit.json"), json.as_bytes())?;
-    let form = report.mle.as_ref().map(LikelihoodFit::form);
+    let form = report.mle.as_ref().map(|m| m.coefficients.form());
     if let Some(m) = &form {
         let coef: Vec<f64> = m.b0.iter().chain(&m.b1).chain(&m.b2).copied().collect();
         crate::npy::write_f64(&dir.join("mle_coefficients.npy"), &[3, 7], &coef)?;
@@ -192,14 +192,28 @@ pub fn summary_line(report: &Report) -> String {
         parts.push(line(
             &format!("likelihood, J = {}", m.harmonics),
             m.particles,
-            [&m.b0, &m.b0_err, &m.b1, &m.b1_err, &m.b2, &m.b2_err],
+            [
+                &m.coefficients.b0,
+                &m.coefficients.b0_err,
+                &m.coefficients.b1,
+                &m.coefficients.b1_err,
+                &m.coefficients.b2,
+                &m.coefficients.b2_err,
+            ],
         ));
     }
     if let Some(f) = &report.gt {
         parts.push(line(
             "Goldhirsch–Tan",
             f.particles,
-            [&f.b0, &f.b0_err, &f.b1, &f.b1_err, &f.b2, &f.b2_err],
+            [
+                &f.coefficients.b0,
+                &f.coefficients.b0_err,
+                &f.coefficients.b1,
+                &f.coefficients.b1_err,
+                &f.coefficients.b2,
+                &f.coefficients.b2_err,
+            ],
         ));
     }
     parts.join("\n")

@@ -16,7 +16,7 @@ pub mod family;
 pub mod goodness;
 pub mod shared_phase;
 
-use crate::analysis::f1_form::{GtForm, HARMONICS};
+use crate::analysis::f1_form::{Coefficients, GtForm, HARMONICS};
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use family::{Basis, Harmonic, K, Moments, normalization};
@@ -87,22 +87,10 @@ pub struct LikelihoodFit {
     pub harmonics: usize,
     /// Log-likelihood and BIC of each `J` tried.
     pub selection: Vec<Candidate>,
-    /// `b_0,0 … b_0,6` (`b_0,0` normalizes f over the window).
-    pub b0: [f64; 7],
-    /// Errors of `b0`.
-    pub b0_err: [f64; 7],
-    /// `b_1,0 … b_1,6`.
-    pub b1: [f64; 7],
-    /// Errors of `b1`.
-    pub b1_err: [f64; 7],
-    /// `b_2,0 … b_2,6`.
-    pub b2: [f64; 7],
-    /// Errors of `b2`.
-    pub b2_err: [f64; 7],
-    /// Shared phases `δ_1 … δ_6`, in `(−π/4j, π/4j]`.
-    pub delta: [f64; HARMONICS],
-    /// Errors of the phases.
-    pub delta_err: [f64; HARMONICS],
+    /// The shared-phase coefficients (`b_0,0` normalizes f over the window; phases in
+    /// `(−π/4j, π/4j]`) with their sandwich errors.
+    #[serde(flatten)]
+    pub coefficients: Coefficients,
     /// Free form of `b0`, `b1`, `b2`.
     pub free: [Fourier; 3],
     /// Test of the shared phases: the minimum-distance χ² with `2J` degrees of freedom.
@@ -120,18 +108,6 @@ pub struct LikelihoodFit {
     pub stress_mismatch: f64,
     /// Newton iterations of the chosen fit.
     pub newton_iterations: usize,
-}
-
-impl LikelihoodFit {
-    /// The shared-phase distribution as a [`GtForm`].
-    pub fn form(&self) -> GtForm {
-        GtForm {
-            b0: self.b0,
-            b1: self.b1,
-            b2: self.b2,
-            delta: self.delta,
-        }
-    }
 }
 
 /// A maximum of the likelihood for one basis.
@@ -368,14 +344,13 @@ pub fn fit(c: &[Vec2], options: &LikelihoodOptions) -> Result<LikelihoodFit> {
     }
     let form = shared_normalization(form, lo, hi)?;
     let form_in = form.scaled(vs);
-    let errs_in = GtForm {
+    let mut errs_in = GtForm {
         b0: errs.b0,
         b1: errs.b1.map(|e| e / vs),
         b2: errs.b2.map(|e| e / (vs * vs)),
         delta: errs.delta,
     };
-    let mut b0_err = errs_in.b0;
-    b0_err[0] = free[0].cos_err[0];
+    errs_in.b0[0] = free[0].cos_err[0];
 
     // Checks: the stress, and Pearson's χ².
     let stress = |mm: &Moments| {
@@ -398,14 +373,7 @@ pub fn fit(c: &[Vec2], options: &LikelihoodOptions) -> Result<LikelihoodFit> {
         velocity_scale: vs,
         harmonics: s.basis.j,
         selection,
-        b0: form_in.b0,
-        b0_err,
-        b1: form_in.b1,
-        b1_err: errs_in.b1,
-        b2: form_in.b2,
-        b2_err: errs_in.b2,
-        delta: form_in.delta,
-        delta_err: errs_in.delta,
+        coefficients: Coefficients::new(&form_in, &errs_in),
         free,
         shared_phase_test: ChiSquareTest::new(proj.chi2, 2 * s.basis.j),
         goodness_of_fit,

@@ -12,7 +12,7 @@ mod second_fit;
 
 pub use output::{generalized_gaussian, plots, twice_fitted, write};
 
-use super::f1_form::GtForm;
+use super::f1_form::{Coefficients, GtForm};
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use cumulative::Cumulative;
@@ -64,22 +64,9 @@ pub struct Fit {
     pub particles: usize,
     /// Velocity scale `v_s = √⟨|c|²⟩` used internally.
     pub velocity_scale: f64,
-    /// `b0` coefficients `b_0,0 … b_0,6`.
-    pub b0: [f64; 7],
-    /// Standard errors of `b0`: the bootstrap spread (NaN without a bootstrap).
-    pub b0_err: [f64; 7],
-    /// `b1` coefficients.
-    pub b1: [f64; 7],
-    /// Errors of `b1`.
-    pub b1_err: [f64; 7],
-    /// `b2` coefficients.
-    pub b2: [f64; 7],
-    /// Errors of `b2`.
-    pub b2_err: [f64; 7],
-    /// Shared phases `δ_1 … δ_6` of the harmonics.
-    pub delta: [f64; HARMONICS],
-    /// Errors of the phases.
-    pub delta_err: [f64; HARMONICS],
+    /// The coefficients; errors are the bootstrap spread (NaN without a bootstrap).
+    #[serde(flatten)]
+    pub coefficients: Coefficients,
     /// Phases `δ_p` of the first fit's `ψ*` harmonics `p = 1…4`.
     pub psi_phases: [f64; PSI_TERMS],
     /// `ψ*` components fitted: `sin 2pθ` and `cos 2pθ` of each harmonic `p ≤ 4` (Goldhirsch
@@ -146,29 +133,32 @@ pub fn fit_velocities(c: &[Vec2], options: FitOptions) -> Result<(Fit, Tables)> 
         }
     }
     // The spread over replicates; without a bootstrap the errors are unknown (NaN).
-    let error = |get: &dyn Fn(&Fit) -> f64| {
+    let error = |get: &dyn Fn(&Coefficients) -> f64| {
         if reps.len() < 2 {
             return f64::NAN;
         }
         // Relative to the largest replicate, so that no magnitude overflows.
-        let top = reps.iter().map(|f| get(f).abs()).fold(0.0, f64::max);
+        let top = reps
+            .iter()
+            .map(|f| get(&f.coefficients).abs())
+            .fold(0.0, f64::max);
         if top == 0.0 {
             return 0.0;
         }
-        let m = reps.iter().map(|f| get(f) / top).sum::<f64>() / reps.len() as f64;
-        let var =
-            reps.iter().map(|f| (get(f) / top - m).powi(2)).sum::<f64>() / (reps.len() - 1) as f64;
+        let m = reps.iter().map(|f| get(&f.coefficients) / top).sum::<f64>() / reps.len() as f64;
+        let var = reps
+            .iter()
+            .map(|f| (get(&f.coefficients) / top - m).powi(2))
+            .sum::<f64>()
+            / (reps.len() - 1) as f64;
         top * var.sqrt()
     };
-    let errors = |coef: fn(&Fit) -> &[f64; 7]| -> [f64; 7] {
+    let errors = |coef: fn(&Coefficients) -> &[f64; 7]| -> [f64; 7] {
         std::array::from_fn(|k| error(&|f| coef(f)[k]))
     };
-    let (b0_err, b1_err, b2_err) = (errors(|f| &f.b0), errors(|f| &f.b1), errors(|f| &f.b2));
-    let delta_err = std::array::from_fn(|k| error(&|f| f.delta[k]));
-    fit0.b0_err = b0_err;
-    fit0.b1_err = b1_err;
-    fit0.b2_err = b2_err;
-    fit0.delta_err = delta_err;
+    let k = &mut fit0.coefficients;
+    (k.b0_err, k.b1_err, k.b2_err) = (errors(|f| &f.b0), errors(|f| &f.b1), errors(|f| &f.b2));
+    k.delta_err = std::array::from_fn(|j| error(&|f| f.delta[j]));
     Ok((fit0, tables))
 }
 
@@ -176,14 +166,15 @@ pub fn fit_velocities(c: &[Vec2], options: FitOptions) -> Result<(Fit, Tables)> 
 /// spreads are not inflated by equivalent representations: `b sin 2j(θ + δ)` equals
 /// `(−1)^k b sin 2j(θ + δ + kπ/2j)`.
 fn align(mut f: Fit, reference: &Fit) -> Fit {
+    let c = &mut f.coefficients;
     for j in 0..HARMONICS {
         let step = PI / (2.0 * (j + 1) as f64);
-        let k = ((reference.delta[j] - f.delta[j]) / step).round();
-        f.delta[j] += k * step;
+        let k = ((reference.coefficients.delta[j] - c.delta[j]) / step).round();
+        c.delta[j] += k * step;
         if (k as i64).rem_euclid(2) == 1 {
-            f.b0[j + 1] = -f.b0[j + 1];
-            f.b1[j + 1] = -f.b1[j + 1];
-            f.b2[j + 1] = -f.b2[j + 1];
+            c.b0[j + 1] = -c.b0[j + 1];
+            c.b1[j + 1] = -c.b1[j + 1];
+            c.b2[j + 1] = -c.b2[j + 1];
         }
     }
     f
@@ -257,14 +248,15 @@ fn fit_once(c: &[Vec2]) -> Result<(Fit, Tables)> {
     let fit = Fit {
         particles: c.len(),
         velocity_scale: vs,
-        b0: form.b0,
-        b0_err: [f64::NAN; 7],
-        b1: form.b1,
-        b1_err: [f64::NAN; 7],
-        b2: form.b2,
-        b2_err: [f64::NAN; 7],
-        delta: form.delta,
-        delta_err: [f64::NAN; HARMONICS],
+        coefficients: Coefficients::new(
+            &form,
+            &GtForm {
+                b0: [f64::NAN; 7],
+                b1: [f64::NAN; 7],
+                b2: [f64::NAN; 7],
+                delta: [f64::NAN; HARMONICS],
+            },
+        ),
         psi_phases: once.phases,
         psi_terms: once.terms(),
         first_fit_basis: once.basis_sizes(),
@@ -277,16 +269,4 @@ fn fit_once(c: &[Vec2]) -> Result<(Fit, Tables)> {
         speed_range: [u_lo * vs, u_hi * vs],
     };
     Ok((fit, tables))
-}
-
-impl Fit {
-    /// The twice-fitted distribution as a [`GtForm`] (input units).
-    pub fn form(&self) -> GtForm {
-        GtForm {
-            b0: self.b0,
-            b1: self.b1,
-            b2: self.b2,
-            delta: self.delta,
-        }
-    }
 }

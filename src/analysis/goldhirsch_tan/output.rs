@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 
 /// `f**(v, θ) = exp(−b0(θ) − b1(θ) v − b2(θ) v²)` of a fit, in input units.
 pub fn twice_fitted(fit: &Fit, v: f64, theta: f64) -> f64 {
-    (-fit.form().minus_ln_density(v, theta)).exp()
+    (-fit.coefficients.form().minus_ln_density(v, theta)).exp()
 }
 
 /// The generalized Gaussian `f_R` with the data's second moment, in input units.
@@ -230,12 +230,17 @@ pub fn write(dir: &std::path::Path, fit: &Fit, t: &Tables) -> Result<()> {
         .collect();
     write_f64(&dir.join("b_theta.npy"), &[l - 1, 3, 2], &bt)?;
     let coef: Vec<f64> = fit
+        .coefficients
         .b0
         .iter()
-        .chain(&fit.b1)
-        .chain(&fit.b2)
+        .chain(&fit.coefficients.b1)
+        .chain(&fit.coefficients.b2)
         .copied()
         .collect();
     write_f64(&dir.join("coefficients.npy"), &[3, 7], &coef)?;
-    write_f64(&dir.join("delta.npy"), &[HARMONICS], &fit.delta)
+    write_f64(
+        &dir.join("delta.npy"),
+        &[HARMONICS],
+        &fit.coefficients.delta,
+    )
 }

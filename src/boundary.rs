@@ -1,6 +1,7 @@
-//! Boundary conditions of the box: periodic, and Lees–Edwards shear.
+//! Boundary conditions of the box: periodic, Lees–Edwards shear, walls and chutes.
 
 use crate::geometry::Vec2;
+use crate::wall::{Chute, Wall, Walls};
 
 /// A boundary condition of the rectangular box `[0, Lx) × [0, Ly)`, periodic in x.
 ///
@@ -25,7 +26,7 @@ pub trait Boundary:
     /// Velocity `U` of the image row above the box relative to the box (0 if unsheared).
     fn shear_velocity(&self) -> f64;
     /// The bottom and top walls (empty without walls).
-    fn walls(&self) -> &[crate::wall::Wall] {
+    fn walls(&self) -> &[Wall] {
         &[]
     }
     /// The band `[y_lo, y_hi]` where centres of disks up to `max_radius` can be placed at
@@ -126,6 +127,46 @@ pub fn fold_centered(x: f64, l: f64) -> f64 {
         return x;
     }
     x - l * round_fast(x / l)
+}
+
+impl Boundary for Walls {
+    const SHEARED: bool = false;
+    const WALLS: bool = true;
+    fn size(&self) -> Vec2 {
+        self.size
+    }
+    fn shear_velocity(&self) -> f64 {
+        0.0
+    }
+    fn walls(&self) -> &[Wall] {
+        &self.walls
+    }
+    fn placement_band(&self, max_radius: f64) -> [f64; 2] {
+        let lo = self.walls[0].reach(max_radius);
+        let hi = self.size[1] - self.walls[1].reach(max_radius);
+        [lo, hi]
+    }
+}
+
+impl Boundary for Chute {
+    const SHEARED: bool = false;
+    const WALLS: bool = true;
+    const GRAVITY: bool = true;
+    fn size(&self) -> Vec2 {
+        self.size
+    }
+    fn gravity(&self) -> Vec2 {
+        self.gravity
+    }
+    fn shear_velocity(&self) -> f64 {
+        0.0
+    }
+    fn walls(&self) -> &[Wall] {
+        std::slice::from_ref(&self.base)
+    }
+    fn placement_band(&self, max_radius: f64) -> [f64; 2] {
+        [self.base.reach(max_radius), self.size[1] - max_radius]
+    }
 }
 
 #[cfg(test)]

@@ -22,6 +22,7 @@ use crate::chute::ChuteScene;
 use crate::couette::CouetteScene;
 use crate::error::{Error, Result};
 use crate::scene::Scene;
+pub use crate::schedule::Schedule;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -232,38 +233,6 @@ pub fn read_scene(out: &Path) -> Result<Option<SavedScene>> {
 pub fn any(out: &Path) -> bool {
     let dir = out.join(FOLDER);
     dir.is_dir() && list(&dir).is_ok_and(|l| !l.is_empty())
-}
-
-/// When a run writes checkpoints: every `every` units of progress (collisions per particle
-/// in periodic scenes, `t_r` in Couette scenes) and every `minutes` of wall-clock time,
-/// whichever comes first; checked between samples.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Schedule {
-    /// Progress between checkpoints; `None`: not by progress.
-    pub every: Option<f64>,
-    /// Wall-clock minutes between checkpoints; 0: not by the clock.
-    pub minutes: f64,
-}
-
-/// Validates a scene's checkpoint keys (`<table>.checkpoint_every`, `<table>.checkpoint_minutes`).
-pub(crate) fn validate_schedule(table: &str, s: Schedule) -> Result<()> {
-    if let Some(e) = s.every
-        && !(e.is_finite() && e > 0.0)
-    {
-        return Err(Error::scene(
-            &format!("{table}.checkpoint_every"),
-            e,
-            "a positive number, or leave it out",
-        ));
-    }
-    if !(s.minutes.is_finite() && s.minutes >= 0.0) {
-        return Err(Error::scene(
-            &format!("{table}.checkpoint_minutes"),
-            s.minutes,
-            "minutes ≥ 0 (0: no checkpoints by the clock)",
-        ));
-    }
-    Ok(())
 }
 
 /// Whether `progress` is `every` past `last` (to within rounding: progress is counted in

@@ -72,12 +72,14 @@ pub mod plot;
 pub mod resources;
 pub mod run;
 pub mod scene;
+pub mod schedule;
 pub mod snapshot;
 pub mod stats;
 pub mod stop;
 pub mod sweep;
 pub mod theory;
 pub mod trajectory;
+mod validate;
 pub mod wall;
 
 /// The types most programs need.

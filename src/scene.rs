@@ -1,6 +1,7 @@
 //! Scenes: what to simulate, read from TOML, overridable key by key, validated before a run.
 
 use crate::error::{Error, Result};
+use crate::validate::{finite, positive_finite};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -260,8 +261,8 @@ impl Scene {
     }
 
     /// When the run writes checkpoints (`run.checkpoint_every`, `run.checkpoint_minutes`).
-    pub fn checkpoint_schedule(&self) -> crate::checkpoint::Schedule {
-        crate::checkpoint::Schedule {
+    pub fn checkpoint_schedule(&self) -> crate::schedule::Schedule {
+        crate::schedule::Schedule {
             every: self.run.checkpoint_every,
             minutes: self.run.checkpoint_minutes,
         }
@@ -349,13 +350,7 @@ impl Scene {
             }
         }
         let b = &self.boundary;
-        if !(b.shear_velocity.is_finite() && b.shear_velocity.abs() <= ABSURD) {
-            return Err(Error::scene(
-                "boundary.shear_velocity",
-                b.shear_velocity,
-                "a finite number, at most 1e100 in size",
-            ));
-        }
+        finite("boundary.shear_velocity", b.shear_velocity)?;
         if b.kind == BoundaryKind::Periodic && b.shear_velocity != 0.0 {
             return Err(Error::scene(
                 "boundary.shear_velocity",
@@ -428,7 +423,7 @@ impl Scene {
                 "at most 10^7 samples per run",
             ));
         }
-        crate::checkpoint::validate_schedule("run", self.checkpoint_schedule())?;
+        crate::schedule::validate_schedule("run", self.checkpoint_schedule())?;
         crate::trajectory::validate(&self.output, "collisions per particle")?;
         self.engine.validate()?;
         if let Some(m) = &self.measure
@@ -566,21 +561,6 @@ impl Scene {
 /// Disks per cell above which `engine.cell_size` draws a warning (each event's cost grows
 /// with it).
 const MANY_PER_CELL: f64 = 50.0;
-
-/// Values beyond this overflow kinetic energies and squared distances in f64.
-const ABSURD: f64 = 1e100;
-
-pub(crate) fn positive_finite(key: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 && v <= ABSURD {
-        Ok(())
-    } else {
-        Err(Error::scene(
-            key,
-            v,
-            "a finite number above 0, at most 1e100",
-        ))
-    }
-}
 
 /// Deserializes TOML text after applying `key=value` overrides; syntax and type errors name
 /// the source.

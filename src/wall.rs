@@ -99,14 +99,8 @@ impl WallSpeed {
     }
 
     fn validate(&self, key: &str) -> Result<()> {
-        let finite = |k: &str, v: f64| {
-            if v.is_finite() && v.abs() < 1e100 {
-                Ok(())
-            } else {
-                Err(Error::scene(&format!("{key}.{k}"), v, "a finite number"))
-            }
-        };
-        let positive = |k: &str, v: f64| crate::scene::positive_finite(&format!("{key}.{k}"), v);
+        let finite = |k: &str, v: f64| crate::validate::finite(&format!("{key}.{k}"), v);
+        let positive = |k: &str, v: f64| crate::validate::positive_finite(&format!("{key}.{k}"), v);
         match *self {
             WallSpeed::Constant { speed } => finite("speed", speed),
             WallSpeed::Step { before, after, at } => {
@@ -230,13 +224,7 @@ impl Wall {
                     "a value that fits a whole number of pitches (diameter + gap) in the box width",
                 ));
             }
-            if !b.offset.is_finite() {
-                return Err(Error::scene(
-                    &format!("{key}.bump_offset"),
-                    b.offset,
-                    "a finite number",
-                ));
-            }
+            crate::validate::finite(&format!("{key}.bump_offset"), b.offset)?;
         }
         self.speed.validate(&format!("{key}.speed"))
     }
@@ -256,25 +244,6 @@ impl Walls {
     pub fn validate(&self) -> Result<()> {
         self.walls[0].validate("boundary.bottom", self.size[0])?;
         self.walls[1].validate("boundary.top", self.size[0])
-    }
-}
-
-impl crate::boundary::Boundary for Walls {
-    const SHEARED: bool = false;
-    const WALLS: bool = true;
-    fn size(&self) -> Vec2 {
-        self.size
-    }
-    fn shear_velocity(&self) -> f64 {
-        0.0
-    }
-    fn walls(&self) -> &[Wall] {
-        &self.walls
-    }
-    fn placement_band(&self, max_radius: f64) -> [f64; 2] {
-        let lo = self.walls[0].reach(max_radius);
-        let hi = self.size[1] - self.walls[1].reach(max_radius);
-        [lo, hi]
     }
 }
 
@@ -301,27 +270,6 @@ impl Chute {
             base,
             gravity: [g * angle.sin(), -g * angle.cos()],
         }
-    }
-}
-
-impl crate::boundary::Boundary for Chute {
-    const SHEARED: bool = false;
-    const WALLS: bool = true;
-    const GRAVITY: bool = true;
-    fn size(&self) -> Vec2 {
-        self.size
-    }
-    fn gravity(&self) -> Vec2 {
-        self.gravity
-    }
-    fn shear_velocity(&self) -> f64 {
-        0.0
-    }
-    fn walls(&self) -> &[Wall] {
-        std::slice::from_ref(&self.base)
-    }
-    fn placement_band(&self, max_radius: f64) -> [f64; 2] {
-        [self.base.reach(max_radius), self.size[1] - max_radius]
     }
 }
 

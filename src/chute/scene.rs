@@ -202,7 +202,7 @@ impl ChuteScene {
     /// Checks every value; errors name the key.
     pub fn validate(&self) -> Result<()> {
         let c = &self.chute;
-        let pos = crate::scene::positive_finite;
+        let pos = crate::validate::positive_finite;
         if !(c.angle.is_finite() && c.angle >= 0.0 && c.angle < 1.5) {
             return Err(Error::scene(
                 "chute.angle",
@@ -319,7 +319,7 @@ impl ChuteScene {
             pos("experiment.gravity", x.gravity)?;
         }
         self.engine.validate()?;
-        crate::checkpoint::validate_schedule("run", self.checkpoint_schedule())?;
+        crate::schedule::validate_schedule("run", self.checkpoint_schedule())?;
         crate::trajectory::validate(&self.output, "√(D/g)")?;
         // The disks must fit below the grid's top at a packing a placement can reach.
         let band = self.grid_height() - self.base_reach() - 0.5;
@@ -337,8 +337,8 @@ impl ChuteScene {
     }
 
     /// When the run writes checkpoints (`run.checkpoint_every` in `√(D/g)`, `run.checkpoint_minutes`).
-    pub fn checkpoint_schedule(&self) -> crate::checkpoint::Schedule {
-        crate::checkpoint::Schedule {
+    pub fn checkpoint_schedule(&self) -> crate::schedule::Schedule {
+        crate::schedule::Schedule {
             every: self.run.checkpoint_every,
             minutes: self.run.checkpoint_minutes,
         }

@@ -196,8 +196,8 @@ pub struct Scales {
 
 impl CouetteScene {
     /// When the run writes checkpoints (`run.checkpoint_every` in `t_r`, `run.checkpoint_minutes`).
-    pub fn checkpoint_schedule(&self) -> crate::checkpoint::Schedule {
-        crate::checkpoint::Schedule {
+    pub fn checkpoint_schedule(&self) -> crate::schedule::Schedule {
+        crate::schedule::Schedule {
             every: self.run.checkpoint_every,
             minutes: self.run.checkpoint_minutes,
         }
@@ -225,7 +225,7 @@ impl CouetteScene {
     /// Checks every value; errors name the key.
     pub fn validate(&self) -> Result<()> {
         let c = &self.channel;
-        let pos = crate::scene::positive_finite;
+        let pos = crate::validate::positive_finite;
         pos("channel.half_width", c.half_width)?;
         pos("channel.length", c.length)?;
         if c.half_width < 1.0 || c.length < 3.0 {
@@ -289,7 +289,7 @@ impl CouetteScene {
                 "at most 1e7 samples per run",
             ));
         }
-        crate::checkpoint::validate_schedule("run", self.checkpoint_schedule())?;
+        crate::schedule::validate_schedule("run", self.checkpoint_schedule())?;
         crate::trajectory::validate(&self.output, "t_r")?;
         if let Some(m) = &self.mixture {
             pos("mixture.diameter_ratio", m.diameter_ratio)?;

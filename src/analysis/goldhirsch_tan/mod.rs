@@ -42,7 +42,8 @@ pub const NOISE_FACTOR: f64 = 0.25;
 #[derive(Clone, Copy, Debug)]
 pub struct FitOptions {
     /// Bootstrap replicates (resampling particles) for the errors; 0 for the coefficients
-    /// alone (errors NaN), 1 is an error.
+    /// alone (errors NaN), 1 is an error. With the feature `parallel` they are fitted on all
+    /// cores; the result does not depend on the number of threads.
     pub bootstrap: usize,
     /// Seed of the bootstrap.
     pub seed: u64,
@@ -122,16 +123,24 @@ pub fn fit_velocities(c: &[Vec2], options: FitOptions) -> Result<(Fit, Tables)> 
     }
     super::velocities::check(c, super::velocities::MIN_PARTICLES)?;
     let (mut fit0, tables) = fit_once(c)?;
+    // One seed per replicate, drawn from the fit's seed: the replicates are the same however
+    // many threads fit them (feature `parallel`: all cores).
     let mut rng = crate::init::rng(options.seed);
-    let mut reps: Vec<Fit> = Vec::new();
-    for _ in 0..options.bootstrap {
+    let seeds: Vec<u64> = (0..options.bootstrap).map(|_| rng.random()).collect();
+    let replicate = |seed: &u64| {
+        let mut rng = crate::init::rng(*seed);
         let sample: Vec<Vec2> = (0..c.len())
             .map(|_| c[rng.random_range(0..c.len())])
             .collect();
-        if let Ok((f, _)) = fit_once(&sample) {
-            reps.push(align(f, &fit0));
-        }
-    }
+        fit_once(&sample).ok().map(|(f, _)| align(f, &fit0))
+    };
+    #[cfg(feature = "parallel")]
+    let reps: Vec<Fit> = {
+        use rayon::prelude::*;
+        seeds.par_iter().filter_map(replicate).collect()
+    };
+    #[cfg(not(feature = "parallel"))]
+    let reps: Vec<Fit> = seeds.iter().filter_map(replicate).collect();
     // The spread over replicates; without a bootstrap the errors are unknown (NaN).
     let error = |get: &dyn Fn(&Coefficients) -> f64| {
         if reps.len() < 2 {
@@ -269,4 +278,31 @@ fn fit_once(c: &[Vec2]) -> Result<(Fit, Tables)> {
         speed_range: [u_lo * vs, u_hi * vs],
     };
     Ok((fit, tables))
+}
+
+#[cfg(all(test, feature = "parallel"))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bootstrap_does_not_depend_on_the_thread_count() {
+        let truth = GtForm {
+            b2: [1.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+            delta: [0.3, 0.0, 0.0, 0.0, 0.0, 0.0],
+            ..Default::default()
+        };
+        let c = truth.sample(20_000, 1).unwrap();
+        let options = FitOptions {
+            bootstrap: 6,
+            seed: 9,
+        };
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| fit_velocities(&c, options).unwrap().0.coefficients)
+        };
+        assert_eq!(on(1), on(2));
+    }
 }

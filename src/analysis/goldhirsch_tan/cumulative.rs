@@ -55,12 +55,15 @@ pub struct Cumulative {
 }
 
 impl Cumulative {
-    /// Counts velocities `c` (already divided by the velocity scale).
-    pub fn count(c: &[[f64; 2]]) -> Self {
+    /// Counts velocities `c` in units of the velocity scale `vs`.
+    pub fn count(c: &[[f64; 2]], vs: f64) -> Self {
         let m = c.len() as f64;
         let mut speeds: Vec<f64> = c
             .iter()
-            .map(|v| (v[0] * v[0] + v[1] * v[1]).sqrt())
+            .map(|v| {
+                let (x, y) = (v[0] / vs, v[1] / vs);
+                (x * x + y * y).sqrt()
+            })
             .collect();
         let [lo, median, hi, u_max] = [SECOND_FIT_RANGE.0, 0.5, SECOND_FIT_RANGE.1, TOP].map(|q| {
             let i = ((speeds.len() - 1) as f64 * q) as usize;
@@ -80,6 +83,7 @@ impl Cumulative {
         let mut sums = vec![[(0.0, 0.0); PSI_TERMS]; k_n];
         let mut squares = vec![[(0.0, 0.0); PSI_TERMS]; k_n];
         for v in c {
+            let v = [v[0] / vs, v[1] / vs];
             let r2 = v[0] * v[0] + v[1] * v[1];
             let k = (r2.sqrt() / du) as usize;
             if k < k_n {

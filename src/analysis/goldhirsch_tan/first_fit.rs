@@ -106,12 +106,12 @@ impl Series {
                 aic.is_finite().then_some((aic, c))
             })
             .collect();
-        let least = fits.iter().map(|f| f.0).fold(f64::INFINITY, f64::min);
-        let weights: Vec<f64> = fits.iter().map(|f| (-(f.0 - least) / 2.0).exp()).collect();
-        let total: f64 = weights.iter().sum();
         if fits.is_empty() {
             return Err(failed());
         }
+        let least = fits.iter().map(|f| f.0).fold(f64::INFINITY, f64::min);
+        let weights: Vec<f64> = fits.iter().map(|f| (-(f.0 - least) / 2.0).exp()).collect();
+        let total: f64 = weights.iter().sum();
         let mut c = vec![0.0; MAX_BASIS];
         let mut size = 0.0;
         for ((_, cd), w) in fits.iter().zip(&weights) {

@@ -192,8 +192,7 @@ fn align(mut f: Fit, reference: &Fit) -> Fit {
 fn fit_once(c: &[Vec2]) -> Result<(Fit, Tables)> {
     let m = c.len() as f64;
     let vs = super::velocities::scale(c);
-    let scaled: Vec<Vec2> = c.iter().map(|v| [v[0] / vs, v[1] / vs]).collect();
-    let cum = Cumulative::count(&scaled);
+    let cum = Cumulative::count(c, vs);
     let (once, psi_residual) = first_fit::once_fitted(&cum, m)?;
     let (u_lo, u_hi) = cum.fit_range;
     let angles = &cum.grid_t[..ANGLE_NODES];

@@ -3,13 +3,17 @@
 //! `cargo run --release --example throughput` runs System I (N = 2×10⁵) with both calendars,
 //! then N = 2×10³ … 2×10⁶, each in its own process so that the peak memory is its own.
 //! `-- --n N [--calendar heap|tournament|queue] [--cpp C] [--repeat K]` measures one case (K
-//! consecutive windows of C collisions per particle: also their median rate); with `--ab`,
-//! the tournament tree against the calendar queue in one process, K alternating windows each; `-- --overhead`
+//! consecutive windows of C collisions per particle: also their median rate); with
+//! `--ab A,B` two calendars in one process, K alternating windows each (names as for
+//! `--calendar`, plus `any-queue`, `any-tournament`: the run-time choice the drivers use;
+//! plain `--ab` is `tournament,queue`); `-- --overhead`
 //! measures what the measurements (collision observer, 100×100 fields) cost on System I.
 //! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
 //! collisions per particle), events per collision by kind, and memory.
 
-use granular_edmd::engine::calendar::{Calendar, CalendarQueue, IndexedHeap, TournamentTree};
+use granular_edmd::engine::calendar::{
+    AnyCalendar, Calendar, CalendarKind, CalendarQueue, IndexedHeap, TournamentTree,
+};
 use granular_edmd::prelude::*;
 use granular_edmd::scene::Scene;
 use std::process::Command;
@@ -97,13 +101,27 @@ fn steady_run<C: Calendar + 'static>(n: usize) -> Box<dyn FnMut(u64)> {
     Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap())
 }
 
+/// [`steady_run`] with the calendar named `name`.
+fn named_run(name: &str, n: usize) -> Box<dyn FnMut(u64)> {
+    let any = |kind: CalendarKind| {
+        let mut sim = steady::<AnyCalendar>(n);
+        sim.use_calendar(|slots| AnyCalendar::new(kind, slots));
+        Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap()) as Box<dyn FnMut(u64)>
+    };
+    match name {
+        "tournament" => steady_run::<TournamentTree>(n),
+        "queue" => steady_run::<CalendarQueue>(n),
+        "heap" => steady_run::<IndexedHeap>(n),
+        "any-queue" => any(CalendarKind::CalendarQueue),
+        "any-tournament" => any(CalendarKind::Tournament),
+        other => panic!("unknown calendar {other}"),
+    }
+}
+
 /// Calendars compared in one process: windows of `cpp` collisions per particle, alternating
 /// between two runs of the same state that differ only in the calendar.
-fn calendars_ab(n: usize, cpp: f64, repeat: usize) {
-    let mut runs = [
-        steady_run::<TournamentTree>(n),
-        steady_run::<CalendarQueue>(n),
-    ];
+fn calendars_ab(names: [&str; 2], n: usize, cpp: f64, repeat: usize) {
+    let mut runs = names.map(|name| named_run(name, n));
     let k = (cpp * n as f64 / 2.0) as u64;
     let mut secs = [0.0; 2];
     for _ in 0..repeat {
@@ -115,8 +133,10 @@ fn calendars_ab(n: usize, cpp: f64, repeat: usize) {
     }
     let rate = |s: f64| (k * repeat as u64) as f64 / s;
     println!(
-        "N={n}: tournament {:.3e} coll/s, calendar queue {:.3e} coll/s, ratio {:.3} ({repeat} alternating windows of {cpp} collisions/particle each)",
+        "N={n}: {} {:.3e} coll/s, {} {:.3e} coll/s, rate ratio second/first {:.3} ({repeat} alternating windows of {cpp} collisions/particle each)",
+        names[0],
         rate(secs[0]),
+        names[1],
         rate(secs[1]),
         secs[0] / secs[1]
     );
@@ -182,8 +202,14 @@ fn main() {
         value("--repeat").map_or(1, |r| r.parse().expect("--repeat takes an integer"));
     if let Some(n) = value("--n") {
         let n: usize = n.parse().expect("--n takes an integer");
-        if args.iter().any(|a| a == "--ab") {
-            calendars_ab(n, cpp, repeat);
+        if let Some(i) = args.iter().position(|a| a == "--ab") {
+            let pair = args
+                .get(i + 1)
+                .filter(|a| !a.starts_with("--"))
+                .map_or("tournament,queue", |a| a.as_str());
+            let names: Vec<&str> = pair.split(',').collect();
+            assert_eq!(names.len(), 2, "--ab takes two calendars, A,B");
+            calendars_ab([names[0], names[1]], n, cpp, repeat);
             return;
         }
         match value("--calendar").as_deref() {

@@ -1,7 +1,8 @@
 //! Running a scene: initial condition, elastic phase, transient, sampling, summary.
 
 use crate::boundary::{Boundary, Periodic};
-use crate::engine::calendar::Calendar;
+use crate::dispatch::{Engine, choose_calendar};
+use crate::engine::calendar::{Calendar, CalendarKind};
 use crate::engine::observer::Virial;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
 use crate::error::{RemedyKeys, Result};
@@ -206,8 +207,8 @@ struct Typed<'a, B> {
 
 impl<B: Boundary> crate::dispatch::WithEngineTypes for Typed<'_, B> {
     type Output = Result<RunSummary>;
-    fn run<L: CollisionLaw, C: Calendar + Default>(self, law: L) -> Result<RunSummary> {
-        run_typed::<B, L, C>(self.ctx, self.boundary, law)
+    fn run<L: CollisionLaw>(self, law: L, calendar: CalendarKind) -> Result<RunSummary> {
+        run_typed(self.ctx, self.boundary, law, calendar)
     }
 }
 
@@ -270,10 +271,11 @@ impl PhaseSeconds {
     }
 }
 
-fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
+fn run_typed<B: Boundary, L: CollisionLaw>(
     ctx: Context,
     boundary: B,
     law: L,
+    calendar: CalendarKind,
 ) -> Result<RunSummary> {
     let Context {
         scene,
@@ -297,7 +299,7 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
     let size = scene.system.box_size;
     let area = size[0] * size[1];
     let masses: Vec<f64> = species.iter().map(|s| s.mass).collect();
-    let (mut sim, mut st): (Simulation<B, L, C>, Driver) = match resume {
+    let (mut sim, mut st): (Engine<B, L>, Driver) = match resume {
         Some(ck) => {
             let (mut st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             let sim = Simulation::restore(&engine)?;
@@ -354,8 +356,9 @@ fn run_typed<B: Boundary, L: CollisionLaw, C: Calendar + Default>(
             (sim, st)
         }
     };
+    choose_calendar(&mut sim, calendar);
     sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
-    let cpp = |sim: &Simulation<B, L, C>| 2.0 * sim.counts().collision as f64 / n as f64;
+    let cpp = |sim: &Engine<B, L>| 2.0 * sim.counts().collision as f64 / n as f64;
     let mut writer = out.map(|dir| {
         crate::checkpoint::Writer::new(
             dir,

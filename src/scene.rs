@@ -174,19 +174,7 @@ pub(crate) fn default_checkpoint_minutes() -> f64 {
     10.0
 }
 
-/// Event calendar implementations.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum CalendarKind {
-    /// Calendar queue: buckets of equal time width, O(1) per update (default: as fast as the
-    /// tree at N = 2×10³, up to ~1.15× faster from 2×10⁴ on, see the README).
-    #[default]
-    CalendarQueue,
-    /// Complete binary tournament tree.
-    Tournament,
-    /// The `priority-queue` crate's indexed heap.
-    Heap,
-}
+pub use crate::engine::calendar::CalendarKind;
 
 /// Engine tuning.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -3,8 +3,8 @@
 use super::budget::Budget;
 use super::scene::ChuteScene;
 use crate::checkpoint::{Checkpoint, SavedScene};
-use crate::dispatch::WithEngineTypes;
-use crate::engine::calendar::Calendar;
+use crate::dispatch::{Engine, choose_calendar};
+use crate::engine::calendar::CalendarKind;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
 use crate::error::{Error, Result};
 use crate::law::CollisionLaw;
@@ -215,10 +215,17 @@ struct Typed<'a> {
     progress: &'a mut dyn FnMut(f64, f64),
 }
 
-impl WithEngineTypes for Typed<'_> {
+impl crate::dispatch::WithEngineTypes for Typed<'_> {
     type Output = Result<ChuteRunOutput>;
-    fn run<L: CollisionLaw, C: Calendar + Default>(self, law: L) -> Self::Output {
-        run_with::<L, C>(self.scene, law, self.out, self.resume, self.progress)
+    fn run<L: CollisionLaw>(self, law: L, calendar: CalendarKind) -> Self::Output {
+        run_with(
+            self.scene,
+            law,
+            calendar,
+            self.out,
+            self.resume,
+            self.progress,
+        )
     }
 }
 
@@ -259,9 +266,10 @@ struct Driver {
     trajectory: crate::trajectory::Mark,
 }
 
-fn run_with<L: CollisionLaw, C: Calendar + Default>(
+fn run_with<L: CollisionLaw>(
     scene: &ChuteScene,
     law: L,
+    calendar: CalendarKind,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
     progress: &mut dyn FnMut(f64, f64),
@@ -274,7 +282,7 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
     let dt = scene.run.sample_interval;
     let samples = (scene.run.duration / dt).round() as usize;
     let [w0, w1] = scene.run.profile_window;
-    let (mut sim, mut st): (Simulation<Chute, L, C>, Driver) = match resume {
+    let (mut sim, mut st): (Engine<Chute, L>, Driver) = match resume {
         Some(ck) => {
             let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             (Simulation::restore(&engine)?, st)
@@ -318,6 +326,7 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
             (sim, st)
         }
     };
+    choose_calendar(&mut sim, calendar);
     sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
     let mut writer = out.map(|dir| {
         crate::checkpoint::Writer::new(

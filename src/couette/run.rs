@@ -2,7 +2,8 @@
 
 use super::scene::{CouetteScene, Scales, SpeedSpec, initial_particles};
 use crate::checkpoint::Checkpoint;
-use crate::engine::calendar::Calendar;
+use crate::dispatch::{Engine, choose_calendar};
+use crate::engine::calendar::CalendarKind;
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{Error, RemedyKeys, Result};
 use crate::law::CollisionLaw;
@@ -263,10 +264,11 @@ struct Typed<'a> {
 
 impl crate::dispatch::WithEngineTypes for Typed<'_> {
     type Output = Result<CouetteRunOutput>;
-    fn run<L: CollisionLaw, C: Calendar + Default>(self, law: L) -> Self::Output {
-        run_with::<L, C>(
+    fn run<L: CollisionLaw>(self, law: L, calendar: CalendarKind) -> Self::Output {
+        run_with(
             self.scene,
             law,
+            calendar,
             self.checkpoints,
             self.resume,
             self.progress,
@@ -310,9 +312,10 @@ struct Driver {
     trajectory: crate::trajectory::Mark,
 }
 
-fn run_with<L: CollisionLaw, C: Calendar + Default>(
+fn run_with<L: CollisionLaw>(
     scene: &CouetteScene,
     law: L,
+    calendar: CalendarKind,
     checkpoints: Option<&Path>,
     resume: Option<&Checkpoint>,
     progress: &mut dyn FnMut(f64, f64),
@@ -340,7 +343,7 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
     let samples = (scene.run.duration / scene.run.sample_interval).round() as usize;
     let [w0, w1] = scene.run.profile_window;
     let tracer_ids: Vec<usize> = (0..scene.run.tracers.min(counts[0])).collect();
-    let (mut sim, mut st): (Simulation<Walls, L, C>, Driver) = match resume {
+    let (mut sim, mut st): (Engine<Walls, L>, Driver) = match resume {
         Some(ck) => {
             let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             (Simulation::restore(&engine)?, st)
@@ -374,6 +377,7 @@ fn run_with<L: CollisionLaw, C: Calendar + Default>(
             (sim, st)
         }
     };
+    choose_calendar(&mut sim, calendar);
     sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
     let interval = scene.run.sample_interval;
     let mut writer = checkpoints.map(|dir| {

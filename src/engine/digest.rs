@@ -57,7 +57,9 @@ impl Observer for Recorder {
 mod tests {
     use super::*;
     use crate::couette::CouetteScene;
-    use crate::engine::calendar::{Calendar, CalendarQueue, TournamentTree};
+    use crate::engine::calendar::{
+        AnyCalendar, Calendar, CalendarKind, CalendarQueue, TournamentTree,
+    };
     use crate::engine::{EngineOptions, Simulation};
     use crate::law::{CollisionLaw, ConstantRestitution};
 
@@ -105,7 +107,7 @@ mod tests {
     const CHANNEL: u64 = 0x3ecd_e540_31e1_9f23;
     const INTRUDER: u64 = 0x30d2_5e58_4647_cd3b;
 
-    fn digests<C: Calendar>() -> [u64; 3] {
+    fn system_i<C: Calendar>() -> Simulation<crate::boundary::LeesEdwards, ConstantRestitution, C> {
         let scene = crate::scene::Scene::system_i(&[]).unwrap();
         let (species, counts) = scene.species();
         let b = scene.lees_edwards();
@@ -125,8 +127,12 @@ mod tests {
             reorder: scene.engine.reorder,
             ..EngineOptions::default()
         };
+        Simulation::new(b, law, &species, &particles, options).unwrap()
+    }
+
+    fn digests<C: Calendar>() -> [u64; 3] {
         [
-            digest(Simulation::<_, _, C>::new(b, law, &species, &particles, options).unwrap()),
+            digest(system_i::<C>()),
             couette::<C>("data/scenes/babic_case_i.toml"),
             couette::<C>("data/scenes/intruder_phi2.toml"),
         ]
@@ -144,5 +150,21 @@ mod tests {
     #[test]
     fn the_calendar_queue_gives_the_same_sequences() {
         assert_eq!(digests::<CalendarQueue>(), [SYSTEM_I, CHANNEL, INTRUDER]);
+    }
+
+    /// The drivers' calendar, chosen at run time and switched in after the engine was built
+    /// with the default kind, gives the same sequence whatever its kind.
+    #[test]
+    fn a_calendar_chosen_at_run_time_gives_the_same_sequence() {
+        for kind in [
+            CalendarKind::Tournament,
+            CalendarKind::Heap,
+            CalendarKind::CalendarQueue,
+        ] {
+            let mut sim = system_i::<AnyCalendar>();
+            sim.use_calendar(|slots| AnyCalendar::new(kind, slots));
+            assert_eq!(sim.calendar().kind(), kind);
+            assert_eq!(digest(sim), SYSTEM_I, "{kind:?}");
+        }
     }
 }

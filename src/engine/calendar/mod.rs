@@ -6,6 +6,7 @@ pub use buckets::CalendarQueue;
 
 use ordered_float::OrderedFloat;
 use priority_queue::PriorityQueue;
+use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
 
 /// A priority queue holding exactly one pending time per slot `0..len`.
@@ -24,6 +25,101 @@ pub trait Calendar {
     fn shift(&mut self, dt: f64);
     /// Bytes held, for memory accounting.
     fn memory_bytes(&self) -> usize;
+}
+
+/// Event calendar implementations (the scene key `engine.calendar`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum CalendarKind {
+    /// Calendar queue: buckets of equal time width, O(1) per update (default: as fast as the
+    /// tree at N = 2×10³, up to ~1.15× faster from 2×10⁴ on, see the README).
+    #[default]
+    CalendarQueue,
+    /// Complete binary tournament tree.
+    Tournament,
+    /// The `priority-queue` crate's indexed heap.
+    Heap,
+}
+
+/// A calendar of the kind chosen at run time: one engine type serves every
+/// [`CalendarKind`], so a run driver compiles the engine once per law and boundary, not
+/// once per calendar as well. Each call is one match on the kind, then the chosen
+/// calendar's own code.
+#[derive(Clone, Debug)]
+pub enum AnyCalendar {
+    /// A [`CalendarQueue`].
+    Queue(CalendarQueue),
+    /// A [`TournamentTree`].
+    Tournament(TournamentTree),
+    /// An [`IndexedHeap`].
+    Heap(IndexedHeap),
+}
+
+impl AnyCalendar {
+    /// A calendar of kind `kind` with `len` slots, all at `+∞`.
+    pub fn new(kind: CalendarKind, len: usize) -> Self {
+        match kind {
+            CalendarKind::CalendarQueue => Self::Queue(CalendarQueue::with_slots(len)),
+            CalendarKind::Tournament => Self::Tournament(TournamentTree::with_slots(len)),
+            CalendarKind::Heap => Self::Heap(IndexedHeap::with_slots(len)),
+        }
+    }
+
+    /// Its kind.
+    pub fn kind(&self) -> CalendarKind {
+        match self {
+            Self::Queue(_) => CalendarKind::CalendarQueue,
+            Self::Tournament(_) => CalendarKind::Tournament,
+            Self::Heap(_) => CalendarKind::Heap,
+        }
+    }
+}
+
+/// Forwards a call to the calendar inside an [`AnyCalendar`].
+macro_rules! each {
+    ($self:expr, $c:ident => $call:expr) => {
+        match $self {
+            AnyCalendar::Queue($c) => $call,
+            AnyCalendar::Tournament($c) => $call,
+            AnyCalendar::Heap($c) => $call,
+        }
+    };
+}
+
+impl Calendar for AnyCalendar {
+    /// A calendar queue (the default kind); [`AnyCalendar::new`] chooses another.
+    fn with_slots(len: usize) -> Self {
+        Self::new(CalendarKind::default(), len)
+    }
+
+    #[inline]
+    fn set(&mut self, slot: usize, time: f64) {
+        each!(self, c => c.set(slot, time))
+    }
+
+    #[inline]
+    fn first(&mut self) -> (usize, f64) {
+        each!(self, c => c.first())
+    }
+
+    #[inline]
+    fn get(&self, slot: usize) -> f64 {
+        each!(self, c => c.get(slot))
+    }
+
+    fn shift(&mut self, dt: f64) {
+        each!(self, c => c.shift(dt))
+    }
+
+    fn memory_bytes(&self) -> usize {
+        each!(self, c => c.memory_bytes())
+    }
+}
+
+impl Default for AnyCalendar {
+    fn default() -> Self {
+        Self::with_slots(0)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -604,6 +604,24 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.law = law;
     }
 
+    /// The event calendar.
+    pub fn calendar(&self) -> &C {
+        &self.calendar
+    }
+
+    /// Moves every pending time into a calendar made by `make(slots)` and schedules with it
+    /// from now on: how a driver gives an [`AnyCalendar`](crate::engine::calendar::AnyCalendar)
+    /// the kind a scene chose. The event sequence does not change (every calendar yields the
+    /// same order, ties to the lowest slot).
+    pub fn use_calendar(&mut self, make: impl FnOnce(usize) -> C) {
+        let slots = self.disks.len() + self.global_slots();
+        let mut calendar = make(slots);
+        for s in 0..slots {
+            calendar.set(s, self.calendar.get(s));
+        }
+        self.calendar = calendar;
+    }
+
     /// The same simulation under another kind of collision law (e.g. an elastic start that
     /// continues inelastic). Histories start empty: no collision counts as recent.
     pub fn with_law<L2: CollisionLaw>(self, law: L2) -> Simulation<B, L2, C> {

@@ -74,6 +74,7 @@ proptest! {
     #[test]
     fn npy_reader_never_panics_on_bytes(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
         let _ = granular_edmd::npy::parse_f64(&bytes, "fuzz");
+        let _ = granular_edmd::npy::parse_u32(&bytes, "fuzz");
     }
 
     #[test]
@@ -83,6 +84,7 @@ proptest! {
         bytes[p] = byte;
         bytes.truncate(cut.max(1).min(bytes.len()));
         let _ = granular_edmd::npy::parse_f64(&bytes, "fuzz");
+        let _ = granular_edmd::npy::parse_u32(&bytes, "fuzz");
     }
 }
 

@@ -1,22 +1,26 @@
-//! NPY files as numpy writes and reads them: `float64`, C order; readers accept float32 too.
+//! NPY files as numpy writes and reads them: written as `float64`/`uint32`, C order; read in format versions 1–3, either byte order, C or Fortran order.
 
 use crate::error::{Error, Result};
 use std::path::Path;
 
+mod header;
+
 /// Writes an `f64` array of the given shape (C order) atomically.
 pub fn write_f64(path: &Path, shape: &[usize], data: &[f64]) -> Result<()> {
-    write(path, shape, data)
+    write(path, "<f8", shape, data, |v| v.to_le_bytes())
 }
 
 /// Writes a `u32` array of the given shape (C order) atomically.
 pub fn write_u32(path: &Path, shape: &[usize], data: &[u32]) -> Result<()> {
-    write(path, shape, data)
+    write(path, "<u4", shape, data, |v| v.to_le_bytes())
 }
 
-fn write<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
+fn write<T: Copy, const S: usize>(
     path: &Path,
+    descr: &str,
     shape: &[usize],
     data: &[T],
+    bytes_of: fn(T) -> [u8; S],
 ) -> Result<()> {
     assert_eq!(
         shape.iter().product::<usize>(),
@@ -24,19 +28,10 @@ fn write<T: npyz::Serialize + npyz::AutoSerialize + Copy>(
         "shape {shape:?} does not match {} values",
         data.len()
     );
-    let shape: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
-    let mut bytes = Vec::new();
-    {
-        use npyz::WriterBuilder;
-        let mut w = npyz::WriteOptions::new()
-            .default_dtype()
-            .shape(&shape)
-            .writer(&mut bytes)
-            .begin_nd()
-            .map_err(|e| Error::io(path, e))?;
-        w.extend(data.iter().copied())
-            .map_err(|e| Error::io(path, e))?;
-        w.finish().map_err(|e| Error::io(path, e))?;
+    let mut bytes = header::format(descr, shape);
+    bytes.reserve(S * data.len());
+    for &v in data {
+        bytes.extend(bytes_of(v));
     }
     crate::io::write_atomic(path, &bytes)
 }
@@ -57,52 +52,78 @@ pub fn read_f64(path: &Path) -> Result<Array> {
     parse_f64(&bytes, &path.display().to_string())
 }
 
+/// The file's header and exactly its data bytes.
+fn open<'a>(bytes: &'a [u8], name: &str) -> Result<(header::Header, &'a [u8])> {
+    let bad = |m: String| Error::Input(format!("{name}: {m}"));
+    let (h, data) =
+        header::split(bytes).map_err(|e| bad(format!("not a readable NPY file ({e})")))?;
+    let need = h
+        .shape
+        .iter()
+        .try_fold(h.dtype.size, |n, &d| n.checked_mul(d))
+        .ok_or_else(|| bad(format!("shape {:?} is too large", h.shape)))?;
+    if data.len() < need {
+        return Err(bad(format!(
+            "truncated or unreadable data ({} bytes, shape {:?} of {} needs {need})",
+            data.len(),
+            h.shape,
+            h.dtype.descr
+        )));
+    }
+    if data.len() > need {
+        return Err(bad(format!(
+            "{} bytes after the data its shape {:?} of {} holds",
+            data.len() - need,
+            h.shape,
+            h.dtype.descr
+        )));
+    }
+    Ok((h, data))
+}
+
+/// The elements of `data`, `S` bytes each, in little-endian order.
+fn elements<const S: usize>(data: &[u8], big_endian: bool) -> impl Iterator<Item = [u8; S]> {
+    data.chunks_exact(S).map(move |c| {
+        let mut b: [u8; S] = c.try_into().expect("chunks of S bytes");
+        if big_endian {
+            b.reverse();
+        }
+        b
+    })
+}
+
 /// [`read_f64`] on bytes in memory; `name` labels errors.
 pub fn parse_f64(bytes: &[u8], name: &str) -> Result<Array> {
     let bad = |m: String| Error::Input(format!("{name}: {m}"));
-    let npy =
-        npyz::NpyFile::new(bytes).map_err(|e| bad(format!("not a readable NPY file ({e})")))?;
-    let shape: Vec<usize> = npy.shape().iter().map(|&s| s as usize).collect();
-    let order = npy.order();
-    let dtype = npy.dtype();
-    let expected: usize = shape.iter().product();
-    let data: Vec<f64> = match &dtype {
-        npyz::DType::Plain(t) if t.type_char() == npyz::TypeChar::Float && t.size_field() == 8 => {
-            npy.into_vec::<f64>()
-                .map_err(|e| bad(format!("truncated or unreadable data ({e})")))?
-        }
-        npyz::DType::Plain(t) if t.type_char() == npyz::TypeChar::Float && t.size_field() == 4 => {
-            npy.into_vec::<f32>()
-                .map_err(|e| bad(format!("truncated or unreadable data ({e})")))?
-                .into_iter()
-                .map(f64::from)
-                .collect()
-        }
-        other => {
+    let (h, raw) = open(bytes, name)?;
+    let big = h.dtype.big_endian;
+    let data: Vec<f64> = match (h.dtype.kind, h.dtype.size) {
+        ('f', 8) => elements(raw, big).map(f64::from_le_bytes).collect(),
+        ('f', 4) => elements(raw, big)
+            .map(|b| f64::from(f32::from_le_bytes(b)))
+            .collect(),
+        _ => {
             return Err(bad(format!(
                 "dtype {} is not float32 or float64",
-                other.descr()
+                h.dtype.descr
             )));
         }
     };
-    if data.len() != expected {
-        return Err(bad(format!(
-            "holds {} values, its shape {shape:?} needs {expected}",
-            data.len()
-        )));
-    }
     if let Some(i) = data.iter().position(|v| !v.is_finite()) {
         return Err(bad(format!(
             "value {i} (flat index) is {}: NaN and infinity are not allowed",
             data[i]
         )));
     }
-    let data = if order == npyz::Order::Fortran && shape.len() > 1 {
-        fortran_to_c(&data, &shape)
+    let data = if h.fortran_order && h.shape.len() > 1 {
+        fortran_to_c(&data, &h.shape)
     } else {
         data
     };
-    Ok(Array { shape, data })
+    Ok(Array {
+        shape: h.shape,
+        data,
+    })
 }
 
 /// Reads an `(M, 2)` array (float32 or float64) as pairs; `what` says what the file should
@@ -123,49 +144,35 @@ pub fn read_pairs(path: &Path, what: &str) -> Result<Vec<[f64; 2]>> {
 /// (indices such as species); negative or larger values are errors.
 pub fn read_u32(path: &Path) -> Result<Vec<u32>> {
     let name = path.display().to_string();
-    let bad = |m: String| Error::Input(format!("{name}: {m}"));
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let npy = npyz::NpyFile::new(&bytes[..])
-        .map_err(|e| bad(format!("not a readable NPY file ({e})")))?;
-    if npy.shape().len() != 1 {
-        return Err(bad(format!(
-            "shape {:?}, expected one dimension",
-            npy.shape()
-        )));
+    parse_u32(&bytes, &name)
+}
+
+/// [`read_u32`] on bytes in memory; `name` labels errors.
+pub fn parse_u32(bytes: &[u8], name: &str) -> Result<Vec<u32>> {
+    let bad = |m: String| Error::Input(format!("{name}: {m}"));
+    let (h, raw) = open(bytes, name)?;
+    if h.shape.len() != 1 {
+        return Err(bad(format!("shape {:?}, expected one dimension", h.shape)));
     }
-    let unreadable = |e: std::io::Error| bad(format!("truncated or unreadable data ({e})"));
-    let wide: Vec<i128> = match npy.dtype() {
-        npyz::DType::Plain(t) => match (t.type_char(), t.size_field()) {
-            (npyz::TypeChar::Uint, 4) => npy
-                .into_vec::<u32>()
-                .map_err(unreadable)?
-                .into_iter()
-                .map(i128::from)
-                .collect(),
-            (npyz::TypeChar::Uint, 8) => npy
-                .into_vec::<u64>()
-                .map_err(unreadable)?
-                .into_iter()
-                .map(i128::from)
-                .collect(),
-            (npyz::TypeChar::Int, 4) => npy
-                .into_vec::<i32>()
-                .map_err(unreadable)?
-                .into_iter()
-                .map(i128::from)
-                .collect(),
-            (npyz::TypeChar::Int, 8) => npy
-                .into_vec::<i64>()
-                .map_err(unreadable)?
-                .into_iter()
-                .map(i128::from)
-                .collect(),
-            _ => return Err(bad(format!("dtype {} is not a 32- or 64-bit integer", t))),
-        },
-        other => {
+    let big = h.dtype.big_endian;
+    let wide: Vec<i128> = match (h.dtype.kind, h.dtype.size) {
+        ('u', 4) => elements(raw, big)
+            .map(|b| i128::from(u32::from_le_bytes(b)))
+            .collect(),
+        ('u', 8) => elements(raw, big)
+            .map(|b| i128::from(u64::from_le_bytes(b)))
+            .collect(),
+        ('i', 4) => elements(raw, big)
+            .map(|b| i128::from(i32::from_le_bytes(b)))
+            .collect(),
+        ('i', 8) => elements(raw, big)
+            .map(|b| i128::from(i64::from_le_bytes(b)))
+            .collect(),
+        _ => {
             return Err(bad(format!(
                 "dtype {} is not a 32- or 64-bit integer",
-                other.descr()
+                h.dtype.descr
             )));
         }
     };

@@ -31,7 +31,7 @@
 //! |---|---|
 //! | plain data, geometry and laws | [`particle`] (disks, species), [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
 //! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs, [`engine::flight`] (parabolic flights) |
-//! | scenes and runs | [`scene`], [`dispatch`], [`init`], [`run`], [`couette`], [`chute`], [`sweep`], [`resources`], [`checkpoint`], [`stop`] |
+//! | scenes and runs | [`scene`], [`kind`], [`dispatch`], [`init`], [`run`], [`couette`], [`chute`], [`sweep`], [`resources`], [`checkpoint`], [`stop`] |
 //! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages) |
 //! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
 //! | files | [`npy`], [`io`], [`snapshot`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |
@@ -64,6 +64,7 @@ pub mod error;
 pub mod geometry;
 pub mod init;
 pub mod io;
+pub mod kind;
 pub mod law;
 pub mod measure;
 pub mod npy;

@@ -5,7 +5,7 @@ use granular_edmd::checkpoint::{Checkpoint, SavedScene};
 use granular_edmd::chute::ChuteScene;
 use granular_edmd::couette::CouetteScene;
 use granular_edmd::error::{Error, Result};
-use granular_edmd::run::Progress;
+use granular_edmd::kind::SceneKind;
 use granular_edmd::scene::Scene;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -122,7 +122,8 @@ struct SweepArgs {
     /// up among the scene's tables); repeat for a grid of all combinations.
     #[arg(long = "param", value_name = "KEY=V1,V2,…")]
     params: Vec<String>,
-    /// Replicas per grid point, with `initial.seed` counted up from the scene's.
+    /// Replicas per grid point, with the scene's seed (`initial.seed`; `run.seed` of Couette
+    /// and chute scenes) counted up.
     #[arg(long)]
     seeds: Option<usize>,
     /// Run only task I (0-based; e.g. `$SLURM_ARRAY_TASK_ID`); `sweep collect` merges.
@@ -188,7 +189,7 @@ fn dispatch(command: Command) -> Result<()> {
         Command::Sweep(SweepArgs {
             action: Some(SweepAction::Collect { dir }),
             ..
-        }) => report_sweep(&dir, &granular_edmd::sweep::collect(&dir)?),
+        }) => collect_command(&dir),
         Command::Sweep(a) => sweep_command(a),
     }
 }
@@ -374,19 +375,48 @@ fn sweep_command(
             "<bundled system_i.toml>".to_string(),
         ),
     };
-    let other_kind = if ChuteScene::is_chute(&text) {
-        Some("a chute")
-    } else if CouetteScene::is_couette(&text) {
-        Some("a Couette")
-    } else {
-        None
+    let args = SweepArgs {
+        action: None,
+        scene,
+        params,
+        seeds,
+        task_index,
+        tasks,
+        list,
+        out,
+        overrides,
+        jobs,
+        resume,
+        quiet,
     };
-    if let Some(kind) = other_kind {
-        return Err(Error::Input(format!(
-            "{source} is {kind} scene: sweeps take periodic and Lees–Edwards scenes only (run \
-             the others one by one with `granular-edmd run … --set key=value`)"
-        )));
+    let kind = granular_edmd::kind::kind_of(&text);
+    if kind == ChuteScene::KIND {
+        sweep_kind::<ChuteScene>(args, text, source)
+    } else if kind == CouetteScene::KIND {
+        sweep_kind::<CouetteScene>(args, text, source)
+    } else {
+        sweep_kind::<Scene>(args, text, source)
     }
+}
+
+/// `granular-edmd sweep` over scenes of kind `K`.
+fn sweep_kind<K: SceneKind>(
+    SweepArgs {
+        params,
+        seeds,
+        task_index,
+        tasks,
+        list,
+        out,
+        overrides,
+        jobs,
+        resume,
+        quiet,
+        ..
+    }: SweepArgs,
+    text: String,
+    source: String,
+) -> Result<()> {
     let params = params
         .iter()
         .map(|p| {
@@ -405,7 +435,7 @@ fn sweep_command(
             Ok((key.trim().to_string(), values))
         })
         .collect::<Result<Vec<_>>>()?;
-    let name = Scene::parse(&text, &source, &overrides)?.name;
+    let name = K::parse(&text, &source, &overrides)?.name().to_string();
     let out = out.unwrap_or_else(|| Path::new("out").join(format!("{name}-sweep")));
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let spec = granular_edmd::sweep::SweepSpec {
@@ -419,7 +449,7 @@ fn sweep_command(
         jobs,
         resume,
     };
-    let all = spec.scenes()?;
+    let all = spec.scenes::<K>()?;
     if list {
         for (k, (t, _)) in all.iter().enumerate() {
             println!("{k} {}", t.name);
@@ -442,29 +472,43 @@ fn sweep_command(
             if task_index.is_some_and(|i| i != k) {
                 return ProgressBar::hidden();
             }
-            let b = bars.add(ProgressBar::new(1));
+            let b = bars.add(ProgressBar::new(1000));
             b.set_style(style.clone());
             b.set_prefix(t.name.clone());
             b
         })
         .collect();
-    let outcome = granular_edmd::sweep::sweep(&spec, &out, &|k, p| {
-        handles[k].set_length(p.total);
-        handles[k].set_position(p.collisions);
+    let outcome = granular_edmd::sweep::sweep::<K>(&spec, &out, &|k, p| {
+        handles[k].set_position((1000.0 * p.done / p.total) as u64);
         handles[k].set_message(p.phase);
     })?;
     handles.iter().for_each(ProgressBar::finish_and_clear);
     report_sweep(&out, &outcome)
 }
 
-/// Prints a sweep's finished, failed and missing tasks; failed tasks make it an error.
-fn report_sweep(out: &Path, o: &granular_edmd::sweep::SweepOutcome) -> Result<()> {
+/// `granular-edmd sweep collect DIR`, for the kind of scene the sweep in `dir` ran.
+fn collect_command(dir: &Path) -> Result<()> {
+    use granular_edmd::sweep::{collect, kind_in};
+    let kind = kind_in(dir)?;
+    if kind == ChuteScene::KIND {
+        report_sweep(dir, &collect::<ChuteScene>(dir)?)
+    } else if kind == CouetteScene::KIND {
+        report_sweep(dir, &collect::<CouetteScene>(dir)?)
+    } else {
+        report_sweep(dir, &collect::<Scene>(dir)?)
+    }
+}
+
+/// Prints a sweep's finished, failed and missing tasks (each finished one with its first
+/// result); failed tasks make it an error.
+fn report_sweep<K: SceneKind>(out: &Path, o: &granular_edmd::sweep::SweepOutcome<K>) -> Result<()> {
     for r in &o.runs {
+        let (name, first) = K::scalars(&r.summary)[0];
         println!(
-            "{}: T = {} ({:.1} s)",
+            "{}: {name} = {} ({:.1} s)",
             r.task.name,
-            r.summary.temperature.show(|x| format!("{x:.5}")),
-            r.summary.wall_seconds
+            first.show(|x| format!("{x:.5}")),
+            K::cost(&r.summary).wall_seconds
         );
     }
     println!(
@@ -556,9 +600,9 @@ fn run_any(
     quiet: bool,
 ) -> Result<()> {
     match scene {
-        SavedScene::Periodic(s) => run_scene(s, out, checkpoint, quiet),
-        SavedScene::Couette(s) => run_couette(s, out, checkpoint, quiet),
-        SavedScene::Chute(s) => run_chute(s, out, checkpoint, quiet),
+        SavedScene::Periodic(s) => run_kind(s, out, checkpoint, quiet),
+        SavedScene::Couette(s) => run_kind(s, out, checkpoint, quiet),
+        SavedScene::Chute(s) => run_kind(s, out, checkpoint, quiet),
     }
 }
 
@@ -582,193 +626,77 @@ fn stopped_note(out: &Path) -> String {
     }
 }
 
-fn run_scene(
-    scene: &Scene,
+/// Runs (or resumes) a scene of any kind into `out` with a progress bar and prints its
+/// warnings and results.
+fn run_kind<K: SceneKind>(
+    scene: &K,
     out: &Path,
     checkpoint: Option<&Checkpoint>,
     quiet: bool,
 ) -> Result<()> {
     scene.validate()?;
-    scene.check_memory()?;
-    warn(&scene.warnings());
+    granular_edmd::resources::check(
+        &scene.memory(),
+        granular_edmd::resources::limit(scene.memory_limit_gib()),
+    )?;
+    let mut printed = scene.warnings();
+    warn(&printed);
+    printed.extend(
+        checkpoint
+            .iter()
+            .flat_map(|c| c.skipped.iter().map(|s| format!("skipped {s}"))),
+    );
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(1)
     };
+    let counts_collisions = K::PROGRESS_UNIT == "collisions";
+    let template = if counts_collisions {
+        "{msg:>9} [{bar:40}] {pos}/{len} collisions  {rate}  eta {eta}"
+    } else {
+        "{msg} [{bar:40}] {percent}%  eta {eta}"
+    };
     bar.set_style(
-        ProgressStyle::with_template(
-            "{msg:>9} [{bar:40}] {pos}/{len} collisions  {rate}  eta {eta}",
-        )
-        .expect("static template")
-        .with_key(
-            "rate",
-            |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                // A write into the bar's line buffer cannot fail.
-                let _ = write!(w, "{:.1e} coll/s", state.per_sec());
-            },
-        )
-        .progress_chars("=> "),
+        ProgressStyle::with_template(template)
+            .expect("static template")
+            .with_key(
+                "rate",
+                |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    // A write into the bar's line buffer cannot fail.
+                    let _ = write!(w, "{:.1e} coll/s", state.per_sec());
+                },
+            )
+            .progress_chars("=> "),
     );
-    let mut show = |p: Progress| {
-        bar.set_length(p.total);
-        bar.set_position(p.collisions);
-        bar.set_message(p.phase);
+    let mut show = |p: granular_edmd::kind::Progress| {
+        if counts_collisions {
+            bar.set_length(p.total as u64);
+            bar.set_position(p.done as u64);
+            bar.set_message(p.phase);
+        } else {
+            bar.set_length(1000);
+            bar.set_position((1000.0 * p.done / p.total) as u64);
+            bar.set_message(format!("{:.1}/{} {}", p.done, p.total, K::PROGRESS_UNIT));
+        }
     };
-    let summary = match checkpoint {
-        Some(c) => granular_edmd::run::resume(scene, c, out, &mut show)?,
-        None => granular_edmd::run::run(scene, Some(out), &mut show)?,
-    };
+    let summary = scene.run_in(out, checkpoint, &mut show)?;
     bar.finish_and_clear();
-    if !summary.complete {
+    let new: Vec<String> = K::summary_warnings(&summary)
+        .iter()
+        .filter(|w| !printed.contains(w))
+        .cloned()
+        .collect();
+    warn(&new);
+    if !K::complete(&summary) {
         eprintln!(
-            "stopped early (interrupt or engine.max_events): wrote the {} samples taken (summary marked incomplete){}",
-            summary.samples,
+            "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete){}",
             stopped_note(out)
         );
     }
-    // The scene's warnings and the skipped checkpoints were printed before the run.
-    let known = scene.warnings().len() + checkpoint.map_or(0, |c| c.skipped.len());
-    warn(&summary.warnings[known.min(summary.warnings.len())..]);
-    let path = out.join("summary.json");
-    let t = &summary.temperature;
-    println!(
-        "{}: N = {}, e = {}, {:.1} collisions/particle in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
-        summary.scene,
-        summary.n_particles,
-        summary.restitution,
-        summary.collisions_per_particle,
-        summary.wall_seconds,
-        summary.collisions_per_second,
-        summary.events_per_collision
-    );
-    println!(
-        "T = {}, flatness = {}, p = {}; wrote {}",
-        t.show(|x| format!("{x:.5}")),
-        summary.flatness.show(|x| format!("{x:.4}")),
-        summary.pressure.show(|x| format!("{x:.4e}")),
-        path.display()
-    );
-    Ok(())
-}
-
-/// Tells the user that a run measured in simulated time stopped before its end.
-fn stopped_early(out: &Path) {
-    eprintln!(
-        "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete){}",
-        stopped_note(out)
-    );
-}
-
-/// A progress bar in thousandths of a run's simulated time (hidden when `quiet`).
-fn share_bar(quiet: bool) -> ProgressBar {
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(1000)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {percent}%  eta {eta}")
-            .expect("static template")
-            .progress_chars("=> "),
-    );
-    bar
-}
-
-fn run_chute(
-    scene: &ChuteScene,
-    out: &Path,
-    checkpoint: Option<&Checkpoint>,
-    quiet: bool,
-) -> Result<()> {
-    use granular_edmd::chute;
-    let bar = share_bar(quiet);
-    let mut show = |done: f64, total: f64| {
-        bar.set_position((1000.0 * done / total) as u64);
-        bar.set_message(format!("{done:.0}/{total} √(D/g)"));
-    };
-    let result = match checkpoint {
-        Some(c) => chute::resume(scene, c, out, &mut show)?,
-        None => chute::run(scene, Some(out), &mut show)?,
-    };
-    bar.finish_and_clear();
-    warn(&result.summary.warnings);
-    warn(&chute::write(&result, out, true)?);
-    if !result.summary.complete {
-        stopped_early(out);
-    }
-    let s = &result.summary;
-    println!(
-        "{}: N = {}, θ = {} rad, e = {}, {:.0} √(D/g) in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
-        s.scene,
-        s.n_particles,
-        s.angle,
-        s.restitution,
-        s.time,
-        s.wall_seconds,
-        s.collisions_per_second,
-        s.events_per_collision
-    );
-    let f = |x: f64| format!("{x:.4}");
-    println!(
-        "{}: U = {} √(gD), dU/dt = {}, (power − dissipation)/power = {}, base friction/weight = {}, slip = {}; ν = 0.1 at y = {:.2} D (T = {}, u_x = {}, M_yy/M_xx = {}); wrote {}",
-        s.verdict,
-        s.flow_velocity.show(f),
-        s.acceleration.show(|x| format!("{x:.2e}")),
-        s.energy_imbalance.show(f),
-        s.base_friction_ratio.show(f),
-        s.slip_velocity.show(f),
-        s.height_at_0_1,
-        s.at_0_1[0].show(f),
-        s.at_0_1[1].show(f),
-        s.at_0_1[2].show(f),
-        out.display()
-    );
-    Ok(())
-}
-
-fn run_couette(
-    scene: &CouetteScene,
-    out: &Path,
-    checkpoint: Option<&Checkpoint>,
-    quiet: bool,
-) -> Result<()> {
-    use granular_edmd::couette;
-    let bar = share_bar(quiet);
-    let mut show = |done: f64, total: f64| {
-        bar.set_position((1000.0 * done / total) as u64);
-        bar.set_message(format!("{done:.1}/{total} t_r"));
-    };
-    let result = match checkpoint {
-        Some(c) => couette::resume(scene, c, out, &mut show)?,
-        None => couette::run_in(scene, out, &mut show)?,
-    };
-    bar.finish_and_clear();
-    warn(&couette::write(&result, out, true)?);
-    let s = &result.summary;
-    if !s.complete {
-        stopped_early(out);
-    }
-    println!(
-        "{}: N = {}, {:.1} t_r in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
-        s.scene,
-        s.n_particles,
-        s.time,
-        s.wall_seconds,
-        s.collisions_per_second,
-        s.events_per_collision
-    );
-    let f4 = |x: f64| format!("{x:.4}");
-    println!(
-        "w/w_s = {}, S_yx* = {} (wall {}), S_yy* = {}, c centre {} wall {}; wrote {}",
-        s.w.show(f4),
-        s.shear_stress.show(f4),
-        s.wall_shear_stress.show(f4),
-        s.normal_stress.show(f4),
-        s.concentration_centre.show(f4),
-        s.concentration_wall.show(f4),
-        out.display()
-    );
+    let [cost, results] = K::report(&summary);
+    println!("{cost}");
+    println!("{results}; wrote {}", out.display());
     Ok(())
 }

@@ -1,7 +1,7 @@
-//! Sweeps: one scene over a grid of key values and seed replicas, in parallel (feature `parallel`), task by task on a cluster, merged by `collect`.
+//! Sweeps: one scene of any kind over a grid of key values and seed replicas, in parallel (feature `parallel`), task by task on a cluster, merged by `collect`.
 
 use crate::error::{Error, Result};
-use crate::run::{Progress, RunSummary, run};
+use crate::kind::{Progress, SceneKind};
 use crate::scene::Scene;
 use std::path::Path;
 
@@ -12,21 +12,23 @@ pub struct Task {
     pub name: String,
     /// `(key, value)` per swept key, values as written.
     pub values: Vec<(String, String)>,
-    /// `initial.seed` of this replica (`None` without `--seeds`).
+    /// The seed of this replica (`initial.seed`, or `run.seed` of Couette and chute scenes;
+    /// `None` without `--seeds`).
     pub seed: Option<u64>,
 }
 
-/// One finished run of a sweep.
+/// One finished run of a sweep of scenes of kind `K` (periodic by default).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-pub struct SweepRun {
+#[serde(bound = "")]
+pub struct SweepRun<K: SceneKind = Scene> {
     /// The task.
     pub task: Task,
     /// The run's summary.
-    pub summary: RunSummary,
+    pub summary: K::Summary,
 }
 
 /// The tasks of a sweep: the Cartesian product of the swept values (the first key varying
-/// slowest), each repeated for `seeds` replicas (`initial.seed` = the scene's seed + 0, 1, …).
+/// slowest), each repeated for `seeds` replicas (seed = the scene's seed + 0, 1, …).
 pub fn tasks(params: &[(String, Vec<String>)], seeds: Option<(u64, usize)>) -> Vec<Task> {
     let mut points: Vec<Vec<(String, String)>> = vec![Vec::new()];
     for (key, values) in params {
@@ -111,7 +113,8 @@ pub struct SweepSpec {
     /// The swept keys (dotted, or a bare name found in one table) and their values as TOML
     /// literals: the tasks are the grid of all combinations.
     pub params: Vec<(String, Vec<String>)>,
-    /// Replicas per grid point, seeds counted up from the scene's `initial.seed`.
+    /// Replicas per grid point, seeds counted up from the scene's own (`initial.seed`, or
+    /// `run.seed` of Couette and chute scenes).
     pub seeds: Option<usize>,
     /// Run only this task (0-based), e.g. one element of a cluster's job array; the others
     /// are left to other processes and `collect` merges them.
@@ -127,16 +130,25 @@ pub struct SweepSpec {
     pub resume: bool,
 }
 
-/// File listing a sweep's tasks (written by every invocation, read by [`collect`]).
+/// File listing a sweep's scene kind and tasks (written by every invocation, read by
+/// [`collect`]).
 pub const TASKS_FILE: &str = "sweep-tasks.json";
+
+/// The content of [`TASKS_FILE`].
+#[derive(serde::Serialize, serde::Deserialize)]
+struct TaskList {
+    /// [`SceneKind::KIND`] of the swept scene.
+    kind: String,
+    tasks: Vec<Task>,
+}
 /// File a failed task leaves in its folder, with the error.
 pub const ERROR_FILE: &str = "error.txt";
 
 /// What a sweep (or [`collect`]) ended with.
 #[derive(Clone, Debug)]
-pub struct SweepOutcome {
+pub struct SweepOutcome<K: SceneKind = Scene> {
     /// Finished runs, in task order.
-    pub runs: Vec<SweepRun>,
+    pub runs: Vec<SweepRun<K>>,
     /// Tasks that failed, with their errors (recorded in their folders' `error.txt`).
     pub failed: Vec<(Task, String)>,
     /// Tasks with no complete run yet (left to other processes, running, or killed).
@@ -144,8 +156,9 @@ pub struct SweepOutcome {
 }
 
 impl SweepSpec {
-    /// The scene of every task, validated, with the tasks (resolved keys).
-    pub fn scenes(&self) -> Result<Vec<(Task, Scene)>> {
+    /// The scene of every task, validated, with the tasks (resolved keys); `K` is the
+    /// scene's kind (see [`crate::kind::kind_of`]).
+    pub fn scenes<K: SceneKind>(&self) -> Result<Vec<(Task, K)>> {
         if self.params.is_empty() || self.params.iter().any(|(_, v)| v.is_empty()) {
             return Err(Error::scene(
                 "--param",
@@ -165,8 +178,8 @@ impl SweepSpec {
             .iter()
             .map(|(k, v)| Ok((resolve_key(&self.scene_text, k)?, v.clone())))
             .collect::<Result<_>>()?;
-        let base = Scene::parse(&self.scene_text, &self.source_name, &self.overrides)?;
-        let tasks = tasks(&params, self.seeds.map(|k| (base.initial.seed, k)));
+        let base = K::parse(&self.scene_text, &self.source_name, &self.overrides)?;
+        let tasks = tasks(&params, self.seeds.map(|k| (base.seed(), k)));
         if let Some(n) = self.task_count
             && n != tasks.len()
         {
@@ -182,9 +195,9 @@ impl SweepSpec {
                 let mut o = self.overrides.clone();
                 o.extend(t.values.iter().map(|(k, v)| format!("{k}={v}")));
                 if let Some(seed) = t.seed {
-                    o.push(format!("initial.seed={seed}"));
+                    o.push(format!("{}={seed}", K::SEED_KEY));
                 }
-                let scene = Scene::parse(&self.scene_text, &self.source_name, &o)?;
+                let scene = K::parse(&self.scene_text, &self.source_name, &o)?;
                 scene.validate()?;
                 Ok((t, scene))
             })
@@ -197,12 +210,12 @@ impl SweepSpec {
 /// the task list (`sweep-tasks.json`) and, over the tasks finished so far, `sweep.json`,
 /// `sweep.csv` and, with replicas, `sweep-mean.csv` (see [`collect`]). `progress` receives
 /// the task's index.
-pub fn sweep(
+pub fn sweep<K: SceneKind>(
     spec: &SweepSpec,
     out: &Path,
     progress: &(dyn Fn(usize, Progress) + Sync),
-) -> Result<SweepOutcome> {
-    let all = spec.scenes()?;
+) -> Result<SweepOutcome<K>> {
+    let all = spec.scenes::<K>()?;
     if let Some(i) = spec.task_index
         && i >= all.len()
     {
@@ -222,7 +235,7 @@ pub fn sweep(
     };
     let jobs = spec.jobs.max(1).min(chosen.len());
     // Memory: the `jobs` costliest runs at once must fit the limit together.
-    let mut costs: Vec<(f64, &Scene)> = chosen
+    let mut costs: Vec<(f64, &K)> = chosen
         .iter()
         .map(|&i| (all[i].1.memory().iter().map(|m| m.bytes).sum(), &all[i].1))
         .collect();
@@ -235,7 +248,7 @@ pub fn sweep(
             .collect();
         crate::resources::check(
             &concurrent,
-            crate::resources::limit(worst.engine.memory_limit_gib),
+            crate::resources::limit(worst.memory_limit_gib()),
         )
         .map_err(|e| match e {
             Error::Scene {
@@ -251,7 +264,10 @@ pub fn sweep(
         })?;
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let list: Vec<&Task> = all.iter().map(|(t, _)| t).collect();
+    let list = TaskList {
+        kind: K::KIND.into(),
+        tasks: all.iter().map(|(t, _)| t.clone()).collect(),
+    };
     // Plain structs with string keys: cannot fail.
     let json = serde_json::to_string_pretty(&list).expect("tasks serialize");
     crate::io::write_atomic(&out.join(TASKS_FILE), json.as_bytes())?;
@@ -268,13 +284,13 @@ pub fn sweep(
         let mut show = |p| progress(k, p);
         let result = match spec.resume {
             true if dir.join(crate::checkpoint::FOLDER).is_dir() => crate::checkpoint::latest(&dir)
-                .and_then(|c| crate::run::resume(scene, &c, &dir, &mut show)),
+                .and_then(|c| scene.run_in(&dir, Some(&c), &mut show)),
             true => match finished(&dir, scene) {
                 Ok(Some(summary)) => Ok(summary),
-                Ok(None) => run(scene, Some(&dir), &mut show),
+                Ok(None) => scene.run_in(&dir, None, &mut show),
                 Err(e) => Err(e),
             },
-            false => run(scene, Some(&dir), &mut show),
+            false => scene.run_in(&dir, None, &mut show),
         };
         match result {
             Ok(_) => Ok(()),
@@ -302,10 +318,33 @@ pub fn sweep(
     }
 }
 
+/// The scene kind ([`SceneKind::KIND`]) of the sweep in `out`, from its task list (lists
+/// written before sweeps took every kind are of periodic scenes).
+pub fn kind_in(out: &Path) -> Result<String> {
+    Ok(read_tasks(out)?.kind)
+}
+
+fn read_tasks(out: &Path) -> Result<TaskList> {
+    let path = out.join(TASKS_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let bad = |e: serde_json::Error| Error::Input(format!("{}: {e}", path.display()));
+    match serde_json::from_str::<TaskList>(&text) {
+        Ok(list) => Ok(list),
+        // The earlier format: a bare list of tasks, of a periodic sweep.
+        Err(e) => match serde_json::from_str::<Vec<Task>>(&text) {
+            Ok(tasks) => Ok(TaskList {
+                kind: Scene::KIND.into(),
+                tasks,
+            }),
+            Err(_) => Err(bad(e)),
+        },
+    }
+}
+
 /// The summary of a complete run of `scene` in `dir`, if that is what `dir` holds; a
 /// folder holding a run of another scene is an error naming the keys that differ.
-fn finished(dir: &Path, scene: &Scene) -> Result<Option<RunSummary>> {
-    let here = crate::checkpoint::SavedScene::Periodic(scene.clone());
+fn finished<K: SceneKind>(dir: &Path, scene: &K) -> Result<Option<K::Summary>> {
+    let here = scene.saved();
     let Some(saved) = crate::checkpoint::read_scene(dir)? else {
         return Ok(None);
     };
@@ -316,16 +355,17 @@ fn finished(dir: &Path, scene: &Scene) -> Result<Option<RunSummary>> {
     let Ok(text) = std::fs::read_to_string(&path) else {
         return Ok(None);
     };
-    let summary: RunSummary = serde_json::from_str(&text)
+    let summary: K::Summary = serde_json::from_str(&text)
         .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
-    Ok(summary.complete.then_some(summary))
+    Ok(K::complete(&summary).then_some(summary))
 }
 
 /// Merges the finished tasks of the sweep in `out` (from any number of processes or
 /// machines) into `sweep.json` and `sweep.csv`, and, with replicas, `sweep-mean.csv`:
 /// per grid point the mean over its replicas with the standard error of that mean
-/// (`s/√K`); lists failed tasks (their `error.txt`) and missing ones.
-pub fn collect(out: &Path) -> Result<SweepOutcome> {
+/// (`s/√K`); lists failed tasks (their `error.txt`) and missing ones. `K` must be the
+/// sweep's kind (see [`kind_in`]).
+pub fn collect<K: SceneKind>(out: &Path) -> Result<SweepOutcome<K>> {
     let outcome = scan(out)?;
     // Plain structs with string keys (NaN becomes null): cannot fail.
     let json = serde_json::to_string_pretty(&outcome.runs).expect("sweep serializes");
@@ -341,17 +381,22 @@ pub fn collect(out: &Path) -> Result<SweepOutcome> {
 }
 
 /// The state of every task of the sweep in `out`, from its folders.
-fn scan(out: &Path) -> Result<SweepOutcome> {
-    let path = out.join(TASKS_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let tasks: Vec<Task> = serde_json::from_str(&text)
-        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+fn scan<K: SceneKind>(out: &Path) -> Result<SweepOutcome<K>> {
+    let list = read_tasks(out)?;
+    if list.kind != K::KIND {
+        return Err(Error::Input(format!(
+            "{} holds a sweep of {} scenes, not {}",
+            out.display(),
+            list.kind,
+            K::KIND
+        )));
+    }
     let mut outcome = SweepOutcome {
         runs: Vec::new(),
         failed: Vec::new(),
         missing: Vec::new(),
     };
-    for t in tasks {
+    for t in list.tasks {
         let dir = out.join(&t.name);
         if let Ok(e) = std::fs::read_to_string(dir.join(ERROR_FILE)) {
             outcome.failed.push((t, e.trim().to_string()));
@@ -359,8 +404,8 @@ fn scan(out: &Path) -> Result<SweepOutcome> {
         }
         let summary = std::fs::read_to_string(dir.join("summary.json"))
             .ok()
-            .and_then(|text| serde_json::from_str::<RunSummary>(&text).ok())
-            .filter(|s| s.complete);
+            .and_then(|text| serde_json::from_str::<K::Summary>(&text).ok())
+            .filter(K::complete);
         match summary {
             Some(summary) => outcome.runs.push(SweepRun { task: t, summary }),
             None => outcome.missing.push(t),
@@ -369,41 +414,24 @@ fn scan(out: &Path) -> Result<SweepOutcome> {
     Ok(outcome)
 }
 
-/// The scalar results of a run that the tables report, by column name.
-fn scalars(m: &RunSummary) -> Vec<(&'static str, f64, f64)> {
-    let e = |x: &crate::stats::Estimate| (x.mean, x.stderr);
-    let nan = (f64::NAN, f64::NAN);
-    let (tc, nsd, ssr) = match &m.measured {
-        Some(x) => (
-            x.temperature_cell.as_ref().map_or(nan, e),
-            e(&x.normal_stress_difference_ratio),
-            e(&x.shear_stress_ratio),
-        ),
-        None => (nan, nan, nan),
-    };
-    [
-        ("temperature", e(&m.temperature)),
-        ("temperature_cell", tc),
-        ("flatness", e(&m.flatness)),
-        ("pressure", e(&m.pressure)),
-        ("normal_stress_difference_ratio", nsd),
-        ("shear_stress_ratio", ssr),
-    ]
-    .into_iter()
-    .map(|(n, (v, s))| (n, v, s))
-    .collect()
+/// The scalar results of a run that the tables report: name, value, standard error.
+fn scalars<K: SceneKind>(m: &K::Summary) -> Vec<(&'static str, f64, f64)> {
+    K::scalars(m)
+        .into_iter()
+        .map(|(n, e)| (n, e.mean, e.stderr))
+        .collect()
 }
 
 /// Replicas averaged per grid point: mean of each scalar over the replicas and the standard
 /// error of that mean from their spread (`s/√K`; empty with one replica).
-pub fn replica_means(runs: &[SweepRun]) -> String {
+pub fn replica_means<K: SceneKind>(runs: &[SweepRun<K>]) -> String {
     let Some(first) = runs.first() else {
         return String::new();
     };
     let keys: Vec<&str> = first.task.values.iter().map(|(k, _)| k.as_str()).collect();
     let mut s = keys.join(",");
     s += ",replicas";
-    for (name, _, _) in scalars(&first.summary) {
+    for (name, _, _) in scalars::<K>(&first.summary) {
         s += &format!(",{name},{name}_err");
     }
     s += "\n";
@@ -414,11 +442,11 @@ pub fn replica_means(runs: &[SweepRun]) -> String {
         }
     }
     for p in points {
-        let group: Vec<&SweepRun> = runs.iter().filter(|r| &r.task.values == p).collect();
+        let group: Vec<&SweepRun<K>> = runs.iter().filter(|r| &r.task.values == p).collect();
         let k = group.len() as f64;
         let cols: Vec<Vec<f64>> = group
             .iter()
-            .map(|r| scalars(&r.summary).iter().map(|c| c.1).collect())
+            .map(|r| scalars::<K>(&r.summary).iter().map(|c| c.1).collect())
             .collect();
         s += &p
             .iter()
@@ -443,7 +471,7 @@ pub fn replica_means(runs: &[SweepRun]) -> String {
 
 /// The sweep as CSV: the swept values (and the seed), each scalar with its standard error,
 /// then the run's length and cost.
-pub fn table(runs: &[SweepRun]) -> String {
+pub fn table<K: SceneKind>(runs: &[SweepRun<K>]) -> String {
     let Some(first) = runs.first() else {
         return String::new();
     };
@@ -457,10 +485,13 @@ pub fn table(runs: &[SweepRun]) -> String {
     if first.task.seed.is_some() {
         s += ",seed";
     }
-    for (name, _, _) in scalars(&first.summary) {
+    for (name, _, _) in scalars::<K>(&first.summary) {
         s += &format!(",{name},{name}_err");
     }
-    s += ",collisions_per_particle,wall_seconds,collisions_per_second\n";
+    s += &format!(
+        ",{},wall_seconds,collisions_per_second\n",
+        K::cost(&first.summary).length_name
+    );
     for r in runs {
         let m = &r.summary;
         s += &r
@@ -473,12 +504,13 @@ pub fn table(runs: &[SweepRun]) -> String {
         if let Some(seed) = r.task.seed {
             s += &format!(",{seed}");
         }
-        for (_, v, e) in scalars(m) {
+        for (_, v, e) in scalars::<K>(m) {
             s += &format!(",{v},{e}");
         }
+        let c = K::cost(m);
         s += &format!(
             ",{},{:.3},{:.1}\n",
-            m.collisions_per_particle, m.wall_seconds, m.collisions_per_second
+            c.length, c.wall_seconds, c.collisions_per_second
         );
     }
     s

@@ -218,19 +218,5 @@ fn the_command_line_runs_a_chute_and_writes_its_outputs() {
         .unwrap();
     assert!(resume.status.success());
     assert!(String::from_utf8_lossy(&resume.stdout).contains("complete"));
-    // Sweeps take periodic scenes only: a clear error, not a parse error about `[chute]`.
-    let sweep = std::process::Command::new(env!("CARGO_BIN_EXE_granular-edmd"))
-        .args([
-            "sweep",
-            "data/scenes/chute_azanza.toml",
-            "--param",
-            "chute.angle=0.1,0.2",
-        ])
-        .arg("--out")
-        .arg(dir.join("sweep"))
-        .output()
-        .unwrap();
-    assert_eq!(sweep.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&sweep.stderr).contains("is a chute scene"));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -158,3 +158,169 @@ fn a_job_array_and_collect_give_the_single_process_tables() {
         std::fs::remove_dir_all(d).ok();
     }
 }
+
+/// The CLI, with status and output.
+fn cli(args: &[&str], out: &Path) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("run the CLI")
+}
+
+fn csv(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{path:?}: {e}"))
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
+}
+
+/// A chute scene sweeps like a periodic one: its own result columns, replicas by `run.seed`,
+/// each task the very run `granular-edmd run` gives with the same keys, and a job array's
+/// task merged by `collect`.
+#[test]
+fn chute_scenes_sweep_over_angles_and_seeds() {
+    let (grid, direct, array) = (dir("chute"), dir("chute-direct"), dir("chute-array"));
+    let keys = [
+        "--set",
+        "chute.length=20",
+        "--set",
+        "run.duration=40",
+        "--set",
+        "run.profile_window=[20, 40]",
+    ];
+    let mut args = vec![
+        "sweep",
+        "data/scenes/chute_azanza.toml",
+        "--quiet",
+        "--jobs",
+        "2",
+        "--param",
+        "chute.angle=0.3,0.45",
+        "--seeds",
+        "2",
+    ];
+    args.extend(keys);
+    let o = cli(&args, &grid);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("4 finished, 0 failed, 0 missing"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("flow_velocity = "), "{stdout}");
+    let table = csv(&grid.join("sweep.csv"));
+    assert_eq!(table.len(), 5);
+    assert_eq!(
+        &table[0][..4],
+        ["chute.angle", "seed", "flow_velocity", "flow_velocity_err"]
+    );
+    assert_eq!(
+        &table[0][table[0].len() - 3..],
+        ["time", "wall_seconds", "collisions_per_second"]
+    );
+    assert_eq!((&table[3][0][..], &table[3][1][..]), ("0.45", "1"));
+    assert_eq!(table[3][table[0].len() - 3], "40");
+    // The steeper chute flows faster, in both replicas.
+    let u = |row: usize| table[row][2].parse::<f64>().unwrap();
+    assert!(u(3) > u(1) && u(4) > u(2), "{table:?}");
+    // Replicas differ (seeds 1 and 2) and their mean is in sweep-mean.csv.
+    assert_ne!(table[3][2], table[4][2]);
+    let mean = csv(&grid.join("sweep-mean.csv"));
+    assert_eq!(mean.len(), 3);
+    assert_eq!(&mean[0][..3], ["chute.angle", "replicas", "flow_velocity"]);
+    let m: f64 = mean[2][2].parse().unwrap();
+    assert!((m - 0.5 * (u(3) + u(4))).abs() < 1e-12 * m.abs());
+
+    // Task 0.45/seed 2 is the run `granular-edmd run` makes with those keys.
+    let mut run = vec![
+        "run",
+        "data/scenes/chute_azanza.toml",
+        "--quiet",
+        "--set",
+        "chute.angle=0.45",
+        "--set",
+        "run.seed=2",
+    ];
+    run.extend(keys);
+    assert!(cli(&run, &direct).status.success());
+    let profile = |d: &Path| std::fs::read_to_string(d.join("profile.csv")).unwrap();
+    assert_eq!(
+        profile(&grid.join("chute.angle=0.45,seed=2")),
+        profile(&direct)
+    );
+
+    // One task of a job array, then collect: the rest are missing, the table has its row.
+    let mut one = args.clone();
+    one.extend(["--tasks", "4", "--task-index", "3"]);
+    assert!(cli(&one, &array).status.success());
+    let c = Command::new(BIN)
+        .args(["sweep", "collect"])
+        .arg(&array)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&c.stdout);
+    assert!(c.status.success(), "{text}");
+    assert!(text.contains("1 finished, 0 failed, 3 missing"), "{text}");
+    assert_eq!(csv(&array.join("sweep.csv"))[1][2], table[4][2]);
+    for d in [grid, direct, array] {
+        std::fs::remove_dir_all(d).ok();
+    }
+}
+
+/// A Couette scene sweeps too (columns of its own); a value its scene refuses stops the sweep
+/// before anything runs, naming the key.
+#[test]
+fn couette_scenes_sweep_and_bad_values_are_refused_up_front() {
+    let out = dir("couette");
+    let sweep = |values: &str| {
+        let param = format!("channel.restitution={values}");
+        cli(
+            &[
+                "sweep",
+                "data/scenes/babic_case_i.toml",
+                "--quiet",
+                "--param",
+                &param,
+                "--set",
+                "channel.length=40",
+                "--set",
+                "wall_speed.at=1",
+                "--set",
+                "run.duration=3",
+                "--set",
+                "run.profile_window=[2, 3]",
+                "--set",
+                "run.tracers=0",
+            ],
+            &out,
+        )
+    };
+    let bad = sweep("0.9,1.5");
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("channel.restitution"), "{stderr}");
+    assert!(!out.join("channel.restitution=0.9").exists());
+    let o = sweep("0.9,0.97");
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        stdout.contains("2 finished, 0 failed, 0 missing"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("w_over_ws = "), "{stdout}");
+    let table = csv(&out.join("sweep.csv"));
+    assert_eq!(table.len(), 3);
+    assert_eq!(
+        &table[0][..3],
+        ["channel.restitution", "w_over_ws", "w_over_ws_err"]
+    );
+    // Both channels flow: a width-mean velocity between the walls' −u_w and +u_w.
+    for row in &table[1..] {
+        let w: f64 = row[1].parse().unwrap();
+        assert!(w > 0.0 && w < 1.0, "{row:?}");
+    }
+    std::fs::remove_dir_all(out).ok();
+}

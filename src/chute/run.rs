@@ -192,6 +192,7 @@ fn start(
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<ChuteRunOutput> {
     scene.validate()?;
+    scene.check_memory()?;
     if let Some(dir) = out {
         crate::checkpoint::write_scene(dir, &SavedScene::Chute(scene.clone()))?;
         if resume.is_none() {

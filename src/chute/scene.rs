@@ -199,6 +199,44 @@ impl ChuteScene {
         }]
     }
 
+    /// What the run will hold in memory, by the key that sizes it.
+    pub fn memory(&self) -> Vec<crate::resources::Item> {
+        use crate::resources::{Item, cells, engine};
+        let n = self.n_particles();
+        let (cells, rows) = cells(
+            [self.chute.length, self.grid_height()],
+            n,
+            1.0,
+            self.engine.cell_size,
+        );
+        let r = &self.run;
+        let holdup = ("chute.holdup", self.chute.holdup);
+        vec![
+            engine(holdup, n, cells, rows),
+            Item::new(holdup, "particle copies per sample", n as f64, 96.0),
+            Item::new(
+                ("run.sample_interval", r.sample_interval),
+                "per-sample series",
+                r.duration / r.sample_interval,
+                56.0,
+            ),
+            Item::new(
+                ("run.bin", r.bin),
+                "profile bins",
+                self.profile_height() / r.bin * super::run::BLOCKS as f64,
+                72.0,
+            ),
+        ]
+    }
+
+    /// Refuses the scene if its run would hold more memory than `engine.memory_limit_gib`.
+    pub fn check_memory(&self) -> Result<()> {
+        crate::resources::check(
+            &self.memory(),
+            crate::resources::limit(self.engine.memory_limit_gib),
+        )
+    }
+
     /// Checks every value; errors name the key.
     pub fn validate(&self) -> Result<()> {
         let c = &self.chute;

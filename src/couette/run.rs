@@ -52,7 +52,7 @@ pub struct Profile {
 }
 
 /// What a Couette run measured and cost.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CouetteSummary {
     /// Scene name.
     pub scene: String,
@@ -63,20 +63,25 @@ pub struct CouetteSummary {
     /// Babic's scales.
     pub scales: Scales,
     /// Simulated time in `t_r`.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub time: f64,
     /// Binary collisions.
     pub collisions: u64,
     /// Events by kind.
     pub events: crate::engine::EventCounts,
     /// Non-collision events per collision.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub events_per_collision: f64,
     /// Collisions per second of wall-clock time in the event loop.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub collisions_per_second: f64,
     /// Wall-clock seconds.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub wall_seconds: f64,
     /// Smallest ratio of simulated time to the time the state's time scales predict over the
     /// stall watchdog's windows (`null` if none was judged); the run stops when it falls
     /// below 1e-4 twice in a row (see `engine::stall`).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub slowest_progress: f64,
     /// Over the profile window: `w̄/w_s`.
     pub w: Estimate,
@@ -93,8 +98,10 @@ pub struct CouetteSummary {
     pub concentration_wall: Estimate,
     /// Energy dissipated in collisions and at the walls over the window, per unit time,
     /// against the work done by the walls (they balance in a steady state).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub dissipation_rate: f64,
     /// Power put in by the walls.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub wall_power: f64,
     /// Intruder: mean height `y/L`, its rms transverse velocity `/w_s`, rms force `/(m w_s²/σ)`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -104,22 +111,27 @@ pub struct CouetteSummary {
     pub theory: Option<TheoryNumbers>,
     /// What the run or its outputs could not do as asked (non-finite points left out of a
     /// plot, the theory not applying, …); empty when all went as asked.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
 }
 
 /// Babic's table numbers for a scene: steady theory in Babic's scales.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TheoryNumbers {
     /// Width mean of `w/w_s`.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub w_over_ws: f64,
     /// `S_yx*`.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub s_yx: f64,
     /// `S_yy*`.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub s_yy: f64,
     /// Concentration at the centre line.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub c_centre: f64,
     /// Concentration at the wall.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
     pub c_wall: f64,
 }
 

@@ -176,7 +176,7 @@ fn one() -> f64 {
 }
 
 /// Babic's scales of a scene.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scales {
     /// Wall-speed scale `u_s`.
     pub u_s: f64,

@@ -1,0 +1,409 @@
+//! Scene kinds (periodic/Lees–Edwards, Couette, chute) behind one trait, for code that handles any scene: sweeps, the command line.
+
+use crate::checkpoint::{Checkpoint, SavedScene};
+use crate::chute::{self, ChuteScene};
+use crate::couette::{self, CouetteScene};
+use crate::error::Result;
+use crate::resources::Item;
+use crate::run::RunSummary;
+use crate::scene::Scene;
+use crate::stats::Estimate;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use std::path::Path;
+
+/// How far a run has got, in the units of its length (collisions, or simulated time).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Done so far.
+    pub done: f64,
+    /// The whole run.
+    pub total: f64,
+    /// What the run is doing (`elastic`, `transient`, `sampling`; `running` for runs in
+    /// simulated time).
+    pub phase: &'static str,
+}
+
+/// What a run cost, for tables beside its results.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cost {
+    /// Name of the run's length (`collisions_per_particle`, `time`).
+    pub length_name: &'static str,
+    /// Its length in those units.
+    pub length: f64,
+    /// Wall seconds.
+    pub wall_seconds: f64,
+    /// Collisions per wall second.
+    pub collisions_per_second: f64,
+}
+
+/// A kind of scene: how to read one, check it, run it into a folder and read its summary.
+pub trait SceneKind: Clone + Send + Sync + Sized {
+    /// What a run writes as `summary.json`.
+    type Summary: Serialize + DeserializeOwned + Clone + std::fmt::Debug + Send;
+    /// The kind's name in files and messages: `periodic`, `couette`, `chute`.
+    const KIND: &'static str;
+    /// The key of the seed of the initial condition (sweep replicas count it up).
+    const SEED_KEY: &'static str;
+    /// What [`Progress`] counts: `collisions`, or the unit of simulated time (`t_r`,
+    /// `√(D/g)`).
+    const PROGRESS_UNIT: &'static str;
+    /// Reads a scene from TOML text with `key=value` overrides (`source_name` labels errors).
+    fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self>;
+    /// The scene's name.
+    fn name(&self) -> &str;
+    /// The seed of its initial condition.
+    fn seed(&self) -> u64;
+    /// Checks every value; errors name the key.
+    fn validate(&self) -> Result<()>;
+    /// What the scene asks that will not work as the user may expect (a run goes ahead);
+    /// the run's summary repeats them.
+    fn warnings(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// What its run will hold in memory, by the key that sizes it.
+    fn memory(&self) -> Vec<Item>;
+    /// Its `engine.memory_limit_gib`.
+    fn memory_limit_gib(&self) -> Option<f64>;
+    /// The scene as checkpoints and run folders record it.
+    fn saved(&self) -> SavedScene;
+    /// Runs the scene (or continues it from `checkpoint`) into `dir`, writing every output
+    /// there, and returns its summary as `summary.json` holds it (warnings included).
+    fn run_in(
+        &self,
+        dir: &Path,
+        checkpoint: Option<&Checkpoint>,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<Self::Summary>;
+    /// Whether the summary is of a complete run.
+    fn complete(summary: &Self::Summary) -> bool;
+    /// The scalar results a sweep tabulates: name, value, standard error.
+    fn scalars(summary: &Self::Summary) -> Vec<(&'static str, Estimate)>;
+    /// What the run cost.
+    fn cost(summary: &Self::Summary) -> Cost;
+    /// The summary's warnings.
+    fn summary_warnings(summary: &Self::Summary) -> &[String];
+    /// What a finished run tells its user: its size and cost, then its main results with
+    /// their errors (one line each).
+    fn report(summary: &Self::Summary) -> [String; 2];
+}
+
+/// The kind of the scene in `text`: `chute` with a `[chute]` table, `couette` with a
+/// `[channel]` table, else `periodic`.
+pub fn kind_of(text: &str) -> &'static str {
+    if ChuteScene::is_chute(text) {
+        ChuteScene::KIND
+    } else if CouetteScene::is_couette(text) {
+        CouetteScene::KIND
+    } else {
+        Scene::KIND
+    }
+}
+
+/// An estimate that was not measured (`NaN ± NaN`).
+fn unmeasured() -> Estimate {
+    crate::stats::block_average(&[])
+}
+
+impl SceneKind for Scene {
+    type Summary = RunSummary;
+    const KIND: &'static str = "periodic";
+    const SEED_KEY: &'static str = "initial.seed";
+    const PROGRESS_UNIT: &'static str = "collisions";
+    fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
+        Scene::parse(text, source_name, overrides)
+    }
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn seed(&self) -> u64 {
+        self.initial.seed
+    }
+    fn validate(&self) -> Result<()> {
+        Scene::validate(self)
+    }
+    fn warnings(&self) -> Vec<String> {
+        Scene::warnings(self)
+    }
+    fn memory(&self) -> Vec<Item> {
+        Scene::memory(self)
+    }
+    fn memory_limit_gib(&self) -> Option<f64> {
+        self.engine.memory_limit_gib
+    }
+    fn saved(&self) -> SavedScene {
+        SavedScene::Periodic(self.clone())
+    }
+    fn run_in(
+        &self,
+        dir: &Path,
+        checkpoint: Option<&Checkpoint>,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<RunSummary> {
+        let mut show = |p: crate::run::Progress| {
+            progress(Progress {
+                done: p.collisions as f64,
+                total: p.total as f64,
+                phase: p.phase,
+            })
+        };
+        match checkpoint {
+            Some(c) => crate::run::resume(self, c, dir, &mut show),
+            None => crate::run::run(self, Some(dir), &mut show),
+        }
+    }
+    fn complete(summary: &RunSummary) -> bool {
+        summary.complete
+    }
+    fn scalars(m: &RunSummary) -> Vec<(&'static str, Estimate)> {
+        let (tc, nsd, ssr) = match &m.measured {
+            Some(x) => (
+                x.temperature_cell.unwrap_or_else(unmeasured),
+                x.normal_stress_difference_ratio,
+                x.shear_stress_ratio,
+            ),
+            None => (unmeasured(), unmeasured(), unmeasured()),
+        };
+        vec![
+            ("temperature", m.temperature),
+            ("temperature_cell", tc),
+            ("flatness", m.flatness),
+            ("pressure", m.pressure),
+            ("normal_stress_difference_ratio", nsd),
+            ("shear_stress_ratio", ssr),
+        ]
+    }
+    fn cost(m: &RunSummary) -> Cost {
+        Cost {
+            length_name: "collisions_per_particle",
+            length: m.collisions_per_particle,
+            wall_seconds: m.wall_seconds,
+            collisions_per_second: m.collisions_per_second,
+        }
+    }
+    fn summary_warnings(m: &RunSummary) -> &[String] {
+        &m.warnings
+    }
+    fn report(m: &RunSummary) -> [String; 2] {
+        [
+            format!(
+                "{}: N = {}, e = {}, {:.1} collisions/particle in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
+                m.scene,
+                m.n_particles,
+                m.restitution,
+                m.collisions_per_particle,
+                m.wall_seconds,
+                m.collisions_per_second,
+                m.events_per_collision
+            ),
+            format!(
+                "T = {}, flatness = {}, p = {}",
+                m.temperature.show(|x| format!("{x:.5}")),
+                m.flatness.show(|x| format!("{x:.4}")),
+                m.pressure.show(|x| format!("{x:.4e}")),
+            ),
+        ]
+    }
+}
+
+impl SceneKind for CouetteScene {
+    type Summary = couette::CouetteSummary;
+    const KIND: &'static str = "couette";
+    const SEED_KEY: &'static str = "run.seed";
+    const PROGRESS_UNIT: &'static str = "t_r";
+    fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
+        CouetteScene::parse(text, source_name, overrides)
+    }
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn seed(&self) -> u64 {
+        self.run.seed
+    }
+    fn validate(&self) -> Result<()> {
+        CouetteScene::validate(self)
+    }
+    fn memory(&self) -> Vec<Item> {
+        CouetteScene::memory(self)
+    }
+    fn memory_limit_gib(&self) -> Option<f64> {
+        self.engine.memory_limit_gib
+    }
+    fn saved(&self) -> SavedScene {
+        SavedScene::Couette(self.clone())
+    }
+    fn run_in(
+        &self,
+        dir: &Path,
+        checkpoint: Option<&Checkpoint>,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<couette::CouetteSummary> {
+        let mut show = |done, total| {
+            progress(Progress {
+                done,
+                total,
+                phase: "running",
+            })
+        };
+        let mut result = match checkpoint {
+            Some(c) => couette::resume(self, c, dir, &mut show)?,
+            None => couette::run_in(self, dir, &mut show)?,
+        };
+        let notes = couette::write(&result, dir, true)?;
+        result.summary.warnings.extend(notes);
+        Ok(result.summary)
+    }
+    fn complete(summary: &couette::CouetteSummary) -> bool {
+        summary.complete
+    }
+    fn scalars(s: &couette::CouetteSummary) -> Vec<(&'static str, Estimate)> {
+        vec![
+            ("w_over_ws", s.w),
+            ("shear_stress", s.shear_stress),
+            ("wall_shear_stress", s.wall_shear_stress),
+            ("normal_stress", s.normal_stress),
+            ("concentration_centre", s.concentration_centre),
+            ("concentration_wall", s.concentration_wall),
+        ]
+    }
+    fn cost(s: &couette::CouetteSummary) -> Cost {
+        Cost {
+            length_name: "time",
+            length: s.time,
+            wall_seconds: s.wall_seconds,
+            collisions_per_second: s.collisions_per_second,
+        }
+    }
+    fn summary_warnings(s: &couette::CouetteSummary) -> &[String] {
+        &s.warnings
+    }
+    fn report(s: &couette::CouetteSummary) -> [String; 2] {
+        let f4 = |x: f64| format!("{x:.4}");
+        [
+            format!(
+                "{}: N = {}, {:.1} t_r in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
+                s.scene,
+                s.n_particles,
+                s.time,
+                s.wall_seconds,
+                s.collisions_per_second,
+                s.events_per_collision
+            ),
+            format!(
+                "w/w_s = {}, S_yx* = {} (wall {}), S_yy* = {}, c centre {} wall {}",
+                s.w.show(f4),
+                s.shear_stress.show(f4),
+                s.wall_shear_stress.show(f4),
+                s.normal_stress.show(f4),
+                s.concentration_centre.show(f4),
+                s.concentration_wall.show(f4),
+            ),
+        ]
+    }
+}
+
+impl SceneKind for ChuteScene {
+    type Summary = chute::ChuteSummary;
+    const KIND: &'static str = "chute";
+    const SEED_KEY: &'static str = "run.seed";
+    const PROGRESS_UNIT: &'static str = "√(D/g)";
+    fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
+        ChuteScene::parse(text, source_name, overrides)
+    }
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn seed(&self) -> u64 {
+        self.run.seed
+    }
+    fn validate(&self) -> Result<()> {
+        ChuteScene::validate(self)
+    }
+    fn memory(&self) -> Vec<Item> {
+        ChuteScene::memory(self)
+    }
+    fn memory_limit_gib(&self) -> Option<f64> {
+        self.engine.memory_limit_gib
+    }
+    fn saved(&self) -> SavedScene {
+        SavedScene::Chute(self.clone())
+    }
+    fn run_in(
+        &self,
+        dir: &Path,
+        checkpoint: Option<&Checkpoint>,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<chute::ChuteSummary> {
+        let mut show = |done, total| {
+            progress(Progress {
+                done,
+                total,
+                phase: "running",
+            })
+        };
+        let mut result = match checkpoint {
+            Some(c) => chute::resume(self, c, dir, &mut show)?,
+            None => chute::run(self, Some(dir), &mut show)?,
+        };
+        let notes = chute::write(&result, dir, true)?;
+        result.summary.warnings.extend(notes);
+        Ok(result.summary)
+    }
+    fn complete(summary: &chute::ChuteSummary) -> bool {
+        summary.complete
+    }
+    fn scalars(s: &chute::ChuteSummary) -> Vec<(&'static str, Estimate)> {
+        let [t, ux, anisotropy] = s.at_0_1;
+        vec![
+            ("flow_velocity", s.flow_velocity),
+            ("acceleration", s.acceleration),
+            ("energy_imbalance", s.energy_imbalance),
+            ("base_friction_ratio", s.base_friction_ratio),
+            ("slip_velocity", s.slip_velocity),
+            ("decay_length", s.decay_length),
+            ("temperature_at_0_1", t),
+            ("velocity_at_0_1", ux),
+            ("anisotropy_at_0_1", anisotropy),
+        ]
+    }
+    fn cost(s: &chute::ChuteSummary) -> Cost {
+        Cost {
+            length_name: "time",
+            length: s.time,
+            wall_seconds: s.wall_seconds,
+            collisions_per_second: s.collisions_per_second,
+        }
+    }
+    fn summary_warnings(s: &chute::ChuteSummary) -> &[String] {
+        &s.warnings
+    }
+    fn report(s: &chute::ChuteSummary) -> [String; 2] {
+        let f = |x: f64| format!("{x:.4}");
+        [
+            format!(
+                "{}: N = {}, θ = {} rad, e = {}, {:.0} √(D/g) in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
+                s.scene,
+                s.n_particles,
+                s.angle,
+                s.restitution,
+                s.time,
+                s.wall_seconds,
+                s.collisions_per_second,
+                s.events_per_collision
+            ),
+            format!(
+                "{}: U = {} √(gD), dU/dt = {}, (power − dissipation)/power = {}, base friction/weight = {}, slip = {}; ν = 0.1 at y = {:.2} D (T = {}, u_x = {}, M_yy/M_xx = {})",
+                s.verdict,
+                s.flow_velocity.show(f),
+                s.acceleration.show(|x| format!("{x:.2e}")),
+                s.energy_imbalance.show(f),
+                s.base_friction_ratio.show(f),
+                s.slip_velocity.show(f),
+                s.height_at_0_1,
+                s.at_0_1[0].show(f),
+                s.at_0_1[1].show(f),
+                s.at_0_1[2].show(f),
+            ),
+        ]
+    }
+}

@@ -100,6 +100,17 @@ pub fn kind_of(text: &str) -> &'static str {
     }
 }
 
+/// The progress callback of runs measured in simulated time, as a [`Progress`] callback.
+fn in_time(progress: &mut dyn FnMut(Progress)) -> impl FnMut(f64, f64) + '_ {
+    move |done, total| {
+        progress(Progress {
+            done,
+            total,
+            phase: "running",
+        })
+    }
+}
+
 /// An estimate that was not measured (`NaN ± NaN`).
 fn unmeasured() -> Estimate {
     crate::stats::block_average(&[])
@@ -238,13 +249,7 @@ impl SceneKind for CouetteScene {
         checkpoint: Option<&Checkpoint>,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<couette::CouetteSummary> {
-        let mut show = |done, total| {
-            progress(Progress {
-                done,
-                total,
-                phase: "running",
-            })
-        };
+        let mut show = in_time(progress);
         let mut result = match checkpoint {
             Some(c) => couette::resume(self, c, dir, &mut show)?,
             None => couette::run_in(self, dir, &mut show)?,
@@ -334,13 +339,7 @@ impl SceneKind for ChuteScene {
         checkpoint: Option<&Checkpoint>,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<chute::ChuteSummary> {
-        let mut show = |done, total| {
-            progress(Progress {
-                done,
-                total,
-                phase: "running",
-            })
-        };
+        let mut show = in_time(progress);
         let mut result = match checkpoint {
             Some(c) => chute::resume(self, c, dir, &mut show)?,
             None => chute::run(self, Some(dir), &mut show)?,

@@ -349,23 +349,8 @@ fn theory_command(
 }
 
 /// `granular-edmd sweep`.
-fn sweep_command(
-    SweepArgs {
-        action: _,
-        scene,
-        params,
-        seeds,
-        task_index,
-        tasks,
-        list,
-        out,
-        overrides,
-        jobs,
-        resume,
-        quiet,
-    }: SweepArgs,
-) -> Result<()> {
-    let (text, source) = match &scene {
+fn sweep_command(args: SweepArgs) -> Result<()> {
+    let (text, source) = match &args.scene {
         Some(path) => (
             std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?,
             path.display().to_string(),
@@ -374,20 +359,6 @@ fn sweep_command(
             granular_edmd::scene::SYSTEM_I.to_string(),
             "<bundled system_i.toml>".to_string(),
         ),
-    };
-    let args = SweepArgs {
-        action: None,
-        scene,
-        params,
-        seeds,
-        task_index,
-        tasks,
-        list,
-        out,
-        overrides,
-        jobs,
-        resume,
-        quiet,
     };
     let kind = granular_edmd::kind::kind_of(&text);
     if kind == ChuteScene::KIND {

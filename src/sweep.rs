@@ -538,6 +538,27 @@ mod tests {
     }
 
     #[test]
+    fn task_lists_name_their_kind_and_older_ones_are_periodic() {
+        let dir = std::env::temp_dir().join(format!("gedmd-tasks-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let older = r#"[{"name": "a.x=1", "values": [["a.x", "1"]], "seed": null}]"#;
+        std::fs::write(dir.join(TASKS_FILE), older).unwrap();
+        assert_eq!(kind_in(&dir).unwrap(), "periodic");
+        assert_eq!(read_tasks(&dir).unwrap().tasks[0].name, "a.x=1");
+        let list = TaskList {
+            kind: "chute".into(),
+            tasks: tasks(&[("chute.angle".into(), vec!["0.2".into()])], Some((1, 2))),
+        };
+        std::fs::write(dir.join(TASKS_FILE), serde_json::to_string(&list).unwrap()).unwrap();
+        assert_eq!(kind_in(&dir).unwrap(), "chute");
+        let e = scan::<Scene>(&dir).unwrap_err().to_string();
+        assert!(e.contains("a sweep of chute scenes, not periodic"), "{e}");
+        std::fs::write(dir.join(TASKS_FILE), "{").unwrap();
+        assert!(kind_in(&dir).unwrap_err().to_string().contains(TASKS_FILE));
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
     fn bare_keys_resolve_to_their_table() {
         let s = crate::scene::SYSTEM_I;
         assert_eq!(

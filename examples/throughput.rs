@@ -5,7 +5,8 @@
 //! `-- --n N [--calendar heap|tournament|queue] [--cpp C] [--repeat K]` measures one case (K
 //! consecutive windows of C collisions per particle: also their median rate); with
 //! `--ab A,B` two calendars in one process, K alternating windows each (names as for
-//! `--calendar`, plus `any-queue`, `any-tournament`: the run-time choice the drivers use;
+//! `--calendar`, plus `any-queue`, `any-tournament`: the run-time choice the drivers use,
+//! and `queue@R`: the queue rebasing and re-sorting every R events per particle;
 //! plain `--ab` is `tournament,queue`); `-- --overhead`
 //! measures what the measurements (collision observer, 100×100 fields) cost on System I.
 //! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
@@ -32,6 +33,15 @@ fn peak_rss_mib() -> f64 {
 /// System I with `n` disks in steady state: 5 elastic, then 10 inelastic collisions per
 /// particle.
 fn steady<C: Calendar>(n: usize) -> Simulation<LeesEdwards, ConstantRestitution, C> {
+    steady_with::<C>(n, EngineOptions::default().rebase_every)
+}
+
+/// [`steady`] with the clock rebased (and the disks re-sorted by cell) every `rebase_every`
+/// events per particle.
+fn steady_with<C: Calendar>(
+    n: usize,
+    rebase_every: f64,
+) -> Simulation<LeesEdwards, ConstantRestitution, C> {
     let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let b = scene.lees_edwards();
@@ -43,6 +53,7 @@ fn steady<C: Calendar>(n: usize) -> Simulation<LeesEdwards, ConstantRestitution,
     };
     let options = EngineOptions {
         cell_size: scene.engine.cell_size,
+        rebase_every,
         ..EngineOptions::default()
     };
     let mut sim: Simulation<_, _, C> =
@@ -101,8 +112,15 @@ fn steady_run<C: Calendar + 'static>(n: usize) -> Box<dyn FnMut(u64)> {
     Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap())
 }
 
-/// [`steady_run`] with the calendar named `name`.
+/// [`steady_run`] with the calendar named `name`; `name@R` rebases every `R` events per
+/// particle instead of the default.
 fn named_run(name: &str, n: usize) -> Box<dyn FnMut(u64)> {
+    if let Some((calendar, every)) = name.split_once('@') {
+        let every: f64 = every.parse().expect("NAME@R takes a number R");
+        assert_eq!(calendar, "queue", "NAME@R is for the calendar queue");
+        let mut sim = steady_with::<CalendarQueue>(n, every);
+        return Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap());
+    }
     let any = |kind: CalendarKind| {
         let mut sim = steady::<AnyCalendar>(n);
         sim.use_calendar(|slots| AnyCalendar::new(kind, slots));

@@ -29,7 +29,7 @@ pub struct LawChoice {
 }
 
 /// Work generic over the law: a run driver. The calendar is chosen at run time (the
-/// driver's engine uses an [`AnyCalendar`](crate::engine::calendar::AnyCalendar) of
+/// driver's engine uses an [`AnyCalendar`] of
 /// `calendar`'s kind), so each driver compiles once per law, not once per law and calendar.
 pub trait WithEngineTypes {
     /// What the work returns.

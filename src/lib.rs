@@ -23,7 +23,9 @@
 //!
 //! Whole scenes (TOML files, as the command line runs them) go through [`scene::Scene`] and
 //! [`run::run`] (periodic and Lees–Edwards), [`couette::run`] (wall-driven channels) or
-//! [`chute::run()`] (gravity-driven chute flows).
+//! [`chute::run()`] (gravity-driven chute flows); [`kind::SceneKind`] puts the three kinds
+//! behind one trait (read, check, run into a folder, summary), on which [`sweep`] runs
+//! grids of any kind of scene.
 //!
 //! # Module map
 //!

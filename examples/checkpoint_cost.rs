@@ -60,11 +60,11 @@ fn main() -> granular_edmd::error::Result<()> {
             let p = s.phase_seconds;
             p.elastic + p.transient + p.sampling
         };
-        ratios.push(b.collisions_per_second / a.collisions_per_second);
+        ratios.push(b.run.collisions_per_second / a.run.collisions_per_second);
         per_checkpoint.push((loop_time(&b) - loop_time(&a)) / written as f64);
         println!(
             "without: {:.3e} collisions/s; with one every {every} cpp ({written} written): {:.3e} collisions/s",
-            a.collisions_per_second, b.collisions_per_second
+            a.run.collisions_per_second, b.run.collisions_per_second
         );
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -8,6 +8,7 @@ use crate::resources::Item;
 use crate::run::RunSummary;
 use crate::scene::Scene;
 use crate::stats::Estimate;
+use crate::summary::SummaryCore;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::Path;
@@ -75,14 +76,16 @@ pub trait SceneKind: Clone + Send + Sync + Sized {
         checkpoint: Option<&Checkpoint>,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<Self::Summary>;
+    /// What the summary says about the run itself.
+    fn core(summary: &Self::Summary) -> &SummaryCore;
     /// Whether the summary is of a complete run.
-    fn complete(summary: &Self::Summary) -> bool;
+    fn complete(summary: &Self::Summary) -> bool {
+        Self::core(summary).complete
+    }
     /// The scalar results a sweep tabulates: name, value, standard error.
     fn scalars(summary: &Self::Summary) -> Vec<(&'static str, Estimate)>;
     /// What the run cost.
     fn cost(summary: &Self::Summary) -> Cost;
-    /// The summary's warnings.
-    fn summary_warnings(summary: &Self::Summary) -> &[String];
     /// What a finished run tells its user: its size and cost, then its main results with
     /// their errors (one line each).
     fn report(summary: &Self::Summary) -> [String; 2];
@@ -163,8 +166,8 @@ impl SceneKind for Scene {
             None => crate::run::run(self, Some(dir), &mut show),
         }
     }
-    fn complete(summary: &RunSummary) -> bool {
-        summary.complete
+    fn core(summary: &RunSummary) -> &SummaryCore {
+        &summary.run
     }
     fn scalars(m: &RunSummary) -> Vec<(&'static str, Estimate)> {
         let (tc, nsd, ssr) = match &m.measured {
@@ -188,24 +191,21 @@ impl SceneKind for Scene {
         Cost {
             length_name: "collisions_per_particle",
             length: m.collisions_per_particle,
-            wall_seconds: m.wall_seconds,
-            collisions_per_second: m.collisions_per_second,
+            wall_seconds: m.run.wall_seconds,
+            collisions_per_second: m.run.collisions_per_second,
         }
-    }
-    fn summary_warnings(m: &RunSummary) -> &[String] {
-        &m.warnings
     }
     fn report(m: &RunSummary) -> [String; 2] {
         [
             format!(
                 "{}: N = {}, e = {}, {:.1} collisions/particle in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
-                m.scene,
-                m.n_particles,
+                m.run.scene,
+                m.run.n_particles,
                 m.restitution,
                 m.collisions_per_particle,
-                m.wall_seconds,
-                m.collisions_per_second,
-                m.events_per_collision
+                m.run.wall_seconds,
+                m.run.collisions_per_second,
+                m.run.events_per_collision
             ),
             format!(
                 "T = {}, flatness = {}, p = {}",
@@ -255,11 +255,11 @@ impl SceneKind for CouetteScene {
             None => couette::run_in(self, dir, &mut show)?,
         };
         let notes = couette::write(&result, dir, true)?;
-        result.summary.warnings.extend(notes);
+        result.summary.run.warnings.extend(notes);
         Ok(result.summary)
     }
-    fn complete(summary: &couette::CouetteSummary) -> bool {
-        summary.complete
+    fn core(summary: &couette::CouetteSummary) -> &SummaryCore {
+        &summary.run
     }
     fn scalars(s: &couette::CouetteSummary) -> Vec<(&'static str, Estimate)> {
         vec![
@@ -274,25 +274,22 @@ impl SceneKind for CouetteScene {
     fn cost(s: &couette::CouetteSummary) -> Cost {
         Cost {
             length_name: "time",
-            length: s.time,
-            wall_seconds: s.wall_seconds,
-            collisions_per_second: s.collisions_per_second,
+            length: s.run.time,
+            wall_seconds: s.run.wall_seconds,
+            collisions_per_second: s.run.collisions_per_second,
         }
-    }
-    fn summary_warnings(s: &couette::CouetteSummary) -> &[String] {
-        &s.warnings
     }
     fn report(s: &couette::CouetteSummary) -> [String; 2] {
         let f4 = |x: f64| format!("{x:.4}");
         [
             format!(
                 "{}: N = {}, {:.1} t_r in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
-                s.scene,
-                s.n_particles,
-                s.time,
-                s.wall_seconds,
-                s.collisions_per_second,
-                s.events_per_collision
+                s.run.scene,
+                s.run.n_particles,
+                s.run.time,
+                s.run.wall_seconds,
+                s.run.collisions_per_second,
+                s.run.events_per_collision
             ),
             format!(
                 "w/w_s = {}, S_yx* = {} (wall {}), S_yy* = {}, c centre {} wall {}",
@@ -345,11 +342,11 @@ impl SceneKind for ChuteScene {
             None => chute::run(self, Some(dir), &mut show)?,
         };
         let notes = chute::write(&result, dir, true)?;
-        result.summary.warnings.extend(notes);
+        result.summary.run.warnings.extend(notes);
         Ok(result.summary)
     }
-    fn complete(summary: &chute::ChuteSummary) -> bool {
-        summary.complete
+    fn core(summary: &chute::ChuteSummary) -> &SummaryCore {
+        &summary.run
     }
     fn scalars(s: &chute::ChuteSummary) -> Vec<(&'static str, Estimate)> {
         let [t, ux, anisotropy] = s.at_0_1;
@@ -368,27 +365,24 @@ impl SceneKind for ChuteScene {
     fn cost(s: &chute::ChuteSummary) -> Cost {
         Cost {
             length_name: "time",
-            length: s.time,
-            wall_seconds: s.wall_seconds,
-            collisions_per_second: s.collisions_per_second,
+            length: s.run.time,
+            wall_seconds: s.run.wall_seconds,
+            collisions_per_second: s.run.collisions_per_second,
         }
-    }
-    fn summary_warnings(s: &chute::ChuteSummary) -> &[String] {
-        &s.warnings
     }
     fn report(s: &chute::ChuteSummary) -> [String; 2] {
         let f = |x: f64| format!("{x:.4}");
         [
             format!(
                 "{}: N = {}, θ = {} rad, e = {}, {:.0} √(D/g) in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
-                s.scene,
-                s.n_particles,
+                s.run.scene,
+                s.run.n_particles,
                 s.angle,
                 s.restitution,
-                s.time,
-                s.wall_seconds,
-                s.collisions_per_second,
-                s.events_per_collision
+                s.run.time,
+                s.run.wall_seconds,
+                s.run.collisions_per_second,
+                s.run.events_per_collision
             ),
             format!(
                 "{}: U = {} √(gD), dU/dt = {}, (power − dissipation)/power = {}, base friction/weight = {}, slip = {}; ν = 0.1 at y = {:.2} D (T = {}, u_x = {}, M_yy/M_xx = {})",

@@ -34,7 +34,7 @@
 //! | plain data, geometry and laws | [`particle`] (disks, species), [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
 //! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs, [`engine::flight`] (parabolic flights) |
 //! | scenes and runs | [`scene`], [`kind`], [`dispatch`], [`init`], [`run`], [`couette`], [`chute`], [`sweep`], [`resources`], [`checkpoint`], [`stop`] |
-//! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages) |
+//! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages), [`summary`] (what every summary shares) |
 //! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
 //! | files | [`npy`], [`io`], [`snapshot`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |
 //!
@@ -79,6 +79,7 @@ pub mod schedule;
 pub mod snapshot;
 pub mod stats;
 pub mod stop;
+pub mod summary;
 pub mod sweep;
 pub mod theory;
 pub mod trajectory;

@@ -654,7 +654,8 @@ fn run_kind<K: SceneKind>(
     };
     let summary = scene.run_in(out, checkpoint, &mut show)?;
     bar.finish_and_clear();
-    let new: Vec<String> = K::summary_warnings(&summary)
+    let new: Vec<String> = K::core(&summary)
+        .warnings
         .iter()
         .filter(|w| !printed.contains(w))
         .cloned()

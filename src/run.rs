@@ -4,7 +4,7 @@ use crate::boundary::{Boundary, Periodic};
 use crate::dispatch::{Engine, choose_calendar};
 use crate::engine::calendar::{Calendar, CalendarKind};
 use crate::engine::observer::Virial;
-use crate::engine::{EngineOptions, EventCounts, Simulation};
+use crate::engine::{EngineOptions, Simulation};
 use crate::error::{RemedyKeys, Result};
 use crate::law::CollisionLaw;
 use crate::measure::{CollisionStats, Fields};
@@ -44,13 +44,9 @@ pub struct PhaseSeconds {
 /// Everything a run reports; written as `summary.json` (and read back by resumed sweeps).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunSummary {
-    /// Scene name.
-    pub scene: String,
-    /// Whether the run finished all its phases (`false`: interrupted; the estimates cover
-    /// the samples taken).
-    pub complete: bool,
-    /// Number of disks.
-    pub n_particles: usize,
+    /// The run itself: scene, completeness, size, time, events, cost, warnings.
+    #[serde(flatten)]
+    pub run: crate::summary::SummaryCore,
     /// Area fraction.
     pub area_fraction: f64,
     /// Disk diameters per species.
@@ -66,18 +62,8 @@ pub struct RunSummary {
     pub collisions: u64,
     /// `2 × collisions / N`.
     pub collisions_per_particle: f64,
-    /// Events by kind.
-    pub events: EventCounts,
-    /// Non-collision events per collision.
-    pub events_per_collision: f64,
-    /// Total wall time, seconds.
-    pub wall_seconds: f64,
     /// Wall time by phase.
     pub phase_seconds: PhaseSeconds,
-    /// Collisions per wall second in the event loop (setup excluded).
-    pub collisions_per_second: f64,
-    /// Simulated time at the end.
-    pub time: f64,
     /// Samples taken.
     pub samples: usize,
     /// Particle temperature `T = Σ m|v − u(y)|²/(2N)` over the sampling phase.
@@ -96,18 +82,9 @@ pub struct RunSummary {
     pub kinetic_energy: f64,
     /// Engine memory, bytes per particle.
     pub bytes_per_particle: f64,
-    /// Smallest ratio of simulated time to the time the state's time scales predict over the
-    /// stall watchdog's windows (`null` if none was judged); the run stops when it falls
-    /// below 1e-4 twice in a row (see `engine::stall`).
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub slowest_progress: f64,
     /// Stresses, `T_cell` and the energy balance, when the scene has a `[measure]` table.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub measured: Option<Measured>,
-    /// The scene's warnings ([`Scene::warnings`]), then what the outputs could not do as
-    /// asked (non-finite points left out of a plot, …); empty when all went as asked.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub warnings: Vec<String>,
 }
 
 /// Runs a scene to the end, reporting progress. With `out`, `summary.json` and the
@@ -518,9 +495,19 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
     let loop_seconds = phases.elastic + phases.transient + phases.sampling;
     let series = &st.series;
     let mut summary = RunSummary {
-        scene: scene.name.clone(),
-        complete: st.taken == samples,
-        n_particles: n,
+        run: crate::summary::SummaryCore {
+            scene: scene.name.clone(),
+            complete: st.taken == samples,
+            n_particles: n,
+            events: counts_now,
+            events_per_collision: (counts_now.total() - counts_now.collision) as f64
+                / counts_now.collision.max(1) as f64,
+            wall_seconds: st.wall_before + start.elapsed().as_secs_f64(),
+            collisions_per_second: counts_now.collision as f64 / loop_seconds,
+            time: sim.time(),
+            slowest_progress: sim.slowest_progress(),
+            warnings: scene.warnings(),
+        },
         area_fraction: scene.system.area_fraction,
         diameters,
         box_size: size,
@@ -528,13 +515,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         shear_rate: sim.boundary().shear_rate(),
         collisions: counts_now.collision,
         collisions_per_particle: cpp(&sim),
-        events: counts_now,
-        events_per_collision: (counts_now.total() - counts_now.collision) as f64
-            / counts_now.collision.max(1) as f64,
-        wall_seconds: st.wall_before + start.elapsed().as_secs_f64(),
         phase_seconds: phases,
-        collisions_per_second: counts_now.collision as f64 / loop_seconds,
-        time: sim.time(),
         samples: st.taken,
         temperature: block_average(&series.temperature),
         flatness: block_average(&series.flatness),
@@ -544,12 +525,11 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         total_momentum: momentum,
         kinetic_energy: ke,
         bytes_per_particle: sim.memory_bytes() as f64 / n as f64,
-        slowest_progress: sim.slowest_progress(),
         measured: None,
-        warnings: scene.warnings(),
     };
     if let Some(ck) = resume {
         summary
+            .run
             .warnings
             .extend(ck.skipped.iter().map(|s| format!("skipped {s}")));
     }
@@ -558,7 +538,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
     }
     if let Some(rec) = st.recorder {
         let notes = rec.finish(&summary, &species, &st.timeseries, sampled_time, n)?;
-        summary.warnings.extend(notes);
+        summary.run.warnings.extend(notes);
     }
     if let Some(dir) = out {
         // Plain structs with string keys (NaN becomes null): cannot fail.
@@ -566,7 +546,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
         // A complete run needs its checkpoints no more; an incomplete one keeps them for
         // `--resume`.
-        if summary.complete
+        if summary.run.complete
             && let Some(w) = &writer
         {
             w.clear()?;

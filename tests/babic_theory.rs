@@ -158,8 +158,12 @@ fn couette_runs_carry_the_theory_of_their_scene() {
     let out = couette::run(&scene, &mut |_, _| {}).unwrap();
     assert!(out.summary.theory.is_none());
     assert!(
-        out.summary.warnings.iter().any(|w| w.contains("cyclic")),
+        out.summary
+            .run
+            .warnings
+            .iter()
+            .any(|w| w.contains("cyclic")),
         "{:?}",
-        out.summary.warnings
+        out.summary.run.warnings
     );
 }

@@ -58,7 +58,7 @@ fn the_energy_budget_closes_to_round_off() {
     let s = &out.summary;
     assert!(s.energy_residual < 1e-9, "residual {:e}", s.energy_residual);
     assert_eq!(s.verdict, "accelerating", "{s:?}");
-    assert!(s.warnings.iter().any(|w| w.contains("accelerating")));
+    assert!(s.run.warnings.iter().any(|w| w.contains("accelerating")));
     // The summary reads back from its JSON, undefined values (null) included.
     let back: chute::ChuteSummary =
         serde_json::from_str(&serde_json::to_string(s).unwrap()).unwrap();
@@ -204,8 +204,8 @@ fn the_command_line_runs_a_chute_and_writes_its_outputs() {
     }
     let summary: chute::ChuteSummary =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary.n_particles, 360);
-    assert!(summary.events.collision > 0);
+    assert_eq!(summary.run.n_particles, 360);
+    assert!(summary.run.events.collision > 0);
     assert!(
         !dir.join("checkpoints").exists(),
         "a complete run removes its checkpoints"

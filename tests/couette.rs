@@ -147,7 +147,7 @@ fn extreme_channels_run_or_stop_with_a_clear_error() {
         "channel.tc=1e-4",
     ])
     .unwrap();
-    assert!(protected.summary.complete && protected.summary.w.mean > 0.0);
+    assert!(protected.summary.run.complete && protected.summary.w.mean > 0.0);
     // Dense, nearly elastic; a Mach-10⁴ start; three disks; rough flat walls; tiny bumps
     // with wide gaps (the backing plane is reached).
     for extra in [
@@ -162,9 +162,9 @@ fn extreme_channels_run_or_stop_with_a_clear_error() {
         vec!["channel.bump_diameter=0.2", "channel.bump_gap=1.8"],
     ] {
         let r = run(&extra).unwrap_or_else(|e| panic!("{extra:?}: {e}"));
-        assert!(r.summary.complete, "{extra:?}");
+        assert!(r.summary.run.complete, "{extra:?}");
         assert!(
-            r.summary.collisions > 0 || r.summary.n_particles < 10,
+            r.summary.collisions > 0 || r.summary.run.n_particles < 10,
             "{extra:?}"
         );
     }
@@ -199,7 +199,7 @@ fn a_binary_mixture_by_area_share_has_the_asked_areas_and_runs() {
     assert!((area(0) - 0.7 * solid).abs() <= 0.5 * area(0) / counts[0] as f64 + 1e-9);
     assert_eq!(species[1].mass, 1.4 * 1.4);
     let out = couette::run(&sc, &mut |_, _| {}).unwrap();
-    assert!(out.summary.complete && out.summary.collisions > 0);
+    assert!(out.summary.run.complete && out.summary.collisions > 0);
     for (bad, key) in [
         (
             "mixture={diameter_ratio=1.4, area_share=1.0}",

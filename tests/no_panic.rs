@@ -49,28 +49,29 @@ fn a_few_disks_at_low_density_run_to_the_end_with_warnings() {
     ])
     .unwrap();
     let s = granular_edmd::run::run(&scene, Some(&dir), &mut |_| {}).unwrap();
-    assert!(s.complete);
+    assert!(s.run.complete);
     // 5 disks on a 100 × 100 grid: the scene warns, and plots left points out.
     assert!(
-        s.warnings.iter().any(|w| w.contains("measure.grid")),
+        s.run.warnings.iter().any(|w| w.contains("measure.grid")),
         "{:?}",
-        s.warnings
+        s.run.warnings
     );
     if cfg!(feature = "plots") {
         assert!(
-            s.warnings.iter().any(|w| w.contains("not finite")),
+            s.run.warnings.iter().any(|w| w.contains("not finite")),
             "{:?}",
-            s.warnings
+            s.run.warnings
         );
         assert!(dir.join("profile_temperature.png").exists());
     } else {
         // A lean build skips the figures, and says so.
         assert!(
-            s.warnings
+            s.run
+                .warnings
                 .iter()
                 .any(|w| w.contains("without its `plots` feature")),
             "{:?}",
-            s.warnings
+            s.run.warnings
         );
         assert!(dir.join("profiles.npy").exists());
     }
@@ -143,8 +144,12 @@ fn an_event_budget_ends_the_run_as_incomplete_with_its_outputs() {
     ])
     .unwrap();
     let s = granular_edmd::run::run(&scene, Some(&dir), &mut |_| {}).unwrap();
-    assert!(!s.complete);
-    assert!(s.events.total() < 100_000 + 40_000, "{}", s.events.total());
+    assert!(!s.run.complete);
+    assert!(
+        s.run.events.total() < 100_000 + 40_000,
+        "{}",
+        s.run.events.total()
+    );
     assert!(dir.join("timeseries.npy").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

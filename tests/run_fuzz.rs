@@ -423,7 +423,7 @@ fn couette_scenes_finish_or_fail_cleanly() {
             };
             tally.run(&o, "c", move |d| {
                 let out = couette::run(&scene, &mut |_, _| {})?;
-                couette::write(&out, d, true).map(|_| out.summary.time.is_finite())
+                couette::write(&out, d, true).map(|_| out.summary.run.time.is_finite())
             })
         })
         .unwrap();

@@ -69,12 +69,14 @@ fn bundled_scenes_stay_far_from_the_threshold() {
             granular_edmd::chute::run(&scene, None, &mut |_, _| {})
                 .unwrap()
                 .summary
+                .run
                 .slowest_progress
         } else if CouetteScene::is_couette(&text) {
             let scene = CouetteScene::parse(&text, "bundled", &[budget]).unwrap();
             couette::run(&scene, &mut |_, _| {})
                 .unwrap()
                 .summary
+                .run
                 .slowest_progress
         } else {
             // System I at a tenth of its size, so that the budget spans several windows.
@@ -86,6 +88,7 @@ fn bundled_scenes_stay_far_from_the_threshold() {
             .unwrap();
             granular_edmd::run::run(&scene, None, &mut |_| {})
                 .unwrap()
+                .run
                 .slowest_progress
         };
         assert!(

@@ -228,7 +228,7 @@ fn a_couette_trajectory_is_periodic_in_x_only() {
     assert_eq!(frames.len(), 5);
     for f in &frames {
         assert_eq!(f.info["pbc"], "T F F");
-        assert_eq!(f.rows.len(), out.summary.n_particles);
+        assert_eq!(f.rows.len(), out.summary.run.n_particles);
         assert_eq!(f.numbers("Lattice")[3], 0.0);
     }
     std::fs::remove_dir_all(&dir).ok();

@@ -63,7 +63,7 @@ fn main() {
         println!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {:.2} | {:.1} |",
             scene.name,
-            s.n_particles,
+            s.run.n_particles,
             e(&s.w),
             t[0],
             e(&s.shear_stress),
@@ -74,9 +74,9 @@ fn main() {
             t[3],
             e(&s.concentration_wall),
             t[4],
-            s.collisions_per_second,
-            s.events_per_collision,
-            s.wall_seconds
+            s.run.collisions_per_second,
+            s.run.events_per_collision,
+            s.run.wall_seconds
         );
     }
 
@@ -262,9 +262,9 @@ fn main() {
             w.iter().cloned().fold(f64::INFINITY, f64::min),
             w.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
             s.normal_stress.mean,
-            s.collisions_per_second,
-            s.events_per_collision,
-            s.wall_seconds
+            s.run.collisions_per_second,
+            s.run.events_per_collision,
+            s.run.wall_seconds
         );
     }
 }
@@ -313,7 +313,7 @@ fn sweep(root: &std::path::Path, out: &std::path::Path, img: &std::path::Path) {
         let Some(t) = s.theory else {
             println!(
                 "| {e} | {l} | {eps:.2} | {} | no theory: {:?} |",
-                s.n_particles, s.warnings
+                s.run.n_particles, s.run.warnings
             );
             continue;
         };
@@ -335,13 +335,13 @@ fn sweep(root: &std::path::Path, out: &std::path::Path, img: &std::path::Path) {
         });
         println!(
             "| {e} | {l} | {eps:.2} | {} | {} | {} | {} | {} | {} | {again} | {:.0} |",
-            s.n_particles,
+            s.run.n_particles,
             r(&s.w, t.w_over_ws),
             r(&s.shear_stress, t.s_yx),
             r(&s.normal_stress, t.s_yy),
             r(&s.concentration_centre, t.c_centre),
             r(&s.concentration_wall, t.c_wall),
-            s.wall_seconds
+            s.run.wall_seconds
         );
         ratio[0].push((eps, s.w.mean / t.w_over_ws));
         ratio[1].push((eps, s.shear_stress.mean / t.s_yx));

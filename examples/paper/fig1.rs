@@ -78,7 +78,7 @@ fn main() {
             .unwrap();
             eprintln!(
                 "e = {}: {:.1} s",
-                scene.collision.restitution, s.wall_seconds
+                scene.collision.restitution, s.run.wall_seconds
             );
             s
         })
@@ -104,8 +104,8 @@ fn main() {
             "grad_normal_stress_difference_ratio": theory::dilute_normal_stress_difference(*e),
             "shear_stress_ratio": m.shear_stress_ratio,
             "dilute_shear_stress_ratio": theory::dilute_shear_stress_ratio(*e),
-            "flatness": s.flatness, "wall_seconds": s.wall_seconds,
-            "collisions_per_second": s.collisions_per_second,
+            "flatness": s.flatness, "wall_seconds": s.run.wall_seconds,
+            "collisions_per_second": s.run.collisions_per_second,
         }));
     }
     let fit = |y: &[f64], s: &[f64]| {

@@ -88,7 +88,7 @@ fn main() {
         let [height, v, f] = s.intruder.unwrap();
         println!(
             "| {phi} | {} | {:.3} ± {:.3} | {:.4} ± {:.4} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:.3e} | {:.2} | {:.1} |",
-            s.n_particles,
+            s.run.n_particles,
             height.mean,
             height.stderr,
             v.mean,
@@ -97,9 +97,9 @@ fn main() {
             f.stderr,
             beta,
             err,
-            s.collisions_per_second,
-            s.events_per_collision,
-            s.wall_seconds
+            s.run.collisions_per_second,
+            s.run.events_per_collision,
+            s.run.wall_seconds
         );
     }
     plot::lines(

@@ -70,18 +70,15 @@ pub struct HeightProfile {
 /// A chute run's results in one place (`summary.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ChuteSummary {
-    /// Scene name.
-    pub scene: String,
-    /// Number of disks.
-    pub n_particles: usize,
+    /// The run itself: scene, completeness, size, time, events, cost, warnings.
+    #[serde(flatten)]
+    pub run: crate::summary::SummaryCore,
     /// Inclination (rad).
     pub angle: f64,
     /// Disks per unit length.
     pub holdup: f64,
     /// Disk–disk restitution.
     pub restitution: f64,
-    /// Simulated time (`√(D/g)`).
-    pub time: f64,
     /// Profile window.
     pub window: [f64; 2],
     /// `"steady"` (`|dU/dt|` within three errors of 0 over the window), `"accelerating"`,
@@ -126,22 +123,6 @@ pub struct ChuteSummary {
     /// the height above, and the velocity scale `√(gD)` (m/s); absent where ν never falls
     /// through 0.1.
     pub si: Option<[f64; 3]>,
-    /// Events by kind.
-    pub events: EventCounts,
-    /// Collisions per second of wall-clock time.
-    pub collisions_per_second: f64,
-    /// Non-collision events per collision.
-    pub events_per_collision: f64,
-    /// Wall-clock seconds.
-    pub wall_seconds: f64,
-    /// Smallest ratio of simulated time to what the state's time scales predict, over the
-    /// stall watchdog's windows (see [`crate::engine::stall`]; `null` before the first).
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub slowest_progress: f64,
-    /// Whether the run reached its duration.
-    pub complete: bool,
-    /// What the user should know.
-    pub warnings: Vec<String>,
 }
 
 /// A chute run's outputs.
@@ -181,7 +162,7 @@ pub fn resume(
         .check_same(&SavedScene::Chute(scene.clone()))?;
     let mut result = start(scene, Some(out), Some(checkpoint), progress)?;
     let skipped = checkpoint.skipped.iter().map(|s| format!("skipped {s}"));
-    result.summary.warnings.extend(skipped);
+    result.summary.run.warnings.extend(skipped);
     Ok(result)
 }
 
@@ -458,18 +439,19 @@ fn run_with<L: CollisionLaw>(
             slip: &st.slip,
         },
     );
-    summary.time = st.series.last().map_or(0.0, |s| s.time);
+    summary.run.time = st.series.last().map_or(0.0, |s| s.time);
     summary.energy_residual = st.residual;
     summary.base_dissipation_share = st.budget.dissipated_base / st.budget.dissipated;
-    summary.events = events;
-    summary.wall_seconds = wall_seconds;
-    summary.slowest_progress = sim.slowest_progress();
-    summary.collisions_per_second = events.collision as f64 / wall_seconds;
-    summary.events_per_collision =
+    summary.run.events = events;
+    summary.run.wall_seconds = wall_seconds;
+    summary.run.slowest_progress = sim.slowest_progress();
+    summary.run.collisions_per_second = events.collision as f64 / wall_seconds;
+    summary.run.events_per_collision =
         (events.total() - events.collision) as f64 / events.collision.max(1) as f64;
-    summary.complete = complete;
+    summary.run.complete = complete;
     if !complete {
         summary
+            .run
             .warnings
             .push("stopped early: the summary covers the samples taken".into());
     }
@@ -773,12 +755,21 @@ fn summarize(
         })
         .filter(|v| v.iter().all(|x| x.is_finite()));
     ChuteSummary {
-        scene: scene.name.clone(),
-        n_particles: scene.n_particles(),
+        run: crate::summary::SummaryCore {
+            scene: scene.name.clone(),
+            n_particles: scene.n_particles(),
+            time: 0.0,
+            events: EventCounts::default(),
+            collisions_per_second: 0.0,
+            events_per_collision: 0.0,
+            wall_seconds: 0.0,
+            slowest_progress: f64::NAN,
+            complete: true,
+            warnings,
+        },
         angle: scene.chute.angle,
         holdup: scene.chute.holdup,
         restitution: scene.chute.restitution,
-        time: 0.0,
         window: [w0, w1],
         verdict: verdict.into(),
         flow_velocity,
@@ -804,13 +795,6 @@ fn summarize(
             f64::NAN
         },
         si,
-        events: EventCounts::default(),
-        collisions_per_second: 0.0,
-        events_per_collision: 0.0,
-        wall_seconds: 0.0,
-        slowest_progress: f64::NAN,
-        complete: true,
-        warnings,
     }
 }
 
@@ -924,7 +908,7 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
         };
         notes.extend(lines(
             &dir.join("profile.png"),
-            &format!("{}: profiles against height", out.summary.scene),
+            &format!("{}: profiles against height", out.summary.run.scene),
             "y / D",
             "ν, u_x/√(gD), T/(gD), M_yy/M_xx",
             &[
@@ -936,7 +920,7 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
         )?);
         notes.extend(lines(
             &dir.join("series.png"),
-            &format!("{}: the whole flow", out.summary.scene),
+            &format!("{}: the whole flow", out.summary.run.scene),
             "t / √(D/g)",
             "per disk",
             &[
@@ -965,11 +949,11 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
         )?);
     }
     let mut summary = out.summary.clone();
-    summary.warnings.extend(notes.iter().cloned());
+    summary.run.warnings.extend(notes.iter().cloned());
     let json = serde_json::to_string_pretty(&summary).expect("plain data serializes");
     crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     // A complete run needs its checkpoints no more.
-    if summary.complete {
+    if summary.run.complete {
         crate::checkpoint::clear_folder(dir)?;
     }
     Ok(notes)

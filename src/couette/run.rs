@@ -54,35 +54,13 @@ pub struct Profile {
 /// What a Couette run measured and cost.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CouetteSummary {
-    /// Scene name.
-    pub scene: String,
-    /// Whether the run reached its duration (not interrupted).
-    pub complete: bool,
-    /// Particles (flow disks + intruder).
-    pub n_particles: usize,
+    /// The run itself: scene, completeness, size, time, events, cost, warnings.
+    #[serde(flatten)]
+    pub run: crate::summary::SummaryCore,
     /// Babic's scales.
     pub scales: Scales,
-    /// Simulated time in `t_r`.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub time: f64,
     /// Binary collisions.
     pub collisions: u64,
-    /// Events by kind.
-    pub events: crate::engine::EventCounts,
-    /// Non-collision events per collision.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub events_per_collision: f64,
-    /// Collisions per second of wall-clock time in the event loop.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub collisions_per_second: f64,
-    /// Wall-clock seconds.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub wall_seconds: f64,
-    /// Smallest ratio of simulated time to the time the state's time scales predict over the
-    /// stall watchdog's windows (`null` if none was judged); the run stops when it falls
-    /// below 1e-4 twice in a row (see `engine::stall`).
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub slowest_progress: f64,
     /// Over the profile window: `w̄/w_s`.
     pub w: Estimate,
     /// `S_yx*` (channel average).
@@ -109,10 +87,6 @@ pub struct CouetteSummary {
     /// Babic's steady kinetic theory for this scene's parameters (`theory::babic`), in the
     /// same scales; `null` where it does not apply (the warnings say why).
     pub theory: Option<TheoryNumbers>,
-    /// What the run or its outputs could not do as asked (non-finite points left out of a
-    /// plot, the theory not applying, …); empty when all went as asked.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub warnings: Vec<String>,
 }
 
 /// Babic's table numbers for a scene: steady theory in Babic's scales.
@@ -261,7 +235,7 @@ fn start(
         .map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
     if let Some(ck) = resume {
         let skipped = ck.skipped.iter().map(|s| format!("skipped {s}"));
-        result.summary.warnings.extend(skipped);
+        result.summary.run.warnings.extend(skipped);
     }
     Ok(result)
 }
@@ -596,14 +570,17 @@ fn run_with<L: CollisionLaw>(
     };
     let c = sim.counts();
     out.summary = CouetteSummary {
-        complete,
-        time: sim.time() / sc.t_r,
+        run: crate::summary::SummaryCore {
+            complete,
+            time: sim.time() / sc.t_r,
+            events: c,
+            events_per_collision: (c.total() - c.collision) as f64 / c.collision.max(1) as f64,
+            collisions_per_second: c.collision as f64 / loop_seconds,
+            wall_seconds: wall_before + start.elapsed().as_secs_f64(),
+            slowest_progress: sim.slowest_progress(),
+            ..out.summary.run
+        },
         collisions: c.collision,
-        events: c,
-        events_per_collision: (c.total() - c.collision) as f64 / c.collision.max(1) as f64,
-        collisions_per_second: c.collision as f64 / loop_seconds,
-        wall_seconds: wall_before + start.elapsed().as_secs_f64(),
-        slowest_progress: sim.slowest_progress(),
         w: col(|r| r.w),
         shear_stress: col(|r| r.shear_stress),
         normal_stress: col(|r| r.normal_stress),
@@ -633,6 +610,7 @@ fn run_with<L: CollisionLaw>(
         }
         Err(e) => out
             .summary
+            .run
             .warnings
             .push(format!("no theory beside this run: {e}")),
     }
@@ -642,17 +620,20 @@ fn run_with<L: CollisionLaw>(
 fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSummary {
     let nan = block_average(&[]);
     CouetteSummary {
-        scene: scene.name.clone(),
-        complete: false,
-        n_particles: n,
+        run: crate::summary::SummaryCore {
+            scene: scene.name.clone(),
+            complete: false,
+            n_particles: n,
+            time: 0.0,
+            events: Default::default(),
+            events_per_collision: 0.0,
+            collisions_per_second: 0.0,
+            wall_seconds: 0.0,
+            slowest_progress: f64::INFINITY,
+            warnings: Vec::new(),
+        },
         scales,
-        time: 0.0,
         collisions: 0,
-        events: Default::default(),
-        events_per_collision: 0.0,
-        collisions_per_second: 0.0,
-        wall_seconds: 0.0,
-        slowest_progress: f64::INFINITY,
         w: nan,
         shear_stress: nan,
         normal_stress: nan,
@@ -663,7 +644,6 @@ fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSumma
         wall_power: 0.0,
         intruder: None,
         theory: None,
-        warnings: Vec::new(),
     }
 }
 
@@ -799,10 +779,10 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<Stri
         )?);
     }
     let mut summary = out.summary.clone();
-    summary.warnings.extend(notes.iter().cloned());
+    summary.run.warnings.extend(notes.iter().cloned());
     json("summary.json", pretty(&summary))?;
     // A complete run needs its checkpoints no more (see `run_in`).
-    if summary.complete {
+    if summary.run.complete {
         crate::checkpoint::clear_folder(dir)?;
     }
     Ok(notes)

@@ -48,7 +48,7 @@ pub fn program_identity() -> String {
 }
 
 /// Version of the run drivers' saved state (bumped whenever it changes).
-pub(crate) const RUN_FORMAT: u32 = 1;
+pub(crate) const RUN_FORMAT: u32 = 2;
 
 /// The scene a checkpoint came from, as resolved (file and overrides applied).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -296,11 +296,6 @@ impl Writer {
             std::fs::remove_file(&old).map_err(|e| Error::io(&old, e))?;
         }
         Ok(path)
-    }
-
-    /// Removes the run's checkpoints (after it has completed and written its outputs).
-    pub(crate) fn clear(&self) -> Result<()> {
-        self.dir.parent().map_or(Ok(()), clear_folder)
     }
 }
 

@@ -61,6 +61,7 @@ pub mod checkpoint;
 pub mod chute;
 pub mod couette;
 pub mod dispatch;
+mod drive;
 pub mod engine;
 pub mod error;
 pub mod geometry;

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
-use crate::stop::{stop_requested, within_budget};
+use crate::stop::within_budget;
 
 /// Where a run is, for progress reporting.
 #[derive(Clone, Copy, Debug)]
@@ -228,14 +228,9 @@ struct Driver {
     stats: Option<CollisionStats>,
     recorder: Option<Recorder>,
     phases: PhaseSeconds,
-    /// Wall seconds of the run before this process took it over (resumed runs).
-    wall_before: f64,
     /// Simulated time when sampling began.
     t_start: f64,
-    /// Number of the next checkpoint.
-    next_checkpoint: u64,
-    /// Where the trajectory file stands.
-    trajectory: crate::trajectory::Mark,
+    book: crate::drive::Bookkeeping,
 }
 
 impl PhaseSeconds {
@@ -274,9 +269,8 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         ((r.sampling_collisions_per_particle / r.sample_interval).round() as usize).max(1);
     let total = elastic + transient + interval * samples as u64;
     let size = scene.system.box_size;
-    let area = size[0] * size[1];
     let masses: Vec<f64> = species.iter().map(|s| s.mass).collect();
-    let (mut sim, mut st): (Engine<B, L>, Driver) = match resume {
+    let (mut sim, st): (Engine<B, L>, Driver) = match resume {
         Some(ck) => {
             let (mut st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             let sim = Simulation::restore(&engine)?;
@@ -325,157 +319,40 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
                     setup: start.elapsed().as_secs_f64(),
                     ..Default::default()
                 },
-                wall_before: 0.0,
                 t_start: 0.0,
-                next_checkpoint: 0,
-                trajectory: Default::default(),
+                book: Default::default(),
             };
             (sim, st)
         }
     };
     choose_calendar(&mut sim, calendar);
     sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
-    let cpp = |sim: &Engine<B, L>| 2.0 * sim.counts().collision as f64 / n as f64;
-    let mut writer = out.map(|dir| {
-        crate::checkpoint::Writer::new(
-            dir,
-            crate::checkpoint::SavedScene::Periodic(scene.clone()),
-            scene.checkpoint_schedule(),
-            cpp(&sim),
-            st.next_checkpoint,
-        )
-    });
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
-    let mut trajectory =
-        crate::trajectory::Writer::for_scene(out, &scene.output, &diameters, st.trajectory)?;
-    let mut clock = Instant::now();
-    loop {
-        if let Some(tr) = trajectory.as_mut()
-            && tr.due(cpp(&sim))
-        {
-            let cell = crate::trajectory::Cell {
-                size,
-                tilt: sim.shift(),
-                periodic: [true, true],
-            };
-            tr.frame(
-                &sim.particles(),
-                cell,
-                sim.time(),
-                ("collisions_per_particle", cpp(&sim)),
-            )?;
-            st.trajectory = tr.mark;
-        }
-        if st.phase == Phase::Sampling && st.sample == samples {
-            break;
-        }
-        let stop = stop_requested();
-        if let Some(w) = writer.as_mut()
-            && (stop || w.due(cpp(&sim)))
-        {
-            st.phases.add(st.phase, clock.elapsed().as_secs_f64());
-            clock = Instant::now();
-            st.next_checkpoint = w.next + 1;
-            let wall = st.wall_before;
-            st.wall_before += start.elapsed().as_secs_f64();
-            let state = crate::checkpoint::encode_state(&(&st, sim.checkpoint()));
-            st.wall_before = wall;
-            w.write(cpp(&sim), &state)?;
-        }
-        if stop {
-            break;
-        }
-        if st.phase != Phase::Sampling {
-            let target = if st.phase == Phase::Elastic {
-                elastic
-            } else {
-                elastic + transient
-            };
-            let done = sim.counts().collision;
-            if done >= target {
-                st.phases.add(st.phase, clock.elapsed().as_secs_f64());
-                clock = Instant::now();
-                st.phase = if st.phase == Phase::Elastic {
-                    Phase::Transient
-                } else {
-                    st.t_start = sim.time();
-                    Phase::Sampling
-                };
-                sim.set_law(law.clone());
-                continue;
-            }
-            // Elastic and transient phases: T and flatness every sample interval (Fig. 2).
-            if !within_budget(sim.run_collisions(interval.min(target - done), &mut ()))? {
-                break;
-            }
-            let (temp, flat) = temperature_and_flatness(&sim);
-            st.timeseries.extend([cpp(&sim), temp, flat]);
-            progress(Progress {
-                collisions: sim.counts().collision,
-                total,
-                phase: if st.phase == Phase::Elastic {
-                    "elastic"
-                } else {
-                    "transient"
-                },
-            });
-            continue;
-        }
-        let k = st.sample;
-        st.sample += 1;
-        let mut virial = Virial::default();
-        let t0 = sim.time();
-        let stretch = match st.stats.as_mut() {
-            Some(stats) => {
-                stats.reset();
-                sim.run_collisions(interval, &mut (&mut virial, stats))
-            }
-            None => sim.run_collisions(interval, &mut virial),
-        };
-        if !within_budget(stretch)? {
-            break;
-        }
-        st.taken += 1;
-        let dt = sim.time() - t0;
-        let (temp, flat) = temperature_and_flatness(&sim);
-        st.timeseries.extend([cpp(&sim), temp, flat]);
-        let p = (n as f64 * temp + virial.sum / (2.0 * dt)) / area;
-        st.series.push(temp, flat, p, p * area / (n as f64 * temp));
-        st.series
-            .frequency
-            .push(2.0 * interval as f64 / (n as f64 * dt));
-        if let Some(stats) = &st.stats {
-            let kin = kinetic_stress(&sim);
-            let tensor = [0, 1, 2].map(|a| (kin[a] + stats.stress[a] / dt) / area);
-            st.series.push_stress(
-                tensor,
-                stats.dissipated / (dt * area),
-                sim.boundary().shear_rate(),
-            );
-            if let Some(rec) = st.recorder.as_mut() {
-                rec.strips(stats);
-                if k + rec.snapshots >= samples {
-                    let particles = sim.particles();
-                    let fields = Fields::compute(
-                        &particles,
-                        &masses,
-                        size,
-                        rec.grid,
-                        Some((&stats.cell_stress, dt)),
-                    );
-                    st.series
-                        .cell_temperature
-                        .push(fields.mean_cell_temperature());
-                    rec.snapshot(&particles, fields, cpp(&sim))?;
-                }
-            }
-        }
-        progress(Progress {
-            collisions: sim.counts().collision,
+    let mut stages = Stages {
+        st,
+        law,
+        plan: Plan {
+            n,
+            interval,
+            elastic,
+            transient,
+            samples,
             total,
-            phase: "sampling",
-        });
-    }
+            size,
+            masses,
+        },
+        progress,
+        clock: Instant::now(),
+    };
+    let outputs = crate::drive::Outputs {
+        dir: out,
+        scene: crate::checkpoint::SavedScene::Periodic(scene.clone()),
+        schedule: scene.checkpoint_schedule(),
+        output: &scene.output,
+        diameters: &diameters,
+    };
+    crate::drive::drive(&mut sim, &mut stages, outputs, start)?;
+    let Stages { mut st, clock, .. } = stages;
     st.phases.add(st.phase, clock.elapsed().as_secs_f64());
     // A run stopped before sampling began has sampled nothing.
     let sampled_time = if st.phase == Phase::Sampling {
@@ -502,7 +379,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
             events: counts_now,
             events_per_collision: (counts_now.total() - counts_now.collision) as f64
                 / counts_now.collision.max(1) as f64,
-            wall_seconds: st.wall_before + start.elapsed().as_secs_f64(),
+            wall_seconds: st.book.wall_before + start.elapsed().as_secs_f64(),
             collisions_per_second: counts_now.collision as f64 / loop_seconds,
             time: sim.time(),
             slowest_progress: sim.slowest_progress(),
@@ -514,7 +391,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         restitution: scene.collision.restitution,
         shear_rate: sim.boundary().shear_rate(),
         collisions: counts_now.collision,
-        collisions_per_particle: cpp(&sim),
+        collisions_per_particle: collisions_per_particle(&sim),
         phase_seconds: phases,
         samples: st.taken,
         temperature: block_average(&series.temperature),
@@ -546,13 +423,180 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
         // A complete run needs its checkpoints no more; an incomplete one keeps them for
         // `--resume`.
-        if summary.run.complete
-            && let Some(w) = &writer
-        {
-            w.clear()?;
+        if summary.run.complete {
+            crate::checkpoint::clear_folder(dir)?;
         }
     }
     Ok(summary)
+}
+
+/// `2 × collisions / N`: the periodic runs' clock.
+fn collisions_per_particle<B: Boundary, L: CollisionLaw, C: Calendar>(
+    sim: &Simulation<B, L, C>,
+) -> f64 {
+    2.0 * sim.counts().collision as f64 / sim.particles().len() as f64
+}
+
+/// A periodic run's lengths, in collisions, and what its measurements need.
+struct Plan {
+    n: usize,
+    /// Collisions per sample interval.
+    interval: u64,
+    /// Collisions of the elastic phase, and of the transient.
+    elastic: u64,
+    transient: u64,
+    samples: usize,
+    /// Collisions of the whole run.
+    total: u64,
+    size: [f64; 2],
+    masses: Vec<f64>,
+}
+
+/// A periodic run in the run loop: elastic phase, transient, then sampling stretches.
+struct Stages<'a, L> {
+    st: Driver,
+    law: L,
+    plan: Plan,
+    progress: &'a mut dyn FnMut(Progress),
+    /// Start of the wall-time span not yet added to the phase's seconds.
+    clock: Instant,
+}
+
+impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> {
+    fn clock(&self, sim: &Engine<B, L>) -> f64 {
+        collisions_per_particle(sim)
+    }
+
+    fn finished(&self) -> bool {
+        self.st.phase == Phase::Sampling && self.st.sample == self.plan.samples
+    }
+
+    fn bookkeeping(&mut self) -> &mut crate::drive::Bookkeeping {
+        &mut self.st.book
+    }
+
+    fn save(&self, sim: &Engine<B, L>) -> Vec<u8> {
+        crate::checkpoint::encode_state(&(&self.st, sim.checkpoint()))
+    }
+
+    fn frame(&self, sim: &Engine<B, L>) -> crate::drive::Frame {
+        crate::drive::Frame {
+            particles: sim.particles(),
+            cell: crate::trajectory::Cell {
+                size: self.plan.size,
+                tilt: sim.shift(),
+                periodic: [true, true],
+            },
+            time: sim.time(),
+            progress: ("collisions_per_particle", collisions_per_particle(sim)),
+        }
+    }
+
+    fn pause(&mut self) {
+        self.st
+            .phases
+            .add(self.st.phase, self.clock.elapsed().as_secs_f64());
+        self.clock = Instant::now();
+    }
+
+    fn step(&mut self, sim: &mut Engine<B, L>) -> Result<bool> {
+        let (st, plan) = (&mut self.st, &self.plan);
+        let (n, interval) = (plan.n, plan.interval);
+        if st.phase != Phase::Sampling {
+            let target = if st.phase == Phase::Elastic {
+                plan.elastic
+            } else {
+                plan.elastic + plan.transient
+            };
+            let done = sim.counts().collision;
+            if done >= target {
+                st.phases.add(st.phase, self.clock.elapsed().as_secs_f64());
+                self.clock = Instant::now();
+                st.phase = if st.phase == Phase::Elastic {
+                    Phase::Transient
+                } else {
+                    st.t_start = sim.time();
+                    Phase::Sampling
+                };
+                sim.set_law(self.law.clone());
+                return Ok(true);
+            }
+            // Elastic and transient phases: T and flatness every sample interval (Fig. 2).
+            if !within_budget(sim.run_collisions(interval.min(target - done), &mut ()))? {
+                return Ok(false);
+            }
+            let (temp, flat) = temperature_and_flatness(sim);
+            st.timeseries
+                .extend([collisions_per_particle(sim), temp, flat]);
+            (self.progress)(Progress {
+                collisions: sim.counts().collision,
+                total: plan.total,
+                phase: if st.phase == Phase::Elastic {
+                    "elastic"
+                } else {
+                    "transient"
+                },
+            });
+            return Ok(true);
+        }
+        let k = st.sample;
+        st.sample += 1;
+        let mut virial = Virial::default();
+        let t0 = sim.time();
+        let stretch = match st.stats.as_mut() {
+            Some(stats) => {
+                stats.reset();
+                sim.run_collisions(interval, &mut (&mut virial, stats))
+            }
+            None => sim.run_collisions(interval, &mut virial),
+        };
+        if !within_budget(stretch)? {
+            return Ok(false);
+        }
+        st.taken += 1;
+        let dt = sim.time() - t0;
+        let area = plan.size[0] * plan.size[1];
+        let (temp, flat) = temperature_and_flatness(sim);
+        st.timeseries
+            .extend([collisions_per_particle(sim), temp, flat]);
+        let p = (n as f64 * temp + virial.sum / (2.0 * dt)) / area;
+        st.series.push(temp, flat, p, p * area / (n as f64 * temp));
+        st.series
+            .frequency
+            .push(2.0 * interval as f64 / (n as f64 * dt));
+        if let Some(stats) = &st.stats {
+            let kin = kinetic_stress(sim);
+            let tensor = [0, 1, 2].map(|a| (kin[a] + stats.stress[a] / dt) / area);
+            st.series.push_stress(
+                tensor,
+                stats.dissipated / (dt * area),
+                sim.boundary().shear_rate(),
+            );
+            if let Some(rec) = st.recorder.as_mut() {
+                rec.strips(stats);
+                if k + rec.snapshots >= plan.samples {
+                    let particles = sim.particles();
+                    let fields = Fields::compute(
+                        &particles,
+                        &plan.masses,
+                        plan.size,
+                        rec.grid,
+                        Some((&stats.cell_stress, dt)),
+                    );
+                    st.series
+                        .cell_temperature
+                        .push(fields.mean_cell_temperature());
+                    rec.snapshot(&particles, fields, collisions_per_particle(sim))?;
+                }
+            }
+        }
+        (self.progress)(Progress {
+            collisions: sim.counts().collision,
+            total: plan.total,
+            phase: "sampling",
+        });
+        Ok(true)
+    }
 }
 
 /// Kinetic part of `P A`: `Σ m c ⊗ c` with `c = v − u(y)`, as `[xx, xy, yy]`.

@@ -241,3 +241,34 @@ fn a_bad_frame_interval_names_the_key() {
     let e = Scene::system_i(&["output.trajectory.format=\"pdb\"".into()]).unwrap_err();
     assert!(e.to_string().contains("extxyz"), "{e}");
 }
+
+#[test]
+fn a_chute_trajectory_starts_at_the_release_and_has_an_open_top() {
+    let dir = std::env::temp_dir().join(format!("gedmd-trajectory-ch-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scene = granular_edmd::chute::ChuteScene::parse(
+        granular_edmd::chute::scene::AZANZA,
+        "chute_azanza.toml",
+        &[
+            "chute.length=20".into(),
+            "run.duration=4".into(),
+            "run.profile_window=[2, 4]".into(),
+            "run.sample_interval=0.1".into(),
+            "output.trajectory.every=1".into(),
+        ],
+    )
+    .unwrap();
+    let out = granular_edmd::chute::run(&scene, Some(&dir), &mut |_, _| {}).unwrap();
+    let frames = parse(&std::fs::read_to_string(dir.join("trajectory.extxyz")).unwrap());
+    // Every kind writes the state before each stretch a frame is due: t = 0, 1, …, 4.
+    let times: Vec<f64> = frames.iter().map(|f| f.numbers("Time")[0]).collect();
+    assert_eq!(times.len(), 5, "{times:?}");
+    for (k, t) in times.iter().enumerate() {
+        assert!((t - k as f64).abs() < 1e-9, "{times:?}");
+    }
+    for f in &frames {
+        assert_eq!(f.info["pbc"], "T F F");
+        assert_eq!(f.rows.len(), out.summary.run.n_particles);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -242,10 +242,7 @@ struct Driver {
     series: Vec<ChuteSample>,
     /// Largest relative energy-budget residual so far.
     residual: f64,
-    /// Wall seconds of the run before this process took it over.
-    wall_before: f64,
-    next_checkpoint: u64,
-    trajectory: crate::trajectory::Mark,
+    book: crate::drive::Bookkeeping,
 }
 
 fn run_with<L: CollisionLaw>(
@@ -264,7 +261,7 @@ fn run_with<L: CollisionLaw>(
     let dt = scene.run.sample_interval;
     let samples = (scene.run.duration / dt).round() as usize;
     let [w0, w1] = scene.run.profile_window;
-    let (mut sim, mut st): (Engine<Chute, L>, Driver) = match resume {
+    let (mut sim, st): (Engine<Chute, L>, Driver) = match resume {
         Some(ck) => {
             let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             (Simulation::restore(&engine)?, st)
@@ -300,9 +297,7 @@ fn run_with<L: CollisionLaw>(
                 block_energy: [[0.0; 3]; BLOCKS],
                 series: Vec::with_capacity(samples),
                 residual: 0.0,
-                wall_before: 0.0,
-                next_checkpoint: 0,
-                trajectory: Default::default(),
+                book: Default::default(),
             };
             let sim = Simulation::new(boundary, law, &species, &particles, options)?;
             (sim, st)
@@ -310,40 +305,133 @@ fn run_with<L: CollisionLaw>(
     };
     choose_calendar(&mut sim, calendar);
     sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
-    let mut writer = out.map(|dir| {
-        crate::checkpoint::Writer::new(
-            dir,
-            SavedScene::Chute(scene.clone()),
-            scene.checkpoint_schedule(),
-            st.sample as f64 * dt,
-            st.next_checkpoint,
-        )
-    });
-    let mut trajectory =
-        crate::trajectory::Writer::for_scene(out, &scene.output, &[1.0], st.trajectory)?;
-    let cell = crate::trajectory::Cell {
-        size: boundary.size,
-        tilt: 0.0,
-        periodic: [true, false],
+    let mut stages = Stages {
+        st,
+        plan: Plan {
+            n,
+            bin,
+            bins,
+            dt,
+            samples,
+            duration: scene.run.duration,
+            window: [w0, w1],
+            first_layer: scene.base_reach() + 0.5,
+            size: boundary.size,
+        },
+        progress,
     };
-    let first_layer = scene.base_reach() + 0.5;
-    let mut complete = true;
-    while st.sample < samples {
-        let stop = crate::stop::stop_requested();
-        if let Some(w) = writer.as_mut()
-            && (stop || w.due(st.sample as f64 * dt))
-        {
-            st.next_checkpoint = w.next + 1;
-            let wall = st.wall_before;
-            st.wall_before += start.elapsed().as_secs_f64();
-            let state = crate::checkpoint::encode_state(&(&st, sim.checkpoint()));
-            st.wall_before = wall;
-            w.write(st.sample as f64 * dt, &state)?;
+    let outputs = crate::drive::Outputs {
+        dir: out,
+        scene: SavedScene::Chute(scene.clone()),
+        schedule: scene.checkpoint_schedule(),
+        output: &scene.output,
+        diameters: &[1.0],
+    };
+    let complete = crate::drive::drive(&mut sim, &mut stages, outputs, start)?;
+    let st = stages.st;
+    let wall_seconds = st.book.wall_before + start.elapsed().as_secs_f64();
+    let profile = profiles(
+        &st.moments,
+        &st.budget.collisional,
+        &st.block_samples,
+        &st.block_time,
+        bin,
+        lx,
+    );
+    let events = sim.counts();
+    let mut summary = summarize(
+        scene,
+        &st.series,
+        &profile,
+        Blocks {
+            samples: &st.block_samples,
+            time: &st.block_time,
+            energy: &st.block_energy,
+            slip: &st.slip,
+        },
+    );
+    summary.run.time = st.series.last().map_or(0.0, |s| s.time);
+    summary.energy_residual = st.residual;
+    summary.base_dissipation_share = st.budget.dissipated_base / st.budget.dissipated;
+    summary.run.events = events;
+    summary.run.wall_seconds = wall_seconds;
+    summary.run.slowest_progress = sim.slowest_progress();
+    summary.run.collisions_per_second = events.collision as f64 / wall_seconds;
+    summary.run.events_per_collision =
+        (events.total() - events.collision) as f64 / events.collision.max(1) as f64;
+    summary.run.complete = complete;
+    if !complete {
+        summary
+            .run
+            .warnings
+            .push("stopped early: the summary covers the samples taken".into());
+    }
+    Ok(ChuteRunOutput {
+        summary,
+        series: st.series,
+        profile,
+    })
+}
+
+/// A chute run's sampling and profile bins.
+struct Plan {
+    n: usize,
+    /// Profile bin height and count.
+    bin: f64,
+    bins: usize,
+    /// Sample interval, number of samples, run length and profile window (√(D/g)).
+    dt: f64,
+    samples: usize,
+    duration: f64,
+    window: [f64; 2],
+    /// Height below which a disk counts as next to the base (slip velocity).
+    first_layer: f64,
+    size: [f64; 2],
+}
+
+/// A chute run in the run loop: stretches of one sample interval in time.
+struct Stages<'a> {
+    st: Driver,
+    plan: Plan,
+    progress: &'a mut dyn FnMut(f64, f64),
+}
+
+impl<L: CollisionLaw> crate::drive::Stages<Chute, L> for Stages<'_> {
+    fn clock(&self, _: &Engine<Chute, L>) -> f64 {
+        self.st.sample as f64 * self.plan.dt
+    }
+
+    fn finished(&self) -> bool {
+        self.st.sample >= self.plan.samples
+    }
+
+    fn bookkeeping(&mut self) -> &mut crate::drive::Bookkeeping {
+        &mut self.st.book
+    }
+
+    fn save(&self, sim: &Engine<Chute, L>) -> Vec<u8> {
+        crate::checkpoint::encode_state(&(&self.st, sim.checkpoint()))
+    }
+
+    fn frame(&self, sim: &Engine<Chute, L>) -> crate::drive::Frame {
+        let t = self.st.sample as f64 * self.plan.dt;
+        crate::drive::Frame {
+            particles: sim.particles_at(t),
+            cell: crate::trajectory::Cell {
+                size: self.plan.size,
+                tilt: 0.0,
+                periodic: [true, false],
+            },
+            time: t,
+            progress: ("t", t),
         }
-        if stop {
-            complete = false;
-            break;
-        }
+    }
+
+    fn step(&mut self, sim: &mut Engine<Chute, L>) -> Result<bool> {
+        let (st, plan) = (&mut self.st, &self.plan);
+        let (n, bin, bins, dt, first_layer) =
+            (plan.n, plan.bin, plan.bins, plan.dt, plan.first_layer);
+        let [w0, w1] = plan.window;
         let k = st.sample + 1;
         let t = k as f64 * dt;
         // The window's blocks: the interval (t − dt, t] belongs to the block of its middle.
@@ -355,18 +443,11 @@ fn run_with<L: CollisionLaw>(
             budget.base_impulse[0],
         );
         if !crate::stop::within_budget(sim.run_until(t, &mut *budget))? {
-            complete = false;
-            break;
+            return Ok(false);
         }
         st.sample = k;
         budget.advance_to(t);
         let parts = sim.particles_at(t);
-        if let Some(tr) = trajectory.as_mut()
-            && tr.due(t)
-        {
-            tr.frame(&parts, cell, t, ("t", t))?;
-            st.trajectory = tr.mark;
-        }
         let kin = kinetic(&parts);
         let (w, d) = (budget.gravity_work(), budget.dissipated);
         st.residual = st
@@ -416,50 +497,9 @@ fn run_with<L: CollisionLaw>(
                 }
             }
         }
-        progress(t, scene.run.duration);
+        (self.progress)(t, plan.duration);
+        Ok(true)
     }
-    let wall_seconds = st.wall_before + start.elapsed().as_secs_f64();
-    let profile = profiles(
-        &st.moments,
-        &st.budget.collisional,
-        &st.block_samples,
-        &st.block_time,
-        bin,
-        lx,
-    );
-    let events = sim.counts();
-    let mut summary = summarize(
-        scene,
-        &st.series,
-        &profile,
-        Blocks {
-            samples: &st.block_samples,
-            time: &st.block_time,
-            energy: &st.block_energy,
-            slip: &st.slip,
-        },
-    );
-    summary.run.time = st.series.last().map_or(0.0, |s| s.time);
-    summary.energy_residual = st.residual;
-    summary.base_dissipation_share = st.budget.dissipated_base / st.budget.dissipated;
-    summary.run.events = events;
-    summary.run.wall_seconds = wall_seconds;
-    summary.run.slowest_progress = sim.slowest_progress();
-    summary.run.collisions_per_second = events.collision as f64 / wall_seconds;
-    summary.run.events_per_collision =
-        (events.total() - events.collision) as f64 / events.collision.max(1) as f64;
-    summary.run.complete = complete;
-    if !complete {
-        summary
-            .run
-            .warnings
-            .push("stopped early: the summary covers the samples taken".into());
-    }
-    Ok(ChuteRunOutput {
-        summary,
-        series: st.series,
-        profile,
-    })
 }
 
 fn kinetic(parts: &[crate::particle::Particle]) -> f64 {

@@ -290,12 +290,7 @@ struct Driver {
     unwrap_shift: Vec<f64>,
     intruder_samples: [Vec<f64>; 3],
     loop_seconds: f64,
-    /// Wall seconds of the run before this process took it over (resumed runs).
-    wall_before: f64,
-    /// Number of the next checkpoint.
-    next_checkpoint: u64,
-    /// Where the trajectory file stands.
-    trajectory: crate::trajectory::Mark,
+    book: crate::drive::Bookkeeping,
 }
 
 fn run_with<L: CollisionLaw>(
@@ -324,12 +319,12 @@ fn run_with<L: CollisionLaw>(
         .filter(|&k| (strips.centre(k) - mid).abs() < l)
         .collect();
     let intruder_id = scene.intruder.map(|_| counts[0] as u32);
-    let mut flux = StripFlux::new(strips, intruder_id);
+    let flux = StripFlux::new(strips, intruder_id);
     let dt = scene.run.sample_interval * sc.t_r;
     let samples = (scene.run.duration / scene.run.sample_interval).round() as usize;
     let [w0, w1] = scene.run.profile_window;
     let tracer_ids: Vec<usize> = (0..scene.run.tracers.min(counts[0])).collect();
-    let (mut sim, mut st): (Engine<Walls, L>, Driver) = match resume {
+    let (mut sim, st): (Engine<Walls, L>, Driver) = match resume {
         Some(ck) => {
             let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             (Simulation::restore(&engine)?, st)
@@ -356,167 +351,55 @@ fn run_with<L: CollisionLaw>(
                 unwrap_shift: vec![0.0; n],
                 intruder_samples: Default::default(),
                 loop_seconds: 0.0,
-                wall_before: 0.0,
-                next_checkpoint: 0,
-                trajectory: Default::default(),
+                book: Default::default(),
             };
             (sim, st)
         }
     };
     choose_calendar(&mut sim, calendar);
     sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
-    let interval = scene.run.sample_interval;
-    let mut writer = checkpoints.map(|dir| {
-        crate::checkpoint::Writer::new(
-            dir,
-            crate::checkpoint::SavedScene::Couette(scene.clone()),
-            scene.checkpoint_schedule(),
-            st.sample as f64 * interval,
-            st.next_checkpoint,
-        )
-    });
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
-    let mut trajectory = crate::trajectory::Writer::for_scene(
-        checkpoints,
-        &scene.output,
-        &diameters,
-        st.trajectory,
-    )?;
-    let mut loop_start = Instant::now();
-    let mut complete = true;
-    loop {
-        let now = st.sample as f64 * interval;
-        if let Some(tr) = trajectory.as_mut()
-            && tr.due(now)
-        {
-            let t = st.sample as f64 * dt;
-            let cell = crate::trajectory::Cell {
-                size: [lx, ly],
-                tilt: 0.0,
-                periodic: [true, false],
-            };
-            tr.frame(&sim.particles_at(t), cell, t, ("t_r", now))?;
-            st.trajectory = tr.mark;
-        }
-        if st.sample >= samples {
-            break;
-        }
-        let stop = crate::stop::stop_requested();
-        if let Some(w) = writer.as_mut()
-            && (stop || w.due(st.sample as f64 * interval))
-        {
-            st.loop_seconds += loop_start.elapsed().as_secs_f64();
-            loop_start = Instant::now();
-            st.next_checkpoint = w.next + 1;
-            let wall = st.wall_before;
-            st.wall_before += start.elapsed().as_secs_f64();
-            let state = crate::checkpoint::encode_state(&(&st, sim.checkpoint()));
-            st.wall_before = wall;
-            w.write(st.sample as f64 * interval, &state)?;
-        }
-        if stop {
-            complete = false;
-            break;
-        }
-        let k = st.sample + 1;
-        flux.reset();
-        let t = k as f64 * dt;
-        let u_top = sim.wall_speeds()[1];
-        let x_before = sim.wall_displacements();
-        if !crate::stop::within_budget(sim.run_until(t, &mut flux))? {
-            complete = false;
-            break;
-        }
-        st.sample = k;
-        let x_after = sim.wall_displacements();
-        let parts = sim.particles_at(t);
-        // Unwrapped x for tracers and the intruder.
-        if st.last.is_empty() {
-            st.last = parts.iter().map(|p| p.position).collect();
-        }
-        for (i, p) in parts.iter().enumerate() {
-            let jump = p.position[0] - st.last[i][0];
-            st.unwrap_shift[i] -= lx * (jump / lx).round();
-            st.last[i] = p.position;
-        }
-        let kin = KineticStrips::compute(&strips, &parts, &species);
-        let area = lx * strips.dy;
-        let (mut pm, mut pxy, mut pyy, mut mass, mut trace) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for &j in &in_channel {
-            let s = kin.peculiar_second(j);
-            let c = flux.collisional[j];
-            pxy += s[1] + c[1] / dt;
-            pyy += s[2] + c[2] / dt;
-            mass += kin.mass[j];
-            trace += s[0] + s[2];
-            pm += 1.0;
-        }
-        let channel_area = area * pm;
-        // x momentum the top wall puts into the flow per unit length and time.
-        let top_force = flux.wall_impulse[1][0] / (lx * dt);
-        let row = WidthAverage {
-            time: t / sc.t_r,
-            w: (0.5 * trace / mass).sqrt() / sc.w_s,
-            shear_stress: -pxy / channel_area / sc.stress,
-            normal_stress: pyy / channel_area / sc.normal_stress,
-            wall_shear_stress: top_force / sc.stress,
-            wall_speed: u_top / sc.u_s,
-        };
-        st.series.push(row);
-        for (tr, &id) in st.tracers.iter_mut().zip(&tracer_ids) {
-            let p = parts[id].position;
-            tr.push([p[0] + st.unwrap_shift[id], p[1] - mid]);
-        }
-        if let (Some(id), Some((_, f))) = (intruder_id, flux.watch) {
-            let p = parts[id as usize];
-            st.intruder.push([
-                t / sc.t_r,
-                p.position[0] + st.unwrap_shift[id as usize],
-                p.position[1] - mid,
-                p.velocity[0],
-                p.velocity[1],
-                f[0] / dt,
-                f[1] / dt,
-            ]);
-        }
-        let now = t / sc.t_r;
-        if now > w0 && now <= w1 + 1e-9 {
-            st.window.push(row);
-            st.dissipated += flux.dissipation + flux.wall_dissipation;
-            // Power of the walls: force they exert times their speed (mean over the interval).
-            for (w, xs) in flux.wall_impulse.iter().zip(x_after.iter().zip(&x_before)) {
-                let mean_speed = crate::boundary::fold_centered(xs.0 - xs.1, lx) / dt;
-                st.work += w[0] * mean_speed;
-            }
-            st.window_time += dt;
-            for (j, samples) in st.strip_samples.iter_mut().enumerate() {
-                let s = kin.peculiar_second(j);
-                let c = flux.collisional[j];
-                let v = kin.velocity(j);
-                let vals = [
-                    kin.concentration(&strips, j),
-                    v[0] / sc.u_s,
-                    v[1] / sc.u_s,
-                    kin.temperature(j).sqrt() / sc.w_s,
-                    (s[0] + c[0] / dt) / area / sc.normal_stress,
-                    -(s[1] + c[1] / dt) / area / sc.stress,
-                    (s[2] + c[2] / dt) / area / sc.normal_stress,
-                ];
-                for (acc, v) in samples.iter_mut().zip(vals) {
-                    acc.push(v);
-                }
-            }
-            if let Some(id) = intruder_id {
-                let p = parts[id as usize];
-                let f = flux.watch.map_or([0.0; 2], |w| w.1);
-                st.intruder_samples[0].push((p.position[1] - mid) / l);
-                st.intruder_samples[1].push(p.velocity[1].powi(2) / sc.w_s.powi(2));
-                st.intruder_samples[2]
-                    .push((f[0].powi(2) + f[1].powi(2)) / dt.powi(2) / sc.w_s.powi(4));
-            }
-        }
-        progress(now, scene.run.duration);
-    }
+    let mut stages = Stages {
+        st,
+        flux,
+        plan: Plan {
+            strips,
+            in_channel,
+            intruder_id,
+            tracer_ids,
+            species,
+            scales: sc,
+            dt,
+            samples,
+            interval: scene.run.sample_interval,
+            duration: scene.run.duration,
+            window: [w0, w1],
+            size: [lx, ly],
+            half_width: l,
+        },
+        progress,
+        loop_start: Instant::now(),
+    };
+    let outputs = crate::drive::Outputs {
+        dir: checkpoints,
+        scene: crate::checkpoint::SavedScene::Couette(scene.clone()),
+        schedule: scene.checkpoint_schedule(),
+        output: &scene.output,
+        diameters: &diameters,
+    };
+    let complete = crate::drive::drive(&mut sim, &mut stages, outputs, start)?;
+    let Stages {
+        st,
+        plan,
+        loop_start,
+        ..
+    } = stages;
+    let Plan {
+        strips,
+        in_channel,
+        intruder_id,
+        ..
+    } = plan;
     let loop_seconds = st.loop_seconds + loop_start.elapsed().as_secs_f64();
     let Driver {
         series,
@@ -528,7 +411,7 @@ fn run_with<L: CollisionLaw>(
         work,
         window_time,
         intruder_samples,
-        wall_before,
+        book,
         ..
     } = st;
     let mut out = CouetteRunOutput {
@@ -576,7 +459,7 @@ fn run_with<L: CollisionLaw>(
             events: c,
             events_per_collision: (c.total() - c.collision) as f64 / c.collision.max(1) as f64,
             collisions_per_second: c.collision as f64 / loop_seconds,
-            wall_seconds: wall_before + start.elapsed().as_secs_f64(),
+            wall_seconds: book.wall_before + start.elapsed().as_secs_f64(),
             slowest_progress: sim.slowest_progress(),
             ..out.summary.run
         },
@@ -615,6 +498,183 @@ fn run_with<L: CollisionLaw>(
             .push(format!("no theory beside this run: {e}")),
     }
     Ok(out)
+}
+
+/// A Couette run's geometry, sampling and what its measurements need.
+struct Plan {
+    strips: Strips,
+    /// The strips inside the channel.
+    in_channel: Vec<usize>,
+    intruder_id: Option<u32>,
+    tracer_ids: Vec<usize>,
+    species: Vec<crate::particle::Species>,
+    scales: Scales,
+    /// Sample interval in engine time, and in `t_r`.
+    dt: f64,
+    interval: f64,
+    samples: usize,
+    /// Run length and profile window, in `t_r`.
+    duration: f64,
+    window: [f64; 2],
+    size: [f64; 2],
+    half_width: f64,
+}
+
+/// A Couette run in the run loop: stretches of one sample interval in time.
+struct Stages<'a> {
+    st: Driver,
+    flux: StripFlux,
+    plan: Plan,
+    progress: &'a mut dyn FnMut(f64, f64),
+    /// Start of the wall-time span not yet added to `loop_seconds`.
+    loop_start: Instant,
+}
+
+impl<L: CollisionLaw> crate::drive::Stages<Walls, L> for Stages<'_> {
+    fn clock(&self, _: &Engine<Walls, L>) -> f64 {
+        self.st.sample as f64 * self.plan.interval
+    }
+
+    fn finished(&self) -> bool {
+        self.st.sample >= self.plan.samples
+    }
+
+    fn bookkeeping(&mut self) -> &mut crate::drive::Bookkeeping {
+        &mut self.st.book
+    }
+
+    fn save(&self, sim: &Engine<Walls, L>) -> Vec<u8> {
+        crate::checkpoint::encode_state(&(&self.st, sim.checkpoint()))
+    }
+
+    fn frame(&self, sim: &Engine<Walls, L>) -> crate::drive::Frame {
+        let t = self.st.sample as f64 * self.plan.dt;
+        crate::drive::Frame {
+            particles: sim.particles_at(t),
+            cell: crate::trajectory::Cell {
+                size: self.plan.size,
+                tilt: 0.0,
+                periodic: [true, false],
+            },
+            time: t,
+            progress: ("t_r", self.st.sample as f64 * self.plan.interval),
+        }
+    }
+
+    fn pause(&mut self) {
+        self.st.loop_seconds += self.loop_start.elapsed().as_secs_f64();
+        self.loop_start = Instant::now();
+    }
+
+    fn step(&mut self, sim: &mut Engine<Walls, L>) -> Result<bool> {
+        let (st, plan) = (&mut self.st, &self.plan);
+        let (sc, dt, [lx, _], l) = (&plan.scales, plan.dt, plan.size, plan.half_width);
+        let mid = 0.5 * plan.size[1];
+        let [w0, w1] = plan.window;
+        let k = st.sample + 1;
+        self.flux.reset();
+        let t = k as f64 * dt;
+        let u_top = sim.wall_speeds()[1];
+        let x_before = sim.wall_displacements();
+        if !crate::stop::within_budget(sim.run_until(t, &mut self.flux))? {
+            return Ok(false);
+        }
+        st.sample = k;
+        let x_after = sim.wall_displacements();
+        let parts = sim.particles_at(t);
+        // Unwrapped x for tracers and the intruder.
+        if st.last.is_empty() {
+            st.last = parts.iter().map(|p| p.position).collect();
+        }
+        for (i, p) in parts.iter().enumerate() {
+            let jump = p.position[0] - st.last[i][0];
+            st.unwrap_shift[i] -= lx * (jump / lx).round();
+            st.last[i] = p.position;
+        }
+        let kin = KineticStrips::compute(&plan.strips, &parts, &plan.species);
+        let area = lx * plan.strips.dy;
+        let (mut pm, mut pxy, mut pyy, mut mass, mut trace) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for &j in &plan.in_channel {
+            let s = kin.peculiar_second(j);
+            let c = self.flux.collisional[j];
+            pxy += s[1] + c[1] / dt;
+            pyy += s[2] + c[2] / dt;
+            mass += kin.mass[j];
+            trace += s[0] + s[2];
+            pm += 1.0;
+        }
+        let channel_area = area * pm;
+        // x momentum the top wall puts into the flow per unit length and time.
+        let top_force = self.flux.wall_impulse[1][0] / (lx * dt);
+        let row = WidthAverage {
+            time: t / sc.t_r,
+            w: (0.5 * trace / mass).sqrt() / sc.w_s,
+            shear_stress: -pxy / channel_area / sc.stress,
+            normal_stress: pyy / channel_area / sc.normal_stress,
+            wall_shear_stress: top_force / sc.stress,
+            wall_speed: u_top / sc.u_s,
+        };
+        st.series.push(row);
+        for (tr, &id) in st.tracers.iter_mut().zip(&plan.tracer_ids) {
+            let p = parts[id].position;
+            tr.push([p[0] + st.unwrap_shift[id], p[1] - mid]);
+        }
+        if let (Some(id), Some((_, f))) = (plan.intruder_id, self.flux.watch) {
+            let p = parts[id as usize];
+            st.intruder.push([
+                t / sc.t_r,
+                p.position[0] + st.unwrap_shift[id as usize],
+                p.position[1] - mid,
+                p.velocity[0],
+                p.velocity[1],
+                f[0] / dt,
+                f[1] / dt,
+            ]);
+        }
+        let now = t / sc.t_r;
+        if now > w0 && now <= w1 + 1e-9 {
+            st.window.push(row);
+            st.dissipated += self.flux.dissipation + self.flux.wall_dissipation;
+            // Power of the walls: force they exert times their speed (mean over the interval).
+            for (w, xs) in self
+                .flux
+                .wall_impulse
+                .iter()
+                .zip(x_after.iter().zip(&x_before))
+            {
+                let mean_speed = crate::boundary::fold_centered(xs.0 - xs.1, lx) / dt;
+                st.work += w[0] * mean_speed;
+            }
+            st.window_time += dt;
+            for (j, samples) in st.strip_samples.iter_mut().enumerate() {
+                let s = kin.peculiar_second(j);
+                let c = self.flux.collisional[j];
+                let v = kin.velocity(j);
+                let vals = [
+                    kin.concentration(&plan.strips, j),
+                    v[0] / sc.u_s,
+                    v[1] / sc.u_s,
+                    kin.temperature(j).sqrt() / sc.w_s,
+                    (s[0] + c[0] / dt) / area / sc.normal_stress,
+                    -(s[1] + c[1] / dt) / area / sc.stress,
+                    (s[2] + c[2] / dt) / area / sc.normal_stress,
+                ];
+                for (acc, v) in samples.iter_mut().zip(vals) {
+                    acc.push(v);
+                }
+            }
+            if let Some(id) = plan.intruder_id {
+                let p = parts[id as usize];
+                let f = self.flux.watch.map_or([0.0; 2], |w| w.1);
+                st.intruder_samples[0].push((p.position[1] - mid) / l);
+                st.intruder_samples[1].push(p.velocity[1].powi(2) / sc.w_s.powi(2));
+                st.intruder_samples[2]
+                    .push((f[0].powi(2) + f[1].powi(2)) / dt.powi(2) / sc.w_s.powi(4));
+            }
+        }
+        (self.progress)(now, plan.duration);
+        Ok(true)
+    }
 }
 
 fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSummary {

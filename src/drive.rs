@@ -34,6 +34,29 @@ pub(crate) struct Frame {
     pub progress: (&'static str, f64),
 }
 
+impl Frame {
+    /// A frame of a box periodic in x only (walls or a base below, Couette and chute runs).
+    pub fn periodic_in_x(
+        particles: Vec<Particle>,
+        size: [f64; 2],
+        time: f64,
+        progress: (&'static str, f64),
+    ) -> Self {
+        let periodic = [true, false];
+        let cell = Cell {
+            size,
+            tilt: 0.0,
+            periodic,
+        };
+        Self {
+            particles,
+            cell,
+            time,
+            progress,
+        }
+    }
+}
+
 /// A scene kind's run as the loop sees it: where it stands, how it advances by one stretch
 /// (measuring what it measures after it — its probe), and what it saves.
 pub(crate) trait Stages<B: Boundary, L: CollisionLaw> {
@@ -45,10 +68,13 @@ pub(crate) trait Stages<B: Boundary, L: CollisionLaw> {
     /// Advances by one stretch and measures; `Ok(false)` when the event budget
     /// (`engine.max_events`) ended the stretch.
     fn step(&mut self, sim: &mut Engine<B, L>) -> Result<bool>;
+    /// What the kind carries from one stretch to the next (saved in checkpoints with the
+    /// engine's own state).
+    type State: Serialize;
+    /// The kind's state.
+    fn state(&self) -> &Self::State;
     /// The loop's part of the saved state.
     fn bookkeeping(&mut self) -> &mut Bookkeeping;
-    /// The state a checkpoint saves (the kind's own and the engine's).
-    fn save(&self, sim: &Engine<B, L>) -> Vec<u8>;
     /// The frame for a trajectory at this point.
     fn frame(&self, sim: &Engine<B, L>) -> Frame;
     /// Called before a checkpoint is written, for kinds that account wall time by phase.
@@ -111,7 +137,7 @@ pub(crate) fn drive<B: Boundary, L: CollisionLaw, S: Stages<B, L>>(
             book.next_checkpoint = w.next + 1;
             let wall = book.wall_before;
             book.wall_before += start.elapsed().as_secs_f64();
-            let state = stages.save(sim);
+            let state = crate::checkpoint::encode_state(&(stages.state(), sim.checkpoint()));
             stages.bookkeeping().wall_before = wall;
             w.write(stages.clock(sim), &state)?;
         }

@@ -471,12 +471,14 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
         self.st.phase == Phase::Sampling && self.st.sample == self.plan.samples
     }
 
-    fn bookkeeping(&mut self) -> &mut crate::drive::Bookkeeping {
-        &mut self.st.book
+    type State = Driver;
+
+    fn state(&self) -> &Driver {
+        &self.st
     }
 
-    fn save(&self, sim: &Engine<B, L>) -> Vec<u8> {
-        crate::checkpoint::encode_state(&(&self.st, sim.checkpoint()))
+    fn bookkeeping(&mut self) -> &mut crate::drive::Bookkeeping {
+        &mut self.st.book
     }
 
     fn frame(&self, sim: &Engine<B, L>) -> crate::drive::Frame {

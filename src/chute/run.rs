@@ -405,26 +405,19 @@ impl<L: CollisionLaw> crate::drive::Stages<Chute, L> for Stages<'_> {
         self.st.sample >= self.plan.samples
     }
 
+    type State = Driver;
+
+    fn state(&self) -> &Driver {
+        &self.st
+    }
+
     fn bookkeeping(&mut self) -> &mut crate::drive::Bookkeeping {
         &mut self.st.book
     }
 
-    fn save(&self, sim: &Engine<Chute, L>) -> Vec<u8> {
-        crate::checkpoint::encode_state(&(&self.st, sim.checkpoint()))
-    }
-
     fn frame(&self, sim: &Engine<Chute, L>) -> crate::drive::Frame {
         let t = self.st.sample as f64 * self.plan.dt;
-        crate::drive::Frame {
-            particles: sim.particles_at(t),
-            cell: crate::trajectory::Cell {
-                size: self.plan.size,
-                tilt: 0.0,
-                periodic: [true, false],
-            },
-            time: t,
-            progress: ("t", t),
-        }
+        crate::drive::Frame::periodic_in_x(sim.particles_at(t), self.plan.size, t, ("t", t))
     }
 
     fn step(&mut self, sim: &mut Engine<Chute, L>) -> Result<bool> {

@@ -6,7 +6,8 @@
 //! consecutive windows of C collisions per particle: also their median rate); with
 //! `--ab A,B` two calendars in one process, K alternating windows each (names as for
 //! `--calendar`, plus `any-queue`, `any-tournament`: the run-time choice the drivers use,
-//! and `queue@R`: the queue rebasing and re-sorting every R events per particle;
+//! `queue@R`: the queue rebasing and re-sorting every R events per particle, and `cell@C`:
+//! the queue with cells of C diameters (the default is ~0.57 disks per cell);
 //! plain `--ab` is `tournament,queue`); `-- --overhead`
 //! measures what the measurements (collision observer, 100×100 fields) cost on System I.
 //! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
@@ -33,14 +34,15 @@ fn peak_rss_mib() -> f64 {
 /// System I with `n` disks in steady state: 5 elastic, then 10 inelastic collisions per
 /// particle.
 fn steady<C: Calendar>(n: usize) -> Simulation<LeesEdwards, ConstantRestitution, C> {
-    steady_with::<C>(n, EngineOptions::default().rebase_every)
+    steady_with::<C>(n, EngineOptions::default().rebase_every, None)
 }
 
 /// [`steady`] with the clock rebased (and the disks re-sorted by cell) every `rebase_every`
-/// events per particle.
+/// events per particle, and cells of `cell_size` diameters (`None`: the scene's choice).
 fn steady_with<C: Calendar>(
     n: usize,
     rebase_every: f64,
+    cell_size: Option<f64>,
 ) -> Simulation<LeesEdwards, ConstantRestitution, C> {
     let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
@@ -52,7 +54,7 @@ fn steady_with<C: Calendar>(
         e: scene.collision.restitution,
     };
     let options = EngineOptions {
-        cell_size: scene.engine.cell_size,
+        cell_size: cell_size.or(scene.engine.cell_size),
         rebase_every,
         ..EngineOptions::default()
     };
@@ -112,13 +114,17 @@ fn steady_run<C: Calendar + 'static>(n: usize) -> Box<dyn FnMut(u64)> {
     Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap())
 }
 
-/// [`steady_run`] with the calendar named `name`; `name@R` rebases every `R` events per
-/// particle instead of the default.
+/// [`steady_run`] with the calendar named `name`; `queue@R` rebases every `R` events per
+/// particle instead of the default, `cell@C` is the queue with cells of `C` diameters.
 fn named_run(name: &str, n: usize) -> Box<dyn FnMut(u64)> {
-    if let Some((calendar, every)) = name.split_once('@') {
-        let every: f64 = every.parse().expect("NAME@R takes a number R");
-        assert_eq!(calendar, "queue", "NAME@R is for the calendar queue");
-        let mut sim = steady_with::<CalendarQueue>(n, every);
+    if let Some((what, x)) = name.split_once('@') {
+        let x: f64 = x.parse().expect("NAME@X takes a number X");
+        let default = EngineOptions::default().rebase_every;
+        let mut sim = match what {
+            "queue" => steady_with::<CalendarQueue>(n, x, None),
+            "cell" => steady_with::<CalendarQueue>(n, default, Some(x)),
+            other => panic!("{other}@X: only queue@R and cell@C"),
+        };
         return Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap());
     }
     let any = |kind: CalendarKind| {

@@ -1,4 +1,4 @@
-//! The one run loop every scene kind goes through: stretches of the engine between samples, with stop requests, the event budget, checkpoints and trajectory frames handled alike.
+//! The one run loop every scene kind goes through — stretches of the engine between samples, with stop requests, the event budget, checkpoints, trajectory frames and probes handled alike — and [`Probe`], a measurement of one's own that sees every sample and the end of a run.
 
 use crate::boundary::Boundary;
 use crate::checkpoint::{SavedScene, Schedule};
@@ -25,18 +25,78 @@ pub(crate) struct Bookkeeping {
     pub trajectory: crate::trajectory::Mark,
 }
 
-/// One trajectory frame: the disks in id order, the cell, the simulated time and the
-/// progress label written with it.
-pub(crate) struct Frame {
+/// The state of a run at the end of a stretch (what a trajectory frame writes and a
+/// [`Probe`] sees).
+#[derive(Clone, Debug)]
+pub struct Sample {
+    /// The disks in id order, at `time` (under shear, velocities are lab-frame).
     pub particles: Vec<Particle>,
+    /// The box (and the Lees–Edwards offset as its tilt).
     pub cell: Cell,
+    /// Simulated time, in the engine's unit (periodic runs, Couette runs) or `√(D/g)` (chutes).
     pub time: f64,
+    /// The run's own clock: `("collisions_per_particle", c)` for periodic runs, `("t_r", t)`
+    /// for Couette runs, `("t", t)` for chutes.
     pub progress: (&'static str, f64),
 }
 
-impl Frame {
-    /// A frame of a box periodic in x only (walls or a base below, Couette and chute runs).
-    pub fn periodic_in_x(
+/// A measurement of one's own, given to `run::run_probed`, `couette::run_probed` or
+/// `chute::run_probed`: it sees the state at the end of every stretch (every sample interval;
+/// periodic runs also in their elastic and transient phases — see [`Sample::progress`]) and is
+/// told when the run ends. `()` is no probe; a pair `(a, b)` is both.
+pub trait Probe {
+    /// Whether the probe wants samples (building one copies every disk; `()` does not).
+    fn wants_samples(&self) -> bool {
+        true
+    }
+    /// Called after every stretch; an error ends the run with it.
+    fn sample(&mut self, sample: &Sample) -> Result<()>;
+    /// Called once at the end; `complete` is `false` when a stop request or the event budget
+    /// ended the run early.
+    fn finish(&mut self, complete: bool) -> Result<()> {
+        let _ = complete;
+        Ok(())
+    }
+}
+
+impl Probe for () {
+    fn wants_samples(&self) -> bool {
+        false
+    }
+    fn sample(&mut self, _: &Sample) -> Result<()> {
+        Ok(())
+    }
+}
+
+impl<A: Probe, B: Probe> Probe for (A, B) {
+    fn wants_samples(&self) -> bool {
+        self.0.wants_samples() || self.1.wants_samples()
+    }
+    fn sample(&mut self, sample: &Sample) -> Result<()> {
+        self.0.sample(sample)?;
+        self.1.sample(sample)
+    }
+    fn finish(&mut self, complete: bool) -> Result<()> {
+        self.0.finish(complete)?;
+        self.1.finish(complete)
+    }
+}
+
+impl<P: Probe + ?Sized> Probe for &mut P {
+    fn wants_samples(&self) -> bool {
+        (**self).wants_samples()
+    }
+    fn sample(&mut self, sample: &Sample) -> Result<()> {
+        (**self).sample(sample)
+    }
+    fn finish(&mut self, complete: bool) -> Result<()> {
+        (**self).finish(complete)
+    }
+}
+
+impl Sample {
+    /// A sample of a box periodic in x only (walls or a base below: Couette and chute runs).
+    pub(crate) fn periodic_in_x(
         particles: Vec<Particle>,
         size: [f64; 2],
         time: f64,
@@ -57,6 +117,17 @@ impl Frame {
     }
 }
 
+/// What one call of [`Stages::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Step {
+    /// Ran a stretch (probes see its end).
+    Stretch,
+    /// Went to the next phase without running (periodic runs).
+    Phase,
+    /// The event budget (`engine.max_events`) ended the stretch: the run stops.
+    Budget,
+}
+
 /// A scene kind's run as the loop sees it: where it stands, how it advances by one stretch
 /// (measuring what it measures after it — its probe), and what it saves.
 pub(crate) trait Stages<B: Boundary, L: CollisionLaw> {
@@ -65,9 +136,8 @@ pub(crate) trait Stages<B: Boundary, L: CollisionLaw> {
     fn clock(&self, sim: &Engine<B, L>) -> f64;
     /// Whether the run has reached its end.
     fn finished(&self) -> bool;
-    /// Advances by one stretch and measures; `Ok(false)` when the event budget
-    /// (`engine.max_events`) ended the stretch.
-    fn step(&mut self, sim: &mut Engine<B, L>) -> Result<bool>;
+    /// Advances by one stretch and measures.
+    fn step(&mut self, sim: &mut Engine<B, L>) -> Result<Step>;
     /// What the kind carries from one stretch to the next (saved in checkpoints with the
     /// engine's own state).
     type State: Serialize;
@@ -76,7 +146,7 @@ pub(crate) trait Stages<B: Boundary, L: CollisionLaw> {
     /// The loop's part of the saved state.
     fn bookkeeping(&mut self) -> &mut Bookkeeping;
     /// The frame for a trajectory at this point.
-    fn frame(&self, sim: &Engine<B, L>) -> Frame;
+    fn frame(&self, sim: &Engine<B, L>) -> Sample;
     /// Called before a checkpoint is written, for kinds that account wall time by phase.
     fn pause(&mut self) {}
 }
@@ -93,12 +163,26 @@ pub(crate) struct Outputs<'a> {
 
 /// Runs `stages` on `sim` to their end or until a stop request or the event budget ends
 /// them; `Ok(true)` when they reached their end. A trajectory frame is written whenever one is
-/// due before a stretch (so the first and the last state are in it), and a checkpoint when one
-/// is due and at a stop request. `start` is when this process took the run over.
+/// due before a stretch (so the first and the last state are in it), a checkpoint when one
+/// is due and at a stop request; `probe` sees the state after every stretch and the end.
+/// `start` is when this process took the run over.
 pub(crate) fn drive<B: Boundary, L: CollisionLaw, S: Stages<B, L>>(
     sim: &mut Engine<B, L>,
     stages: &mut S,
     outputs: Outputs,
+    probe: &mut dyn Probe,
+    start: Instant,
+) -> Result<bool> {
+    let complete = run_loop(sim, stages, outputs, probe, start)?;
+    probe.finish(complete)?;
+    Ok(complete)
+}
+
+fn run_loop<B: Boundary, L: CollisionLaw, S: Stages<B, L>>(
+    sim: &mut Engine<B, L>,
+    stages: &mut S,
+    outputs: Outputs,
+    probe: &mut dyn Probe,
     start: Instant,
 ) -> Result<bool> {
     let book = *stages.bookkeeping();
@@ -141,8 +225,13 @@ pub(crate) fn drive<B: Boundary, L: CollisionLaw, S: Stages<B, L>>(
             stages.bookkeeping().wall_before = wall;
             w.write(stages.clock(sim), &state)?;
         }
-        if stop || !stages.step(sim)? {
+        if stop {
             return Ok(false);
+        }
+        match stages.step(sim)? {
+            Step::Budget => return Ok(false),
+            Step::Stretch if probe.wants_samples() => probe.sample(&stages.frame(sim))?,
+            Step::Stretch | Step::Phase => {}
         }
     }
 }

@@ -33,7 +33,7 @@
 //! |---|---|
 //! | plain data, geometry and laws | [`particle`] (disks, species), [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
 //! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs, [`engine::flight`] (parabolic flights) |
-//! | scenes and runs | [`scene`], [`kind`], [`dispatch`], [`init`], [`run`], [`couette`], [`chute`], [`sweep`], [`resources`], [`checkpoint`], [`stop`] |
+//! | scenes and runs | [`scene`], [`kind`], [`dispatch`], [`init`], [`run`], [`couette`], [`chute`], [`sweep`], [`resources`], [`checkpoint`], [`stop`], [`drive`] (the run loop; [`drive::Probe`]) |
 //! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages), [`summary`] (what every summary shares) |
 //! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
 //! | files | [`npy`], [`io`], [`snapshot`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |
@@ -61,7 +61,7 @@ pub mod checkpoint;
 pub mod chute;
 pub mod couette;
 pub mod dispatch;
-mod drive;
+pub mod drive;
 pub mod engine;
 pub mod error;
 pub mod geometry;

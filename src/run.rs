@@ -97,7 +97,19 @@ pub fn run(
     out: Option<&Path>,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunSummary> {
-    start(scene, out, None, progress)
+    start(scene, out, None, &mut (), progress)
+}
+
+/// [`run`] with `probe` seeing the state after every stretch — every sample interval, in the
+/// elastic and transient phases too ([`crate::drive::Sample::progress`] says where) — and the
+/// end of the run.
+pub fn run_probed(
+    scene: &Scene,
+    out: Option<&Path>,
+    probe: &mut dyn crate::drive::Probe,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<RunSummary> {
+    start(scene, out, None, probe, progress)
 }
 
 /// Continues the run whose checkpoint is `checkpoint` (see [`crate::checkpoint::latest`])
@@ -114,13 +126,14 @@ pub fn resume(
     checkpoint
         .scene
         .check_same(&crate::checkpoint::SavedScene::Periodic(scene.clone()))?;
-    start(scene, Some(out), Some(checkpoint), progress)
+    start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
 fn start(
     scene: &Scene,
     out: Option<&Path>,
     resume: Option<&crate::checkpoint::Checkpoint>,
+    probe: &mut dyn crate::drive::Probe,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<RunSummary> {
     scene.validate()?;
@@ -139,6 +152,7 @@ fn start(
         scene,
         out,
         resume,
+        probe,
         progress,
     };
     let c = &scene.collision;
@@ -173,6 +187,7 @@ struct Context<'a> {
     scene: &'a Scene,
     out: Option<&'a Path>,
     resume: Option<&'a crate::checkpoint::Checkpoint>,
+    probe: &'a mut dyn crate::drive::Probe,
     progress: &'a mut dyn FnMut(Progress),
 }
 
@@ -253,6 +268,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         scene,
         out,
         resume,
+        probe,
         progress,
     } = ctx;
     let start = Instant::now();
@@ -351,7 +367,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         output: &scene.output,
         diameters: &diameters,
     };
-    crate::drive::drive(&mut sim, &mut stages, outputs, start)?;
+    crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let Stages { mut st, clock, .. } = stages;
     st.phases.add(st.phase, clock.elapsed().as_secs_f64());
     // A run stopped before sampling began has sampled nothing.
@@ -481,8 +497,8 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
         &mut self.st.book
     }
 
-    fn frame(&self, sim: &Engine<B, L>) -> crate::drive::Frame {
-        crate::drive::Frame {
+    fn frame(&self, sim: &Engine<B, L>) -> crate::drive::Sample {
+        crate::drive::Sample {
             particles: sim.particles(),
             cell: crate::trajectory::Cell {
                 size: self.plan.size,
@@ -501,7 +517,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
         self.clock = Instant::now();
     }
 
-    fn step(&mut self, sim: &mut Engine<B, L>) -> Result<bool> {
+    fn step(&mut self, sim: &mut Engine<B, L>) -> Result<crate::drive::Step> {
         let (st, plan) = (&mut self.st, &self.plan);
         let (n, interval) = (plan.n, plan.interval);
         if st.phase != Phase::Sampling {
@@ -521,11 +537,11 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
                     Phase::Sampling
                 };
                 sim.set_law(self.law.clone());
-                return Ok(true);
+                return Ok(crate::drive::Step::Phase);
             }
             // Elastic and transient phases: T and flatness every sample interval (Fig. 2).
             if !within_budget(sim.run_collisions(interval.min(target - done), &mut ()))? {
-                return Ok(false);
+                return Ok(crate::drive::Step::Budget);
             }
             let (temp, flat) = temperature_and_flatness(sim);
             st.timeseries
@@ -539,7 +555,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
                     "transient"
                 },
             });
-            return Ok(true);
+            return Ok(crate::drive::Step::Stretch);
         }
         let k = st.sample;
         st.sample += 1;
@@ -553,7 +569,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
             None => sim.run_collisions(interval, &mut virial),
         };
         if !within_budget(stretch)? {
-            return Ok(false);
+            return Ok(crate::drive::Step::Budget);
         }
         st.taken += 1;
         let dt = sim.time() - t0;
@@ -597,7 +613,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
             total: plan.total,
             phase: "sampling",
         });
-        Ok(true)
+        Ok(crate::drive::Step::Stretch)
     }
 }
 

@@ -8,5 +8,7 @@ mod budget;
 pub mod run;
 pub mod scene;
 
-pub use run::{ChuteRunOutput, ChuteSample, ChuteSummary, HeightProfile, resume, run, write};
+pub use run::{
+    ChuteRunOutput, ChuteSample, ChuteSummary, HeightProfile, resume, run, run_probed, write,
+};
 pub use scene::{ChuteRun, ChuteScene, ChuteSpec, Experiment};

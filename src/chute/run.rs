@@ -145,7 +145,18 @@ pub fn run(
     out: Option<&Path>,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<ChuteRunOutput> {
-    start(scene, out, None, progress)
+    start(scene, out, None, &mut (), progress)
+}
+
+/// [`run()`] with `probe` seeing the state after every sample interval and the end of the
+/// run (see [`crate::drive::Probe`]).
+pub fn run_probed(
+    scene: &ChuteScene,
+    out: Option<&Path>,
+    probe: &mut dyn crate::drive::Probe,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<ChuteRunOutput> {
+    start(scene, out, None, probe, progress)
 }
 
 /// Continues a chute run from its checkpoint (see [`crate::checkpoint::latest`]) in `out`;
@@ -160,7 +171,7 @@ pub fn resume(
     checkpoint
         .scene
         .check_same(&SavedScene::Chute(scene.clone()))?;
-    let mut result = start(scene, Some(out), Some(checkpoint), progress)?;
+    let mut result = start(scene, Some(out), Some(checkpoint), &mut (), progress)?;
     let skipped = checkpoint.skipped.iter().map(|s| format!("skipped {s}"));
     result.summary.run.warnings.extend(skipped);
     Ok(result)
@@ -170,6 +181,7 @@ fn start(
     scene: &ChuteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
+    probe: &mut dyn crate::drive::Probe,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<ChuteRunOutput> {
     scene.validate()?;
@@ -184,6 +196,7 @@ fn start(
         scene,
         out,
         resume,
+        probe,
         progress,
     };
     crate::dispatch::dispatch(scene.law(), scene.engine.calendar, work)
@@ -194,6 +207,7 @@ struct Typed<'a> {
     scene: &'a ChuteScene,
     out: Option<&'a Path>,
     resume: Option<&'a Checkpoint>,
+    probe: &'a mut dyn crate::drive::Probe,
     progress: &'a mut dyn FnMut(f64, f64),
 }
 
@@ -206,6 +220,7 @@ impl crate::dispatch::WithEngineTypes for Typed<'_> {
             calendar,
             self.out,
             self.resume,
+            self.probe,
             self.progress,
         )
     }
@@ -251,6 +266,7 @@ fn run_with<L: CollisionLaw>(
     calendar: CalendarKind,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
+    probe: &mut dyn crate::drive::Probe,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<ChuteRunOutput> {
     let start = Instant::now();
@@ -327,7 +343,7 @@ fn run_with<L: CollisionLaw>(
         output: &scene.output,
         diameters: &[1.0],
     };
-    let complete = crate::drive::drive(&mut sim, &mut stages, outputs, start)?;
+    let complete = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let st = stages.st;
     let wall_seconds = st.book.wall_before + start.elapsed().as_secs_f64();
     let profile = profiles(
@@ -415,12 +431,12 @@ impl<L: CollisionLaw> crate::drive::Stages<Chute, L> for Stages<'_> {
         &mut self.st.book
     }
 
-    fn frame(&self, sim: &Engine<Chute, L>) -> crate::drive::Frame {
+    fn frame(&self, sim: &Engine<Chute, L>) -> crate::drive::Sample {
         let t = self.st.sample as f64 * self.plan.dt;
-        crate::drive::Frame::periodic_in_x(sim.particles_at(t), self.plan.size, t, ("t", t))
+        crate::drive::Sample::periodic_in_x(sim.particles_at(t), self.plan.size, t, ("t", t))
     }
 
-    fn step(&mut self, sim: &mut Engine<Chute, L>) -> Result<bool> {
+    fn step(&mut self, sim: &mut Engine<Chute, L>) -> Result<crate::drive::Step> {
         let (st, plan) = (&mut self.st, &self.plan);
         let (n, bin, bins, dt, first_layer) =
             (plan.n, plan.bin, plan.bins, plan.dt, plan.first_layer);
@@ -436,7 +452,7 @@ impl<L: CollisionLaw> crate::drive::Stages<Chute, L> for Stages<'_> {
             budget.base_impulse[0],
         );
         if !crate::stop::within_budget(sim.run_until(t, &mut *budget))? {
-            return Ok(false);
+            return Ok(crate::drive::Step::Budget);
         }
         st.sample = k;
         budget.advance_to(t);
@@ -491,7 +507,7 @@ impl<L: CollisionLaw> crate::drive::Stages<Chute, L> for Stages<'_> {
             }
         }
         (self.progress)(t, plan.duration);
-        Ok(true)
+        Ok(crate::drive::Step::Stretch)
     }
 }
 

@@ -172,7 +172,7 @@ pub struct CouetteRunOutput {
 
 /// Runs a Couette scene; `progress(done, total)` in `t_r`. No checkpoints (see [`run_in`]).
 pub fn run(scene: &CouetteScene, progress: &mut dyn FnMut(f64, f64)) -> Result<CouetteRunOutput> {
-    start(scene, None, None, progress)
+    start(scene, None, None, &mut (), progress)
 }
 
 /// Runs a Couette scene writing checkpoints into `out/checkpoints` as `run.checkpoint_every`
@@ -183,7 +183,18 @@ pub fn run_in(
     out: &Path,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<CouetteRunOutput> {
-    start(scene, Some(out), None, progress)
+    start(scene, Some(out), None, &mut (), progress)
+}
+
+/// [`run`] or, with a folder `out`, [`run_in`], with `probe` seeing the state after every
+/// sample interval and the end of the run (see [`crate::drive::Probe`]).
+pub fn run_probed(
+    scene: &CouetteScene,
+    out: Option<&Path>,
+    probe: &mut dyn crate::drive::Probe,
+    progress: &mut dyn FnMut(f64, f64),
+) -> Result<CouetteRunOutput> {
+    start(scene, out, None, probe, progress)
 }
 
 /// Continues a Couette run from its checkpoint (see [`crate::checkpoint::latest`]), writing
@@ -199,13 +210,14 @@ pub fn resume(
     checkpoint
         .scene
         .check_same(&crate::checkpoint::SavedScene::Couette(scene.clone()))?;
-    start(scene, Some(out), Some(checkpoint), progress)
+    start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
 fn start(
     scene: &CouetteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
+    probe: &mut dyn crate::drive::Probe,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<CouetteRunOutput> {
     scene.validate()?;
@@ -229,6 +241,7 @@ fn start(
         scene,
         checkpoints: out,
         resume,
+        probe,
         progress,
     };
     let mut result = crate::dispatch::dispatch(law, scene.engine.calendar, work)
@@ -245,6 +258,7 @@ struct Typed<'a> {
     scene: &'a CouetteScene,
     checkpoints: Option<&'a Path>,
     resume: Option<&'a Checkpoint>,
+    probe: &'a mut dyn crate::drive::Probe,
     progress: &'a mut dyn FnMut(f64, f64),
 }
 
@@ -257,6 +271,7 @@ impl crate::dispatch::WithEngineTypes for Typed<'_> {
             calendar,
             self.checkpoints,
             self.resume,
+            self.probe,
             self.progress,
         )
     }
@@ -299,6 +314,7 @@ fn run_with<L: CollisionLaw>(
     calendar: CalendarKind,
     checkpoints: Option<&Path>,
     resume: Option<&Checkpoint>,
+    probe: &mut dyn crate::drive::Probe,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<CouetteRunOutput> {
     let start = Instant::now();
@@ -387,7 +403,7 @@ fn run_with<L: CollisionLaw>(
         output: &scene.output,
         diameters: &diameters,
     };
-    let complete = crate::drive::drive(&mut sim, &mut stages, outputs, start)?;
+    let complete = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let Stages {
         st,
         plan,
@@ -549,10 +565,10 @@ impl<L: CollisionLaw> crate::drive::Stages<Walls, L> for Stages<'_> {
         &mut self.st.book
     }
 
-    fn frame(&self, sim: &Engine<Walls, L>) -> crate::drive::Frame {
+    fn frame(&self, sim: &Engine<Walls, L>) -> crate::drive::Sample {
         let t = self.st.sample as f64 * self.plan.dt;
         let now = self.st.sample as f64 * self.plan.interval;
-        crate::drive::Frame::periodic_in_x(sim.particles_at(t), self.plan.size, t, ("t_r", now))
+        crate::drive::Sample::periodic_in_x(sim.particles_at(t), self.plan.size, t, ("t_r", now))
     }
 
     fn pause(&mut self) {
@@ -560,7 +576,7 @@ impl<L: CollisionLaw> crate::drive::Stages<Walls, L> for Stages<'_> {
         self.loop_start = Instant::now();
     }
 
-    fn step(&mut self, sim: &mut Engine<Walls, L>) -> Result<bool> {
+    fn step(&mut self, sim: &mut Engine<Walls, L>) -> Result<crate::drive::Step> {
         let (st, plan) = (&mut self.st, &self.plan);
         let (sc, dt, [lx, _], l) = (&plan.scales, plan.dt, plan.size, plan.half_width);
         let mid = 0.5 * plan.size[1];
@@ -571,7 +587,7 @@ impl<L: CollisionLaw> crate::drive::Stages<Walls, L> for Stages<'_> {
         let u_top = sim.wall_speeds()[1];
         let x_before = sim.wall_displacements();
         if !crate::stop::within_budget(sim.run_until(t, &mut self.flux))? {
-            return Ok(false);
+            return Ok(crate::drive::Step::Budget);
         }
         st.sample = k;
         let x_after = sim.wall_displacements();
@@ -667,7 +683,7 @@ impl<L: CollisionLaw> crate::drive::Stages<Walls, L> for Stages<'_> {
             }
         }
         (self.progress)(now, plan.duration);
-        Ok(true)
+        Ok(crate::drive::Step::Stretch)
     }
 }
 

@@ -407,7 +407,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         restitution: scene.collision.restitution,
         shear_rate: sim.boundary().shear_rate(),
         collisions: counts_now.collision,
-        collisions_per_particle: collisions_per_particle(&sim),
+        collisions_per_particle: collisions_per_particle(&sim, n),
         phase_seconds: phases,
         samples: st.taken,
         temperature: block_average(&series.temperature),
@@ -446,11 +446,12 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
     Ok(summary)
 }
 
-/// `2 × collisions / N`: the periodic runs' clock.
+/// `2 × collisions / n` of `sim`'s `n` disks: the periodic runs' clock.
 fn collisions_per_particle<B: Boundary, L: CollisionLaw, C: Calendar>(
     sim: &Simulation<B, L, C>,
+    n: usize,
 ) -> f64 {
-    2.0 * sim.counts().collision as f64 / sim.particles().len() as f64
+    2.0 * sim.counts().collision as f64 / n as f64
 }
 
 /// A periodic run's lengths, in collisions, and what its measurements need.
@@ -480,7 +481,7 @@ struct Stages<'a, L> {
 
 impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> {
     fn clock(&self, sim: &Engine<B, L>) -> f64 {
-        collisions_per_particle(sim)
+        collisions_per_particle(sim, self.plan.n)
     }
 
     fn finished(&self) -> bool {
@@ -506,7 +507,10 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
                 periodic: [true, true],
             },
             time: sim.time(),
-            progress: ("collisions_per_particle", collisions_per_particle(sim)),
+            progress: (
+                "collisions_per_particle",
+                collisions_per_particle(sim, self.plan.n),
+            ),
         }
     }
 
@@ -545,7 +549,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
             }
             let (temp, flat) = temperature_and_flatness(sim);
             st.timeseries
-                .extend([collisions_per_particle(sim), temp, flat]);
+                .extend([collisions_per_particle(sim, n), temp, flat]);
             (self.progress)(Progress {
                 collisions: sim.counts().collision,
                 total: plan.total,
@@ -576,7 +580,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
         let area = plan.size[0] * plan.size[1];
         let (temp, flat) = temperature_and_flatness(sim);
         st.timeseries
-            .extend([collisions_per_particle(sim), temp, flat]);
+            .extend([collisions_per_particle(sim, n), temp, flat]);
         let p = (n as f64 * temp + virial.sum / (2.0 * dt)) / area;
         st.series.push(temp, flat, p, p * area / (n as f64 * temp));
         st.series
@@ -604,7 +608,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
                     st.series
                         .cell_temperature
                         .push(fields.mean_cell_temperature());
-                    rec.snapshot(&particles, fields, collisions_per_particle(sim))?;
+                    rec.snapshot(&particles, fields, collisions_per_particle(sim, n))?;
                 }
             }
         }

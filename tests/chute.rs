@@ -121,15 +121,18 @@ fn in_steady_flow_gravity_power_equals_dissipation_and_the_base_carries_the_weig
     );
     // Momentum balance at every height: the total stress carries the weight of the disks
     // whose centres lie above, −P_xy = g sin θ · load and P_yy = g cos θ · load (both
-    // averaged over the bin). Below the first layer the bumps carry part of it, so bins
-    // within a diameter and a half of the bumps' line are left out. Tolerance: four
+    // averaged over the bin). Base contacts count in the collisional stress, so the balance
+    // holds in every bin above the bumps' tops (y = d_b/2 above their centre line); inside the
+    // bumps' layer their bodies carry what the flow's stress does not. Tolerance: four
     // standard errors of the blocks plus 0.5% (the window's residual drift).
     let p = &out.profile;
     let theta = s.angle;
+    let (bin, bump_top) = (p.y[1] - p.y[0], 0.5 * steady_scene().chute.bump_diameter);
     let mut checked = 0;
     for j in 0..p.y.len() {
         let (k, c) = (&p.kinetic_stress[j], &p.collisional_stress[j]);
-        if p.y[j] < 1.5 || p.load[j] < 0.5 || !(k[1].mean + k[2].mean).is_finite() {
+        let bottom = p.y[j] - 0.5 * bin;
+        if bottom < bump_top - 1e-9 || p.load[j] < 0.5 || !(k[1].mean + k[2].mean).is_finite() {
             continue;
         }
         for (comp, g) in [(1, -theta.sin()), (2, theta.cos())] {

@@ -32,7 +32,8 @@ pub(crate) struct Budget {
     bins: usize,
     /// Current block of the profile window (`None` outside it).
     pub(crate) block: Option<usize>,
-    /// Per block, per bin: `Σ r_a J n_b` for `[xx, xy, yy]`, spread along the line of centres.
+    /// Per block, per bin: `Σ r_a J n_b` for `[xx, xy, yy]`, spread along the line of centres
+    /// (for base contacts: from the contact point to the disk's centre).
     pub(crate) collisional: Vec<Vec<[f64; 3]>>,
 }
 
@@ -72,6 +73,29 @@ impl Budget {
         self.t_last = t;
     }
 
+    /// Adds the virial `v` (`[xx, xy, yy]`) of a contact to block `b`'s bins, each bin
+    /// taking the share of the segment from height `y0` to `y1` that lies in it.
+    fn spread(&mut self, b: usize, y0: f64, y1: f64, v: [f64; 3]) {
+        let (lo, hi) = (y0.min(y1), y0.max(y1));
+        let first = (lo / self.bin).floor().max(0.0) as usize;
+        let last = ((hi / self.bin).floor().max(0.0) as usize).min(self.bins.saturating_sub(1));
+        for k in first..=last {
+            if k >= self.bins {
+                break;
+            }
+            let share = if hi - lo > 1e-12 * self.bin {
+                let (a, z) = (k as f64 * self.bin, (k + 1) as f64 * self.bin);
+                (hi.min(z) - lo.max(a)).max(0.0) / (hi - lo)
+            } else {
+                1.0
+            };
+            let s = &mut self.collisional[b][k];
+            for m in 0..3 {
+                s[m] += share * v[m];
+            }
+        }
+    }
+
     /// Work done by gravity since the start.
     pub(crate) fn gravity_work(&self) -> f64 {
         self.gravity[0] * self.displacement[0] + self.gravity[1] * self.displacement[1]
@@ -86,29 +110,12 @@ impl Observer for Budget {
         let e = imp.restitution;
         self.dissipated += 0.25 * (1.0 - e * e) * imp.normal_speed * imp.normal_speed;
         if let Some(b) = self.block {
-            // Irving–Kirkwood: the collision's virial is spread along the line of centres,
-            // each bin taking the share of the line's height that lies in it.
-            let (y0, y1) = (r.position_i[1], r.position_i[1] + r.contact[1]);
-            let (lo, hi) = (y0.min(y1), y0.max(y1));
+            // Irving–Kirkwood: the collision's virial, (r_j − r_i) ⊗ J_j, spread along the
+            // line of centres.
             let (c, n, j) = (r.contact, imp.normal, imp.magnitude);
             let v = [c[0] * j * n[0], c[0] * j * n[1], c[1] * j * n[1]];
-            let first = (lo / self.bin).floor().max(0.0) as usize;
-            let last = ((hi / self.bin).floor().max(0.0) as usize).min(self.bins.saturating_sub(1));
-            for k in first..=last {
-                if k >= self.bins {
-                    break;
-                }
-                let share = if hi - lo > 1e-12 * self.bin {
-                    let (a, z) = (k as f64 * self.bin, (k + 1) as f64 * self.bin);
-                    (hi.min(z) - lo.max(a)).max(0.0) / (hi - lo)
-                } else {
-                    1.0
-                };
-                let s = &mut self.collisional[b][k];
-                for m in 0..3 {
-                    s[m] += share * v[m];
-                }
-            }
+            let y0 = r.position_i[1];
+            self.spread(b, y0, y0 + c[1], v);
         }
     }
 
@@ -121,5 +128,14 @@ impl Observer for Budget {
         }
         self.dissipated += r.energy_lost;
         self.dissipated_base += r.energy_lost;
+        if let Some(b) = self.block {
+            // The base's push on the disk as a collision with a partner at the contact point:
+            // (r_disk − r_contact) ⊗ J_disk along the line from the contact to the centre (the
+            // rest of the line lies inside the bump, outside the flow).
+            let (c, j) = (r.to_contact, r.impulse);
+            let v = [-c[0] * j[0], -c[0] * j[1], -c[1] * j[1]];
+            let y0 = r.position[1];
+            self.spread(b, y0, y0 + c[1], v);
+        }
     }
 }

@@ -59,7 +59,9 @@ pub struct HeightProfile {
     /// Kinetic stress `ρ M` (`[xx, xy, yy]`; `ρ` = disks per unit area, unit mass).
     pub kinetic_stress: Vec<[Estimate; 3]>,
     /// Collisional stress: each collision's `r_a J_b` spread over the bins its line of
-    /// centres crosses (Irving–Kirkwood), per unit area and time (`[xx, xy, yy]`).
+    /// centres crosses (Irving–Kirkwood), per unit area and time (`[xx, xy, yy]`); a base
+    /// contact counts as a collision with a partner at the contact point (the line from there
+    /// to the disk's centre), so above the bumps' tops the stress is the whole of it.
     pub collisional_stress: Vec<[Estimate; 3]>,
     /// Disks per unit length whose centre is above height y, averaged over the bin: in
     /// steady flow the total stress (averaged over the bin likewise) carries their weight,

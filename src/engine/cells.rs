@@ -12,19 +12,81 @@ use crate::boundary::fold;
 /// "No particle" / "no cell" marker in intrusive lists.
 pub(crate) const NONE: u32 = u32::MAX;
 
-/// Up to 11 neighbour cells (own row 3, rows above and below 4 each).
+/// Up to 11 neighbour cells (own row 3, rows above and below 4 each), as up to three row
+/// segments of consecutive columns (wrapping), so that differences of windows are cheap.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Window {
+    /// Per segment: row, first column and number of columns.
+    rows: [u32; 3],
+    starts: [u32; 3],
+    lens: [u32; 3],
+    segments: usize,
+    ncols: u32,
+}
+
+impl Window {
+    /// The cells, segment by segment, each from its first column on.
+    #[inline]
+    pub(crate) fn cells(&self) -> impl Iterator<Item = u32> + '_ {
+        let n = self.ncols;
+        (0..self.segments).flat_map(move |s| {
+            let (base, start) = (self.rows[s] * n, self.starts[s]);
+            (start..start + self.lens[s]).map(move |c| base + if c >= n { c - n } else { c })
+        })
+    }
+
+    /// Whether the window holds the cell at `(row, col)`.
+    #[inline]
+    fn holds(&self, row: u32, col: u32) -> bool {
+        let n = self.ncols;
+        (0..self.segments).any(|s| {
+            let d = col + n - self.starts[s];
+            self.rows[s] == row && (if d >= n { d - n } else { d }) < self.lens[s]
+        })
+    }
+
+    pub(crate) fn contains(&self, cell: u32) -> bool {
+        self.holds(cell / self.ncols, cell % self.ncols)
+    }
+
+    /// This window's cells that `old` does not hold, in this window's order.
+    #[inline]
+    pub(crate) fn entering(&self, old: &Window) -> Cells {
+        let mut out = Cells {
+            cells: [NONE; 11],
+            len: 0,
+        };
+        let n = self.ncols;
+        for s in 0..self.segments {
+            // The old segment of the same row, as (start, length); none: length 0.
+            let (start, olen) = (0..old.segments)
+                .find(|&o| old.rows[o] == self.rows[s])
+                .map_or((0, 0), |o| (old.starts[o], old.lens[o]));
+            let base = self.rows[s] * n;
+            for c in self.starts[s]..self.starts[s] + self.lens[s] {
+                let col = if c >= n { c - n } else { c };
+                // Column distance from the old segment's start, in 0..ncols.
+                let d = col + n - start;
+                if (if d >= n { d - n } else { d }) >= olen {
+                    out.cells[out.len] = base + col;
+                    out.len += 1;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A few cells, by value.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Cells {
     cells: [u32; 11],
     len: usize,
 }
 
-impl Window {
+impl Cells {
     pub(crate) fn as_slice(&self) -> &[u32] {
         &self.cells[..self.len]
-    }
-    pub(crate) fn contains(&self, cell: u32) -> bool {
-        self.as_slice().contains(&cell)
     }
 }
 
@@ -168,16 +230,20 @@ impl Grid {
     pub(crate) fn window(&self, r: usize, c: usize) -> Window {
         let (ncols, c) = (self.ncols, c as i64);
         let mut win = Window {
-            cells: [NONE; 11],
-            len: 0,
+            rows: [0; 3],
+            starts: [0; 3],
+            lens: [0; 3],
+            segments: 0,
+            ncols: ncols as u32,
         };
-        let mut push = |row: usize, col: i64| {
-            win.cells[win.len] = (row * ncols + self.wrap_col(col)) as u32;
-            win.len += 1;
+        let mut segment = |row: usize, from: i64, to: i64| {
+            let s = win.segments;
+            win.rows[s] = row as u32;
+            win.starts[s] = self.wrap_col(from) as u32;
+            win.lens[s] = (to - from + 1) as u32;
+            win.segments += 1;
         };
-        for dc in -1..=1 {
-            push(r, c + dc);
-        }
+        segment(r, c - 1, c + 1);
         let above = (r + 1) % self.nrows;
         let below = (r + self.nrows - 1) % self.nrows;
         // Fold the offset column first so that one more fold covers the stencil's reach.
@@ -186,14 +252,10 @@ impl Grid {
         let cb = self.wrap_col(c + self.offset[below] as i64 - n) as i64;
         let (lo, hi) = if self.sheared { (-2, 1) } else { (-1, 1) };
         if self.has_interface(r) {
-            for d in lo..=hi {
-                push(above, ca + d);
-            }
+            segment(above, ca + lo, ca + hi);
         }
         if self.has_interface(below) {
-            for d in -hi..=-lo {
-                push(below, cb + d);
-            }
+            segment(below, cb - hi, cb - lo);
         }
         win
     }
@@ -445,12 +507,8 @@ mod tests {
                     for dir in [1i64, -1] {
                         let c2 = (c as i64 + dir).rem_euclid(ncols as i64) as usize;
                         let (old, new) = (grid.window(r, c), grid.window(r, c2));
-                        let mut fresh: Vec<u32> = new
-                            .as_slice()
-                            .iter()
-                            .copied()
-                            .filter(|&x| !old.contains(x))
-                            .collect();
+                        let mut fresh: Vec<u32> =
+                            new.cells().filter(|&x| !old.contains(x)).collect();
                         let mut fast = grid.entering_after_x_move(r, c, dir).to_vec();
                         fresh.sort_unstable();
                         fast.sort_unstable();
@@ -473,9 +531,11 @@ mod tests {
                     assert_eq!(lower, grid.cell(1, c));
                     let after = grid.window(1, c);
                     assert!(after.contains(upper) && !before[c].contains(upper));
-                    let new_above = after.as_slice()[3..7]
-                        .iter()
-                        .filter(|&&x| !before[c].contains(x))
+                    let new_above = after
+                        .cells()
+                        .skip(3)
+                        .take(4)
+                        .filter(|&x| !before[c].contains(x))
                         .count();
                     assert_eq!(new_above, 1);
                 }

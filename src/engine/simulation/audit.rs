@@ -45,7 +45,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         let mut out = self.loose.clone();
         let window = self.grid.window(a.row as usize, a.col as usize);
-        for &cell in window.as_slice() {
+        for cell in window.cells() {
             out.extend(self.lists.iter(cell));
         }
         out

@@ -880,7 +880,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.best_of(i, 0..self.disks.len() as u32)
         } else {
             let window = self.grid.window(d.row as usize, d.col as usize);
-            self.best_in(i, window.as_slice().iter().copied())
+            self.best_in(i, window.cells())
         };
         self.set_candidate(i, best);
         self.update_crossing(i);
@@ -1019,7 +1019,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             && (p.partner == NONE || self.disks[p.partner as usize].counter == p.partner_counter);
         let best = if !candidate_valid {
             let window = self.grid.window(new_row, new_col);
-            self.best_in(i, window.as_slice().iter().copied())
+            self.best_in(i, window.cells())
         } else if new_row == row {
             let dir = if side == Side::XPlus { 1 } else { -1 };
             self.best_in(
@@ -1031,10 +1031,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 self.grid.window(row, col),
                 self.grid.window(new_row, new_col),
             );
-            self.best_in(
-                i,
-                new.as_slice().iter().copied().filter(|&c| !old.contains(c)),
-            )
+            self.best_in(i, new.entering(&old).as_slice().iter().copied())
         };
         if !candidate_valid || best.0 < p.collision {
             self.set_candidate(i, best);

@@ -24,12 +24,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         let d = &self.disks[if self.disks[i].row == NONE { j } else { i }];
         let mut particles = vec![self.ids[i], self.ids[j]];
-        let window = if d.row == NONE {
-            None
-        } else {
-            Some(self.grid.window(d.row as usize, d.col as usize))
-        };
-        for &cell in window.as_ref().map_or(&[][..], |w| w.as_slice()) {
+        let window = (d.row != NONE).then(|| self.grid.window(d.row as usize, d.col as usize));
+        for cell in window.iter().flat_map(|w| w.cells()) {
             for k in self.lists.iter(cell) {
                 let id = self.ids[k as usize];
                 if self.streak[k as usize] > 0 && !particles.contains(&id) {

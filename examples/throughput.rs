@@ -6,8 +6,9 @@
 //! consecutive windows of C collisions per particle: also their median rate); with
 //! `--ab A,B` two calendars in one process, K alternating windows each (names as for
 //! `--calendar`, plus `any-queue`, `any-tournament`: the run-time choice the drivers use,
-//! `queue@R`: the queue rebasing and re-sorting every R events per particle, and `cell@C`:
-//! the queue with cells of C diameters (the default is ~0.57 disks per cell);
+//! `queue@R`: the queue rebasing and re-sorting every R events per particle, `cell@C`:
+//! the queue with cells of C diameters (the default is ~0.57 disks per cell), and
+//! `no-prefetch`: the queue without prefetching the next event's data;
 //! plain `--ab` is `tournament,queue`); `-- --overhead`
 //! measures what the measurements (collision observer, 100×100 fields) cost on System I.
 //! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
@@ -34,15 +35,14 @@ fn peak_rss_mib() -> f64 {
 /// System I with `n` disks in steady state: 5 elastic, then 10 inelastic collisions per
 /// particle.
 fn steady<C: Calendar>(n: usize) -> Simulation<LeesEdwards, ConstantRestitution, C> {
-    steady_with::<C>(n, EngineOptions::default().rebase_every, None)
+    steady_with::<C>(n, |_| {})
 }
 
-/// [`steady`] with the clock rebased (and the disks re-sorted by cell) every `rebase_every`
-/// events per particle, and cells of `cell_size` diameters (`None`: the scene's choice).
+/// [`steady`] with the scene's engine options changed by `tune` (rebasing and re-sorting,
+/// cell size, prefetching).
 fn steady_with<C: Calendar>(
     n: usize,
-    rebase_every: f64,
-    cell_size: Option<f64>,
+    tune: impl FnOnce(&mut EngineOptions),
 ) -> Simulation<LeesEdwards, ConstantRestitution, C> {
     let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
@@ -53,11 +53,11 @@ fn steady_with<C: Calendar>(
     let law = ConstantRestitution {
         e: scene.collision.restitution,
     };
-    let options = EngineOptions {
-        cell_size: cell_size.or(scene.engine.cell_size),
-        rebase_every,
+    let mut options = EngineOptions {
+        cell_size: scene.engine.cell_size,
         ..EngineOptions::default()
     };
+    tune(&mut options);
     let mut sim: Simulation<_, _, C> =
         Simulation::new(b, law.elastic_variant(), &species, &particles, options).unwrap();
     let per = |c: f64| (c * n as f64 / 2.0) as u64;
@@ -115,17 +115,23 @@ fn steady_run<C: Calendar + 'static>(n: usize) -> Box<dyn FnMut(u64)> {
 }
 
 /// [`steady_run`] with the calendar named `name`; `queue@R` rebases every `R` events per
-/// particle instead of the default, `cell@C` is the queue with cells of `C` diameters.
+/// particle instead of the default, `cell@C` is the queue with cells of `C` diameters,
+/// `no-prefetch` the queue without prefetching.
 fn named_run(name: &str, n: usize) -> Box<dyn FnMut(u64)> {
+    let tuned = |tune: &dyn Fn(&mut EngineOptions)| {
+        let mut sim = steady_with::<CalendarQueue>(n, tune);
+        Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap()) as Box<dyn FnMut(u64)>
+    };
     if let Some((what, x)) = name.split_once('@') {
         let x: f64 = x.parse().expect("NAME@X takes a number X");
-        let default = EngineOptions::default().rebase_every;
-        let mut sim = match what {
-            "queue" => steady_with::<CalendarQueue>(n, x, None),
-            "cell" => steady_with::<CalendarQueue>(n, default, Some(x)),
+        return match what {
+            "queue" => tuned(&|o| o.rebase_every = x),
+            "cell" => tuned(&|o| o.cell_size = Some(x)),
             other => panic!("{other}@X: only queue@R and cell@C"),
         };
-        return Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap());
+    }
+    if name == "no-prefetch" {
+        return tuned(&|o| o.prefetch = false);
     }
     let any = |kind: CalendarKind| {
         let mut sim = steady::<AnyCalendar>(n);

@@ -235,6 +235,18 @@ impl Calendar for CalendarQueue {
         self.times[slot]
     }
 
+    /// The earlier of the current bucket's heap's two runners-up.
+    #[inline]
+    fn upcoming(&self) -> Option<usize> {
+        let heap = self.current.as_slice();
+        let second = match heap.len() {
+            0 | 1 => return None,
+            2 => heap[1],
+            _ => heap[1].max(heap[2]),
+        };
+        Some(second.0.1 as usize)
+    }
+
     fn shift(&mut self, dt: f64) {
         for t in &mut self.times {
             *t -= dt;

@@ -21,6 +21,11 @@ pub trait Calendar {
     fn first(&mut self) -> (usize, f64);
     /// The pending time of `slot`.
     fn get(&self, slot: usize) -> f64;
+    /// A slot likely to come after [`Self::first`]'s, when the calendar can tell cheaply: the
+    /// engine starts loading its data early. A hint only: `None` by default.
+    fn upcoming(&self) -> Option<usize> {
+        None
+    }
     /// Subtracts `dt` from every pending time (clock rebasing; keeps the order).
     fn shift(&mut self, dt: f64);
     /// Bytes held, for memory accounting.
@@ -105,6 +110,11 @@ impl Calendar for AnyCalendar {
     #[inline]
     fn get(&self, slot: usize) -> f64 {
         each!(self, c => c.get(slot))
+    }
+
+    #[inline]
+    fn upcoming(&self) -> Option<usize> {
+        each!(self, c => c.upcoming())
     }
 
     fn shift(&mut self, dt: f64) {

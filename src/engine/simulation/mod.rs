@@ -3,6 +3,7 @@
 use super::calendar::{Calendar, CalendarQueue};
 use super::cells::{CellLists, Grid, NONE};
 use super::observer::{CollisionRecord, Observer};
+use super::prefetch::prefetch;
 use super::stall::{StallWatch, Verdict};
 use crate::boundary::{Boundary, fold, fold_centered};
 use crate::error::{Error, Result};
@@ -31,6 +32,9 @@ pub struct EngineOptions {
     pub rebase_every: f64,
     /// Re-sort particles in memory by cell at each rebase, for cache locality.
     pub reorder: bool,
+    /// Start loading the data of the event the calendar expects next while running the
+    /// current one (hides memory latency in large systems).
+    pub prefetch: bool,
 }
 
 impl Default for EngineOptions {
@@ -39,6 +43,7 @@ impl Default for EngineOptions {
             cell_size: None,
             rebase_every: 20.0,
             reorder: true,
+            prefetch: true,
         }
     }
 }
@@ -324,6 +329,9 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     events_since_rebase: u64,
     rebase_interval: u64,
     reorder: bool,
+    /// See [`EngineOptions::prefetch`] (a speed setting: not saved in checkpoints).
+    #[serde(skip, default = "yes")]
+    prefetch: bool,
     mean_collision_interval: f64,
     /// Wall motions (empty without walls).
     walls: Vec<WallState>,
@@ -345,6 +353,10 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
 
 fn no_limit() -> u64 {
     u64::MAX
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// Version of [`Simulation::checkpoint`]'s byte layout (bumped whenever it changes).
@@ -541,6 +553,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             events_since_rebase: 0,
             rebase_interval,
             reorder: options.reorder,
+            prefetch: options.prefetch,
             mean_collision_interval: f64::INFINITY,
             walls,
             wall_rows,
@@ -648,6 +661,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             events_since_rebase: self.events_since_rebase,
             rebase_interval: self.rebase_interval,
             reorder: self.reorder,
+            prefetch: self.prefetch,
             mean_collision_interval: self.mean_collision_interval,
             walls: self.walls,
             wall_rows: self.wall_rows,
@@ -784,6 +798,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         self.now = t;
         let n = self.disks.len();
+        if self.prefetch
+            && let Some(next) = self.calendar.upcoming()
+            && next < n
+        {
+            prefetch(&self.plans[next]);
+            prefetch(&self.disks[next]);
+        }
         if slot >= n + self.grid.nrows {
             self.update_walls();
             self.counts.wall_update += 1;

@@ -27,7 +27,7 @@ pub(crate) struct Window {
 impl Window {
     /// The cells, segment by segment, each from its first column on.
     #[inline]
-    pub(crate) fn cells(&self) -> impl Iterator<Item = u32> + '_ {
+    pub(crate) fn cells(&self) -> impl Iterator<Item = u32> + Clone + '_ {
         let n = self.ncols;
         (0..self.segments).flat_map(move |s| {
             let (base, start) = (self.rows[s] * n, self.starts[s]);
@@ -399,6 +399,12 @@ impl CellLists {
     #[inline(always)]
     pub(crate) fn first(&self, cell: u32) -> u32 {
         self.head[cell as usize]
+    }
+
+    /// Starts loading `cell`'s list head (see [`crate::engine::prefetch`]).
+    #[inline(always)]
+    pub(crate) fn prefetch(&self, cell: u32) {
+        crate::engine::prefetch::prefetch(&self.head[cell as usize]);
     }
 
     /// The particle after `i` in its cell (`NONE`: the last).

@@ -32,8 +32,9 @@ pub struct EngineOptions {
     pub rebase_every: f64,
     /// Re-sort particles in memory by cell at each rebase, for cache locality.
     pub reorder: bool,
-    /// Start loading the data of the event the calendar expects next while running the
-    /// current one (hides memory latency in large systems).
+    /// Start loading data before it is used — the plan and disk of the event the calendar
+    /// expects next, the list heads and disks of a neighbourhood before its pair tests — so
+    /// that cache misses overlap (hides memory latency in large systems).
     pub prefetch: bool,
 }
 
@@ -867,21 +868,46 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.calendar.set(i, p.collision.min(p.crossing));
     }
 
-    /// Earliest collision of `i` with the particles of `cells` (excluding itself).
+    /// Earliest collision of `i` with the particles of `cells` (excluding itself). With
+    /// prefetching, the cells' list heads are requested first, then the candidates gathered
+    /// with their disks' lines requested at once, then tested in the same order: their cache
+    /// misses overlap instead of following one another.
     #[inline]
-    fn best_in(&self, i: usize, cells: impl Iterator<Item = u32>) -> (f64, u32) {
+    fn best_in(&self, i: usize, cells: impl Iterator<Item = u32> + Clone) -> (f64, u32) {
+        const BATCH: usize = 16;
+        if self.prefetch {
+            for cell in cells.clone() {
+                self.lists.prefetch(cell);
+            }
+        }
         let a = &self.disks[i];
         let mut best = self.best_of(i, self.loose.iter().copied());
+        let mut batch = [0u32; BATCH];
+        let mut len = 0;
+        let test = |batch: &[u32], best: &mut (f64, u32)| {
+            for &j in batch {
+                let t = self.predict_pair(a, &self.disks[j as usize]);
+                if t < best.0 {
+                    *best = (t, j);
+                }
+            }
+        };
         for cell in cells {
             for j in self.lists.iter(cell) {
                 if j as usize != i {
-                    let t = self.predict_pair(a, &self.disks[j as usize]);
-                    if t < best.0 {
-                        best = (t, j);
+                    if len == BATCH {
+                        test(&batch, &mut best);
+                        len = 0;
                     }
+                    if self.prefetch {
+                        prefetch(&self.disks[j as usize]);
+                    }
+                    batch[len] = j;
+                    len += 1;
                 }
             }
         }
+        test(&batch[..len], &mut best);
         best
     }
 

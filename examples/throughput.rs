@@ -8,7 +8,7 @@
 //! `--calendar`, plus `any-queue`, `any-tournament`: the run-time choice the drivers use,
 //! `queue@R`: the queue rebasing and re-sorting every R events per particle, `cell@C`:
 //! the queue with cells of C diameters (the default is ~0.57 disks per cell), and
-//! `no-prefetch`: the queue without prefetching the next event's data;
+//! `no-prefetch` / `prefetch`: the queue without / with prefetching whatever the size;
 //! plain `--ab` is `tournament,queue`); `-- --overhead`
 //! measures what the measurements (collision observer, 100×100 fields) cost on System I.
 //! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
@@ -116,7 +116,7 @@ fn steady_run<C: Calendar + 'static>(n: usize) -> Box<dyn FnMut(u64)> {
 
 /// [`steady_run`] with the calendar named `name`; `queue@R` rebases every `R` events per
 /// particle instead of the default, `cell@C` is the queue with cells of `C` diameters,
-/// `no-prefetch` the queue without prefetching.
+/// `no-prefetch` / `prefetch` the queue without / with prefetching.
 fn named_run(name: &str, n: usize) -> Box<dyn FnMut(u64)> {
     let tuned = |tune: &dyn Fn(&mut EngineOptions)| {
         let mut sim = steady_with::<CalendarQueue>(n, tune);
@@ -131,7 +131,10 @@ fn named_run(name: &str, n: usize) -> Box<dyn FnMut(u64)> {
         };
     }
     if name == "no-prefetch" {
-        return tuned(&|o| o.prefetch = false);
+        return tuned(&|o| o.prefetch = Some(false));
+    }
+    if name == "prefetch" {
+        return tuned(&|o| o.prefetch = Some(true));
     }
     let any = |kind: CalendarKind| {
         let mut sim = steady::<AnyCalendar>(n);

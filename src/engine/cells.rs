@@ -401,7 +401,7 @@ impl CellLists {
         self.head[cell as usize]
     }
 
-    /// Starts loading `cell`'s list head (see [`crate::engine::prefetch`]).
+    /// Starts loading `cell`'s list head into cache.
     #[inline(always)]
     pub(crate) fn prefetch(&self, cell: u32) {
         crate::engine::prefetch::prefetch(&self.head[cell as usize]);

@@ -11,5 +11,6 @@ mod simulation;
 pub mod stall;
 
 pub use simulation::{
-    EngineOptions, EventCounts, EventKind, Particle, STATE_FORMAT, Simulation, Species,
+    EngineOptions, EventCounts, EventKind, PREFETCH_ABOVE_DISKS, Particle, STATE_FORMAT,
+    Simulation, Species,
 };

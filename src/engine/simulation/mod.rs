@@ -34,8 +34,10 @@ pub struct EngineOptions {
     pub reorder: bool,
     /// Start loading data before it is used — the plan and disk of the event the calendar
     /// expects next, the list heads and disks of a neighbourhood before its pair tests — so
-    /// that cache misses overlap (hides memory latency in large systems).
-    pub prefetch: bool,
+    /// that cache misses overlap. `None`: only above [`PREFETCH_ABOVE_DISKS`] disks (in a
+    /// small system everything is in cache already and the extra instructions cost a few per
+    /// cent).
+    pub prefetch: Option<bool>,
 }
 
 impl Default for EngineOptions {
@@ -44,7 +46,7 @@ impl Default for EngineOptions {
             cell_size: None,
             rebase_every: 20.0,
             reorder: true,
-            prefetch: true,
+            prefetch: None,
         }
     }
 }
@@ -245,6 +247,13 @@ fn wall_profile(walls: &[WallState], nrows: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Disk count above which [`EngineOptions::prefetch`] is on by default (and in restored
+/// simulations). System I with prefetching against without, in one process: 0.96× at
+/// N = 2×10³, 0.975× at 6×10³, 1.00× at 1.2×10⁴, 1.18× at 2×10⁴ and 1.25× at 2×10⁵
+/// (`examples/throughput -- --ab no-prefetch,prefetch`); the break-even point depends on the
+/// machine's caches (here 1 MiB of L2 per core).
+pub const PREFETCH_ABOVE_DISKS: usize = 16_000;
+
 /// Species with at most this many disks, larger than every more numerous species, are kept
 /// out of the cells ("loose"): each of their events tests every particle, and every other
 /// particle's full re-prediction tests them, so that one big intruder does not force big cells.
@@ -330,8 +339,9 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     events_since_rebase: u64,
     rebase_interval: u64,
     reorder: bool,
-    /// See [`EngineOptions::prefetch`] (a speed setting: not saved in checkpoints).
-    #[serde(skip, default = "yes")]
+    /// See [`EngineOptions::prefetch`] (a speed setting: not saved in checkpoints, a restored
+    /// simulation makes the automatic choice).
+    #[serde(skip)]
     prefetch: bool,
     mean_collision_interval: f64,
     /// Wall motions (empty without walls).
@@ -354,10 +364,6 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
 
 fn no_limit() -> u64 {
     u64::MAX
-}
-
-fn yes() -> bool {
-    true
 }
 
 /// Version of [`Simulation::checkpoint`]'s byte layout (bumped whenever it changes).
@@ -554,7 +560,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             events_since_rebase: 0,
             rebase_interval,
             reorder: options.reorder,
-            prefetch: options.prefetch,
+            prefetch: false,
             mean_collision_interval: f64::INFINITY,
             walls,
             wall_rows,
@@ -566,6 +572,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             stall: StallWatch::default(),
             event_limit: u64::MAX,
         };
+        sim.prefetch = options.prefetch.unwrap_or(n > PREFETCH_ABOVE_DISKS);
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
             if sim.loose.contains(&(i as u32)) {
@@ -875,40 +882,27 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     #[inline]
     fn best_in(&self, i: usize, cells: impl Iterator<Item = u32> + Clone) -> (f64, u32) {
         const BATCH: usize = 16;
-        if self.prefetch {
-            for cell in cells.clone() {
-                self.lists.prefetch(cell);
-            }
-        }
-        let a = &self.disks[i];
         let mut best = self.best_of(i, self.loose.iter().copied());
+        if !self.prefetch {
+            return self.best_after(i, cells.flat_map(|c| self.lists.iter(c)), best);
+        }
+        for cell in cells.clone() {
+            self.lists.prefetch(cell);
+        }
         let mut batch = [0u32; BATCH];
         let mut len = 0;
-        let test = |batch: &[u32], best: &mut (f64, u32)| {
-            for &j in batch {
-                let t = self.predict_pair(a, &self.disks[j as usize]);
-                if t < best.0 {
-                    *best = (t, j);
-                }
-            }
-        };
         for cell in cells {
             for j in self.lists.iter(cell) {
-                if j as usize != i {
-                    if len == BATCH {
-                        test(&batch, &mut best);
-                        len = 0;
-                    }
-                    if self.prefetch {
-                        prefetch(&self.disks[j as usize]);
-                    }
-                    batch[len] = j;
-                    len += 1;
+                if len == BATCH {
+                    best = self.best_after(i, batch.iter().copied(), best);
+                    len = 0;
                 }
+                prefetch(&self.disks[j as usize]);
+                batch[len] = j;
+                len += 1;
             }
         }
-        test(&batch[..len], &mut best);
-        best
+        self.best_after(i, batch[..len].iter().copied(), best)
     }
 
     fn set_candidate(&mut self, i: usize, (time, partner): (f64, u32)) {
@@ -935,8 +929,18 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Earliest collision of `i` with the particles `others` (excluding itself).
     fn best_of(&self, i: usize, others: impl Iterator<Item = u32>) -> (f64, u32) {
+        self.best_after(i, others, (f64::INFINITY, NONE))
+    }
+
+    /// [`Self::best_of`] starting from the candidate `best` (kept on ties).
+    #[inline(always)]
+    fn best_after(
+        &self,
+        i: usize,
+        others: impl Iterator<Item = u32>,
+        mut best: (f64, u32),
+    ) -> (f64, u32) {
         let a = &self.disks[i];
-        let mut best = (f64::INFINITY, NONE);
         for j in others {
             if j as usize != i {
                 let t = self.predict_pair(a, &self.disks[j as usize]);

@@ -27,7 +27,7 @@ pub(crate) struct Window {
 impl Window {
     /// The cells, segment by segment, each from its first column on.
     #[inline]
-    pub(crate) fn cells(&self) -> impl Iterator<Item = u32> + Clone + '_ {
+    pub(crate) fn cells(self) -> impl Iterator<Item = u32> + Clone {
         let n = self.ncols;
         (0..self.segments).flat_map(move |s| {
             let (base, start) = (self.rows[s] * n, self.starts[s]);

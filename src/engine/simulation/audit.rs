@@ -4,7 +4,8 @@ use super::*;
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     pub(super) fn check_no_overlap(&self) -> Result<()> {
-        for i in 0..self.disks.len() {
+        for i in self.scan_order() {
+            let i = i as usize;
             for w in 0..self.walls.len() {
                 let gap = self.wall_gap(i, w);
                 if gap < -1e-12 * self.species[self.disks[i].species as usize].radius {
@@ -38,17 +39,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Every particle that can touch `i` without either crossing a cell: its window's and
     /// the loose ones (all particles for a loose `i`). For diagnostics.
-    pub(super) fn neighbours(&self, i: usize) -> Vec<u32> {
+    pub(super) fn neighbours(&self, i: usize) -> impl Iterator<Item = u32> + '_ {
         let a = &self.disks[i];
-        if a.row == NONE {
-            return (0..self.disks.len() as u32).collect();
-        }
-        let mut out = self.loose.clone();
-        let window = self.grid.window(a.row as usize, a.col as usize);
-        for cell in window.cells() {
-            out.extend(self.lists.iter(cell));
-        }
-        out
+        let (all, loose, window) = if a.row == NONE {
+            (0..self.disks.len() as u32, &[][..], None)
+        } else {
+            let window = self.grid.window(a.row as usize, a.col as usize);
+            (0..0, &self.loose[..], Some(window))
+        };
+        let cells = window.into_iter().flat_map(|w| w.cells());
+        all.chain(loose.iter().copied())
+            .chain(cells.flat_map(|cell| self.lists.iter(cell)))
     }
 
     /// Smallest relative gap `(|r| − σ)/σ` over neighbouring pairs now (negative: overlap),

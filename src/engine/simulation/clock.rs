@@ -41,8 +41,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Permutes particles so that each cell's particles sit together in memory.
     pub(super) fn sort_by_cell(&mut self) {
         let n = self.disks.len();
-        let mut order = self.lists.in_cell_order();
-        order.extend_from_slice(&self.loose);
+        let order = self.scan_order();
         let mut new_index = vec![0u32; n];
         for (new, &old) in order.iter().enumerate() {
             new_index[old as usize] = new as u32;

@@ -977,8 +977,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     }
 
     fn predict_all(&mut self) {
-        for i in 0..self.disks.len() {
-            self.rescan(i);
+        for i in self.scan_order() {
+            self.rescan(i as usize);
         }
         self.schedule_slides();
         if B::WALLS {
@@ -992,6 +992,15 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             let t = self.next_slide(ifc, shift);
             self.calendar.set(self.disks.len() + ifc, t);
         }
+    }
+
+    /// Every particle, cell by cell, then the loose ones: scans of every neighbourhood in
+    /// this order find the neighbours' disks in cache (in index order they are spread over
+    /// memory until the first re-sort).
+    fn scan_order(&self) -> Vec<u32> {
+        let mut order = self.lists.in_cell_order();
+        order.extend_from_slice(&self.loose);
+        order
     }
 
     /// Calendar slots after the particles': one per row interface, one for the walls.

@@ -27,12 +27,12 @@ pub(crate) struct Window {
 impl Window {
     /// The cells, segment by segment, each from its first column on.
     #[inline]
-    pub(crate) fn cells(self) -> impl Iterator<Item = u32> + Clone {
-        let n = self.ncols;
-        (0..self.segments).flat_map(move |s| {
-            let (base, start) = (self.rows[s] * n, self.starts[s]);
-            (start..start + self.lens[s]).map(move |c| base + if c >= n { c - n } else { c })
-        })
+    pub(crate) fn cells(self) -> WindowCells {
+        WindowCells {
+            window: self,
+            segment: 0,
+            k: 0,
+        }
     }
 
     /// Whether the window holds the cell at `(row, col)`.
@@ -74,6 +74,34 @@ impl Window {
             }
         }
         out
+    }
+}
+
+/// The cells of a [`Window`] in order.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WindowCells {
+    window: Window,
+    segment: usize,
+    k: u32,
+}
+
+impl Iterator for WindowCells {
+    type Item = u32;
+
+    #[inline]
+    fn next(&mut self) -> Option<u32> {
+        let w = &self.window;
+        while self.segment < w.segments {
+            let s = self.segment;
+            if self.k < w.lens[s] {
+                let c = w.starts[s] + self.k;
+                self.k += 1;
+                return Some(w.rows[s] * w.ncols + if c >= w.ncols { c - w.ncols } else { c });
+            }
+            self.segment += 1;
+            self.k = 0;
+        }
+        None
     }
 }
 

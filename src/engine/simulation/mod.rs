@@ -884,7 +884,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         const BATCH: usize = 16;
         let mut best = self.best_of(i, self.loose.iter().copied());
         if !self.prefetch {
-            return self.best_after(i, cells.flat_map(|c| self.lists.iter(c)), best);
+            for cell in cells {
+                best = self.best_after(i, self.lists.iter(cell), best);
+            }
+            return best;
         }
         for cell in cells.clone() {
             self.lists.prefetch(cell);

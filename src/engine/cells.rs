@@ -27,12 +27,20 @@ pub(crate) struct Window {
 impl Window {
     /// The cells, segment by segment, each from its first column on.
     #[inline]
-    pub(crate) fn cells(self) -> WindowCells {
-        WindowCells {
-            window: self,
-            segment: 0,
-            k: 0,
+    pub(crate) fn cells(self) -> std::iter::Take<std::array::IntoIter<u32, 11>> {
+        let mut out = [NONE; 11];
+        let mut len = 0;
+        let n = self.ncols;
+        for s in 0..self.segments {
+            let base = self.rows[s] * n;
+            let mut c = self.starts[s];
+            for _ in 0..self.lens[s] {
+                out[len] = base + c;
+                len += 1;
+                c = if c + 1 == n { 0 } else { c + 1 };
+            }
         }
+        out.into_iter().take(len)
     }
 
     /// Whether the window holds the cell at `(row, col)`.
@@ -74,34 +82,6 @@ impl Window {
             }
         }
         out
-    }
-}
-
-/// The cells of a [`Window`] in order.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct WindowCells {
-    window: Window,
-    segment: usize,
-    k: u32,
-}
-
-impl Iterator for WindowCells {
-    type Item = u32;
-
-    #[inline]
-    fn next(&mut self) -> Option<u32> {
-        let w = &self.window;
-        while self.segment < w.segments {
-            let s = self.segment;
-            if self.k < w.lens[s] {
-                let c = w.starts[s] + self.k;
-                self.k += 1;
-                return Some(w.rows[s] * w.ncols + if c >= w.ncols { c - w.ncols } else { c });
-            }
-            self.segment += 1;
-            self.k = 0;
-        }
-        None
     }
 }
 

@@ -43,14 +43,18 @@ impl Window {
         out.into_iter().take(len)
     }
 
+    /// Columns from `start` on to `col`, wrapping (both in `0..ncols`).
+    #[inline(always)]
+    fn columns_after(&self, start: u32, col: u32) -> u32 {
+        let d = col + self.ncols - start;
+        if d >= self.ncols { d - self.ncols } else { d }
+    }
+
     /// Whether the window holds the cell at `(row, col)`.
     #[inline]
     fn holds(&self, row: u32, col: u32) -> bool {
-        let n = self.ncols;
-        (0..self.segments).any(|s| {
-            let d = col + n - self.starts[s];
-            self.rows[s] == row && (if d >= n { d - n } else { d }) < self.lens[s]
-        })
+        (0..self.segments)
+            .any(|s| self.rows[s] == row && self.columns_after(self.starts[s], col) < self.lens[s])
     }
 
     pub(crate) fn contains(&self, cell: u32) -> bool {
@@ -73,9 +77,7 @@ impl Window {
             let base = self.rows[s] * n;
             for c in self.starts[s]..self.starts[s] + self.lens[s] {
                 let col = if c >= n { c - n } else { c };
-                // Column distance from the old segment's start, in 0..ncols.
-                let d = col + n - start;
-                if (if d >= n { d - n } else { d }) >= olen {
+                if self.columns_after(start, col) >= olen {
                     out.cells[out.len] = base + col;
                     out.len += 1;
                 }

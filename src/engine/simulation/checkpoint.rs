@@ -38,7 +38,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if !consistent {
             return Err(bad("arrays do not agree in length".into()));
         }
-        sim.prefetch = n > PREFETCH_ABOVE_DISKS;
+        sim.prefetch = prefetch_by_default(n);
         sim.calendar = C::with_slots(n + sim.global_slots());
         for i in 0..n {
             sim.schedule(i);

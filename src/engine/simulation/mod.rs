@@ -254,6 +254,11 @@ fn wall_profile(walls: &[WallState], nrows: usize) -> Vec<f64> {
 /// machine's caches (here 1 MiB of L2 per core).
 pub const PREFETCH_ABOVE_DISKS: usize = 16_000;
 
+/// [`EngineOptions::prefetch`]'s automatic choice for `n` disks.
+fn prefetch_by_default(n: usize) -> bool {
+    n > PREFETCH_ABOVE_DISKS
+}
+
 /// Species with at most this many disks, larger than every more numerous species, are kept
 /// out of the cells ("loose"): each of their events tests every particle, and every other
 /// particle's full re-prediction tests them, so that one big intruder does not force big cells.
@@ -560,7 +565,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             events_since_rebase: 0,
             rebase_interval,
             reorder: options.reorder,
-            prefetch: false,
+            prefetch: options.prefetch.unwrap_or_else(|| prefetch_by_default(n)),
             mean_collision_interval: f64::INFINITY,
             walls,
             wall_rows,
@@ -572,7 +577,6 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             stall: StallWatch::default(),
             event_limit: u64::MAX,
         };
-        sim.prefetch = options.prefetch.unwrap_or(n > PREFETCH_ABOVE_DISKS);
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
             if sim.loose.contains(&(i as u32)) {

@@ -69,27 +69,31 @@ pub fn fly(r: Vec2, v: Vec2, a: Vec2, tau: f64) -> (Vec2, Vec2) {
     )
 }
 
+/// Whether a disk at relative position `r`, velocity `u`, acceleration `a` surely stays
+/// farther than `reach` from a fixed disk over `[0, horizon]` (its distance can shrink at most
+/// by `|u| τ + ½ |a| τ²`): a cheap test before [`first_contact`]'s quartic.
+#[inline]
+pub fn out_of_reach(r: Vec2, u: Vec2, a: Vec2, reach: f64, horizon: f64) -> bool {
+    let dist = dot(r, r).sqrt();
+    let (su, sa) = (dot(u, u).sqrt(), dot(a, a).sqrt());
+    horizon.is_finite() && dist - reach > (su + 0.5 * sa * horizon) * horizon
+}
+
 /// Earliest `τ` in `[0, horizon]` at which `|r + u τ + ½ a τ²|` falls to `reach` while
 /// decreasing (a disk at relative position `r`, velocity `u`, acceleration `a` touching a fixed
 /// disk), or `None`. A pair already touching and approaching touches at `0`.
 pub fn first_contact(r: Vec2, u: Vec2, a: Vec2, reach: f64, horizon: f64) -> Option<f64> {
-    if horizon.is_nan() || horizon <= 0.0 {
-        return None;
-    }
-    // Cheap rejection: the distance can shrink at most by |u| τ + ½ |a| τ².
-    let dist = dot(r, r).sqrt();
-    let (su, sa) = (dot(u, u).sqrt(), dot(a, a).sqrt());
-    if horizon.is_finite() && dist - reach > (su + 0.5 * sa * horizon) * horizon {
+    if horizon.is_nan() || horizon <= 0.0 || out_of_reach(r, u, a, reach, horizon) {
         return None;
     }
     // f(τ) = |r(τ)|² − reach², a quartic: c0 + c1 τ + … + c4 τ⁴.
-    let c = [
+    let c = Poly::new([
         dot(r, r) - reach * reach,
         2.0 * dot(r, u),
         dot(u, u) + dot(r, a),
         dot(u, a),
         0.25 * dot(a, a),
-    ];
+    ]);
     let f = |t: f64| {
         let p = [
             r[0] + (u[0] + 0.5 * a[0] * t) * t,
@@ -97,24 +101,24 @@ pub fn first_contact(r: Vec2, u: Vec2, a: Vec2, reach: f64, horizon: f64) -> Opt
         ];
         dot(p, p) - reach * reach
     };
-    if c[0] <= 0.0 && c[1] < 0.0 {
+    if c.c[0] <= 0.0 && c.c[1] < 0.0 {
         return Some(0.0);
     }
-    if c[4] == 0.0 {
+    if c.c[4] == 0.0 {
         // No acceleration: the straight-line formula.
         return crate::geometry::contact_time(r, u, reach).filter(|&t| t <= horizon);
     }
     // Every root lies below Cauchy's bound 1 + max |c_k| / c₄.
-    let cauchy = 1.0 + c[..4].iter().map(|x| x.abs()).fold(0.0, f64::max) / c[4];
+    let cauchy = 1.0 + c.c[..4].iter().map(|x| x.abs()).fold(0.0, f64::max) / c.c[4];
     let hi = horizon.min(cauchy);
     let mut cuts = [0.0; 5];
-    let n = roots_in(&derivative(&c), 0.0, hi, &mut cuts);
+    let n = roots_in(c.derivative(), 0.0, hi, &mut cuts);
     let mut lo = 0.0;
     for b in cuts[..n].iter().copied().chain([hi]) {
         if b > lo {
             let (fa, fb) = (f(lo), f(b));
             if fa > 0.0 && fb <= 0.0 {
-                return Some(refine(&c, &f, lo, b, true));
+                return Some(refine(c, &f, lo, b, true));
             }
         }
         lo = b;
@@ -122,33 +126,51 @@ pub fn first_contact(r: Vec2, u: Vec2, a: Vec2, reach: f64, horizon: f64) -> Opt
     None
 }
 
-/// Coefficients of p′ (low to high) for p of degree ≤ 4.
-fn derivative(c: &[f64]) -> Vec<f64> {
-    c.iter()
-        .enumerate()
-        .skip(1)
-        .map(|(k, &x)| k as f64 * x)
-        .collect()
+/// A polynomial of degree ≤ 4: its coefficients, low to high, and their number (no heap:
+/// this runs for every bump a falling disk may reach).
+#[derive(Clone, Copy)]
+struct Poly {
+    c: [f64; 5],
+    len: usize,
 }
 
-fn horner(c: &[f64], t: f64) -> f64 {
-    c.iter().rev().fold(0.0, |acc, &x| acc * t + x)
+impl Poly {
+    fn new(c: [f64; 5]) -> Self {
+        Poly { c, len: 5 }
+    }
+
+    /// p′.
+    fn derivative(self) -> Self {
+        let mut c = [0.0; 5];
+        for k in 1..self.len {
+            c[k - 1] = k as f64 * self.c[k];
+        }
+        Poly {
+            c,
+            len: self.len.saturating_sub(1),
+        }
+    }
+
+    fn at(&self, t: f64) -> f64 {
+        self.c[..self.len]
+            .iter()
+            .rev()
+            .fold(0.0, |acc, &x| acc * t + x)
+    }
 }
 
 /// Real roots of the polynomial `c` (low to high) in `[lo, hi]`, ascending, into `out`; their
 /// number. Each root is isolated between consecutive roots of the derivative, where the
 /// polynomial is monotone, so none is missed where the polynomial changes sign.
-fn roots_in(c: &[f64], lo: f64, hi: f64, out: &mut [f64; 5]) -> usize {
-    let mut deg = c.len();
-    while deg > 0 && c[deg - 1] == 0.0 {
-        deg -= 1;
+fn roots_in(mut c: Poly, lo: f64, hi: f64, out: &mut [f64; 5]) -> usize {
+    while c.len > 0 && c.c[c.len - 1] == 0.0 {
+        c.len -= 1;
     }
-    let c = &c[..deg];
-    if deg <= 1 {
+    if c.len <= 1 {
         return 0;
     }
-    if deg == 2 {
-        let t = -c[0] / c[1];
+    if c.len == 2 {
+        let t = -c.c[0] / c.c[1];
         if t > lo && t < hi {
             out[0] = t;
             return 1;
@@ -156,8 +178,8 @@ fn roots_in(c: &[f64], lo: f64, hi: f64, out: &mut [f64; 5]) -> usize {
         return 0;
     }
     let mut cuts = [0.0; 5];
-    let m = roots_in(&derivative(c), lo, hi, &mut cuts);
-    let p = |t: f64| horner(c, t);
+    let m = roots_in(c.derivative(), lo, hi, &mut cuts);
+    let p = |t: f64| c.at(t);
     let mut n = 0;
     let mut a = lo;
     for b in cuts[..m].iter().copied().chain([hi]) {
@@ -179,8 +201,8 @@ fn roots_in(c: &[f64], lo: f64, hi: f64, out: &mut [f64; 5]) -> usize {
 /// The root of `f` in `[a, b]` where it changes sign (from positive if `falling`), by Newton
 /// steps on the polynomial `c` kept inside the bracket, bisection when they leave it. Returns
 /// the last point on the starting side (for contacts: just before touching).
-fn refine(c: &[f64], f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, falling: bool) -> f64 {
-    let dc = derivative(c);
+fn refine(c: Poly, f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, falling: bool) -> f64 {
+    let dc = c.derivative();
     let before = |t: f64| if falling { f(t) > 0.0 } else { f(t) < 0.0 };
     let mut t = 0.5 * (a + b);
     for _ in 0..200 {
@@ -193,8 +215,8 @@ fn refine(c: &[f64], f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, falling: b
         if b - a <= tol {
             break;
         }
-        let d = horner(&dc, t);
-        let step = horner(c, t) / d;
+        let d = dc.at(t);
+        let step = c.at(t) / d;
         let newton = t - step;
         if d != 0.0 && newton > a && newton < b {
             if step.abs() <= tol {
@@ -276,6 +298,13 @@ mod tests {
             let dt = 1e-4;
             let got = first_contact(r, u, a, reach, horizon);
             let want = stepped(r, u, a, reach, horizon, dt);
+            // The cheap test never rules out a contact that comes within its horizon.
+            if let Some(t) = got.or(want) {
+                assert!(
+                    !out_of_reach(r, u, a, reach, t),
+                    "ruled out a contact at {t}"
+                );
+            }
             // A contact the stepping does not see must be a graze shallower than its resolution.
             let graze = |t: f64| {
                 let mut deepest = f64::INFINITY;

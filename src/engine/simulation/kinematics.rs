@@ -170,8 +170,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     }
 
     /// Next contact of particle `i` with wall `w` (or the time to re-predict it):
-    /// (absolute time, kind, bump).
-    pub(super) fn predict_wall(&self, i: usize, w: usize) -> (f64, Transit, u32) {
+    /// (absolute time, kind, bump). Under gravity, bump contacts after `before` (an event the
+    /// disk has anyway) are not looked for: each costs a quartic.
+    pub(super) fn predict_wall(&self, i: usize, w: usize, before: f64) -> (f64, Transit, u32) {
         let d = &self.disks[i];
         let s = &self.walls[w];
         let radius = self.species[d.species as usize].radius;
@@ -190,7 +191,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             return best;
         }
         if B::GRAVITY {
-            return self.predict_bumps_under_gravity(i, w, best);
+            return self.predict_bumps_under_gravity(i, w, best, before);
         }
         let t = self.now;
         let dt = t - d.t;
@@ -224,6 +225,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         i: usize,
         w: usize,
         mut best: (f64, Transit, u32),
+        before: f64,
     ) -> (f64, Transit, u32) {
         let (d, s) = (&self.disks[i], &self.walls[w]);
         let radius = self.species[d.species as usize].radius;
@@ -242,8 +244,15 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             -a[0],
         ));
         let horizon = recheck.min(best.0) - t;
+        // Bumps out of reach before `before` are skipped; the others are solved over the
+        // whole horizon (the refined root depends on the bracket to the last bits: a shorter
+        // one would change the event sequence).
+        let needed = before - t;
         for k in (k0 - span)..=(k0 + 1 + span) {
             let r = [k as f64 * s.pitch - xr, s.y - p[1]];
+            if needed < horizon && flight::out_of_reach(r, u, a, reach, needed) {
+                continue;
+            }
             if let Some(dt) = flight::first_contact(r, u, a, reach, horizon)
                 && t + dt < best.0
             {

@@ -959,7 +959,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         best
     }
 
-    /// Re-predicts `i`'s next crossing, or its next wall contact if that comes first.
+    /// Re-predicts `i`'s next crossing, or its next wall contact if that comes first. A wall
+    /// contact later than the planned collision need not be found: the collision (or, if it
+    /// went stale, a full re-prediction) comes first, and a planned collision only moves
+    /// earlier until then.
     fn update_crossing(&mut self, i: usize) {
         let mut next = self.predict_crossing(i);
         if B::WALLS {
@@ -971,7 +974,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             };
             for w in 0..self.walls.len() {
                 if bits & (1 << w) != 0 {
-                    let c = self.predict_wall(i, w);
+                    let before = next.0.min(self.plans[i].collision);
+                    let c = self.predict_wall(i, w, before);
                     if c.0 < next.0 {
                         next = c;
                     }

@@ -11,6 +11,8 @@ fn azanza(overrides: &[&str]) -> granular_edmd::error::Result<ChuteScene> {
 fn the_bundled_chutes_parse_and_bad_keys_are_errors_naming_them() {
     azanza(&[]).unwrap();
     ChuteScene::parse(chute::scene::DRAKE, "chute_drake.toml", &[]).unwrap();
+    let steady = ChuteScene::parse(chute::scene::STEADY, "chute_steady.toml", &[]).unwrap();
+    assert_eq!(steady.n_particles(), 2000);
     let cases: &[(&[&str], &str)] = &[
         (&["chute.angle=-0.1"], "chute.angle"),
         (&["chute.angle=1.6"], "chute.angle"),

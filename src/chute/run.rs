@@ -297,7 +297,7 @@ fn run_with<L: CollisionLaw>(
                 p.velocity[0] += scene.run.initial_flow;
             }
             let options = EngineOptions {
-                cell_size: scene.engine.cell_size,
+                cell_size: Some(scene.cell_size()),
                 reorder: scene.engine.reorder,
                 ..EngineOptions::default()
             };

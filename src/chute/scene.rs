@@ -10,6 +10,8 @@ use std::path::Path;
 pub const AZANZA: &str = include_str!("../../data/scenes/chute_azanza.toml");
 /// Drake's chute (Strumendo & Canu's Table II), bundled.
 pub const DRAKE: &str = include_str!("../../data/scenes/chute_drake.toml");
+/// A steady flow of 2000 disks on Azanza's base at 0.19 rad, bundled.
+pub const STEADY: &str = include_str!("../../data/scenes/chute_steady.toml");
 
 /// A chute scene. Lengths are in disk diameters `D`, times in `√(D/g)`, velocities in
 /// `√(gD)`, temperatures in `gD`, the disks' mass is 1. Every key is documented in
@@ -153,6 +155,13 @@ impl ChuteScene {
         (self.chute.holdup * self.chute.length).round() as usize
     }
 
+    /// The cell side in `D`: `engine.cell_size`, else one diameter, the smallest allowed (the
+    /// engine's automatic choice assumes a uniform density and would put about three disks
+    /// of the dense base layer, where most events happen, in each cell).
+    pub fn cell_size(&self) -> f64 {
+        self.engine.cell_size.unwrap_or(1.0)
+    }
+
     /// The cell grid's height.
     pub fn grid_height(&self) -> f64 {
         self.chute.grid_height.unwrap_or_else(|| {
@@ -207,7 +216,7 @@ impl ChuteScene {
             [self.chute.length, self.grid_height()],
             n,
             1.0,
-            self.engine.cell_size,
+            Some(self.cell_size()),
         );
         let r = &self.run;
         let holdup = ("chute.holdup", self.chute.holdup);

@@ -70,13 +70,29 @@ pub fn fly(r: Vec2, v: Vec2, a: Vec2, tau: f64) -> (Vec2, Vec2) {
 }
 
 /// Whether a disk at relative position `r`, velocity `u`, acceleration `a` surely stays
-/// farther than `reach` from a fixed disk over `[0, horizon]` (its distance can shrink at most
-/// by `|u| τ + ½ |a| τ²`): a cheap test before [`first_contact`]'s quartic.
+/// farther than `reach` from a fixed disk over `[0, horizon]`: a cheap test before
+/// [`first_contact`]'s quartic. Two sufficient conditions: the distance can shrink at most by
+/// `|u| τ + ½ |a| τ²` (for far disks); and `|r(τ)|² − reach² = c₀ + c₁τ + c₂τ² + c₃τ³ + c₄τ⁴`
+/// is at least `c₀ + c₁τ + min(c₂, 0) τ² − |c₃| τ³` (as `c₄ ≥ 0`), which is concave in `τ` and
+/// so positive on the interval if it is at both ends (for disks close to the bump but moving
+/// off it, or not for long enough to reach it).
 #[inline]
 pub fn out_of_reach(r: Vec2, u: Vec2, a: Vec2, reach: f64, horizon: f64) -> bool {
+    if !horizon.is_finite() {
+        return false;
+    }
     let dist = dot(r, r).sqrt();
     let (su, sa) = (dot(u, u).sqrt(), dot(a, a).sqrt());
-    horizon.is_finite() && dist - reach > (su + 0.5 * sa * horizon) * horizon
+    if dist - reach > (su + 0.5 * sa * horizon) * horizon {
+        return true;
+    }
+    let c0 = dot(r, r) - reach * reach;
+    let (c1, c2, c3) = (2.0 * dot(r, u), dot(u, u) + dot(r, a), dot(u, a).abs());
+    let h = horizon;
+    let bound = c0 + h * (c1 + h * (c2.min(0.0) - h * c3));
+    // A margin far above the round-off of either side.
+    let scale = reach * reach + c0.abs() + h * (c1.abs() + h * (c2.abs() + h * c3));
+    c0 > 0.0 && bound > 1e-12 * scale
 }
 
 /// Earliest `τ` in `[0, horizon]` at which `|r + u τ + ½ a τ²|` falls to `reach` while

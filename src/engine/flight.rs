@@ -365,6 +365,12 @@ mod tests {
             first_contact([0.0, 1.0], [0.0, -1.0], [0.0, 0.0], 1.0, 10.0),
             Some(0.0)
         );
+        // Leaving a bump it almost touches, gravity pulling it back after ~0.2: no contact
+        // within 0.05 (the concave bound says so; the distance bound cannot), one within 0.3.
+        let (r, u, a) = ([0.0, 1.0 + 1e-6], [0.0, 0.1], [0.0, -1.0]);
+        assert!(out_of_reach(r, u, a, 1.0, 0.05));
+        assert!(!out_of_reach(r, u, a, 1.0, 0.3));
+        assert!(first_contact(r, u, a, 1.0, 0.3).is_some());
         // Leaving with a tiny speed under gravity pulling back: a hop of 2v/g.
         let t = first_contact([0.0, 1.0], [0.0, 1e-6], [0.0, -1.0], 1.0, 10.0).unwrap();
         assert!((t - 2e-6).abs() < 1e-9, "{t}");

@@ -10,7 +10,9 @@
 //! the queue with cells of C diameters (the default is ~0.57 disks per cell), and
 //! `no-prefetch` / `prefetch`: the queue without / with prefetching whatever the size;
 //! plain `--ab` is `tournament,queue`); `-- --overhead`
-//! measures what the measurements (collision observer, 100×100 fields) cost on System I.
+//! measures what the measurements (collision observer, 100×100 fields) cost on System I;
+//! `-- --setup [--n N] [--repeat K]` times the set-up of N disks (default 2×10⁶), the
+//! engine's part on one thread and on every core alternately.
 //! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
 //! collisions per particle), events per collision by kind, and memory.
 
@@ -218,6 +220,51 @@ fn overhead(n: usize, blocks: usize) {
     );
 }
 
+/// Set-up of System I with `n` disks, `repeat` times with the engine's set-up on one thread
+/// and on every core, alternating: seconds of the initial condition and of the engine's
+/// construction (overlap check, cells, first predictions, calendar), and their medians.
+fn setup_ab(n: usize, repeat: usize) {
+    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let (species, counts) = scene.species();
+    let law = ConstantRestitution {
+        e: scene.collision.restitution,
+    };
+    let mut times: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    for k in 0..2 * repeat {
+        let threads = [Some(1), None][k % 2];
+        let start = Instant::now();
+        let b = scene.lees_edwards();
+        let particles =
+            granular_edmd::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
+                .unwrap();
+        let placed = start.elapsed().as_secs_f64();
+        let options = EngineOptions {
+            cell_size: scene.engine.cell_size,
+            setup_threads: threads,
+            ..EngineOptions::default()
+        };
+        let sim: Simulation<_, _, CalendarQueue> =
+            Simulation::new(b, law, &species, &particles, options).unwrap();
+        let built = start.elapsed().as_secs_f64() - placed;
+        println!(
+            "setup_threads {threads:?}: initial condition {placed:.3} s, engine {built:.3} s, total {:.3} s",
+            placed + built
+        );
+        times[k % 2].push(placed + built);
+        drop(sim);
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (one, all) = (median(&mut times[0]), median(&mut times[1]));
+    println!(
+        "N = {n}: median set-up {one:.3} s on one thread, {all:.3} s on every core ({} available): ratio {:.3}",
+        std::thread::available_parallelism().map_or(1, |c| c.get()),
+        one / all
+    );
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if args.iter().any(|a| a == "--overhead") {
@@ -230,6 +277,12 @@ fn main() {
             .and_then(|i| args.get(i + 1))
             .cloned()
     };
+    if args.iter().any(|a| a == "--setup") {
+        let n = value("--n").map_or(2_000_000, |n| n.parse().expect("--n takes an integer"));
+        let repeat = value("--repeat").map_or(3, |r| r.parse().expect("--repeat takes an integer"));
+        setup_ab(n, repeat);
+        return;
+    }
     let cpp: f64 = value("--cpp").map_or(10.0, |c| c.parse().expect("--cpp takes a number"));
     let repeat: usize =
         value("--repeat").map_or(1, |r| r.parse().expect("--repeat takes an integer"));

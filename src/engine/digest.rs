@@ -103,9 +103,18 @@ mod tests {
     /// Recorded with the code as of this test's commit; a change to the engine that alters
     /// any of them must say why (an equivalent order of simultaneous events, say) and let the
     /// reference and audit tests decide.
-    const SYSTEM_I: u64 = 0xe7b9_e5b0_d4a5_fdfe;
-    const CHANNEL: u64 = 0x3ecd_e540_31e1_9f23;
-    const INTRUDER: u64 = 0x30d2_5e58_4647_cd3b;
+    ///
+    /// Re-recorded once (2026-12-17, particles sorted by cell at construction): the two
+    /// disks of a colliding pair predict the same time bit for bit, the calendar runs the
+    /// lower slot first, and the sort renumbers slots, so some collisions are reported as
+    /// (j, i) instead of (i, j) — their position, contact vector and velocities then come in
+    /// the other order. A fingerprint of each collision's time, unordered pair and impulse,
+    /// each wall contact's time and disk, every event's kind and time and the final state
+    /// was the same before and after in all three scenes (System I 0x5620_6abc_bb63_3c16,
+    /// channel 0xb262_9652_02e6_bbb5, intruder 0xa83b_8e49_f91a_fe0c).
+    const SYSTEM_I: u64 = 0x822e_f586_437c_0a40;
+    const CHANNEL: u64 = 0x5fa4_b07a_a558_4a0e;
+    const INTRUDER: u64 = 0x1210_95f9_0282_d641;
 
     fn system_i<C: Calendar>() -> Simulation<crate::boundary::LeesEdwards, ConstantRestitution, C> {
         let scene = crate::scene::Scene::system_i(&[]).unwrap();

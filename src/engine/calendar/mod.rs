@@ -11,8 +11,9 @@ use std::cmp::Reverse;
 
 /// A priority queue holding exactly one pending time per slot `0..len`.
 ///
-/// `f64::INFINITY` means "nothing pending". Ties are broken deterministically.
-pub trait Calendar {
+/// `f64::INFINITY` means "nothing pending". Ties are broken deterministically. `Send + Sync`
+/// so that a simulation can be read from several threads (its set-up predicts in parallel).
+pub trait Calendar: Send + Sync {
     /// A calendar with `len` slots, all at `+∞`.
     fn with_slots(len: usize) -> Self;
     /// Sets the pending time of `slot`.

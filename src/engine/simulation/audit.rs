@@ -3,38 +3,45 @@
 use super::*;
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
-    pub(super) fn check_no_overlap(&self) -> Result<()> {
-        for i in self.scan_order() {
-            let i = i as usize;
-            for w in 0..self.walls.len() {
-                let gap = self.wall_gap(i, w);
-                if gap < -1e-12 * self.species[self.disks[i].species as usize].radius {
-                    return Err(Error::InvalidState(format!(
-                        "particle {} overlaps the {} wall by {:.6e}",
+    /// The first overlap in scan order, if any (checked on `threads` threads for large
+    /// systems).
+    pub(super) fn check_no_overlap(&self, threads: usize) -> Result<()> {
+        let found = crate::engine::parallel::chunks(&self.scan_order(), threads, |part| {
+            part.iter().find_map(|&i| self.overlap_at(i as usize))
+        });
+        found.into_iter().flatten().next().map_or(Ok(()), Err)
+    }
+
+    /// An overlap of particle `i` with a wall or a later neighbour.
+    fn overlap_at(&self, i: usize) -> Option<Error> {
+        for w in 0..self.walls.len() {
+            let gap = self.wall_gap(i, w);
+            if gap < -1e-12 * self.species[self.disks[i].species as usize].radius {
+                return Some(Error::InvalidState(format!(
+                    "particle {} overlaps the {} wall by {:.6e}",
+                    self.ids[i],
+                    if w == 0 { "bottom" } else { "top" },
+                    -gap
+                )));
+            }
+        }
+        let a = &self.disks[i];
+        for j in self.neighbours(i) {
+            let b = &self.disks[j as usize];
+            if (j as usize) > i {
+                let (r, _) = self.nearest(a, b, self.now);
+                let sigma = self.contact_distance(a, b);
+                if r[0] * r[0] + r[1] * r[1] < sigma * sigma * (1.0 - 1e-12) {
+                    return Some(Error::InvalidState(format!(
+                        "particles {} and {} overlap (distance {:.6e} < contact {sigma:.6e})",
                         self.ids[i],
-                        if w == 0 { "bottom" } else { "top" },
-                        -gap
+                        self.ids[j as usize],
+                        (r[0] * r[0] + r[1] * r[1]).sqrt()
                     )));
                 }
             }
-            let a = &self.disks[i];
-            for j in self.neighbours(i) {
-                let b = &self.disks[j as usize];
-                if (j as usize) > i {
-                    let (r, _) = self.nearest(a, b, self.now);
-                    let sigma = self.contact_distance(a, b);
-                    if r[0] * r[0] + r[1] * r[1] < sigma * sigma * (1.0 - 1e-12) {
-                        return Err(Error::InvalidState(format!(
-                            "particles {} and {} overlap (distance {:.6e} < contact {sigma:.6e})",
-                            self.ids[i],
-                            self.ids[j as usize],
-                            (r[0] * r[0] + r[1] * r[1]).sqrt()
-                        )));
-                    }
-                }
-            }
         }
-        Ok(())
+        None
     }
 
     /// Every particle that can touch `i` without either crossing a cell: its window's and

@@ -38,8 +38,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.counts.rebase += 1;
     }
 
-    /// Permutes particles so that each cell's particles sit together in memory.
+    /// Permutes particles so that each cell's particles sit together in memory, and
+    /// reschedules them.
     pub(super) fn sort_by_cell(&mut self) {
+        self.permute_by_cell();
+        for i in 0..self.disks.len() {
+            self.schedule(i);
+        }
+    }
+
+    /// [`Self::sort_by_cell`]'s permutation alone (the calendar is left as it was).
+    pub(super) fn permute_by_cell(&mut self) {
         let n = self.disks.len();
         let order = self.scan_order();
         let mut new_index = vec![0u32; n];
@@ -78,8 +87,5 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.ids = order.iter().map(|&o| self.ids[o as usize]).collect();
         self.disks = disks;
         self.plans = plans;
-        for i in 0..n {
-            self.schedule(i);
-        }
     }
 }

@@ -30,7 +30,8 @@ pub struct EngineOptions {
     pub cell_size: Option<f64>,
     /// Rebase the clock (and re-sort particles by cell) every this many events per particle.
     pub rebase_every: f64,
-    /// Re-sort particles in memory by cell at each rebase, for cache locality.
+    /// Sort particles in memory by cell at construction and re-sort them at each rebase, for
+    /// cache locality.
     pub reorder: bool,
     /// Start loading data before it is used — the plan and disk of the event the calendar
     /// expects next, the list heads and disks of a neighbourhood before its pair tests — so
@@ -38,6 +39,9 @@ pub struct EngineOptions {
     /// small system everything is in cache already and the extra instructions cost a few per
     /// cent).
     pub prefetch: Option<bool>,
+    /// Threads for the set-up's overlap check and first predictions (large systems only;
+    /// the result does not depend on it). `None`: every available core.
+    pub setup_threads: Option<usize>,
 }
 
 impl Default for EngineOptions {
@@ -47,6 +51,7 @@ impl Default for EngineOptions {
             rebase_every: 20.0,
             reorder: true,
             prefetch: None,
+            setup_threads: None,
         }
     }
 }
@@ -586,11 +591,18 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             let (row, col) = sim.locate(i);
             sim.insert(i, row, col);
         }
-        sim.check_no_overlap()?;
+        if sim.reorder {
+            // Neighbours then share cache lines from the first scan on.
+            sim.permute_by_cell();
+        }
+        let threads = options.setup_threads.unwrap_or_else(|| {
+            std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+        });
+        sim.check_no_overlap(threads)?;
         let scales = sim.time_scales();
         sim.mean_collision_interval = scales.collision_interval();
         sim.stall = StallWatch::start(0, scales.event_rate_bound);
-        sim.predict_all();
+        sim.predict_all(threads);
         Ok(sim)
     }
 
@@ -912,17 +924,30 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.best_after(i, batch[..len].iter().copied(), best)
     }
 
-    fn set_candidate(&mut self, i: usize, (time, partner): (f64, u32)) {
-        let p = &mut self.plans[i];
-        p.collision = time;
-        p.partner = partner;
+    fn set_candidate(&mut self, i: usize, candidate: (f64, u32)) {
+        self.plans[i] = self.with_candidate(self.plans[i], candidate);
+    }
+
+    /// `plan` with its collision candidate replaced.
+    #[inline]
+    fn with_candidate(&self, mut plan: Plan, (time, partner): (f64, u32)) -> Plan {
+        plan.collision = time;
+        plan.partner = partner;
         if partner != NONE {
-            p.partner_counter = self.disks[partner as usize].counter;
+            plan.partner_counter = self.disks[partner as usize].counter;
         }
+        plan
     }
 
     /// Full re-prediction of `i` against its whole neighbourhood, plus its next crossing.
     fn rescan(&mut self, i: usize) {
+        self.plans[i] = self.fresh_plan(i);
+        self.schedule(i);
+    }
+
+    /// What [`Self::rescan`] plans for `i`, without changing anything.
+    #[inline]
+    fn fresh_plan(&self, i: usize) -> Plan {
         let d = &self.disks[i];
         let best = if d.row == NONE {
             self.best_of(i, 0..self.disks.len() as u32)
@@ -930,8 +955,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             let window = self.grid.window(d.row as usize, d.col as usize);
             self.best_in(i, window.cells())
         };
-        self.set_candidate(i, best);
-        self.update_crossing(i);
+        let mut plan = self.with_candidate(self.plans[i], best);
+        (plan.crossing, plan.transit, plan.wall_target) = self.next_transit(i, plan.collision);
+        plan
     }
 
     /// Earliest collision of `i` with the particles `others` (excluding itself).
@@ -964,6 +990,15 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// went stale, a full re-prediction) comes first, and a planned collision only moves
     /// earlier until then.
     fn update_crossing(&mut self, i: usize) {
+        let next = self.next_transit(i, self.plans[i].collision);
+        let p = &mut self.plans[i];
+        (p.crossing, p.transit, p.wall_target) = next;
+        self.schedule(i);
+    }
+
+    /// `i`'s next crossing or wall contact, given its planned collision time.
+    #[inline]
+    fn next_transit(&self, i: usize, collision: f64) -> (f64, Transit, u32) {
         let mut next = self.predict_crossing(i);
         if B::WALLS {
             let row = self.disks[i].row;
@@ -974,22 +1009,32 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             };
             for w in 0..self.walls.len() {
                 if bits & (1 << w) != 0 {
-                    let before = next.0.min(self.plans[i].collision);
-                    let c = self.predict_wall(i, w, before);
+                    let c = self.predict_wall(i, w, next.0.min(collision));
                     if c.0 < next.0 {
                         next = c;
                     }
                 }
             }
         }
-        let p = &mut self.plans[i];
-        (p.crossing, p.transit, p.wall_target) = next;
-        self.schedule(i);
+        next
     }
 
-    fn predict_all(&mut self) {
-        for i in self.scan_order() {
-            self.rescan(i as usize);
+    /// Plans every particle (on `threads` threads for large systems: each plan depends on the
+    /// state alone, so the result is the serial one), then schedules them.
+    fn predict_all(&mut self, threads: usize) {
+        let order = self.scan_order();
+        let plans = super::parallel::chunks(&order, threads, |part| {
+            part.iter()
+                .map(|&i| self.fresh_plan(i as usize))
+                .collect::<Vec<_>>()
+        });
+        for (&i, plan) in order.iter().zip(plans.into_iter().flatten()) {
+            self.plans[i as usize] = plan;
+        }
+        // In index order: the calendar's writes then run along its arrays (its order of
+        // events, ties to the lowest slot, does not depend on the order of insertion).
+        for i in 0..self.disks.len() {
+            self.schedule(i);
         }
         self.schedule_slides();
         if B::WALLS {

@@ -40,9 +40,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         sim.prefetch = prefetch_by_default(n);
         sim.calendar = C::with_slots(n + sim.global_slots());
-        for i in 0..n {
-            sim.schedule(i);
-        }
+        sim.schedule_particles();
         for (r, &t) in slide_times.iter().enumerate() {
             sim.calendar.set(n + r, t);
         }

@@ -42,9 +42,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// reschedules them.
     pub(super) fn sort_by_cell(&mut self) {
         self.permute_by_cell();
-        for i in 0..self.disks.len() {
-            self.schedule(i);
-        }
+        self.schedule_particles();
     }
 
     /// [`Self::sort_by_cell`]'s permutation alone (the calendar is left as it was).

@@ -891,6 +891,15 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.calendar.set(i, p.collision.min(p.crossing));
     }
 
+    /// Schedules every particle's plan, in index order (the calendar's writes then run along
+    /// its arrays; its order of events, ties to the lowest slot, does not depend on the order
+    /// of insertion).
+    fn schedule_particles(&mut self) {
+        for i in 0..self.disks.len() {
+            self.schedule(i);
+        }
+    }
+
     /// Earliest collision of `i` with the particles of `cells` (excluding itself). With
     /// prefetching, the cells' list heads are requested first, then the candidates gathered
     /// with their disks' lines requested at once, then tested in the same order: their cache
@@ -1031,11 +1040,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         for (&i, plan) in order.iter().zip(plans.into_iter().flatten()) {
             self.plans[i as usize] = plan;
         }
-        // In index order: the calendar's writes then run along its arrays (its order of
-        // events, ties to the lowest slot, does not depend on the order of insertion).
-        for i in 0..self.disks.len() {
-            self.schedule(i);
-        }
+        self.schedule_particles();
         self.schedule_slides();
         if B::WALLS {
             self.schedule_wall_update();

@@ -27,20 +27,22 @@ pub(crate) struct Window {
 impl Window {
     /// The cells, segment by segment, each from its first column on.
     #[inline]
-    pub(crate) fn cells(self) -> std::iter::Take<std::array::IntoIter<u32, 11>> {
-        let mut out = [NONE; 11];
-        let mut len = 0;
+    pub(crate) fn cells(self) -> Cells {
+        let mut out = Cells {
+            cells: [NONE; 11],
+            len: 0,
+        };
         let n = self.ncols;
         for s in 0..self.segments {
             let base = self.rows[s] * n;
             let mut c = self.starts[s];
             for _ in 0..self.lens[s] {
-                out[len] = base + c;
-                len += 1;
+                out.cells[out.len] = base + c;
+                out.len += 1;
                 c = if c + 1 == n { 0 } else { c + 1 };
             }
         }
-        out.into_iter().take(len)
+        out
     }
 
     /// Columns from `start` on to `col`, wrapping (both in `0..ncols`).
@@ -98,6 +100,21 @@ impl Cells {
     pub(crate) fn as_slice(&self) -> &[u32] {
         &self.cells[..self.len]
     }
+}
+
+impl IntoIterator for Cells {
+    type Item = u32;
+    type IntoIter = std::iter::Take<std::array::IntoIter<u32, 11>>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.cells.into_iter().take(self.len)
+    }
+}
+
+/// `x mod n` for `x < 3n`.
+#[inline(always)]
+fn reduce(x: u32, n: u32) -> u32 {
+    let x = if x >= n { x - n } else { x };
+    if x >= n { x - n } else { x }
 }
 
 /// The sliding-row cell grid.
@@ -235,37 +252,47 @@ impl Grid {
         }) as usize
     }
 
-    /// Cells a particle in cell `(r, c)` can touch.
+    /// The row above `r` (wrapping).
+    #[inline(always)]
+    fn above(&self, r: usize) -> usize {
+        if r + 1 == self.nrows { 0 } else { r + 1 }
+    }
+
+    /// The row below `r` (wrapping).
+    #[inline(always)]
+    fn below(&self, r: usize) -> usize {
+        if r == 0 { self.nrows - 1 } else { r - 1 }
+    }
+
+    /// Cells a particle in cell `(r, c)` can touch: columns `c-1 ..= c+1` of its row, then
+    /// the row above's stencil, then the row below's (each from its first column on).
     #[inline]
     pub(crate) fn window(&self, r: usize, c: usize) -> Window {
-        let (ncols, c) = (self.ncols, c as i64);
+        let (n, c) = (self.ncols as u32, c as u32);
+        // Stencil across an interface: `reach` columns behind the offset column, one ahead.
+        let (reach, len) = if self.sheared { (2, 4) } else { (1, 3) };
         let mut win = Window {
-            rows: [0; 3],
-            starts: [0; 3],
-            lens: [0; 3],
-            segments: 0,
-            ncols: ncols as u32,
+            rows: [r as u32, 0, 0],
+            starts: [reduce(c + n - 1, n), 0, 0],
+            lens: [3, 0, 0],
+            segments: 1,
+            ncols: n,
         };
-        let mut segment = |row: usize, from: i64, to: i64| {
-            let s = win.segments;
-            win.rows[s] = row as u32;
-            win.starts[s] = self.wrap_col(from) as u32;
-            win.lens[s] = (to - from + 1) as u32;
-            win.segments += 1;
-        };
-        segment(r, c - 1, c + 1);
-        let above = (r + 1) % self.nrows;
-        let below = (r + self.nrows - 1) % self.nrows;
-        // Fold the offset column first so that one more fold covers the stencil's reach.
-        let n = ncols as i64;
-        let ca = self.wrap_col(c - self.offset[r] as i64) as i64;
-        let cb = self.wrap_col(c + self.offset[below] as i64 - n) as i64;
-        let (lo, hi) = if self.sheared { (-2, 1) } else { (-1, 1) };
         if self.has_interface(r) {
-            segment(above, ca + lo, ca + hi);
+            // Columns c − k_r − reach ..= c − k_r + 1 of the row above.
+            win.rows[1] = self.above(r) as u32;
+            win.starts[1] = reduce(c + 2 * n - self.offset[r] - reach, n);
+            win.lens[1] = len;
+            win.segments = 2;
         }
+        let below = self.below(r);
         if self.has_interface(below) {
-            segment(below, cb - hi, cb - lo);
+            // Columns c + k_b − 1 ..= c + k_b + reach of the row below (k_b: its interface).
+            let s = win.segments;
+            win.rows[s] = below as u32;
+            win.starts[s] = reduce(c + self.offset[below] + n - 1, n);
+            win.lens[s] = len;
+            win.segments = s + 1;
         }
         win
     }
@@ -275,8 +302,7 @@ impl Grid {
     #[inline]
     pub(crate) fn entering_after_x_move(&self, r: usize, c: usize, dir: i64) -> [u32; 3] {
         let (n, c) = (self.ncols as i64, c as i64);
-        let above = (r + 1) % self.nrows;
-        let below = (r + self.nrows - 1) % self.nrows;
+        let (above, below) = (self.above(r), self.below(r));
         let ca = self.wrap_col(c - self.offset[r] as i64) as i64;
         let cb = self.wrap_col(c + self.offset[below] as i64 - n) as i64;
         // Stencil extents relative to ca / cb: above [lo, hi], below [-hi, -lo].
@@ -523,8 +549,11 @@ mod tests {
                     for dir in [1i64, -1] {
                         let c2 = (c as i64 + dir).rem_euclid(ncols as i64) as usize;
                         let (old, new) = (grid.window(r, c), grid.window(r, c2));
-                        let mut fresh: Vec<u32> =
-                            new.cells().filter(|&x| !old.contains(x)).collect();
+                        let mut fresh: Vec<u32> = new
+                            .cells()
+                            .into_iter()
+                            .filter(|&x| !old.contains(x))
+                            .collect();
                         let mut fast = grid.entering_after_x_move(r, c, dir).to_vec();
                         fresh.sort_unstable();
                         fast.sort_unstable();
@@ -549,6 +578,7 @@ mod tests {
                     assert!(after.contains(upper) && !before[c].contains(upper));
                     let new_above = after
                         .cells()
+                        .into_iter()
                         .skip(3)
                         .take(4)
                         .filter(|&x| !before[c].contains(x))

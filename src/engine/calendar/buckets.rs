@@ -5,44 +5,50 @@ use super::Calendar;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-/// End of a bucket's list.
+/// End of a bucket's list; in `prev`, the first of its bucket.
 const END: u32 = u32::MAX;
+/// `prev` of a slot in the current bucket's heap.
+const IN_CURRENT: u32 = u32::MAX - 1;
+/// `prev` of a slot in the overflow list.
+const IN_OVERFLOW: u32 = u32::MAX - 2;
+/// `prev` of a slot with nothing pending (or while the calendar is being rebuilt).
+const UNQUEUED: u32 = u32::MAX - 3;
 
 /// Pending times per bucket aimed at when the width is chosen.
 const PER_BUCKET: f64 = 2.0;
 
-/// One pushed time; stale once its slot's time has changed (lazy deletion).
+/// One slot: its pending time and its place — in a bucket's doubly linked list (`prev` the
+/// slot before it or [`END`], `next` the slot after it or [`END`]), in the current heap, in
+/// the overflow, or nowhere.
 #[derive(Clone, Copy, Debug)]
-struct Entry {
+struct Node {
     time: f64,
-    slot: u32,
-    /// Next entry of the same bucket.
+    prev: u32,
     next: u32,
 }
 
 /// Times in buckets of width `w` from `base`: bucket `k` holds `[base + k w, base + (k+1) w)`.
-/// The current bucket's times sit in a small heap ordered by `(time, slot)`, later ones in
-/// unsorted lists (pushed at the front in O(1)), times beyond the last bucket in an overflow
-/// list revisited once per sweep. Rescheduling a slot pushes a new entry and leaves the old
-/// one to be dropped when its bucket comes up. The width is re-chosen from the pending times
-/// whenever the clock is shifted (the engine does so every ~20 events per particle), for about
-/// two pending times per bucket; since the bucket index is a monotone function of time, the
-/// order is exact whatever the width: the same sequence as [`super::TournamentTree`].
+/// Each slot has one node, which holds its time and its links, so a slot is in exactly one
+/// bucket's list and rescheduling it unlinks it (no stale entries, no pool). The current
+/// bucket's slots sit in a small heap ordered by `(time, slot)` (entries there are checked
+/// against their node: a slot moved out leaves a stale heap entry), times beyond the last
+/// bucket in an overflow list revisited once per sweep. The width is re-chosen from the
+/// pending times whenever the clock is shifted (the engine does so every ~20 events per
+/// particle), for about two pending times per bucket; since the bucket index is a monotone
+/// function of time, the order is exact whatever the width: the same sequence as
+/// [`super::TournamentTree`].
 #[derive(Clone, Debug)]
 pub struct CalendarQueue {
-    /// Each slot's pending time (`∞`: none).
-    times: Vec<f64>,
-    /// Entries, and the free ones (a stack through `next`).
-    pool: Vec<Entry>,
-    free: u32,
-    /// Entries in the bucket lists (stale ones included).
+    /// Each slot's pending time (`∞`: none) and links.
+    nodes: Vec<Node>,
+    /// Slots in the bucket lists.
     listed: usize,
-    /// First entry of each bucket.
+    /// First slot of each bucket.
     heads: Vec<u32>,
-    /// The current bucket's entries, earliest first.
+    /// The current bucket's slots, earliest first (stale entries included).
     current: BinaryHeap<Reverse<(u64, u32)>>,
-    /// Entries beyond the last bucket.
-    overflow: Vec<(f64, u32)>,
+    /// Slots beyond the last bucket (stale entries included).
+    overflow: Vec<u32>,
     base: f64,
     inv_width: f64,
     /// Index of the current bucket.
@@ -63,56 +69,76 @@ fn key(time: f64) -> u64 {
 }
 
 impl CalendarQueue {
+    /// `time`'s position in buckets from `base` (its bucket is the integer part).
     #[inline(always)]
-    fn bucket(&self, time: f64) -> f64 {
-        ((time - self.base) * self.inv_width).floor()
+    fn position(&self, time: f64) -> f64 {
+        (time - self.base) * self.inv_width
     }
 
+    /// Queues `slot` (unqueued, finite time) where its time belongs. The bucket is ⌊x⌋;
+    /// comparing x itself decides the same (⌊x⌋ ≤ at ⟺ x < at + 1, ⌊x⌋ < len ⟺ x < len).
     #[inline]
-    fn push(&mut self, slot: u32, time: f64) {
-        let k = self.bucket(time);
-        if k <= self.at as f64 {
+    fn push(&mut self, slot: u32) {
+        let time = self.nodes[slot as usize].time;
+        let x = self.position(time);
+        if x < (self.at + 1) as f64 {
+            self.nodes[slot as usize].prev = IN_CURRENT;
             self.current.push(Reverse((key(time), slot)));
-        } else if k < self.heads.len() as f64 {
-            let k = k as usize;
-            let entry = Entry {
-                time,
-                slot,
-                next: self.heads[k],
-            };
-            let e = if self.free == END {
-                self.pool.push(entry);
-                (self.pool.len() - 1) as u32
-            } else {
-                let e = self.free;
-                self.free = self.pool[e as usize].next;
-                self.pool[e as usize] = entry;
-                e
-            };
-            self.heads[k] = e;
+        } else if x < self.heads.len() as f64 {
+            let k = x as usize;
+            let head = self.heads[k];
+            if head != END {
+                self.nodes[head as usize].prev = slot;
+            }
+            let node = &mut self.nodes[slot as usize];
+            (node.prev, node.next) = (END, head);
+            self.heads[k] = slot;
             self.listed += 1;
         } else {
-            self.overflow.push((time, slot));
+            self.nodes[slot as usize].prev = IN_OVERFLOW;
+            self.overflow.push(slot);
         }
-        if self.listed + self.overflow.len() + self.current.len() > 4 * self.times.len() + 1024 {
+        if self.overflow.len() + self.current.len() > 2 * self.nodes.len() + 1024 {
             // Mostly stale entries (a burst of rescheduling): re-bucket, which also bounds
             // the memory held.
             self.dirty = true;
         }
     }
 
-    /// Moves bucket `at` into the heap, dropping stale entries.
-    fn load(&mut self) {
-        let mut e = std::mem::replace(&mut self.heads[self.at], END);
-        while e != END {
-            let Entry { time, slot, next } = self.pool[e as usize];
-            if self.times[slot as usize] == time {
-                self.current.push(Reverse((key(time), slot)));
+    /// Takes `slot` out of wherever it is queued (heap and overflow entries go stale).
+    #[inline]
+    fn unlink(&mut self, slot: u32) {
+        let Node { time, prev, next } = self.nodes[slot as usize];
+        match prev {
+            IN_CURRENT | IN_OVERFLOW | UNQUEUED => {}
+            _ => {
+                if prev == END {
+                    // First of its bucket, which its time gives (base and width are those
+                    // it was queued with: both change only when everything is re-queued).
+                    let k = self.position(time) as usize;
+                    self.heads[k] = next;
+                } else {
+                    self.nodes[prev as usize].next = next;
+                }
+                if next != END {
+                    self.nodes[next as usize].prev = prev;
+                }
+                self.listed -= 1;
             }
-            self.pool[e as usize].next = self.free;
-            self.free = e;
+        }
+        self.nodes[slot as usize].prev = UNQUEUED;
+    }
+
+    /// Moves bucket `at`'s slots into the heap.
+    fn load(&mut self) {
+        let mut s = std::mem::replace(&mut self.heads[self.at], END);
+        while s != END {
+            let node = &mut self.nodes[s as usize];
+            node.prev = IN_CURRENT;
+            let next = node.next;
+            self.current.push(Reverse((key(node.time), s)));
             self.listed -= 1;
-            e = next;
+            s = next;
         }
     }
 
@@ -120,28 +146,35 @@ impl CalendarQueue {
     /// there now), so that no sweep passes empty.
     fn wrap(&mut self) {
         let mut overflow = std::mem::take(&mut self.overflow);
-        overflow.retain(|&(time, slot)| self.times[slot as usize] == time);
-        self.base = overflow.iter().map(|e| e.0).fold(f64::INFINITY, f64::min);
+        // Stale entries and repeats out: a slot still in the overflow is taken once.
+        overflow.retain(|&s| {
+            let node = &mut self.nodes[s as usize];
+            let live = node.prev == IN_OVERFLOW;
+            node.prev = UNQUEUED;
+            live
+        });
+        self.base = overflow
+            .iter()
+            .map(|&s| self.nodes[s as usize].time)
+            .fold(f64::INFINITY, f64::min);
         if !self.base.is_finite() {
             self.base = 0.0;
         }
         self.at = 0;
-        for (time, slot) in overflow {
-            self.push(slot, time);
+        for slot in overflow {
+            self.push(slot);
         }
     }
 
     /// Re-buckets every pending time with a width chosen from their spread.
     fn rebuild(&mut self) {
-        self.pool.clear();
-        self.free = END;
         self.listed = 0;
         self.current.clear();
         self.overflow.clear();
         let mut finite: Vec<f64> = self
-            .times
+            .nodes
             .iter()
-            .copied()
+            .map(|n| n.time)
             .filter(|t| t.is_finite())
             .collect();
         let earliest = finite.iter().copied().fold(f64::INFINITY, f64::min);
@@ -160,28 +193,35 @@ impl CalendarQueue {
         } else {
             1.0
         };
-        finite.clear();
+        drop(finite);
         self.heads.clear();
-        self.heads.resize(self.times.len().max(16), END);
+        self.heads.resize(self.nodes.len().max(16), END);
         self.base = if earliest.is_finite() { earliest } else { 0.0 };
         self.inv_width = 1.0 / width;
         self.at = 0;
-        for slot in 0..self.times.len() {
-            let time = self.times[slot];
-            if time.is_finite() {
-                self.push(slot as u32, time);
-            }
+        for node in &mut self.nodes {
+            node.prev = UNQUEUED;
         }
         self.dirty = false;
+        for slot in 0..self.nodes.len() {
+            if self.nodes[slot].time.is_finite() {
+                self.push(slot as u32);
+            }
+        }
     }
 }
 
 impl Calendar for CalendarQueue {
     fn with_slots(len: usize) -> Self {
         Self {
-            times: vec![f64::INFINITY; len],
-            pool: Vec::new(),
-            free: END,
+            nodes: vec![
+                Node {
+                    time: f64::INFINITY,
+                    prev: UNQUEUED,
+                    next: END,
+                };
+                len
+            ],
             listed: 0,
             heads: Vec::new(),
             current: BinaryHeap::new(),
@@ -195,12 +235,17 @@ impl Calendar for CalendarQueue {
 
     #[inline]
     fn set(&mut self, slot: usize, time: f64) {
-        if self.times[slot] == time {
+        if self.nodes[slot].time == time {
             return;
         }
-        self.times[slot] = time;
-        if !self.dirty && time.is_finite() {
-            self.push(slot as u32, time);
+        if self.dirty {
+            self.nodes[slot].time = time;
+            return;
+        }
+        self.unlink(slot as u32);
+        self.nodes[slot].time = time;
+        if time.is_finite() {
+            self.push(slot as u32);
         }
     }
 
@@ -210,9 +255,9 @@ impl Calendar for CalendarQueue {
         }
         loop {
             while let Some(&Reverse((k, slot))) = self.current.peek() {
-                let time = self.times[slot as usize];
-                if time.is_finite() && key(time) == k {
-                    return (slot as usize, time);
+                let node = self.nodes[slot as usize];
+                if node.prev == IN_CURRENT && key(node.time) == k {
+                    return (slot as usize, node.time);
                 }
                 self.current.pop();
             }
@@ -232,7 +277,7 @@ impl Calendar for CalendarQueue {
     }
 
     fn get(&self, slot: usize) -> f64 {
-        self.times[slot]
+        self.nodes[slot].time
     }
 
     /// The earlier of the current bucket's heap's two runners-up.
@@ -248,19 +293,18 @@ impl Calendar for CalendarQueue {
     }
 
     fn shift(&mut self, dt: f64) {
-        for t in &mut self.times {
-            *t -= dt;
+        for node in &mut self.nodes {
+            node.time -= dt;
         }
         self.dirty = true;
     }
 
     fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
-        self.times.capacity() * 8
-            + self.pool.capacity() * size_of::<Entry>()
+        self.nodes.capacity() * size_of::<Node>()
             + self.heads.capacity() * 4
-            + self.current.capacity() * 12
-            + self.overflow.capacity() * 16
+            + self.current.capacity() * 16
+            + self.overflow.capacity() * 4
     }
 }
 

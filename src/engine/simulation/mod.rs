@@ -905,21 +905,21 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// with their disks' lines requested at once, then tested in the same order: their cache
     /// misses overlap instead of following one another.
     #[inline]
-    fn best_in(&self, i: usize, cells: impl Iterator<Item = u32> + Clone) -> (f64, u32) {
+    fn best_in(&self, i: usize, cells: &[u32]) -> (f64, u32) {
         const BATCH: usize = 16;
         let mut best = self.best_of(i, self.loose.iter().copied());
         if !self.prefetch {
-            for cell in cells {
+            for &cell in cells {
                 best = self.best_after(i, self.lists.iter(cell), best);
             }
             return best;
         }
-        for cell in cells.clone() {
+        for &cell in cells {
             self.lists.prefetch(cell);
         }
         let mut batch = [0u32; BATCH];
         let mut len = 0;
-        for cell in cells {
+        for &cell in cells {
             for j in self.lists.iter(cell) {
                 if len == BATCH {
                     best = self.best_after(i, batch.iter().copied(), best);
@@ -962,7 +962,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.best_of(i, 0..self.disks.len() as u32)
         } else {
             let window = self.grid.window(d.row as usize, d.col as usize);
-            self.best_in(i, window.cells())
+            self.best_in(i, window.cells().as_slice())
         };
         let mut plan = self.with_candidate(self.plans[i], best);
         (plan.crossing, plan.transit, plan.wall_target) = self.next_transit(i, plan.collision);
@@ -1110,10 +1110,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             Side::XMinus => (row, if col == 0 { ncols - 1 } else { col - 1 }),
             Side::YPlus | Side::YMinus => {
                 let up = side == Side::YPlus;
-                let new_row = if up {
-                    (row + 1) % nrows
-                } else {
-                    (row + nrows - 1) % nrows
+                let new_row = match (up, row) {
+                    (true, r) if r + 1 == nrows => 0,
+                    (true, r) => r + 1,
+                    (false, 0) => nrows - 1,
+                    (false, r) => r - 1,
                 };
                 let wrapped = if up { new_row == 0 } else { row == 0 };
                 if wrapped {
@@ -1140,19 +1141,16 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             && (p.partner == NONE || self.disks[p.partner as usize].counter == p.partner_counter);
         let best = if !candidate_valid {
             let window = self.grid.window(new_row, new_col);
-            self.best_in(i, window.cells())
+            self.best_in(i, window.cells().as_slice())
         } else if new_row == row {
             let dir = if side == Side::XPlus { 1 } else { -1 };
-            self.best_in(
-                i,
-                self.grid.entering_after_x_move(row, col, dir).into_iter(),
-            )
+            self.best_in(i, &self.grid.entering_after_x_move(row, col, dir))
         } else {
             let (old, new) = (
                 self.grid.window(row, col),
                 self.grid.window(new_row, new_col),
             );
-            self.best_in(i, new.entering(&old).as_slice().iter().copied())
+            self.best_in(i, new.entering(&old).as_slice())
         };
         if !candidate_valid || best.0 < p.collision {
             self.set_candidate(i, best);

@@ -38,6 +38,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if !consistent {
             return Err(bad("arrays do not agree in length".into()));
         }
+        for d in &mut sim.disks {
+            let Some(species) = sim.species.get(d.species as usize) else {
+                return Err(bad(format!("unknown species {}", d.species)));
+            };
+            d.radius = species.radius;
+        }
         sim.prefetch = prefetch_by_default(n);
         sim.calendar = C::with_slots(n + sim.global_slots());
         sim.schedule_particles();

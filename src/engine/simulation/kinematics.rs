@@ -3,10 +3,22 @@
 use super::*;
 use crate::engine::flight::{self, exit_time, fly, reach_time};
 
+/// A search for disk `i`'s earliest collision, with `i`'s part of every pair test computed
+/// once; [`Simulation::test`] offers it candidates.
+pub(super) struct Scan {
+    i: u32,
+    /// `i`'s position now (x unfolded), velocity and radius.
+    ra: Vec2,
+    va: Vec2,
+    radius: f64,
+    /// The earliest collision found, and with whom (`NONE`: none yet).
+    pub(super) best: (f64, u32),
+}
+
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     #[inline(always)]
     pub(super) fn contact_distance(&self, a: &Disk, b: &Disk) -> f64 {
-        self.species[a.species as usize].radius + self.species[b.species as usize].radius
+        a.radius + b.radius
     }
 
     /// Position and velocity of `d` at clock `t` (x not folded).
@@ -23,23 +35,39 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// `r_b − r_a` and `v_b − v_a` at time `t`, through the nearest image in y, then in x.
     #[inline(always)]
     pub(super) fn relative(&self, a: &Disk, b: &Disk, t: f64) -> (Vec2, Vec2) {
-        let (mut r, mut v) = if B::GRAVITY {
+        if B::GRAVITY {
             // Both accelerate alike: the relative motion is straight.
             let ((ra, va), (rb, vb)) = (self.flight(a, t), self.flight(b, t));
-            (
+            self.through_images(
                 [rb[0] - ra[0], rb[1] - ra[1]],
                 [vb[0] - va[0], vb[1] - va[1]],
+                t,
             )
         } else {
-            let (da, db) = (t - a.t, t - b.t);
-            (
-                [
-                    (b.r[0] + b.v[0] * db) - (a.r[0] + a.v[0] * da),
-                    (b.r[1] + b.v[1] * db) - (a.r[1] + a.v[1] * da),
-                ],
-                [b.v[0] - a.v[0], b.v[1] - a.v[1]],
-            )
-        };
+            let da = t - a.t;
+            self.straight_from([a.r[0] + a.v[0] * da, a.r[1] + a.v[1] * da], a.v, b, t)
+        }
+    }
+
+    /// [`Self::relative`] without gravity, from `a`'s position `ra` at `t` (unfolded) and its
+    /// velocity `va`: a scan over many `b` computes them once.
+    #[inline(always)]
+    pub(super) fn straight_from(&self, ra: Vec2, va: Vec2, b: &Disk, t: f64) -> (Vec2, Vec2) {
+        let db = t - b.t;
+        self.through_images(
+            [
+                (b.r[0] + b.v[0] * db) - ra[0],
+                (b.r[1] + b.v[1] * db) - ra[1],
+            ],
+            [b.v[0] - va[0], b.v[1] - va[1]],
+            t,
+        )
+    }
+
+    /// A separation `r` and relative velocity `v` at time `t` moved to the nearest image in
+    /// y, then in x.
+    #[inline(always)]
+    fn through_images(&self, mut r: Vec2, mut v: Vec2, t: f64) -> (Vec2, Vec2) {
         let ly = self.size[1];
         if B::WALLS {
             // No image in y.
@@ -58,6 +86,39 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         r[0] = fold_centered(r[0], self.size[0]);
         (r, v)
+    }
+
+    /// A search for `i`'s earliest collision, none found yet.
+    #[inline(always)]
+    pub(super) fn scan(&self, i: usize) -> Scan {
+        let a = &self.disks[i];
+        let da = self.now - a.t;
+        Scan {
+            i: i as u32,
+            ra: [a.r[0] + a.v[0] * da, a.r[1] + a.v[1] * da],
+            va: a.v,
+            radius: a.radius,
+            best: (f64::INFINITY, NONE),
+        }
+    }
+
+    /// Offers particle `j` to `scan` (`i` itself is skipped): what [`Self::predict_pair`]
+    /// gives, the earlier candidate kept on ties.
+    #[inline(always)]
+    pub(super) fn test(&self, scan: &mut Scan, j: u32) {
+        if j == scan.i {
+            return;
+        }
+        let b = &self.disks[j as usize];
+        let t = if B::GRAVITY || self.all_images {
+            self.predict_pair(&self.disks[scan.i as usize], b)
+        } else {
+            let (r, v) = self.straight_from(scan.ra, scan.va, b, self.now);
+            contact_time(r, v, scan.radius + b.radius).map_or(f64::INFINITY, |dt| self.now + dt)
+        };
+        if t < scan.best.0 {
+            scan.best = (t, j);
+        }
     }
 
     /// Like [`Self::relative`], but through the image that is nearest in distance (they differ

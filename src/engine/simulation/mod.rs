@@ -143,6 +143,10 @@ struct Disk {
     v: Vec2,
     /// Time at which `r` is valid.
     t: f64,
+    /// The species' radius, kept here so that a pair test reads nothing else (not saved in
+    /// checkpoints: restoring sets it from the species).
+    #[serde(skip)]
+    radius: f64,
     /// Bumped whenever the velocity changes; stale predictions compare it.
     counter: u32,
     species: u32,
@@ -532,6 +536,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 r: p.position,
                 v: p.velocity,
                 t: 0.0,
+                radius: 0.5 * species[p.species as usize].diameter,
                 counter: 0,
                 species: p.species,
                 row: 0,
@@ -907,12 +912,19 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     #[inline]
     fn best_in(&self, i: usize, cells: &[u32]) -> (f64, u32) {
         const BATCH: usize = 16;
-        let mut best = self.best_of(i, self.loose.iter().copied());
+        let mut scan = self.scan(i);
+        for &j in &self.loose {
+            self.test(&mut scan, j);
+        }
         if !self.prefetch {
             for &cell in cells {
-                best = self.best_after(i, self.lists.iter(cell), best);
+                let mut j = self.lists.first(cell);
+                while j != NONE {
+                    self.test(&mut scan, j);
+                    j = self.lists.after(j);
+                }
             }
-            return best;
+            return scan.best;
         }
         for &cell in cells {
             self.lists.prefetch(cell);
@@ -920,17 +932,20 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let mut batch = [0u32; BATCH];
         let mut len = 0;
         for &cell in cells {
-            for j in self.lists.iter(cell) {
+            let mut j = self.lists.first(cell);
+            while j != NONE {
                 if len == BATCH {
-                    best = self.best_after(i, batch.iter().copied(), best);
+                    batch.iter().for_each(|&k| self.test(&mut scan, k));
                     len = 0;
                 }
                 prefetch(&self.disks[j as usize]);
                 batch[len] = j;
                 len += 1;
+                j = self.lists.after(j);
             }
         }
-        self.best_after(i, batch[..len].iter().copied(), best)
+        batch[..len].iter().for_each(|&k| self.test(&mut scan, k));
+        scan.best
     }
 
     fn set_candidate(&mut self, i: usize, candidate: (f64, u32)) {
@@ -971,27 +986,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Earliest collision of `i` with the particles `others` (excluding itself).
     fn best_of(&self, i: usize, others: impl Iterator<Item = u32>) -> (f64, u32) {
-        self.best_after(i, others, (f64::INFINITY, NONE))
-    }
-
-    /// [`Self::best_of`] starting from the candidate `best` (kept on ties).
-    #[inline(always)]
-    fn best_after(
-        &self,
-        i: usize,
-        others: impl Iterator<Item = u32>,
-        mut best: (f64, u32),
-    ) -> (f64, u32) {
-        let a = &self.disks[i];
-        for j in others {
-            if j as usize != i {
-                let t = self.predict_pair(a, &self.disks[j as usize]);
-                if t < best.0 {
-                    best = (t, j);
-                }
-            }
-        }
-        best
+        let mut scan = self.scan(i);
+        others.for_each(|j| self.test(&mut scan, j));
+        scan.best
     }
 
     /// Re-predicts `i`'s next crossing, or its next wall contact if that comes first. A wall

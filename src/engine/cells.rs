@@ -65,27 +65,67 @@ impl Window {
 
     /// This window's cells that `old` does not hold, in this window's order.
     #[inline]
-    pub(crate) fn entering(&self, old: &Window) -> Cells {
-        let mut out = Cells {
-            cells: [NONE; 11],
-            len: 0,
-        };
-        let n = self.ncols;
-        for s in 0..self.segments {
+    pub(crate) fn entering(self, old: Window) -> Entering {
+        Entering { new: self, old }
+    }
+}
+
+/// The cells of window `new` that window `old` does not hold, in `new`'s order.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Entering {
+    new: Window,
+    old: Window,
+}
+
+impl CellSet for Entering {
+    #[inline(always)]
+    fn each(self, mut f: impl FnMut(u32)) {
+        let (new, old) = (self.new, self.old);
+        let n = new.ncols;
+        for s in 0..new.segments {
             // The old segment of the same row, as (start, length); none: length 0.
             let (start, olen) = (0..old.segments)
-                .find(|&o| old.rows[o] == self.rows[s])
+                .find(|&o| old.rows[o] == new.rows[s])
                 .map_or((0, 0), |o| (old.starts[o], old.lens[o]));
-            let base = self.rows[s] * n;
-            for c in self.starts[s]..self.starts[s] + self.lens[s] {
-                let col = if c >= n { c - n } else { c };
-                if self.columns_after(start, col) >= olen {
-                    out.cells[out.len] = base + col;
-                    out.len += 1;
+            let base = new.rows[s] * n;
+            let mut col = new.starts[s];
+            for _ in 0..new.lens[s] {
+                if new.columns_after(start, col) >= olen {
+                    f(base + col);
                 }
+                col = if col + 1 == n { 0 } else { col + 1 };
             }
         }
-        out
+    }
+}
+
+/// Cells visited in a fixed order: a window, or a few cells listed.
+pub(crate) trait CellSet: Copy {
+    /// Calls `f` with each cell, in order.
+    fn each(self, f: impl FnMut(u32));
+}
+
+impl CellSet for Window {
+    /// Segment by segment, each from its first column on (the order of [`Window::cells`]).
+    #[inline(always)]
+    fn each(self, mut f: impl FnMut(u32)) {
+        let n = self.ncols;
+        let segments = self.rows.iter().zip(&self.starts).zip(&self.lens);
+        for ((&row, &start), &len) in segments.take(self.segments) {
+            let base = row * n;
+            let mut c = start;
+            for _ in 0..len {
+                f(base + c);
+                c = if c + 1 == n { 0 } else { c + 1 };
+            }
+        }
+    }
+}
+
+impl CellSet for &[u32] {
+    #[inline(always)]
+    fn each(self, f: impl FnMut(u32)) {
+        self.iter().copied().for_each(f);
     }
 }
 
@@ -94,12 +134,6 @@ impl Window {
 pub(crate) struct Cells {
     cells: [u32; 11],
     len: usize,
-}
-
-impl Cells {
-    pub(crate) fn as_slice(&self) -> &[u32] {
-        &self.cells[..self.len]
-    }
 }
 
 impl IntoIterator for Cells {

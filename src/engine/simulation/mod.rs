@@ -1,7 +1,7 @@
 //! The event loop: disks advanced lazily, one pending event per particle, sliding cell rows.
 
 use super::calendar::{Calendar, CalendarQueue};
-use super::cells::{CellLists, Grid, NONE};
+use super::cells::{CellLists, CellSet, Grid, NONE};
 use super::observer::{CollisionRecord, Observer};
 use super::prefetch::prefetch;
 use super::stall::{StallWatch, Verdict};
@@ -910,28 +910,26 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// with their disks' lines requested at once, then tested in the same order: their cache
     /// misses overlap instead of following one another.
     #[inline]
-    fn best_in(&self, i: usize, cells: &[u32]) -> (f64, u32) {
+    fn best_in(&self, i: usize, cells: impl CellSet) -> (f64, u32) {
         const BATCH: usize = 16;
         let mut scan = self.scan(i);
         for &j in &self.loose {
             self.test(&mut scan, j);
         }
         if !self.prefetch {
-            for &cell in cells {
+            cells.each(|cell| {
                 let mut j = self.lists.first(cell);
                 while j != NONE {
                     self.test(&mut scan, j);
                     j = self.lists.after(j);
                 }
-            }
+            });
             return scan.best;
         }
-        for &cell in cells {
-            self.lists.prefetch(cell);
-        }
+        cells.each(|cell| self.lists.prefetch(cell));
         let mut batch = [0u32; BATCH];
         let mut len = 0;
-        for &cell in cells {
+        cells.each(|cell| {
             let mut j = self.lists.first(cell);
             while j != NONE {
                 if len == BATCH {
@@ -943,7 +941,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 len += 1;
                 j = self.lists.after(j);
             }
-        }
+        });
         batch[..len].iter().for_each(|&k| self.test(&mut scan, k));
         scan.best
     }
@@ -977,7 +975,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.best_of(i, 0..self.disks.len() as u32)
         } else {
             let window = self.grid.window(d.row as usize, d.col as usize);
-            self.best_in(i, window.cells().as_slice())
+            self.best_in(i, window)
         };
         let mut plan = self.with_candidate(self.plans[i], best);
         (plan.crossing, plan.transit, plan.wall_target) = self.next_transit(i, plan.collision);
@@ -1138,16 +1136,16 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             && (p.partner == NONE || self.disks[p.partner as usize].counter == p.partner_counter);
         let best = if !candidate_valid {
             let window = self.grid.window(new_row, new_col);
-            self.best_in(i, window.cells().as_slice())
+            self.best_in(i, window)
         } else if new_row == row {
             let dir = if side == Side::XPlus { 1 } else { -1 };
-            self.best_in(i, &self.grid.entering_after_x_move(row, col, dir))
+            self.best_in(i, &self.grid.entering_after_x_move(row, col, dir)[..])
         } else {
             let (old, new) = (
                 self.grid.window(row, col),
                 self.grid.window(new_row, new_col),
             );
-            self.best_in(i, new.entering(&old).as_slice())
+            self.best_in(i, new.entering(old))
         };
         if !candidate_valid || best.0 < p.collision {
             self.set_candidate(i, best);

@@ -357,4 +357,24 @@ mod tests {
             }
         }
     }
+    /// Rescheduling moves a slot's one node: a burst of reschedules between two queries
+    /// leaves no entries behind to be dropped later, so the memory held stays what it was.
+    #[test]
+    fn calendar_queue_memory_does_not_grow_with_rescheduling() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let n = 2000;
+        let mut queue = CalendarQueue::with_slots(n);
+        for s in 0..n {
+            queue.set(s, rng.random_range(0.0..1.0));
+        }
+        queue.first();
+        let held = queue.memory_bytes();
+        for _ in 0..100_000 {
+            // Within the buckets' span, away from the current bucket.
+            queue.set(rng.random_range(0..n), rng.random_range(0.5..1.0));
+        }
+        assert_eq!(queue.memory_bytes(), held);
+        let (_, t) = queue.first();
+        assert!(t >= 0.5);
+    }
 }

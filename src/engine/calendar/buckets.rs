@@ -37,6 +37,8 @@ struct Node {
 /// particle), for about two pending times per bucket; since the bucket index is a monotone
 /// function of time, the order is exact whatever the width: the same sequence as
 /// [`super::TournamentTree`].
+///
+/// Slot indices must stay below `u32::MAX - 3` (the largest values mark a node's place).
 #[derive(Clone, Debug)]
 pub struct CalendarQueue {
     /// Each slot's pending time (`∞`: none) and links.

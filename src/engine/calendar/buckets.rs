@@ -38,7 +38,7 @@ struct Node {
 /// function of time, the order is exact whatever the width: the same sequence as
 /// [`super::TournamentTree`].
 ///
-/// Slot indices must stay below `u32::MAX - 3` (the largest values mark a node's place).
+/// At most [`CalendarQueue::MAX_SLOTS`] slots (the largest `u32` values mark a node's place).
 #[derive(Clone, Debug)]
 pub struct CalendarQueue {
     /// Each slot's pending time (`∞`: none) and links.
@@ -71,6 +71,9 @@ fn key(time: f64) -> u64 {
 }
 
 impl CalendarQueue {
+    /// The most slots a queue holds: the four largest `u32` values mark a node's place.
+    pub const MAX_SLOTS: usize = UNQUEUED as usize;
+
     /// `time`'s position in buckets from `base` (its bucket is the integer part).
     #[inline(always)]
     fn position(&self, time: f64) -> f64 {

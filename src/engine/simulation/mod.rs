@@ -462,7 +462,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         // The cell size is a hint: never fewer than 3 cells a side (cells stay ≥ σ_max).
         let ncols = ((size[0] / cell).floor() as usize).max(3);
         let nrows = ((size[1] / cell).floor() as usize).max(3);
-        if ncols as u64 * nrows as u64 >= NONE as u64 || particles.len() >= NONE as usize {
+        // Calendar slots: one per particle, one per row interface, one for the walls.
+        let slots = particles.len() + nrows + 1;
+        if ncols as u64 * nrows as u64 >= NONE as u64 || slots > CalendarQueue::MAX_SLOTS {
             return Err(Error::InvalidState(
                 "too many cells or particles for 32-bit indices".into(),
             ));

@@ -288,13 +288,13 @@ impl Grid {
 
     /// The row above `r` (wrapping).
     #[inline(always)]
-    fn above(&self, r: usize) -> usize {
+    pub(crate) fn above(&self, r: usize) -> usize {
         if r + 1 == self.nrows { 0 } else { r + 1 }
     }
 
     /// The row below `r` (wrapping).
     #[inline(always)]
-    fn below(&self, r: usize) -> usize {
+    pub(crate) fn below(&self, r: usize) -> usize {
         if r == 0 { self.nrows - 1 } else { r - 1 }
     }
 
@@ -364,7 +364,7 @@ impl Grid {
     /// x offset of the row above interface `ifc` relative to the row below, at time `t`,
     /// given the Lees–Edwards shift `shift` (used only by the wrap interface).
     pub(crate) fn interface_offset(&self, ifc: usize, t: f64, shift: f64) -> f64 {
-        let above = (ifc + 1) % self.nrows;
+        let above = self.above(ifc);
         let wrap = if above == 0 { shift } else { 0.0 };
         self.row_x(above, t) + wrap - self.row_x(ifc, t)
     }
@@ -399,7 +399,7 @@ impl Grid {
     pub(crate) fn slide(&mut self, ifc: usize, dir: i64) -> impl Iterator<Item = (u32, u32)> + '_ {
         let k = (self.offset[ifc] as i64 + dir).rem_euclid(self.ncols as i64);
         self.offset[ifc] = k as u32;
-        let above = (ifc + 1) % self.nrows;
+        let above = self.above(ifc);
         let entering = if dir > 0 { -2 } else { 1 };
         (0..self.ncols).map(move |c| {
             let upper = self.wrap_col(self.wrap_col(c as i64 - k) as i64 + entering);

@@ -16,7 +16,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     fn overlap_at(&self, i: usize) -> Option<Error> {
         for w in 0..self.walls.len() {
             let gap = self.wall_gap(i, w);
-            if gap < -1e-12 * self.species[self.disks[i].species as usize].radius {
+            if gap < -1e-12 * self.disks[i].radius {
                 return Some(Error::InvalidState(format!(
                     "particle {} overlaps the {} wall by {:.6e}",
                     self.ids[i],
@@ -95,9 +95,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         for i in 0..n {
             for w in 0..self.walls.len() {
                 let id = self.ids[i];
-                let reach = self.walls[w]
-                    .wall
-                    .reach(self.species[self.disks[i].species as usize].radius);
+                let reach = self.walls[w].wall.reach(self.disks[i].radius);
                 let gap = self.wall_gap(i, w) / reach;
                 min_gap = min_gap.min(gap);
                 if gap < -overlap_tolerance {

@@ -236,7 +236,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     pub(super) fn predict_wall(&self, i: usize, w: usize, before: f64) -> (f64, Transit, u32) {
         let d = &self.disks[i];
         let s = &self.walls[w];
-        let radius = self.species[d.species as usize].radius;
+        let radius = d.radius;
         let kind = Transit::Wall(w as u8);
         let mut best = (f64::INFINITY, kind, NONE);
         let vn = s.normal * d.v[1];
@@ -289,7 +289,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         before: f64,
     ) -> (f64, Transit, u32) {
         let (d, s) = (&self.disks[i], &self.walls[w]);
-        let radius = self.species[d.species as usize].radius;
+        let radius = d.radius;
         let t = self.now;
         let ((p, v), g) = (self.flight(d, t), self.boundary.gravity());
         let xr = fold(p[0] - s.displacement(t), self.size[0]);

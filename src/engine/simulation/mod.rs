@@ -1071,7 +1071,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if !rows_move || !self.grid.has_interface(ifc) {
             return f64::INFINITY;
         }
-        let above = (ifc + 1) % self.grid.nrows;
+        let above = self.grid.above(ifc);
         let wrap = if above == 0 { self.shear_velocity } else { 0.0 };
         let rel = self.grid.speed[above] + wrap - self.grid.speed[ifc];
         let o = self.grid.interface_offset(ifc, self.now, shift);
@@ -1101,17 +1101,16 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let t = self.now;
         self.advance(i, t);
         let (row, col) = (self.disks[i].row as usize, self.disks[i].col as usize);
-        let (ncols, nrows) = (self.grid.ncols, self.grid.nrows);
+        let ncols = self.grid.ncols;
         let (new_row, new_col) = match side {
             Side::XPlus => (row, if col + 1 == ncols { 0 } else { col + 1 }),
             Side::XMinus => (row, if col == 0 { ncols - 1 } else { col - 1 }),
             Side::YPlus | Side::YMinus => {
                 let up = side == Side::YPlus;
-                let new_row = match (up, row) {
-                    (true, r) if r + 1 == nrows => 0,
-                    (true, r) => r + 1,
-                    (false, 0) => nrows - 1,
-                    (false, r) => r - 1,
+                let new_row = if up {
+                    self.grid.above(row)
+                } else {
+                    self.grid.below(row)
                 };
                 let wrapped = if up { new_row == 0 } else { row == 0 };
                 if wrapped {
@@ -1157,14 +1156,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     fn slide(&mut self, ifc: usize) {
         let shift = self.shift_at(self.now);
-        let above = (ifc + 1) % self.grid.nrows;
+        let above = self.grid.above(ifc);
         let wrap = if above == 0 { self.shear_velocity } else { 0.0 };
         let rel = self.grid.speed[above] + wrap - self.grid.speed[ifc];
         let dir = if rel > 0.0 { 1 } else { -1 };
         let mut pairs: Vec<(u32, u32)> = self.grid.slide(ifc, dir).collect();
         if self.all_images {
             // Small box: the rows' relative images move too; re-predict all pairs across.
-            let (ncols, above) = (self.grid.ncols, (ifc + 1) % self.grid.nrows);
+            let (ncols, above) = (self.grid.ncols, self.grid.above(ifc));
             pairs = (0..ncols * ncols)
                 .map(|k| {
                     (

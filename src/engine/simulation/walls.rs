@@ -22,7 +22,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.advance(i, t);
         let d = self.disks[i];
         let s = self.walls[w];
-        let radius = self.species[d.species as usize].radius;
+        let radius = d.radius;
         let (n, beta) = if bump == NONE {
             ([0.0, s.normal], s.wall.tangential)
         } else {
@@ -171,7 +171,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// over every bump (negative: the disk is inside the wall).
     pub(super) fn wall_gap(&self, i: usize, w: usize) -> f64 {
         let (d, s) = (&self.disks[i], &self.walls[w]);
-        let radius = self.species[d.species as usize].radius;
+        let radius = d.radius;
         let y = self.flight(d, self.now).0[1];
         let mut gap = s.normal * (y - s.y) - radius;
         if gap > 2.0 * s.bump_radius {
@@ -189,7 +189,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// bump and the wall's present speed (for the audit).
     pub(super) fn wall_contact_brute_force(&self, i: usize, w: usize) -> f64 {
         let (d, s) = (&self.disks[i], &self.walls[w]);
-        let radius = self.species[d.species as usize].radius;
+        let radius = d.radius;
         let mut best = f64::INFINITY;
         let (p, v) = self.flight(d, self.now);
         let g = self.boundary.gravity();

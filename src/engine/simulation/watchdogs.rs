@@ -58,7 +58,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         let (mut sigma, mut solid) = (0.0, 0.0);
         for d in &self.disks {
-            let s = 2.0 * self.species[d.species as usize].radius;
+            let s = 2.0 * d.radius;
             sigma += s;
             solid += std::f64::consts::PI * s * s / 4.0;
         }
@@ -131,7 +131,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             if let Some((g, w)) = (0..self.walls.len())
                 .map(gap)
                 .min_by(|a, b| a.0.total_cmp(&b.0))
-                && g < self.species[d.species as usize].radius
+                && g < d.radius
             {
                 at_wall = true;
                 place.push_str(if w == 0 {

@@ -17,6 +17,10 @@ const UNQUEUED: u32 = u32::MAX - 3;
 /// Pending times per bucket aimed at when the width is chosen.
 const PER_BUCKET: f64 = 2.0;
 
+/// Buckets ahead of the current one whose lists a bucket load starts bringing into cache
+/// (with prefetching on).
+const LEAD: usize = 2;
+
 /// One slot: its pending time and its place — in a bucket's doubly linked list (`prev` the
 /// slot before it or [`END`], `next` the slot after it or [`END`]), in the current heap, in
 /// the overflow, or nowhere.
@@ -57,6 +61,8 @@ pub struct CalendarQueue {
     at: usize,
     /// Times changed in bulk (start, [`Calendar::shift`]): rebuild before the next query.
     dirty: bool,
+    /// Whether a bucket load requests the nodes of the next buckets' lists.
+    prefetch: bool,
 }
 
 /// Orders finite times as integers (`-0.0` counts as `+0.0`, as it does for `<`).
@@ -136,6 +142,9 @@ impl CalendarQueue {
 
     /// Moves bucket `at`'s slots into the heap.
     fn load(&mut self) {
+        if self.prefetch {
+            self.prefetch_ahead();
+        }
         let mut s = std::mem::replace(&mut self.heads[self.at], END);
         while s != END {
             let node = &mut self.nodes[s as usize];
@@ -144,6 +153,29 @@ impl CalendarQueue {
             self.current.push(Reverse((key(node.time), s)));
             self.listed -= 1;
             s = next;
+        }
+    }
+
+    /// Requests the nodes of the next [`LEAD`] buckets' lists, a step at a time: a list is a
+    /// chain of nodes each found from the one before, so walking it when its bucket comes up
+    /// waits for one miss after another. A bucket's first node is requested [`LEAD`] loads
+    /// ahead, its second (named by the first, arrived by then) one load later.
+    fn prefetch_ahead(&self) {
+        use crate::engine::prefetch::prefetch;
+        for k in self.at + 1..=self.at + LEAD {
+            if let Some(&first) = self.heads.get(k)
+                && first != END
+            {
+                let second = self.nodes[first as usize].next;
+                if second != END {
+                    prefetch(&self.nodes[second as usize]);
+                }
+            }
+            if let Some(&first) = self.heads.get(k + 1)
+                && first != END
+            {
+                prefetch(&self.nodes[first as usize]);
+            }
         }
     }
 
@@ -235,6 +267,7 @@ impl Calendar for CalendarQueue {
             inv_width: 1.0,
             at: 0,
             dirty: true,
+            prefetch: false,
         }
     }
 
@@ -295,6 +328,10 @@ impl Calendar for CalendarQueue {
             _ => heap[1].max(heap[2]),
         };
         Some(second.0.1 as usize)
+    }
+
+    fn set_prefetch(&mut self, on: bool) {
+        self.prefetch = on;
     }
 
     fn shift(&mut self, dt: f64) {

@@ -27,6 +27,11 @@ pub trait Calendar: Send + Sync {
     fn upcoming(&self) -> Option<usize> {
         None
     }
+    /// Whether to request the cache lines of events a few steps ahead (a speed setting that
+    /// leaves the order alone; the engine turns it on where it prefetches its own data).
+    fn set_prefetch(&mut self, on: bool) {
+        let _ = on;
+    }
     /// Subtracts `dt` from every pending time (clock rebasing; keeps the order).
     fn shift(&mut self, dt: f64);
     /// Bytes held, for memory accounting.
@@ -116,6 +121,10 @@ impl Calendar for AnyCalendar {
     #[inline]
     fn upcoming(&self) -> Option<usize> {
         each!(self, c => c.upcoming())
+    }
+
+    fn set_prefetch(&mut self, on: bool) {
+        each!(self, c => c.set_prefetch(on))
     }
 
     fn shift(&mut self, dt: f64) {
@@ -319,13 +328,15 @@ mod tests {
     }
 
     /// The engine's pattern: take the earliest slot, move it and a random other one later
-    /// (times on a coarse grid, so that many tie), now and then a shift or an idle slot.
+    /// (times on a coarse grid, so that many tie), now and then a shift or an idle slot. The
+    /// queue prefetches as in a large system (the unprefetched queue is `agree`'s).
     #[test]
     fn calendar_queue_gives_the_tournament_trees_sequence() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
         let n = 3000;
         let mut tree = TournamentTree::with_slots(n);
         let mut queue = CalendarQueue::with_slots(n);
+        queue.set_prefetch(true);
         for s in 0..n {
             let t = (rng.random_range(0.0..1.0f64) * 64.0).floor() / 64.0;
             tree.set(s, t);

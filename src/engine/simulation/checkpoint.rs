@@ -46,6 +46,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         sim.prefetch = prefetch_by_default(n);
         sim.calendar = C::with_slots(n + sim.global_slots());
+        sim.calendar.set_prefetch(sim.prefetch);
         sim.schedule_particles();
         for (r, &t) in slide_times.iter().enumerate() {
             sim.calendar.set(n + r, t);

@@ -34,8 +34,9 @@ pub struct EngineOptions {
     /// cache locality.
     pub reorder: bool,
     /// Start loading data before it is used — the plan and disk of the event the calendar
-    /// expects next, the list heads and disks of a neighbourhood before its pair tests — so
-    /// that cache misses overlap. `None`: only above [`PREFETCH_ABOVE_DISKS`] disks (in a
+    /// expects next, the list heads and disks of a neighbourhood before its pair tests, the
+    /// calendar's next bucket lists ([`Calendar::set_prefetch`]) — so that cache misses
+    /// overlap. `None`: only above [`PREFETCH_ABOVE_DISKS`] disks (in a
     /// small system everything is in cache already and the extra instructions cost a few per
     /// cent).
     pub prefetch: Option<bool>,
@@ -605,6 +606,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let threads = options.setup_threads.unwrap_or_else(|| {
             std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
         });
+        sim.calendar.set_prefetch(sim.prefetch);
         sim.check_no_overlap(threads)?;
         let scales = sim.time_scales();
         sim.mean_collision_interval = scales.collision_interval();
@@ -660,6 +662,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     pub fn use_calendar(&mut self, make: impl FnOnce(usize) -> C) {
         let slots = self.disks.len() + self.global_slots();
         let mut calendar = make(slots);
+        calendar.set_prefetch(self.prefetch);
         for s in 0..slots {
             calendar.set(s, self.calendar.get(s));
         }

@@ -32,6 +32,26 @@ pub fn contact_time(r: Vec2, v: Vec2, sigma: f64) -> Option<f64> {
     Some(gap / (disc.sqrt() - b))
 }
 
+/// [`contact_time`] as a number, `f64::INFINITY` for never, bit for bit the same time.
+///
+/// Computed without branching on the pair (every case is evaluated, then selected): in a
+/// neighbourhood scan whether a pair approaches is a coin toss for the branch predictor.
+/// System I in one process against the branching form: 1.06× at N = 2×10³, ~1.03× at
+/// 2×10⁵ (`examples/throughput`, 2026-12-17).
+#[inline(always)]
+pub fn contact_time_or_never(r: Vec2, v: Vec2, sigma: f64) -> f64 {
+    let b = dot(r, v);
+    let gap = dot(r, r) - sigma * sigma;
+    let disc = b * b - dot(v, v) * gap;
+    let t = gap / (disc.max(0.0).sqrt() - b);
+    let t = if gap <= 0.0 { 0.0 } else { t };
+    if b >= 0.0 || disc < 0.0 {
+        f64::INFINITY
+    } else {
+        t
+    }
+}
+
 /// Outcome of one binary collision, as seen by observers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Impulse {
@@ -86,6 +106,42 @@ mod tests {
 
     fn rng() -> rand_pcg::Pcg64 {
         rand_pcg::Pcg64::seed_from_u64(7)
+    }
+
+    /// The branch-free form gives the same bits as the branching one: random pairs near
+    /// and far, approaching and receding, overlapping (round-off), grazing (`disc` = 0) and
+    /// at rest relative to each other.
+    #[test]
+    fn branch_free_contact_time_is_the_same_number() {
+        let mut rng = rng();
+        let same = |r: Vec2, v: Vec2, sigma: f64| {
+            let want = contact_time(r, v, sigma).unwrap_or(f64::INFINITY);
+            let got = contact_time_or_never(r, v, sigma);
+            assert_eq!(
+                got.to_bits(),
+                want.to_bits(),
+                "r={r:?} v={v:?} sigma={sigma}"
+            );
+        };
+        for _ in 0..100_000 {
+            let scale = 10f64.powi(rng.random_range(-3..3));
+            let r = [
+                rng.random_range(-3.0..3.0) * scale,
+                rng.random_range(-3.0..3.0),
+            ];
+            let v = [
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0) * scale,
+            ];
+            same(r, v, rng.random_range(0.5..2.0));
+        }
+        // Overlapping and approaching / receding; touching; grazing; no relative motion.
+        same([0.5, 0.0], [-1.0, 0.0], 1.0);
+        same([0.5, 0.0], [1.0, 0.0], 1.0);
+        same([1.0, 0.0], [-1.0, 0.0], 1.0);
+        same([2.0, 1.0], [-1.0, 0.0], 1.0);
+        same([2.0, 0.0], [0.0, 0.0], 1.0);
+        same([2.0, 0.0], [0.0, 1.0], 1.0);
     }
 
     #[test]

@@ -114,7 +114,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.predict_pair(&self.disks[scan.i as usize], b)
         } else {
             let (r, v) = self.straight_from(scan.ra, scan.va, b, self.now);
-            contact_time(r, v, scan.radius + b.radius).map_or(f64::INFINITY, |dt| self.now + dt)
+            self.now + contact_time_or_never(r, v, scan.radius + b.radius)
         };
         if t < scan.best.0 {
             scan.best = (t, j);

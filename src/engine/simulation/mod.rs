@@ -7,7 +7,7 @@ use super::prefetch::prefetch;
 use super::stall::{StallWatch, Verdict};
 use crate::boundary::{Boundary, fold, fold_centered};
 use crate::error::{Error, Result};
-use crate::geometry::{Vec2, collide, contact_time};
+use crate::geometry::{Vec2, collide, contact_time, contact_time_or_never};
 use crate::law::CollisionLaw;
 use crate::wall::{Wall, WallRecord, reflect};
 

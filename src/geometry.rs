@@ -43,7 +43,8 @@ pub fn contact_time_or_never(r: Vec2, v: Vec2, sigma: f64) -> f64 {
     let b = dot(r, v);
     let gap = dot(r, r) - sigma * sigma;
     let disc = b * b - dot(v, v) * gap;
-    let t = gap / (disc.max(0.0).sqrt() - b);
+    // A negative `disc` gives NaN here, replaced below: the same number in every case.
+    let t = gap / (disc.sqrt() - b);
     let t = if gap <= 0.0 { 0.0 } else { t };
     if b >= 0.0 || disc < 0.0 {
         f64::INFINITY
@@ -142,6 +143,9 @@ mod tests {
         same([2.0, 1.0], [-1.0, 0.0], 1.0);
         same([2.0, 0.0], [0.0, 0.0], 1.0);
         same([2.0, 0.0], [0.0, 1.0], 1.0);
+        // Non-finite input gives the same NaN or infinity as well.
+        same([f64::NAN, 0.0], [-1.0, 0.0], 1.0);
+        same([1e200, 1e200], [-1e200, -1e200], 1.0);
     }
 
     #[test]

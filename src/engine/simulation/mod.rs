@@ -36,9 +36,8 @@ pub struct EngineOptions {
     /// Start loading data before it is used — the plan and disk of the event the calendar
     /// expects next, the list heads and disks of a neighbourhood before its pair tests, the
     /// calendar's next bucket lists ([`Calendar::set_prefetch`]) — so that cache misses
-    /// overlap. `None`: only above [`PREFETCH_ABOVE_DISKS`] disks (in a
-    /// small system everything is in cache already and the extra instructions cost a few per
-    /// cent).
+    /// overlap. `None`: only above [`PREFETCH_ABOVE_DISKS`] disks (in a small system
+    /// everything is in cache already and the extra instructions cost a few per cent).
     pub prefetch: Option<bool>,
     /// Threads for the set-up's overlap check and first predictions (large systems only;
     /// the result does not depend on it). `None`: every available core.

@@ -1,7 +1,8 @@
 //! Whole-run throughput on Goldhirsch–Tan's System I and at other N (area fraction 0.05).
 //!
-//! `cargo run --release --example throughput` runs System I (N = 2×10⁵) with both calendars,
-//! then N = 2×10³ … 2×10⁶, each in its own process so that the peak memory is its own.
+//! `cargo run --release --example throughput` runs System I (N = 2×10⁵) with each calendar,
+//! then N = 2×10³ … 2×10⁶ with the default one (the calendar queue), each in its own process
+//! so that the peak memory is its own.
 //! `-- --n N [--calendar heap|tournament|queue] [--cpp C] [--repeat K]` measures one case (K
 //! consecutive windows of C collisions per particle: also their median rate); with
 //! `--ab A,B` two calendars in one process, K alternating windows each (names as for
@@ -300,18 +301,20 @@ fn main() {
         }
         match value("--calendar").as_deref() {
             Some("heap") => measure::<IndexedHeap>(n, cpp, repeat, "heap"),
-            Some("queue") => measure::<CalendarQueue>(n, cpp, repeat, "queue"),
-            _ => measure::<TournamentTree>(n, cpp, repeat, "tournament"),
+            Some("tournament") => measure::<TournamentTree>(n, cpp, repeat, "tournament"),
+            Some("queue") | None => measure::<CalendarQueue>(n, cpp, repeat, "queue"),
+            Some(other) => panic!("unknown calendar {other}: heap, tournament or queue"),
         }
         return;
     }
     let me = std::env::current_exe().expect("own path");
-    let cases: [(usize, &str); 5] = [
+    let cases: [(usize, &str); 6] = [
         (200_000, "heap"),
         (200_000, "tournament"),
-        (2_000, "tournament"),
-        (20_000, "tournament"),
-        (2_000_000, "tournament"),
+        (200_000, "queue"),
+        (2_000, "queue"),
+        (20_000, "queue"),
+        (2_000_000, "queue"),
     ];
     println!(
         "System I (e = 0.6, ν = 0.05, U = 100, unit box), {cpp} collisions per particle in steady state"

@@ -146,7 +146,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let sigma = self.contact_distance(a, b);
         let (r, v) = self.relative(a, b, self.now);
         if !self.all_images {
-            return contact_time(r, v, sigma).map_or(f64::INFINITY, |dt| self.now + dt);
+            return self.now + contact_time_or_never(r, v, sigma);
         }
         let [lx, ly] = self.size;
         let shift = self.shift_at(self.now);
@@ -158,9 +158,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             for sx in -1..=1 {
                 let ri = [x + sx as f64 * lx, r[1] + sy * ly];
                 let vi = [v[0] + sy * self.shear_velocity, v[1]];
-                if let Some(dt) = contact_time(ri, vi, sigma) {
-                    best = best.min(self.now + dt);
-                }
+                best = best.min(self.now + contact_time_or_never(ri, vi, sigma));
             }
         }
         best

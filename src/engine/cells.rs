@@ -7,6 +7,7 @@
 //! `c-k_r-2 ..= c-k_r+1` of row `r+1` (three cells, `c-k_r-1 ..= c-k_r+1`, when rows are at rest).
 //! The relation is symmetric, which one-event-per-particle scheduling needs.
 
+use super::pages;
 use crate::boundary::fold;
 
 /// "No particle" / "no cell" marker in intrusive lists.
@@ -432,8 +433,8 @@ impl CellLists {
     /// `cells` empty cells for up to `particles` particles.
     pub(crate) fn new(cells: usize, particles: usize) -> Self {
         Self {
-            head: vec![NONE; cells],
-            next: vec![NONE; particles],
+            head: pages::filled(cells, NONE),
+            next: pages::filled(particles, NONE),
         }
     }
 
@@ -505,8 +506,9 @@ impl CellLists {
         order
     }
 
-    /// Renames particles after a permutation: `new_index[old]`.
-    pub(crate) fn renumber(&mut self, new_index: &[u32]) {
+    /// Renames particles after a permutation: `order[new]` is the old index, `new_index[old]`
+    /// the new one.
+    pub(crate) fn renumber(&mut self, order: &[u32], new_index: &[u32]) {
         let remap = |x: u32| {
             if x == NONE {
                 NONE
@@ -517,11 +519,10 @@ impl CellLists {
         for h in &mut self.head {
             *h = remap(*h);
         }
-        let mut next = vec![NONE; self.next.len()];
-        for (old, &n) in self.next.iter().enumerate() {
-            next[new_index[old] as usize] = remap(n);
+        pages::permute(&mut self.next, order);
+        for n in &mut self.next {
+            *n = remap(*n);
         }
-        self.next = next;
     }
 
     pub(crate) fn memory_bytes(&self) -> usize {

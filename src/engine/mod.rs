@@ -6,6 +6,7 @@ mod cells;
 mod digest;
 pub mod flight;
 pub mod observer;
+mod pages;
 mod parallel;
 mod prefetch;
 mod simulation;

@@ -2,6 +2,7 @@
 //! equal width, only the current bucket kept in order; O(1) per update on average.
 
 use super::Calendar;
+use crate::engine::pages;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -231,8 +232,12 @@ impl CalendarQueue {
             1.0
         };
         drop(finite);
+        let buckets = self.nodes.len().max(16);
+        if self.heads.capacity() < buckets {
+            self.heads = pages::with_capacity(buckets);
+        }
         self.heads.clear();
-        self.heads.resize(self.nodes.len().max(16), END);
+        self.heads.resize(buckets, END);
         self.base = if earliest.is_finite() { earliest } else { 0.0 };
         self.inv_width = 1.0 / width;
         self.at = 0;
@@ -251,14 +256,14 @@ impl CalendarQueue {
 impl Calendar for CalendarQueue {
     fn with_slots(len: usize) -> Self {
         Self {
-            nodes: vec![
+            nodes: pages::filled(
+                len,
                 Node {
                     time: f64::INFINITY,
                     prev: UNQUEUED,
                     next: END,
-                };
-                len
-            ],
+                },
+            ),
             listed: 0,
             heads: Vec::new(),
             current: BinaryHeap::new(),

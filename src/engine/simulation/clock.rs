@@ -60,30 +60,22 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 new_index[x as usize]
             }
         };
-        let disks: Vec<Disk> = order.iter().map(|&o| self.disks[o as usize]).collect();
-        let plans: Vec<Plan> = order
-            .iter()
-            .map(|&o| {
-                let mut p = self.plans[o as usize];
-                p.partner = remap(p.partner);
-                p
-            })
-            .collect();
-        self.lists.renumber(&new_index);
+        // In place: the arrays keep the memory (and the huge pages) they were given.
+        pages::permute(&mut self.disks, &order);
+        pages::permute(&mut self.plans, &order);
+        for p in &mut self.plans {
+            p.partner = remap(p.partner);
+        }
+        self.lists.renumber(&order, &new_index);
         for l in &mut self.loose {
             *l = remap(*l);
         }
         if L::TRACKS_HISTORY {
-            self.last_collision = order
-                .iter()
-                .map(|&o| self.last_collision[o as usize])
-                .collect();
+            pages::permute(&mut self.last_collision, &order);
         }
         if L::CAN_COLLAPSE {
-            self.streak = order.iter().map(|&o| self.streak[o as usize]).collect();
+            pages::permute(&mut self.streak, &order);
         }
-        self.ids = order.iter().map(|&o| self.ids[o as usize]).collect();
-        self.disks = disks;
-        self.plans = plans;
+        pages::permute(&mut self.ids, &order);
     }
 }

@@ -3,6 +3,7 @@
 use super::calendar::{Calendar, CalendarQueue};
 use super::cells::{CellLists, CellSet, Grid, NONE};
 use super::observer::{CollisionRecord, Observer};
+use super::pages;
 use super::prefetch::prefetch;
 use super::stall::{StallWatch, Verdict};
 use crate::boundary::{Boundary, fold, fold_centered};
@@ -230,7 +231,7 @@ struct SpeciesData {
 /// Last collision times, allocated only for laws that track them.
 fn history<L: CollisionLaw>(n: usize) -> Vec<f64> {
     if L::TRACKS_HISTORY {
-        vec![f64::NEG_INFINITY; n]
+        pages::filled(n, f64::NEG_INFINITY)
     } else {
         Vec::new()
     }
@@ -239,7 +240,7 @@ fn history<L: CollisionLaw>(n: usize) -> Vec<f64> {
 /// Rapid-collision streaks, allocated only for laws that can collapse.
 fn collapse_streaks<L: CollisionLaw>(n: usize) -> Vec<u16> {
     if L::CAN_COLLAPSE {
-        vec![0; n]
+        pages::filled(n, 0)
     } else {
         Vec::new()
     }
@@ -514,7 +515,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             })
             .collect();
         let bump_margin = walls.iter().map(|w| w.pitch).fold(grid.w, f64::max);
-        let mut disks = Vec::with_capacity(particles.len());
+        let mut disks = pages::with_capacity(particles.len());
         for (i, p) in particles.iter().enumerate() {
             let [x, y] = p.position;
             if !(p.position.iter().chain(&p.velocity).all(|v| v.is_finite())) {
@@ -562,8 +563,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             calendar: C::with_slots(n + nrows + usize::from(B::WALLS)),
             species: species_data,
             disks,
-            plans: vec![NO_PLAN; n],
-            ids: (0..n as u32).collect(),
+            plans: pages::filled(n, NO_PLAN),
+            ids: pages::collected(0..n as u32),
             last_collision: history::<L>(n),
             streak: collapse_streaks::<L>(n),
             lists: CellLists::new(grid.cell_count(), n),

@@ -438,6 +438,12 @@ impl CellLists {
         }
     }
 
+    /// Moves the arrays onto huge pages if large (after a restore).
+    pub(crate) fn renew(&mut self) {
+        pages::renew(&mut self.head);
+        pages::renew(&mut self.next);
+    }
+
     /// Whether the arrays fit `cells` cells and `particles` particles (restored state).
     pub(crate) fn fits(&self, cells: usize, particles: usize) -> bool {
         self.head.len() == cells && self.next.len() == particles

@@ -7,7 +7,7 @@
 //! once. The system's switch decides: `/sys/kernel/mm/transparent_hugepage/enabled` set to
 //! `madvise` (the usual default) or `always` honours it, `never` ignores it. Elsewhere the
 //! arrays are plain vectors. Re-sorting particles by cell permutes the arrays in place, so
-//! they keep their pages (and the run does not hold two copies of them meanwhile).
+//! they keep their pages (a temporary copy of one array at a time is all it holds beside).
 
 /// A vector of `len` copies of `value`, on huge pages if large.
 pub(crate) fn filled<T: Clone>(len: usize, value: T) -> Vec<T> {
@@ -21,6 +21,12 @@ pub(crate) fn collected<T>(items: impl ExactSizeIterator<Item = T>) -> Vec<T> {
     let mut v = with_capacity(items.len());
     v.extend(items);
     v
+}
+
+/// Moves `items` into a vector of their own on huge pages if large (for arrays made
+/// elsewhere, such as those read from a checkpoint).
+pub(crate) fn renew<T>(items: &mut Vec<T>) {
+    *items = collected(std::mem::take(items).into_iter());
 }
 
 /// An empty vector with room for `len` items whose memory, if large, the kernel is asked to
@@ -90,6 +96,9 @@ mod tests {
             let w = collected((0..len).map(|x| 3 * x as u64));
             assert_eq!(w.len(), len);
             assert!(w.iter().enumerate().all(|(i, &x)| x == 3 * i as u64));
+            let mut moved = w.clone();
+            renew(&mut moved);
+            assert_eq!(moved, w);
         }
     }
 }

@@ -38,6 +38,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if !consistent {
             return Err(bad("arrays do not agree in length".into()));
         }
+        // The arrays as deserialized lie wherever the decoder put them: onto huge pages.
+        pages::renew(&mut sim.disks);
+        pages::renew(&mut sim.plans);
+        pages::renew(&mut sim.ids);
+        pages::renew(&mut sim.last_collision);
+        pages::renew(&mut sim.streak);
+        sim.lists.renew();
         for d in &mut sim.disks {
             let Some(species) = sim.species.get(d.species as usize) else {
                 return Err(bad(format!("unknown species {}", d.species)));

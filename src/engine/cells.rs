@@ -512,16 +512,9 @@ impl CellLists {
         order
     }
 
-    /// Renames particles after a permutation: `order[new]` is the old index, `new_index[old]`
-    /// the new one.
-    pub(crate) fn renumber(&mut self, order: &[u32], new_index: &[u32]) {
-        let remap = |x: u32| {
-            if x == NONE {
-                NONE
-            } else {
-                new_index[x as usize]
-            }
-        };
+    /// Renames particles after a permutation: `order[new]` is the old index, `remap` takes
+    /// an old index (or `NONE`) to the new one.
+    pub(crate) fn renumber(&mut self, order: &[u32], remap: impl Fn(u32) -> u32) {
         for h in &mut self.head {
             *h = remap(*h);
         }

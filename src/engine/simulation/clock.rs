@@ -66,7 +66,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         for p in &mut self.plans {
             p.partner = remap(p.partner);
         }
-        self.lists.renumber(&order, &new_index);
+        self.lists.renumber(&order, remap);
         for l in &mut self.loose {
             *l = remap(*l);
         }

@@ -2,7 +2,7 @@
 //! cases (those `cargo test --release --test stability` asserts); `-- --long` adds 10⁹
 //! events and N = 2×10⁶. Prints the Markdown table of the README's "Where it holds".
 
-#[path = "../tests/common/stability.rs"]
+#[path = "../tests/it/common/stability.rs"]
 mod stability;
 
 fn main() {

@@ -47,8 +47,9 @@ pub fn program_identity() -> String {
     )
 }
 
-/// Version of the run drivers' saved state (bumped whenever it changes).
-pub(crate) const RUN_FORMAT: u32 = 2;
+/// Version of the run drivers' saved state (bumped whenever it changes; 3: the engine's law
+/// is saved as a [`crate::law::AnyLaw`]).
+pub(crate) const RUN_FORMAT: u32 = 3;
 
 /// The scene a checkpoint came from, as resolved (file and overrides applied).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -4,7 +4,7 @@ use crate::boundary::Boundary;
 use crate::checkpoint::{SavedScene, Schedule};
 use crate::dispatch::Engine;
 use crate::error::Result;
-use crate::law::CollisionLaw;
+
 use crate::particle::Particle;
 use crate::stop::stop_requested;
 use crate::trajectory::Cell;
@@ -130,14 +130,14 @@ pub(crate) enum Step {
 
 /// A scene kind's run as the loop sees it: where it stands, how it advances by one stretch
 /// (measuring what it measures after it — its probe), and what it saves.
-pub(crate) trait Stages<B: Boundary, L: CollisionLaw> {
+pub(crate) trait Stages<B: Boundary> {
     /// Where the run stands on the clock its checkpoints and trajectory frames are
     /// scheduled by (collisions per particle, or time in the scene's unit).
-    fn clock(&self, sim: &Engine<B, L>) -> f64;
+    fn clock(&self, sim: &Engine<B>) -> f64;
     /// Whether the run has reached its end.
     fn finished(&self) -> bool;
     /// Advances by one stretch and measures.
-    fn step(&mut self, sim: &mut Engine<B, L>) -> Result<Step>;
+    fn step(&mut self, sim: &mut Engine<B>) -> Result<Step>;
     /// What the kind carries from one stretch to the next (saved in checkpoints with the
     /// engine's own state).
     type State: Serialize;
@@ -146,7 +146,7 @@ pub(crate) trait Stages<B: Boundary, L: CollisionLaw> {
     /// The loop's part of the saved state.
     fn bookkeeping(&mut self) -> &mut Bookkeeping;
     /// The frame for a trajectory at this point.
-    fn frame(&self, sim: &Engine<B, L>) -> Sample;
+    fn frame(&self, sim: &Engine<B>) -> Sample;
     /// Called before a checkpoint is written, for kinds that account wall time by phase.
     fn pause(&mut self) {}
 }
@@ -166,8 +166,8 @@ pub(crate) struct Outputs<'a> {
 /// due before a stretch (so the first and the last state are in it), a checkpoint when one
 /// is due and at a stop request; `probe` sees the state after every stretch and the end.
 /// `start` is when this process took the run over.
-pub(crate) fn drive<B: Boundary, L: CollisionLaw, S: Stages<B, L>>(
-    sim: &mut Engine<B, L>,
+pub(crate) fn drive<B: Boundary, S: Stages<B>>(
+    sim: &mut Engine<B>,
     stages: &mut S,
     outputs: Outputs,
     probe: &mut dyn Probe,
@@ -178,8 +178,8 @@ pub(crate) fn drive<B: Boundary, L: CollisionLaw, S: Stages<B, L>>(
     Ok(complete)
 }
 
-fn run_loop<B: Boundary, L: CollisionLaw, S: Stages<B, L>>(
-    sim: &mut Engine<B, L>,
+fn run_loop<B: Boundary, S: Stages<B>>(
+    sim: &mut Engine<B>,
     stages: &mut S,
     outputs: Outputs,
     probe: &mut dyn Probe,

@@ -6,9 +6,9 @@ pub trait CollisionLaw:
     Clone + std::fmt::Debug + Send + Sync + serde::Serialize + serde::de::DeserializeOwned + 'static
 {
     /// Whether the law needs each particle's last collision time.
-    const TRACKS_HISTORY: bool;
+    fn tracks_history(&self) -> bool;
     /// Whether the law can produce an inelastic collapse (so the engine must watch for one).
-    const CAN_COLLAPSE: bool;
+    fn can_collapse(&self) -> bool;
     /// Restitution for a collision with normal speed `gn`, `since_i`/`since_j` after the
     /// partners' previous collisions (`+∞` when not tracked).
     fn restitution(&self, gn: f64, since_i: f64, since_j: f64) -> f64;
@@ -23,8 +23,14 @@ pub trait CollisionLaw:
 pub struct Elastic;
 
 impl CollisionLaw for Elastic {
-    const TRACKS_HISTORY: bool = false;
-    const CAN_COLLAPSE: bool = false;
+    #[inline(always)]
+    fn tracks_history(&self) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn can_collapse(&self) -> bool {
+        false
+    }
     #[inline(always)]
     fn restitution(&self, _: f64, _: f64, _: f64) -> f64 {
         1.0
@@ -45,8 +51,14 @@ pub struct ConstantRestitution {
 }
 
 impl CollisionLaw for ConstantRestitution {
-    const TRACKS_HISTORY: bool = true;
-    const CAN_COLLAPSE: bool = true;
+    #[inline(always)]
+    fn tracks_history(&self) -> bool {
+        true
+    }
+    #[inline(always)]
+    fn can_collapse(&self) -> bool {
+        true
+    }
     #[inline(always)]
     fn restitution(&self, _: f64, _: f64, _: f64) -> f64 {
         self.e
@@ -69,8 +81,14 @@ pub struct TcModel {
 }
 
 impl CollisionLaw for TcModel {
-    const TRACKS_HISTORY: bool = true;
-    const CAN_COLLAPSE: bool = false;
+    #[inline(always)]
+    fn tracks_history(&self) -> bool {
+        true
+    }
+    #[inline(always)]
+    fn can_collapse(&self) -> bool {
+        false
+    }
     #[inline(always)]
     fn restitution(&self, _: f64, since_i: f64, since_j: f64) -> f64 {
         if since_i < self.tc || since_j < self.tc {
@@ -97,8 +115,14 @@ pub struct SpeedThreshold {
 }
 
 impl CollisionLaw for SpeedThreshold {
-    const TRACKS_HISTORY: bool = false;
-    const CAN_COLLAPSE: bool = false;
+    #[inline(always)]
+    fn tracks_history(&self) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn can_collapse(&self) -> bool {
+        false
+    }
     #[inline(always)]
     fn restitution(&self, gn: f64, _: f64, _: f64) -> f64 {
         if gn < self.g_min { 1.0 } else { self.e }
@@ -108,5 +132,119 @@ impl CollisionLaw for SpeedThreshold {
     }
     fn nominal(&self) -> f64 {
         self.e
+    }
+}
+
+/// Any of the laws above, chosen at run time: what scene drivers run, so that the engine is
+/// compiled once per boundary rather than once per law and boundary. Each call is one match
+/// on a value that never changes during a run (a branch the processor predicts).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum AnyLaw {
+    /// [`Elastic`].
+    Elastic(Elastic),
+    /// [`ConstantRestitution`].
+    Constant(ConstantRestitution),
+    /// [`TcModel`].
+    Tc(TcModel),
+    /// [`SpeedThreshold`].
+    Threshold(SpeedThreshold),
+}
+
+impl AnyLaw {
+    /// The law a scene describes: the TC model if `tc` is set, else the speed threshold if
+    /// `g_min` is set, else the elastic law at `e = 1` and constant restitution below (TC
+    /// and threshold together are refused by scene validation).
+    pub fn choose(restitution: f64, tc: Option<f64>, g_min: Option<f64>) -> Self {
+        let e = restitution;
+        match (tc, g_min) {
+            (Some(tc), _) => AnyLaw::Tc(TcModel { e, tc }),
+            (None, Some(g_min)) => AnyLaw::Threshold(SpeedThreshold { e, g_min }),
+            (None, None) if e == 1.0 => AnyLaw::Elastic(Elastic),
+            (None, None) => AnyLaw::Constant(ConstantRestitution { e }),
+        }
+    }
+}
+
+/// Calls `$body` with `$l` bound to the law inside `$any`.
+macro_rules! each_law {
+    ($any:expr, $l:ident => $body:expr) => {
+        match $any {
+            AnyLaw::Elastic($l) => $body,
+            AnyLaw::Constant($l) => $body,
+            AnyLaw::Tc($l) => $body,
+            AnyLaw::Threshold($l) => $body,
+        }
+    };
+}
+
+impl CollisionLaw for AnyLaw {
+    #[inline(always)]
+    fn tracks_history(&self) -> bool {
+        each_law!(self, l => l.tracks_history())
+    }
+    #[inline(always)]
+    fn can_collapse(&self) -> bool {
+        each_law!(self, l => l.can_collapse())
+    }
+    #[inline(always)]
+    fn restitution(&self, gn: f64, since_i: f64, since_j: f64) -> f64 {
+        each_law!(self, l => l.restitution(gn, since_i, since_j))
+    }
+    /// The same kind of law made elastic, so that what it tracks stays allocated when the
+    /// run continues at its own restitution.
+    fn elastic_variant(&self) -> Self {
+        match self {
+            AnyLaw::Elastic(l) => AnyLaw::Elastic(l.elastic_variant()),
+            AnyLaw::Constant(l) => AnyLaw::Constant(l.elastic_variant()),
+            AnyLaw::Tc(l) => AnyLaw::Tc(l.elastic_variant()),
+            AnyLaw::Threshold(l) => AnyLaw::Threshold(l.elastic_variant()),
+        }
+    }
+    fn nominal(&self) -> f64 {
+        each_law!(self, l => l.nominal())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The run-time law answers as the law it holds, for every input the engine passes.
+    #[test]
+    fn any_law_answers_as_its_law() {
+        let laws = [
+            AnyLaw::choose(1.0, None, None),
+            AnyLaw::choose(0.6, None, None),
+            AnyLaw::choose(0.6, Some(1e-3), None),
+            AnyLaw::choose(0.6, None, Some(0.5)),
+        ];
+        assert!(matches!(laws[0], AnyLaw::Elastic(_)));
+        assert!(matches!(laws[1], AnyLaw::Constant(_)));
+        assert!(matches!(laws[2], AnyLaw::Tc(_)));
+        assert!(matches!(laws[3], AnyLaw::Threshold(_)));
+        let inner: [&dyn Fn(f64, f64, f64) -> f64; 4] = [
+            &|g, a, b| Elastic.restitution(g, a, b),
+            &|g, a, b| ConstantRestitution { e: 0.6 }.restitution(g, a, b),
+            &|g, a, b| TcModel { e: 0.6, tc: 1e-3 }.restitution(g, a, b),
+            &|g, a, b| SpeedThreshold { e: 0.6, g_min: 0.5 }.restitution(g, a, b),
+        ];
+        let flags = [(false, false), (true, true), (true, false), (false, false)];
+        for ((law, f), (history, collapse)) in laws.iter().zip(inner).zip(flags) {
+            assert_eq!(
+                (law.tracks_history(), law.can_collapse()),
+                (history, collapse)
+            );
+            assert_eq!(
+                law.elastic_variant().tracks_history(),
+                history,
+                "{law:?}: its elastic start must keep what it tracks"
+            );
+            for gn in [0.0, 0.4, 0.5, 2.0] {
+                for since in [0.0, 5e-4, 1e-3, f64::INFINITY] {
+                    assert_eq!(law.restitution(gn, since, 1.0), f(gn, since, 1.0));
+                    assert_eq!(law.elastic_variant().restitution(gn, since, 1.0), 1.0);
+                }
+            }
+        }
     }
 }

@@ -2,11 +2,11 @@
 
 use crate::boundary::{Boundary, Periodic};
 use crate::dispatch::{Engine, choose_calendar};
-use crate::engine::calendar::{Calendar, CalendarKind};
+use crate::engine::calendar::Calendar;
 use crate::engine::observer::Virial;
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{RemedyKeys, Result};
-use crate::law::CollisionLaw;
+use crate::law::{AnyLaw, CollisionLaw};
 use crate::measure::{CollisionStats, Fields};
 use crate::scene::{BoundaryKind, Scene};
 use crate::stats::{Estimate, block_average};
@@ -155,22 +155,9 @@ fn start(
         probe,
         progress,
     };
-    let c = &scene.collision;
-    let law = crate::dispatch::LawChoice {
-        restitution: c.restitution,
-        tc: c.tc,
-        g_min: c.g_min,
-    };
-    let calendar = scene.engine.calendar;
     match scene.boundary.kind {
-        BoundaryKind::Periodic => {
-            let boundary = Periodic { size: [lx, ly] };
-            crate::dispatch::dispatch(law, calendar, Typed { ctx, boundary })
-        }
-        BoundaryKind::LeesEdwards => {
-            let boundary = scene.lees_edwards();
-            crate::dispatch::dispatch(law, calendar, Typed { ctx, boundary })
-        }
+        BoundaryKind::Periodic => run_typed(ctx, Periodic { size: [lx, ly] }),
+        BoundaryKind::LeesEdwards => run_typed(ctx, scene.lees_edwards()),
     }
     .map_err(|e| e.naming_keys(&REMEDY_KEYS))
 }
@@ -189,19 +176,6 @@ struct Context<'a> {
     resume: Option<&'a crate::checkpoint::Checkpoint>,
     probe: &'a mut dyn crate::drive::Probe,
     progress: &'a mut dyn FnMut(Progress),
-}
-
-/// A periodic run waiting for its law and calendar types.
-struct Typed<'a, B> {
-    ctx: Context<'a>,
-    boundary: B,
-}
-
-impl<B: Boundary> crate::dispatch::WithEngineTypes for Typed<'_, B> {
-    type Output = Result<RunSummary>;
-    fn run<L: CollisionLaw>(self, law: L, calendar: CalendarKind) -> Result<RunSummary> {
-        run_typed(self.ctx, self.boundary, law, calendar)
-    }
 }
 
 /// Instantaneous temperature and flatness of the peculiar velocities.
@@ -258,12 +232,7 @@ impl PhaseSeconds {
     }
 }
 
-fn run_typed<B: Boundary, L: CollisionLaw>(
-    ctx: Context,
-    boundary: B,
-    law: L,
-    calendar: CalendarKind,
-) -> Result<RunSummary> {
+fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<RunSummary> {
     let Context {
         scene,
         out,
@@ -272,6 +241,8 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
         progress,
     } = ctx;
     let start = Instant::now();
+    let c = &scene.collision;
+    let law = AnyLaw::choose(c.restitution, c.tc, c.g_min);
     let (species, counts) = scene.species();
     let n: usize = counts.iter().sum();
     let collisions = |cpp: f64| (cpp * n as f64 / 2.0).round() as u64;
@@ -286,7 +257,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
     let total = elastic + transient + interval * samples as u64;
     let size = scene.system.box_size;
     let masses: Vec<f64> = species.iter().map(|s| s.mass).collect();
-    let (mut sim, st): (Engine<B, L>, Driver) = match resume {
+    let (mut sim, st): (Engine<B>, Driver) = match resume {
         Some(ck) => {
             let (mut st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             let sim = Simulation::restore(&engine)?;
@@ -341,7 +312,7 @@ fn run_typed<B: Boundary, L: CollisionLaw>(
             (sim, st)
         }
     };
-    choose_calendar(&mut sim, calendar);
+    choose_calendar(&mut sim, scene.engine.calendar);
     sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
     let mut stages = Stages {
@@ -470,17 +441,17 @@ struct Plan {
 }
 
 /// A periodic run in the run loop: elastic phase, transient, then sampling stretches.
-struct Stages<'a, L> {
+struct Stages<'a> {
     st: Driver,
-    law: L,
+    law: AnyLaw,
     plan: Plan,
     progress: &'a mut dyn FnMut(Progress),
     /// Start of the wall-time span not yet added to the phase's seconds.
     clock: Instant,
 }
 
-impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> {
-    fn clock(&self, sim: &Engine<B, L>) -> f64 {
+impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
+    fn clock(&self, sim: &Engine<B>) -> f64 {
         collisions_per_particle(sim, self.plan.n)
     }
 
@@ -498,7 +469,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
         &mut self.st.book
     }
 
-    fn frame(&self, sim: &Engine<B, L>) -> crate::drive::Sample {
+    fn frame(&self, sim: &Engine<B>) -> crate::drive::Sample {
         crate::drive::Sample {
             particles: sim.particles(),
             cell: crate::trajectory::Cell {
@@ -521,7 +492,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
         self.clock = Instant::now();
     }
 
-    fn step(&mut self, sim: &mut Engine<B, L>) -> Result<crate::drive::Step> {
+    fn step(&mut self, sim: &mut Engine<B>) -> Result<crate::drive::Step> {
         let (st, plan) = (&mut self.st, &self.plan);
         let (n, interval) = (plan.n, plan.interval);
         if st.phase != Phase::Sampling {
@@ -540,7 +511,7 @@ impl<B: Boundary, L: CollisionLaw> crate::drive::Stages<B, L> for Stages<'_, L> 
                     st.t_start = sim.time();
                     Phase::Sampling
                 };
-                sim.set_law(self.law.clone());
+                sim.set_law(self.law);
                 return Ok(crate::drive::Step::Phase);
             }
             // Elastic and transient phases: T and flatness every sample interval (Fig. 2).

@@ -1,4 +1,4 @@
-//! Closed-form kinetic theory used by checks, examples and plots (`PHYSICS.md` §4).
+//! Closed-form kinetic theory used by checks, examples and plots (`docs/physics.md` §4).
 
 pub mod babic;
 
@@ -52,7 +52,7 @@ pub fn goldhirsch_tan_fit(e: f64, nu: f64, sigma: f64, shear_rate: f64) -> f64 {
 }
 
 /// Babic's zeroth-order (ε → 0) energy balance for Couette flow between bumpy walls
-/// (`PHYSICS.md` §6, \[R\]): `dw0/dt̃ = A² u_w² − B² w0²` in the scaled units of the paper.
+/// (`docs/physics.md` §6, \[R\]): `dw0/dt̃ = A² u_w² − B² w0²` in the scaled units of the paper.
 pub fn babic_zeroth_order_rate(w0: f64, wall_speed: f64, a: f64, b: f64) -> f64 {
     a * a * wall_speed * wall_speed - b * b * w0 * w0
 }
@@ -70,7 +70,7 @@ pub fn babic_transient(t: f64, a: f64, b: f64, c: f64) -> f64 {
     (1.0 - x) / (1.0 + x)
 }
 
-/// Babic's steady solutions of the full 1D nearly-elastic kinetic theory (`PHYSICS.md` §6,
+/// Babic's steady solutions of the full 1D nearly-elastic kinetic theory (`docs/physics.md` §6,
 /// \[R\]), cases I–IV: mean `w/w_s`, `S_yx*`, `S_yy*`, `c` at the centre line, `c` at the wall.
 pub const BABIC_STEADY: [[f64; 5]; 4] = [
     [0.3875, 0.2254, 0.3096, 0.5018, 0.4965],

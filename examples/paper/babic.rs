@@ -52,7 +52,7 @@ fn main() {
             .theory
             .expect("cases I–IV are steady single-species channels");
         let t = [th.w_over_ws, th.s_yx, th.s_yy, th.c_centre, th.c_wall];
-        // The solver reproduces Babic's printed table (tests/babic_theory.rs).
+        // The solver reproduces Babic's printed table (tests/it/babic_theory.rs).
         assert!(
             t.iter()
                 .zip(BABIC_STEADY[k])

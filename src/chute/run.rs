@@ -4,10 +4,8 @@ use super::budget::Budget;
 use super::scene::ChuteScene;
 use crate::checkpoint::{Checkpoint, SavedScene};
 use crate::dispatch::{Engine, choose_calendar};
-use crate::engine::calendar::CalendarKind;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
 use crate::error::{Error, Result};
-use crate::law::CollisionLaw;
 use crate::stats::{Estimate, block_average, linear_fit};
 use crate::wall::Chute;
 use serde::{Deserialize, Serialize};
@@ -194,38 +192,7 @@ fn start(
             crate::checkpoint::clear_folder(dir)?;
         }
     }
-    let work = Typed {
-        scene,
-        out,
-        resume,
-        probe,
-        progress,
-    };
-    crate::dispatch::dispatch(scene.law(), scene.engine.calendar, work)
-        .map_err(|e| e.naming_keys(&scene.remedy_keys()))
-}
-
-struct Typed<'a> {
-    scene: &'a ChuteScene,
-    out: Option<&'a Path>,
-    resume: Option<&'a Checkpoint>,
-    probe: &'a mut dyn crate::drive::Probe,
-    progress: &'a mut dyn FnMut(f64, f64),
-}
-
-impl crate::dispatch::WithEngineTypes for Typed<'_> {
-    type Output = Result<ChuteRunOutput>;
-    fn run<L: CollisionLaw>(self, law: L, calendar: CalendarKind) -> Self::Output {
-        run_with(
-            self.scene,
-            law,
-            calendar,
-            self.out,
-            self.resume,
-            self.probe,
-            self.progress,
-        )
-    }
+    run_with(scene, out, resume, probe, progress).map_err(|e| e.naming_keys(&scene.remedy_keys()))
 }
 
 /// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y, area covered,
@@ -262,10 +229,8 @@ struct Driver {
     book: crate::drive::Bookkeeping,
 }
 
-fn run_with<L: CollisionLaw>(
+fn run_with(
     scene: &ChuteScene,
-    law: L,
-    calendar: CalendarKind,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
     probe: &mut dyn crate::drive::Probe,
@@ -279,7 +244,7 @@ fn run_with<L: CollisionLaw>(
     let dt = scene.run.sample_interval;
     let samples = (scene.run.duration / dt).round() as usize;
     let [w0, w1] = scene.run.profile_window;
-    let (mut sim, st): (Engine<Chute, L>, Driver) = match resume {
+    let (mut sim, st): (Engine<Chute>, Driver) = match resume {
         Some(ck) => {
             let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             (Simulation::restore(&engine)?, st)
@@ -317,11 +282,11 @@ fn run_with<L: CollisionLaw>(
                 residual: 0.0,
                 book: Default::default(),
             };
-            let sim = Simulation::new(boundary, law, &species, &particles, options)?;
+            let sim = Simulation::new(boundary, scene.law(), &species, &particles, options)?;
             (sim, st)
         }
     };
-    choose_calendar(&mut sim, calendar);
+    choose_calendar(&mut sim, scene.engine.calendar);
     sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
     let mut stages = Stages {
         st,
@@ -414,8 +379,8 @@ struct Stages<'a> {
     progress: &'a mut dyn FnMut(f64, f64),
 }
 
-impl<L: CollisionLaw> crate::drive::Stages<Chute, L> for Stages<'_> {
-    fn clock(&self, _: &Engine<Chute, L>) -> f64 {
+impl crate::drive::Stages<Chute> for Stages<'_> {
+    fn clock(&self, _: &Engine<Chute>) -> f64 {
         self.st.sample as f64 * self.plan.dt
     }
 
@@ -433,12 +398,12 @@ impl<L: CollisionLaw> crate::drive::Stages<Chute, L> for Stages<'_> {
         &mut self.st.book
     }
 
-    fn frame(&self, sim: &Engine<Chute, L>) -> crate::drive::Sample {
+    fn frame(&self, sim: &Engine<Chute>) -> crate::drive::Sample {
         let t = self.st.sample as f64 * self.plan.dt;
         crate::drive::Sample::periodic_in_x(sim.particles_at(t), self.plan.size, t, ("t", t))
     }
 
-    fn step(&mut self, sim: &mut Engine<Chute, L>) -> Result<crate::drive::Step> {
+    fn step(&mut self, sim: &mut Engine<Chute>) -> Result<crate::drive::Step> {
         let (st, plan) = (&mut self.st, &self.plan);
         let (n, bin, bins, dt, first_layer) =
             (plan.n, plan.bin, plan.bins, plan.dt, plan.first_layer);

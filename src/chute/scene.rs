@@ -399,12 +399,9 @@ impl ChuteScene {
     }
 
     /// The collision law the scene asks for.
-    pub fn law(&self) -> crate::dispatch::LawChoice {
-        crate::dispatch::LawChoice {
-            restitution: self.chute.restitution,
-            tc: self.chute.tc,
-            g_min: self.chute.g_min,
-        }
+    pub fn law(&self) -> crate::law::AnyLaw {
+        let c = &self.chute;
+        crate::law::AnyLaw::choose(c.restitution, c.tc, c.g_min)
     }
 
     /// Scene keys for the engine's collapse and stall advice.

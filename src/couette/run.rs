@@ -3,10 +3,9 @@
 use super::scene::{CouetteScene, Scales, SpeedSpec, initial_particles};
 use crate::checkpoint::Checkpoint;
 use crate::dispatch::{Engine, choose_calendar};
-use crate::engine::calendar::CalendarKind;
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{Error, RemedyKeys, Result};
-use crate::law::CollisionLaw;
+use crate::law::AnyLaw;
 use crate::measure::{KineticStrips, StripFlux, Strips};
 use crate::stats::{Estimate, block_average};
 use crate::wall::Walls;
@@ -231,50 +230,13 @@ fn start(
             crate::checkpoint::clear_folder(dir)?;
         }
     }
-    let c = &scene.channel;
-    let law = crate::dispatch::LawChoice {
-        restitution: c.restitution,
-        tc: c.tc,
-        g_min: c.g_min,
-    };
-    let work = Typed {
-        scene,
-        checkpoints: out,
-        resume,
-        probe,
-        progress,
-    };
-    let mut result = crate::dispatch::dispatch(law, scene.engine.calendar, work)
-        .map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
+    let mut result =
+        run_with(scene, out, resume, probe, progress).map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
     if let Some(ck) = resume {
         let skipped = ck.skipped.iter().map(|s| format!("skipped {s}"));
         result.summary.run.warnings.extend(skipped);
     }
     Ok(result)
-}
-
-/// A Couette run waiting for its law and calendar types.
-struct Typed<'a> {
-    scene: &'a CouetteScene,
-    checkpoints: Option<&'a Path>,
-    resume: Option<&'a Checkpoint>,
-    probe: &'a mut dyn crate::drive::Probe,
-    progress: &'a mut dyn FnMut(f64, f64),
-}
-
-impl crate::dispatch::WithEngineTypes for Typed<'_> {
-    type Output = Result<CouetteRunOutput>;
-    fn run<L: CollisionLaw>(self, law: L, calendar: CalendarKind) -> Self::Output {
-        run_with(
-            self.scene,
-            law,
-            calendar,
-            self.checkpoints,
-            self.resume,
-            self.probe,
-            self.progress,
-        )
-    }
 }
 
 /// The keys of a Couette scene that collapse and stall advice names.
@@ -308,10 +270,8 @@ struct Driver {
     book: crate::drive::Bookkeeping,
 }
 
-fn run_with<L: CollisionLaw>(
+fn run_with(
     scene: &CouetteScene,
-    law: L,
-    calendar: CalendarKind,
     checkpoints: Option<&Path>,
     resume: Option<&Checkpoint>,
     probe: &mut dyn crate::drive::Probe,
@@ -340,7 +300,7 @@ fn run_with<L: CollisionLaw>(
     let samples = (scene.run.duration / scene.run.sample_interval).round() as usize;
     let [w0, w1] = scene.run.profile_window;
     let tracer_ids: Vec<usize> = (0..scene.run.tracers.min(counts[0])).collect();
-    let (mut sim, st): (Engine<Walls, L>, Driver) = match resume {
+    let (mut sim, st): (Engine<Walls>, Driver) = match resume {
         Some(ck) => {
             let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
             (Simulation::restore(&engine)?, st)
@@ -352,6 +312,8 @@ fn run_with<L: CollisionLaw>(
                 reorder: scene.engine.reorder,
                 ..EngineOptions::default()
             };
+            let c = &scene.channel;
+            let law = AnyLaw::choose(c.restitution, c.tc, c.g_min);
             let sim = Simulation::new(walls, law, &species, &particles, options)?;
             let st = Driver {
                 sample: 0,
@@ -372,7 +334,7 @@ fn run_with<L: CollisionLaw>(
             (sim, st)
         }
     };
-    choose_calendar(&mut sim, calendar);
+    choose_calendar(&mut sim, scene.engine.calendar);
     sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
     let mut stages = Stages {
@@ -546,8 +508,8 @@ struct Stages<'a> {
     loop_start: Instant,
 }
 
-impl<L: CollisionLaw> crate::drive::Stages<Walls, L> for Stages<'_> {
-    fn clock(&self, _: &Engine<Walls, L>) -> f64 {
+impl crate::drive::Stages<Walls> for Stages<'_> {
+    fn clock(&self, _: &Engine<Walls>) -> f64 {
         self.st.sample as f64 * self.plan.interval
     }
 
@@ -565,7 +527,7 @@ impl<L: CollisionLaw> crate::drive::Stages<Walls, L> for Stages<'_> {
         &mut self.st.book
     }
 
-    fn frame(&self, sim: &Engine<Walls, L>) -> crate::drive::Sample {
+    fn frame(&self, sim: &Engine<Walls>) -> crate::drive::Sample {
         let t = self.st.sample as f64 * self.plan.dt;
         let now = self.st.sample as f64 * self.plan.interval;
         crate::drive::Sample::periodic_in_x(sim.particles_at(t), self.plan.size, t, ("t_r", now))
@@ -576,7 +538,7 @@ impl<L: CollisionLaw> crate::drive::Stages<Walls, L> for Stages<'_> {
         self.loop_start = Instant::now();
     }
 
-    fn step(&mut self, sim: &mut Engine<Walls, L>) -> Result<crate::drive::Step> {
+    fn step(&mut self, sim: &mut Engine<Walls>) -> Result<crate::drive::Step> {
         let (st, plan) = (&mut self.st, &self.plan);
         let (sc, dt, [lx, _], l) = (&plan.scales, plan.dt, plan.size, plan.half_width);
         let mid = 0.5 * plan.size[1];

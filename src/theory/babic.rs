@@ -1,4 +1,4 @@
-//! Babic's steady 1D kinetic theory of Couette flow between bumpy walls (`PHYSICS.md` §6),
+//! Babic's steady 1D kinetic theory of Couette flow between bumpy walls (`docs/physics.md` §6),
 //! solved by shooting from the centre line.
 //!
 //! Units: disk diameter `σ = 1`, wall speed `u_w = 1` (the equations are homogeneous in the
@@ -402,7 +402,7 @@ mod tests {
 
     #[test]
     fn constitutive_functions_have_their_dilute_hard_disk_limits() {
-        // PHYSICS.md §6: f_p → c, f_m → √π/8, f_k → √π/2 (a_m a_m1 a_m2², a_k a_k1 a_k2²),
+        // docs/physics.md §6: f_p → c, f_m → √π/8, f_k → √π/2 (a_m a_m1 a_m2², a_k a_k1 a_k2²),
         // f_g/c² → 8/√π, and χ → 1.
         let c = 1e-9;
         let f = Constitutive::at(c);

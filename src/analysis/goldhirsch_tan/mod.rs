@@ -1,5 +1,5 @@
 //! Goldhirsch & Tan's cumulative-distribution fit of the single-particle velocity
-//! distribution `f1 = exp(−b0 − b1 v − b2 v²)` with Fourier harmonics (`PHYSICS.md` §5).
+//! distribution `f1 = exp(−b0 − b1 v − b2 v²)` with Fourier harmonics (`docs/physics.md` §5).
 //!
 //! Velocities are scaled by `v_s = √⟨|c|²⟩` for the numerics; every coefficient is reported
 //! in the units of the input (`b0` carries the normalization `∫ f d²c = 1`).

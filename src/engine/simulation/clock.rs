@@ -70,10 +70,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         for l in &mut self.loose {
             *l = remap(*l);
         }
-        if L::TRACKS_HISTORY {
+        if self.law.tracks_history() {
             pages::permute(&mut self.last_collision, &order);
         }
-        if L::CAN_COLLAPSE {
+        if self.law.can_collapse() {
             pages::permute(&mut self.streak, &order);
         }
         pages::permute(&mut self.ids, &order);

@@ -229,8 +229,8 @@ struct SpeciesData {
 }
 
 /// Last collision times, allocated only for laws that track them.
-fn history<L: CollisionLaw>(n: usize) -> Vec<f64> {
-    if L::TRACKS_HISTORY {
+fn history(law: &impl CollisionLaw, n: usize) -> Vec<f64> {
+    if law.tracks_history() {
         pages::filled(n, f64::NEG_INFINITY)
     } else {
         Vec::new()
@@ -238,8 +238,8 @@ fn history<L: CollisionLaw>(n: usize) -> Vec<f64> {
 }
 
 /// Rapid-collision streaks, allocated only for laws that can collapse.
-fn collapse_streaks<L: CollisionLaw>(n: usize) -> Vec<u16> {
-    if L::CAN_COLLAPSE {
+fn collapse_streaks(law: &impl CollisionLaw, n: usize) -> Vec<u16> {
+    if law.can_collapse() {
         pages::filled(n, 0)
     } else {
         Vec::new()
@@ -556,6 +556,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             .collect();
         let all_images = ncols < 8 || nrows < 8;
         let rebase_interval = ((options.rebase_every * n as f64) as u64).max(1000);
+        let (last_collision, streak) = (history(&law, n), collapse_streaks(&law, n));
         let mut sim = Self {
             shear_velocity: boundary.shear_velocity(),
             boundary,
@@ -565,8 +566,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             disks,
             plans: pages::filled(n, NO_PLAN),
             ids: pages::collected(0..n as u32),
-            last_collision: history::<L>(n),
-            streak: collapse_streaks::<L>(n),
+            last_collision,
+            streak,
             lists: CellLists::new(grid.cell_count(), n),
             grid,
             size,
@@ -645,8 +646,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         &self.law
     }
 
-    /// Replaces the collision law (e.g. after the elastic phase). Takes effect at once.
+    /// Replaces the collision law (e.g. after the elastic phase). Takes effect at once. A law
+    /// that tracks what the one before did not (collision histories, collapse streaks) starts
+    /// them empty: no collision counts as recent.
     pub fn set_law(&mut self, law: L) {
+        let n = self.disks.len();
+        if law.tracks_history() && self.last_collision.len() != n {
+            self.last_collision = history(&law, n);
+        }
+        if law.can_collapse() && self.streak.len() != n {
+            self.streak = collapse_streaks(&law, n);
+        }
         self.law = law;
     }
 
@@ -673,6 +683,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// continues inelastic). Histories start empty: no collision counts as recent.
     pub fn with_law<L2: CollisionLaw>(self, law: L2) -> Simulation<B, L2, C> {
         let n = self.disks.len();
+        let (last_collision, streak) = (history(&law, n), collapse_streaks(&law, n));
         Simulation {
             boundary: self.boundary,
             law,
@@ -681,8 +692,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             disks: self.disks,
             plans: self.plans,
             ids: self.ids,
-            last_collision: history::<L2>(n),
-            streak: collapse_streaks::<L2>(n),
+            last_collision,
+            streak,
             grid: self.grid,
             lists: self.lists,
             size: self.size,
@@ -1213,7 +1224,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.species[a.species as usize].inv_mass,
             self.species[b.species as usize].inv_mass,
         );
-        let (since_i, since_j) = if L::TRACKS_HISTORY {
+        let (since_i, since_j) = if self.law.tracks_history() {
             (t - self.last_collision[i], t - self.last_collision[j])
         } else {
             (f64::INFINITY, f64::INFINITY)
@@ -1234,10 +1245,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 impulse,
             });
         }
-        if L::CAN_COLLAPSE && self.law.nominal() < 1.0 {
+        if self.law.can_collapse() && self.law.nominal() < 1.0 {
             self.watch_collapse(i, j, since_i, since_j)?;
         }
-        if L::TRACKS_HISTORY {
+        if self.law.tracks_history() {
             self.last_collision[i] = t;
             self.last_collision[j] = t;
         }

@@ -37,8 +37,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         // A law's protection against collapse (TC model, speed threshold) covers wall
         // contacts too: where it would make a binary collision elastic, the contact is.
         let mut e = s.wall.restitution;
-        if L::TRACKS_HISTORY || self.law.nominal() < 1.0 {
-            let since = if L::TRACKS_HISTORY {
+        if self.law.tracks_history() || self.law.nominal() < 1.0 {
+            let since = if self.law.tracks_history() {
                 t - self.last_collision[i]
             } else {
                 f64::INFINITY
@@ -47,7 +47,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             if self.law.nominal() < 1.0 && self.law.restitution(g_n, since, f64::INFINITY) == 1.0 {
                 e = 1.0;
             }
-            if L::TRACKS_HISTORY {
+            if self.law.tracks_history() {
                 self.last_collision[i] = t;
             }
         }

@@ -144,13 +144,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let mut particles: Vec<u32> = active.iter().map(|&(_, i)| self.ids[i]).collect();
         particles.sort_unstable();
         let e = self.law.nominal();
-        let mut advice = if L::CAN_COLLAPSE {
+        let mut advice = if self.law.can_collapse() {
             format!(
                 "Hard disks with constant restitution {e} stall here: protect the run with the TC \
                  model (a duration of e.g. {:.3e}) or a speed threshold",
                 1e-4 * self.mean_collision_interval
             )
-        } else if L::TRACKS_HISTORY {
+        } else if self.law.tracks_history() {
             format!(
                 "The TC model in force does not break it at restitution {e}: lengthen its \
                  duration or raise the restitution"

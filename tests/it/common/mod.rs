@@ -1,5 +1,4 @@
 //! Helpers shared by the physics tests.
-#![allow(dead_code)]
 
 use granular_edmd::init;
 use granular_edmd::prelude::*;

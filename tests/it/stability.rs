@@ -3,8 +3,7 @@
 //! error it should, never a panic, a hang or an overlap; runs are deterministic and restart
 //! bit-identically from a checkpoint.
 
-mod common;
-use common::stability;
+use crate::common::{self, stability};
 use granular_edmd::prelude::*;
 
 #[test]

@@ -1,7 +1,7 @@
 //! The engine against an independent all-pairs event-driven reference (no cells, no lazy
 //! update, every image tried): the same early collisions, pair by pair and time by time.
 
-mod common;
+use crate::common;
 use granular_edmd::geometry::contact_time;
 use granular_edmd::prelude::*;
 

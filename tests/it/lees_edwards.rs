@@ -1,7 +1,7 @@
 //! Lees–Edwards shear: conservation of peculiar momentum, the scheduling invariant with cells
 //! of exactly one diameter, and results that do not depend on the cell scheme.
 
-mod common;
+use crate::common;
 use granular_edmd::prelude::*;
 use granular_edmd::stats::block_average;
 

@@ -2,7 +2,7 @@
 //! isotropic; under shear the work of the shear equals the dissipation; the kinetic stress
 //! uses peculiar velocities; a measured run writes fields that add back up to the particles.
 
-mod common;
+use crate::common;
 use granular_edmd::measure::CollisionStats;
 use granular_edmd::prelude::*;
 use granular_edmd::stats::block_average;

@@ -1,7 +1,7 @@
 //! Elastic hard disks in a periodic box: exact energy conservation, no overlaps, the
 //! Enskog–Henderson equation of state, and a Maxwellian (flatness 2).
 
-mod common;
+use crate::common;
 use granular_edmd::prelude::*;
 use granular_edmd::stats::block_average;
 use std::f64::consts::PI;

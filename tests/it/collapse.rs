@@ -1,7 +1,7 @@
 //! Inelastic collapse: without protection the run stops with an error that names the
 //! particles and suggests the TC model; with the TC model the same run goes on.
 
-mod common;
+use crate::common;
 use granular_edmd::prelude::*;
 
 fn dense_cooling_gas() -> (Periodic, Vec<Species>, Vec<Particle>) {

@@ -1,7 +1,7 @@
 //! Homogeneous cooling: the temperature falls with the number of collisions as Haff's law
 //! says, `T = T0 exp(−(1−e²) C/N)` with the 2D Sonine correction, while the gas is homogeneous.
 
-mod common;
+use crate::common;
 use granular_edmd::prelude::*;
 
 /// Least-squares slope of y against x.

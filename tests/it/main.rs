@@ -1,0 +1,31 @@
+//! The integration tests, one test crate: each module is one file of tests (its own doc says what it checks), and they link the library once.
+
+mod babic_theory;
+mod chute;
+mod collapse;
+mod common;
+mod cooling;
+mod couette;
+mod elastic_gas;
+mod f1_likelihood;
+mod fuzz;
+mod goldhirsch_tan;
+mod gravity;
+#[cfg(feature = "cli")]
+mod interrupt;
+mod lees_edwards;
+mod measurement;
+mod no_panic;
+mod npy;
+mod probe;
+mod reference;
+#[cfg(feature = "cli")]
+mod resume;
+mod run_fuzz;
+mod scene;
+mod stability;
+mod stall;
+#[cfg(feature = "cli")]
+mod sweep;
+mod trajectory;
+mod walls;

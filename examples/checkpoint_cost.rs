@@ -2,7 +2,7 @@
 //! one process, and the size of a checkpoint.
 //!
 //! ```text
-//! cargo run --release --example checkpoint_cost -- [--n 200000] [--every 2] [--repeat 2]
+//! cargo run --release --features examples --example checkpoint_cost -- [--n 200000] [--every 2] [--repeat 2]
 //! ```
 //!
 //! Each pair runs the same scene (elastic 5, transient 5, sampling 20 collisions per

@@ -1,6 +1,6 @@
 //! Coverage study of the two f1 estimators on samples of known f1: bias (rms relative error of
 //! b1(θ), b2(θ)) and the distribution of (estimate − truth)/error per coefficient, against M.
-//! `cargo run --release --example f1_coverage [-- --samples K]`.
+//! `cargo run --release --features examples --example f1_coverage [-- --samples K]`.
 
 use granular_edmd::analysis::f1_form::GtForm;
 use granular_edmd::analysis::f1_likelihood::{self as mle, LikelihoodOptions};

@@ -1,5 +1,5 @@
 //! Wall time of the Goldhirsch–Tan fit on 10⁶ velocities (an anisotropic Gaussian sample),
-//! without and with the bootstrap: `cargo run --release --example fit_speed`.
+//! without and with the bootstrap: `cargo run --release --features examples --example fit_speed`.
 
 use granular_edmd::analysis::goldhirsch_tan::{FitOptions, fit_velocities};
 use rand::SeedableRng;

@@ -1,6 +1,6 @@
-//! The stability suite as a table: `cargo run --release --example stability` runs the fast
+//! The stability suite as a table: `cargo run --release --features examples --example stability` runs the fast
 //! cases (those `cargo test --release --test stability` asserts); `-- --long` adds 10⁹
-//! events and N = 2×10⁶. Prints the Markdown table of the README's "Where it holds".
+//! events and N = 2×10⁶. Prints the Markdown table of `docs/limits.md`.
 
 #[path = "../tests/it/common/stability.rs"]
 mod stability;

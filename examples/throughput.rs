@@ -1,12 +1,13 @@
 //! Whole-run throughput on Goldhirsch–Tan's System I and at other N (area fraction 0.05).
 //!
-//! `cargo run --release --example throughput` runs System I (N = 2×10⁵) with each calendar,
+//! `cargo run --release --features examples --example throughput` runs System I (N = 2×10⁵) with each calendar,
 //! then N = 2×10³ … 2×10⁶ with the default one (the calendar queue), each in its own process
 //! so that the peak memory is its own.
 //! `-- --n N [--calendar heap|tournament|queue] [--cpp C] [--repeat K]` measures one case (K
 //! consecutive windows of C collisions per particle: also their median rate); with
 //! `--ab A,B` two calendars in one process, K alternating windows each (names as for
 //! `--calendar`, plus `any-queue`, `any-tournament`: the run-time choice the drivers use,
+//! `driver`: the queue with the law also chosen at run time, as scene runs have it,
 //! `queue@R`: the queue rebasing and re-sorting every R events per particle, `cell@C`:
 //! the queue with cells of C diameters (the default is ~0.57 disks per cell), and
 //! `no-prefetch` / `prefetch`: the queue without / with prefetching whatever the size;
@@ -20,6 +21,7 @@
 use granular_edmd::engine::calendar::{
     AnyCalendar, Calendar, CalendarKind, CalendarQueue, IndexedHeap, TournamentTree,
 };
+use granular_edmd::law::AnyLaw;
 use granular_edmd::prelude::*;
 use granular_edmd::scene::Scene;
 use std::process::Command;
@@ -150,6 +152,14 @@ fn named_run(name: &str, n: usize) -> Box<dyn FnMut(u64)> {
         "heap" => steady_run::<IndexedHeap>(n),
         "any-queue" => any(CalendarKind::CalendarQueue),
         "any-tournament" => any(CalendarKind::Tournament),
+        "driver" => {
+            // The scene drivers' engine: law and calendar both chosen at run time.
+            let sim = steady::<AnyCalendar>(n);
+            let law = AnyLaw::Constant(*sim.law());
+            let mut sim = sim.with_law(law);
+            sim.use_calendar(|slots| AnyCalendar::new(CalendarKind::CalendarQueue, slots));
+            Box::new(move |k| sim.run_collisions(k, &mut ()).unwrap())
+        }
         other => panic!("unknown calendar {other}"),
     }
 }

@@ -46,14 +46,38 @@
 //! figures), `parallel` (sweeps on a thread pool). `default-features = false` gives the
 //! engine, scenes, measurement and analysis alone.
 //!
-//! The README (results against the papers, validation, performance) is the project's manual:
-//! `README.md` beside this crate's `Cargo.toml`.
+//! The manual (scenes and outputs, the physics with its sources, the papers' reproductions,
+//! validation, performance, architecture) is in `docs/` beside this crate's `Cargo.toml`;
+//! `README.md` is its front page.
 #![warn(missing_docs)]
 
-/// The README's code blocks, compiled and run as doctests.
+/// The code blocks of the README and of the manual's chapters, compiled and run as doctests.
 #[cfg(doctest)]
-#[doc = include_str!("../README.md")]
-pub struct ReadmeDoctests;
+mod manual {
+    macro_rules! chapters {
+        ($($name:ident = $file:literal),* $(,)?) => {
+            $(
+                #[doc = include_str!(concat!("../", $file))]
+                pub struct $name;
+            )*
+        };
+    }
+    chapters! {
+        Readme = "README.md",
+        Running = "docs/running.md",
+        Physics = "docs/physics.md",
+        Periodic = "docs/periodic.md",
+        F1Fit = "docs/f1-fit.md",
+        Couette = "docs/couette.md",
+        Chute = "docs/chute.md",
+        Library = "docs/library.md",
+        Validation = "docs/validation.md",
+        Limits = "docs/limits.md",
+        Performance = "docs/performance.md",
+        Engine = "docs/engine.md",
+        Architecture = "docs/architecture.md",
+    }
+}
 
 pub mod analysis;
 pub mod boundary;

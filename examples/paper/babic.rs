@@ -1,7 +1,7 @@
 //! Babic's Couette flows: steady profiles and transients of cases I–IV against the kinetic
 //! theory, limit cycles of the cyclic flows A1–A3, cost of each run.
 //!
-//! `cargo run --release --example babic [-- --out out/babic --img docs/img] [--sweep]`
+//! `cargo run --release --features examples --example babic [-- --out out/babic --img docs/img] [--sweep]`
 //! Runs the seven bundled scenes (two at a time), writes each run's folder, the plots
 //! `babic_case_i_profile.png` (w, c and u against Babic's steady theory, `theory::babic`),
 //! `babic_transients.png`, `babic_cycles.png`, and prints Markdown tables. `--sweep` adds

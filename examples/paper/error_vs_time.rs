@@ -1,7 +1,7 @@
 //! Standard error against wall time for System I's observables (T_particle, T_cell, flatness,
 //! P_xy, P_xx − P_yy) at N = 2×10³, 2×10⁴, 2×10⁵: the 1/√t law and what a given accuracy costs.
 //!
-//! `cargo run --release --example error_vs_time [-- --out out/error_vs_time]`
+//! `cargo run --release --features examples --example error_vs_time [-- --out out/error_vs_time]`
 //! Writes `error_vs_time.npy` (rows: N, samples, wall seconds, then value and standard error
 //! of each observable), `error_vs_time.png` (log–log) and prints a Markdown table.
 

@@ -2,7 +2,7 @@
 //! (N = 200000, U = 100, Lx = Ly = 1, ν = 0.05), with the dilute Jenkins–Richman (Grad)
 //! line, their printed empirical fit, our own fit of A and B, and the stress ratios.
 //!
-//! `cargo run --release --example fig1 [-- --n 200000 --transient 45 --sampling 50 --out out/fig1]`
+//! `cargo run --release --features examples --example fig1 [-- --n 200000 --transient 45 --sampling 50 --out out/fig1]`
 //! Runs the sweep in parallel (one run per core), then writes `fig1.npy`, `fig1.png`,
 //! `fig1_stress.png`, `fig1.json` and prints a Markdown table.
 

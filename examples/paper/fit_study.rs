@@ -5,8 +5,8 @@
 //! second fit, and the likelihood fit over all speeds.
 //!
 //! Needs `cargo run --release` (System I, `out/system_i`) and
-//! `cargo run --release --example fig1` (`out/fig1/e=*`) first; then
-//! `cargo run --release --example fit_study` writes `out/fit_study/`.
+//! `cargo run --release --features examples --example fig1` (`out/fig1/e=*`) first; then
+//! `cargo run --release --features examples --example fit_study` writes `out/fit_study/`.
 
 use granular_edmd::analysis::f1_form::Coefficients;
 use granular_edmd::analysis::f1_likelihood::{self as mle, LikelihoodOptions};

@@ -3,7 +3,7 @@
 //! of its transverse trajectory (`P ∝ f^β`, Table 1: β ≈ −2.4, −2.8, −3.06), its rms
 //! transverse velocity and force against φ, and what each run cost.
 //!
-//! `cargo run --release --example intruder [-- --out out/intruder --img out/intruder --duration 400]`
+//! `cargo run --release --features examples --example intruder [-- --out out/intruder --img out/intruder --duration 400]`
 
 #[path = "../common/args.rs"]
 mod args;

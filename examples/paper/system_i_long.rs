@@ -1,7 +1,7 @@
 //! System I run long: T_particle, T_cell, flatness and stresses every collision per particle
 //! up to 1000, block statistics over late windows, and the density field late in the run.
 //!
-//! `cargo run --release --example system_i_long [-- --cpp 1000 --n 200000 --seed 1 --out out/system_i_long]`
+//! `cargo run --release --features examples --example system_i_long [-- --cpp 1000 --n 200000 --seed 1 --out out/system_i_long]`
 //! (`-- --from DIR/series.npy --n N` redoes the table and plot from a saved series)
 //! Writes `series.npy` (rows: collisions per particle, then the columns of [`NAMES`]),
 //! `series.png` (each observable over its late mean), `density_CCCC.npy`/`.png` (the 100×100

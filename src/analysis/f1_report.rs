@@ -46,7 +46,7 @@ pub struct Seconds {
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
     /// The estimator the summary and the plots lead with: the likelihood fit when it ran
-    /// (its error on known f1 is the smaller, see the README), else GT.
+    /// (its error on known f1 is the smaller, see `docs/f1-fit.md`), else GT.
     pub lead: &'static str,
     /// Density and temperature windows the velocities came from (`null` for a plain array).
     pub window: Option<[Window; 2]>,

@@ -167,7 +167,7 @@ fn in_steady_flow_gravity_power_equals_dissipation_and_the_base_carries_the_weig
     }
 }
 
-/// A chute that flows steadily (see the README's angle scan): Azanza's base and hold-up at
+/// A chute that flows steadily (see the angle scan in `docs/chute.md`): Azanza's base and hold-up at
 /// θ = 0.19 with a TC duration of 10⁻³ √(D/g).
 fn steady_scene() -> ChuteScene {
     azanza(&[

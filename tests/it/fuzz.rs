@@ -4,42 +4,95 @@
 use granular_edmd::scene::{SYSTEM_I, Scene};
 use proptest::prelude::*;
 
-/// Every numeric key of the bundled scene.
-const KEYS: [&str; 12] = [
-    "system.n_particles",
-    "system.area_fraction",
-    "boundary.shear_velocity",
-    "collision.restitution",
-    "collision.tc",
-    "collision.g_min",
-    "initial.temperature",
-    "run.elastic_collisions_per_particle",
-    "run.transient_collisions_per_particle",
-    "run.sampling_collisions_per_particle",
-    "run.sample_interval",
-    "engine.cell_size",
+/// Which numbers a key accepts.
+type Range = fn(f64) -> bool;
+
+/// Every numeric key of the bundled scene, with the values it accepts there (System I's
+/// other values fixed: 50 sampled collisions per particle, a sample every one). Written from
+/// the keys' documented ranges, not from the validation code, so that a check that went
+/// missing or a range that drifted shows.
+const KEYS: [(&str, Range); 12] = [
+    ("system.n_particles", |v| {
+        v.fract() == 0.0 && (2.0..=1e8).contains(&v)
+    }),
+    ("system.area_fraction", |v| {
+        v > 0.0 && v < granular_edmd::init::HEXAGONAL_LIMIT
+    }),
+    ("boundary.shear_velocity", |v| v.abs() <= 1e100),
+    ("collision.restitution", |v| (0.0..=1.0).contains(&v)),
+    ("collision.tc", |v| v > 0.0 && v <= 1e100),
+    ("collision.g_min", |v| v > 0.0 && v <= 1e100),
+    ("initial.temperature", |v| v > 0.0 && v <= 1e100),
+    ("run.elastic_collisions_per_particle", |v| {
+        (0.0..=1e9).contains(&v)
+    }),
+    ("run.transient_collisions_per_particle", |v| {
+        (0.0..=1e9).contains(&v)
+    }),
+    // At least one sample interval, at most 10^7 samples.
+    ("run.sampling_collisions_per_particle", |v| {
+        (1.0..=1e7).contains(&v)
+    }),
+    ("run.sample_interval", |v| (5e-6..=50.0).contains(&v)),
+    ("engine.cell_size", |v| (1.0..=100.0).contains(&v)),
 ];
 
-#[test]
-fn every_key_rejects_wrong_types_and_absurd_values_by_name() {
-    for key in KEYS
-        .iter()
-        .chain(&["measure.grid", "measure.snapshots", "initial.seed"])
-    {
-        for value in [
-            "\"text\"", "-1", "0", "nan", "inf", "-inf", "1e300", "[1, 2]", "true",
-        ] {
-            match Scene::system_i(&[format!("{key}={value}")]) {
-                Ok(s) => assert!(s.validate().is_ok()),
-                Err(e) => {
-                    let msg = e.to_string();
-                    let leaf = key.rsplit('.').next().unwrap();
-                    assert!(
-                        msg.contains(leaf),
-                        "`{key}={value}` gave an error that does not name the key: {msg}"
-                    );
-                }
+/// Whether `key = value` should be accepted: `value` must read as a number (an integer
+/// where the key counts) inside the key's range.
+fn acceptable(key: &str, accepts: Range, value: &str) -> bool {
+    let Ok(table) = format!("v = {value}").parse::<toml::Table>() else {
+        return false;
+    };
+    let number = match table.get("v") {
+        Some(toml::Value::Integer(i)) => *i as f64,
+        Some(toml::Value::Float(f)) if key != "system.n_particles" => *f,
+        _ => return false,
+    };
+    accepts(number)
+}
+
+/// Applies `key = value` to System I: accepted exactly when the key's range holds it, and a
+/// refusal names the key.
+fn check(key: &str, accepts: Range, value: &str) -> std::result::Result<(), String> {
+    let expected = acceptable(key, accepts, value);
+    match Scene::system_i(&[format!("{key}={value}")]) {
+        Ok(_) if expected => Ok(()),
+        Ok(_) => Err(format!("`{key}={value}` was accepted")),
+        Err(e) if expected => Err(format!("`{key}={value}` was refused: {e}")),
+        Err(e) => {
+            let msg = e.to_string();
+            if msg.contains(key) {
+                Ok(())
+            } else {
+                Err(format!(
+                    "`{key}={value}` was refused without naming the key: {msg}"
+                ))
             }
+        }
+    }
+}
+
+#[test]
+fn every_key_takes_its_range_and_refuses_the_rest_by_name() {
+    for (key, accepts) in KEYS {
+        for value in [
+            "\"text\"", "-1", "0", "1", "0.5", "2", "nan", "inf", "-inf", "1e300", "[1, 2]", "true",
+        ] {
+            check(key, accepts, value).unwrap();
+        }
+    }
+    for (key, accepted) in [
+        ("measure.grid", ["1", "100"]),
+        ("measure.snapshots", ["0", "20"]),
+        ("initial.seed", ["0", "18446744073709551615"]),
+    ] {
+        for value in accepted {
+            check(key, |_| true, value).unwrap();
+        }
+        for value in [
+            "\"text\"", "-1", "0.5", "nan", "inf", "1e300", "[1, 2]", "true",
+        ] {
+            check(key, |_| false, value).unwrap();
         }
     }
 }
@@ -61,13 +114,17 @@ proptest! {
     }
 
     #[test]
-    fn any_key_value_override_is_handled(key in prop::sample::select(KEYS.to_vec()), value in prop_oneof![
-        any::<f64>().prop_map(|v| format!("{v:e}")),
-        any::<i64>().prop_map(|v| v.to_string()),
-        ".{0,12}",
-    ]) {
-        if let Ok(scene) = Scene::system_i(&[format!("{key}={value}")]) {
-            prop_assert!(scene.validate().is_ok());
+    fn any_key_value_override_is_accepted_exactly_in_range(
+        (key, accepts) in prop::sample::select(KEYS.to_vec()),
+        value in prop_oneof![
+            any::<f64>().prop_map(|v| format!("{v:e}")),
+            (-3.0f64..3.0).prop_map(|x| format!("{:e}", 10f64.powf(x))),
+            any::<i64>().prop_map(|v| v.to_string()),
+            ".{0,12}",
+        ],
+    ) {
+        if let Err(e) = check(key, accepts, &value) {
+            prop_assert!(false, "{}", e);
         }
     }
 

@@ -27,5 +27,6 @@ mod stability;
 mod stall;
 #[cfg(feature = "cli")]
 mod sweep;
+mod sweep_library;
 mod trajectory;
 mod walls;

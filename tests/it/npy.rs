@@ -63,10 +63,22 @@ fn unsupported_numpy_files_are_named_errors() {
     assert!(e.contains("8 bytes after the data"), "{e}");
 }
 
-/// numpy reads what we write (values, shape, dtype); skipped when python3 with numpy is not
-/// installed.
+/// numpy reads what we write (values, shape, dtype). Without python3 and numpy the test has
+/// nothing to ask and says so, unless `GEDMD_REQUIRE_NUMPY` is set (CI sets it): then a
+/// missing numpy fails too. numpy refusing our file always fails.
 #[test]
 fn numpy_reads_our_files() {
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import numpy"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        assert!(
+            std::env::var_os("GEDMD_REQUIRE_NUMPY").is_none(),
+            "GEDMD_REQUIRE_NUMPY is set, but python3 cannot import numpy"
+        );
+        eprintln!("not checked: python3 with numpy is not available");
+        return;
+    }
     let dir = std::env::temp_dir().join(format!("gedmd-npy-numpy-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let (f, u) = (dir.join("f.npy"), dir.join("u.npy"));
@@ -79,16 +91,16 @@ fn numpy_reads_our_files() {
     );
     let out = std::process::Command::new("python3")
         .args(["-c", &script])
-        .output();
+        .output()
+        .expect("python3 ran a moment ago");
     std::fs::remove_dir_all(&dir).ok();
-    match out {
-        Ok(o) if o.status.success() => {
-            let text = String::from_utf8_lossy(&o.stdout);
-            assert_eq!(
-                text.trim(),
-                "float64 (3, 2) [[0.5, -1.0], [2.0, 1e+300], [-0.0, 7.25]] uint32 (4,) [0, 1, 4000000000, 7]"
-            );
-        }
-        _ => eprintln!("skipped: python3 with numpy is not available"),
-    }
+    assert!(
+        out.status.success(),
+        "numpy refused our files: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).trim(),
+        "float64 (3, 2) [[0.5, -1.0], [2.0, 1e+300], [-0.0, 7.25]] uint32 (4,) [0, 1, 4000000000, 7]"
+    );
 }

@@ -18,6 +18,19 @@ use std::time::Duration;
 const CASE_SECONDS: u64 = 60;
 /// Engine events per case.
 const MAX_EVENTS: u64 = 200_000;
+/// The least share of cases that must run to the end (finish, or fit), against refusals and
+/// typed stops, so that a property that saw only refusals cannot pass. The generators aim at
+/// valid inputs; with the seeds below, 206 of 300 periodic cases, 222 of 300 Couette cases
+/// and 61 of 200 velocity arrays (most of the rest deliberately tiny or degenerate) ran to
+/// the end. Another seed or generator moves a share by its binomial spread, √(p(1−p)/n):
+/// 2.7%, 2.5% and 3.3% at the default case counts. Each floor sits five spreads below the
+/// measured share, so that reseeding does not trip it and a change that refuses or stops a
+/// sixth of the valid inputs does.
+const MIN_FINISHED_PERIODIC: f64 = 0.55;
+/// See [`MIN_FINISHED_PERIODIC`].
+const MIN_FINISHED_COUETTE: f64 = 0.60;
+/// See [`MIN_FINISHED_PERIODIC`].
+const MIN_FITTED: f64 = 0.14;
 
 fn cases(default: u32) -> u32 {
     std::env::var("GEDMD_FUZZ_CASES")
@@ -350,23 +363,30 @@ impl Tally {
         Ok(())
     }
 
-    fn print(&self, what: &str) {
+    /// Prints the outcomes and checks that at least `share` of the cases ran to the end:
+    /// a property that only saw refusals and stops would test nothing.
+    fn report(&self, what: &str, share: f64) {
+        let [refused, finished, stopped] =
+            [&self.refused, &self.finished, &self.stopped].map(|c| c.load(Ordering::Relaxed));
         println!(
-            "{what}: {} refused up front, {} finished, {} stopped with a typed error",
-            self.refused.load(Ordering::Relaxed),
-            self.finished.load(Ordering::Relaxed),
-            self.stopped.load(Ordering::Relaxed)
+            "{what}: {refused} refused up front, {finished} finished, {stopped} stopped with a typed error"
+        );
+        let all = refused + finished + stopped;
+        assert!(
+            finished as f64 >= share * all as f64,
+            "{what}: only {finished} of {all} cases finished, fewer than {share} of them"
         );
     }
 }
 
-/// Errors a valid scene may still end with: none of them is a panic or a wrong answer.
+/// Errors a valid scene may still end with: none of them is a panic or a wrong answer. An
+/// `InvalidState` (the engine finding its own state broken: overlaps, a missed event) is not
+/// among them: from a scene that passed validation it is a bug.
 fn acceptable(e: &Error) -> bool {
     matches!(
         e,
         Error::Scene { .. }
             | Error::InfeasiblePacking(_)
-            | Error::InvalidState(_)
             | Error::Collapse { .. }
             | Error::Stall { .. }
             | Error::NoEvents
@@ -408,7 +428,7 @@ fn periodic_and_sheared_scenes_finish_or_fail_cleanly() {
             })
         })
         .unwrap();
-    tally.print("periodic / Lees–Edwards");
+    tally.report("periodic / Lees–Edwards", MIN_FINISHED_PERIODIC);
 }
 
 #[test]
@@ -427,7 +447,7 @@ fn couette_scenes_finish_or_fail_cleanly() {
             })
         })
         .unwrap();
-    tally.print("Couette");
+    tally.report("Couette", MIN_FINISHED_COUETTE);
 }
 
 /// Velocity arrays a user might hand to `fit`: any size, scale, shift, anisotropy,
@@ -510,9 +530,11 @@ fn fit_on_generated_velocities_finishes_or_fails_cleanly() {
             Ok(())
         })
         .unwrap();
-    println!(
-        "fit: {} fitted, {} refused with a typed error",
-        fitted.load(Ordering::Relaxed),
-        refused.load(Ordering::Relaxed)
+    let (fitted, refused) = (fitted.into_inner(), refused.into_inner());
+    println!("fit: {fitted} fitted, {refused} refused with a typed error");
+    assert!(
+        fitted as f64 >= MIN_FITTED * (fitted + refused) as f64,
+        "fit: only {fitted} of {} arrays fitted, fewer than {MIN_FITTED} of them",
+        fitted + refused
     );
 }

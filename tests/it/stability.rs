@@ -1,4 +1,4 @@
-//! The stability suite (fast cases; `cargo run --release --example stability -- --long` runs
+//! The stability suite (fast cases; `cargo run --release --features examples --example stability -- --long` runs
 //! the long ones): every case either runs with its invariants intact or stops with the
 //! error it should, never a panic, a hang or an overlap; runs are deterministic and restart
 //! bit-identically from a checkpoint.

@@ -43,7 +43,7 @@ pub trait Calendar: Send + Sync {
 #[serde(rename_all = "snake_case")]
 pub enum CalendarKind {
     /// Calendar queue: buckets of equal time width, O(1) per update (default: as fast as the
-    /// tree at N = 2×10³, up to ~1.15× faster from 2×10⁴ on, see the README).
+    /// tree at N = 2×10³, up to ~1.15× faster from 2×10⁴ on, see `docs/performance.md`).
     #[default]
     CalendarQueue,
     /// Complete binary tournament tree.

@@ -25,7 +25,7 @@ pub use crate::particle::{Particle, Species};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EngineOptions {
     /// Cell side in units of the largest diameter of the disks kept in cells (≥ 1; a few
-    /// much larger disks stay out of the cells, see the README); `None`: chosen for about
+    /// much larger disks stay out of the cells, see `docs/engine.md`); `None`: chosen for about
     /// 0.57 particles per cell (3 diameters in System I), never below that diameter. Boxes
     /// too small for three such cells a side get three smaller ones.
     pub cell_size: Option<f64>,

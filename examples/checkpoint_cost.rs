@@ -11,7 +11,7 @@
 //! event-loop times over the number written. The default schedule (every 10 wall-clock
 //! minutes) then costs that time every 600 s.
 
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::periodic::PeriodicScene;
 
 #[path = "common/args.rs"]
 mod args;
@@ -37,17 +37,17 @@ fn main() -> granular_edmd::error::Result<()> {
         if checkpoints {
             o.push(format!("run.checkpoint_every={every}"));
         }
-        Scene::system_i(&o)
+        PeriodicScene::system_i(&o)
     };
     let (plain, with) = (scene(false)?, scene(true)?);
     let (mut ratios, mut per_checkpoint, mut largest) = (Vec::new(), Vec::new(), 0u64);
     for _ in 0..repeat {
         let _ = std::fs::remove_dir_all(&dir);
-        let a = granular_edmd::run::run(&plain, Some(&dir), &mut |_| {})?;
+        let a = granular_edmd::scenes::periodic::run(&plain, Some(&dir), &mut |_| {})?;
         let _ = std::fs::remove_dir_all(&dir);
         let ck = dir.join(granular_edmd::checkpoint::FOLDER);
         let mut seen = std::collections::HashSet::new();
-        let b = granular_edmd::run::run(&with, Some(&dir), &mut |_| {
+        let b = granular_edmd::scenes::periodic::run(&with, Some(&dir), &mut |_| {
             for e in std::fs::read_dir(&ck).into_iter().flatten().flatten() {
                 largest = largest.max(e.metadata().map_or(0, |m| m.len()));
                 if e.file_name().to_string_lossy().ends_with(".bin") {
@@ -56,7 +56,7 @@ fn main() -> granular_edmd::error::Result<()> {
             }
         })?;
         let written = seen.len();
-        let loop_time = |s: &granular_edmd::run::RunSummary| {
+        let loop_time = |s: &granular_edmd::scenes::periodic::PeriodicSummary| {
             let p = s.phase_seconds;
             p.elastic + p.transient + p.sampling
         };

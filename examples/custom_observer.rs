@@ -40,7 +40,7 @@ fn main() -> Result<()> {
     let options = EngineOptions::default();
     let mut sim: Simulation<_, _> = Simulation::new(boundary, law, &species, &particles, options)?;
     sim.run_collisions(10 * n as u64 / 2, &mut ())?; // lose the initial condition
-    let (t, _) = granular_edmd::run::temperature_and_flatness(&sim);
+    let (t, _) = granular_edmd::scenes::periodic::temperature_and_flatness(&sim);
     let mut speeds = ImpactSpeeds {
         width: 0.25 * t.sqrt(),
         counts: vec![0; 24],
@@ -49,7 +49,7 @@ fn main() -> Result<()> {
     let mut virial = Virial::default();
     // Two observers at once: a pair of observers is an observer.
     sim.run_collisions(n as u64 / 2, &mut (&mut speeds, &mut virial))?;
-    let (t_end, _) = granular_edmd::run::temperature_and_flatness(&sim);
+    let (t_end, _) = granular_edmd::scenes::periodic::temperature_and_flatness(&sim);
     let mean = speeds.sum / virial.collisions as f64;
     let t_mid = 0.5 * (t + t_end);
     println!(

@@ -23,7 +23,7 @@ use granular_edmd::engine::calendar::{
 };
 use granular_edmd::law::AnyLaw;
 use granular_edmd::prelude::*;
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::periodic::PeriodicScene;
 use std::process::Command;
 use std::time::Instant;
 
@@ -49,7 +49,7 @@ fn steady_with<C: Calendar>(
     n: usize,
     tune: impl FnOnce(&mut EngineOptions),
 ) -> Simulation<LeesEdwards, ConstantRestitution, C> {
-    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let scene = PeriodicScene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let b = scene.lees_edwards();
     let particles =
@@ -64,7 +64,7 @@ fn steady_with<C: Calendar>(
     };
     tune(&mut options);
     let mut sim: Simulation<_, _, C> =
-        Simulation::new(b, law.elastic_variant(), &species, &particles, options).unwrap();
+        Simulation::with_calendar(b, law.elastic_variant(), &species, &particles, options).unwrap();
     let per = |c: f64| (c * n as f64 / 2.0) as u64;
     sim.run_collisions(per(5.0), &mut ()).unwrap();
     sim.set_law(law);
@@ -192,7 +192,7 @@ fn calendars_ab(names: [&str; 2], n: usize, cpp: f64, repeat: usize) {
 /// collision observer and 100×100 fields (computed once per block), on the same System I run.
 fn overhead(n: usize, blocks: usize) {
     use granular_edmd::measure::{CollisionStats, Fields};
-    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let scene = PeriodicScene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let size = scene.system.box_size;
     let b = scene.lees_edwards();
@@ -235,7 +235,7 @@ fn overhead(n: usize, blocks: usize) {
 /// and on every core, alternating: seconds of the initial condition and of the engine's
 /// construction (overlap check, cells, first predictions, calendar), and their medians.
 fn setup_ab(n: usize, repeat: usize) {
-    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let scene = PeriodicScene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let law = ConstantRestitution {
         e: scene.collision.restitution,

@@ -18,10 +18,7 @@
 //! version is checked before the body is decoded, so a checkpoint of another version is a
 //! clear error, never a misread.
 
-use crate::chute::ChuteScene;
-use crate::couette::CouetteScene;
 use crate::error::{Error, Result};
-use crate::scene::Scene;
 pub use crate::schedule::Schedule;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -51,183 +48,36 @@ pub fn program_identity() -> String {
 /// is saved as a [`crate::law::AnyLaw`]).
 pub(crate) const RUN_FORMAT: u32 = 3;
 
-/// The scene a checkpoint came from, as resolved (file and overrides applied).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum SavedScene {
-    /// A periodic or Lees–Edwards scene.
-    Periodic(Scene),
-    /// A wall-driven Couette scene.
-    Couette(CouetteScene),
-    /// A gravity-driven chute scene.
-    Chute(ChuteScene),
-}
-
-impl SavedScene {
-    /// The scene's name.
-    pub fn name(&self) -> &str {
-        match self {
-            SavedScene::Periodic(s) => &s.name,
-            SavedScene::Couette(s) => &s.name,
-            SavedScene::Chute(s) => &s.name,
-        }
-    }
-
-    /// The scene as TOML (the form a scene file has; a parsed scene reads back equal).
-    pub fn to_toml(&self) -> Result<String> {
-        match self {
-            SavedScene::Periodic(s) => toml::to_string(s),
-            SavedScene::Couette(s) => toml::to_string(s),
-            SavedScene::Chute(s) => toml::to_string(s),
-        }
-        .map_err(|e| Error::Input(format!("scene `{}` as TOML: {e}", self.name())))
-    }
-
-    /// The scene's kind as stored in a checkpoint.
-    fn kind(&self) -> u8 {
-        match self {
-            SavedScene::Periodic(_) => 0,
-            SavedScene::Couette(_) => 1,
-            SavedScene::Chute(_) => 2,
-        }
-    }
-
-    /// The kind of scene a TOML text is (by its tables).
-    fn kind_of(text: &str) -> u8 {
-        if ChuteScene::is_chute(text) {
-            2
-        } else if CouetteScene::is_couette(text) {
-            1
-        } else {
-            0
-        }
-    }
-
-    /// The scene of this kind from TOML written by [`Self::to_toml`] (not validated).
-    fn from_toml(kind: u8, text: &str) -> std::result::Result<Self, String> {
-        let e = |e: toml::de::Error| e.to_string();
-        Ok(match kind {
-            0 => SavedScene::Periodic(toml::from_str(text).map_err(e)?),
-            1 => SavedScene::Couette(toml::from_str(text).map_err(e)?),
-            2 => SavedScene::Chute(toml::from_str(text).map_err(e)?),
-            k => return Err(format!("unknown scene kind {k}")),
-        })
-    }
-
-    /// This scene with the keys that may change on resume (checkpoint schedule, event budget,
-    /// memory limit) taken from `other`.
-    fn with_free_keys_of(&self, other: &SavedScene) -> SavedScene {
-        let mut s = self.clone();
-        match (&mut s, other) {
-            (SavedScene::Periodic(a), SavedScene::Periodic(b)) => {
-                a.run.checkpoint_every = b.run.checkpoint_every;
-                a.run.checkpoint_minutes = b.run.checkpoint_minutes;
-                a.engine.max_events = b.engine.max_events;
-                a.engine.memory_limit_gib = b.engine.memory_limit_gib;
-            }
-            (SavedScene::Couette(a), SavedScene::Couette(b)) => {
-                a.run.checkpoint_every = b.run.checkpoint_every;
-                a.run.checkpoint_minutes = b.run.checkpoint_minutes;
-                a.engine.max_events = b.engine.max_events;
-                a.engine.memory_limit_gib = b.engine.memory_limit_gib;
-            }
-            (SavedScene::Chute(a), SavedScene::Chute(b)) => {
-                a.run.checkpoint_every = b.run.checkpoint_every;
-                a.run.checkpoint_minutes = b.run.checkpoint_minutes;
-                a.engine.max_events = b.engine.max_events;
-                a.engine.memory_limit_gib = b.engine.memory_limit_gib;
-            }
-            _ => {}
-        }
-        s
-    }
-
-    /// Checks that `given` (the scene a user asks to resume with) is the checkpoint's scene,
-    /// except for the keys that may change on resume: `run.checkpoint_every`,
-    /// `run.checkpoint_minutes`, `engine.max_events`, `engine.memory_limit_gib`. The error
-    /// lists every key that differs with both values.
-    pub fn check_same(&self, given: &SavedScene) -> Result<()> {
-        let saved = self.with_free_keys_of(given);
-        if &saved == given {
-            return Ok(());
-        }
-        let kind = |s: &SavedScene| match s {
-            SavedScene::Periodic(_) => "periodic or Lees–Edwards",
-            SavedScene::Couette(_) => "Couette",
-            SavedScene::Chute(_) => "chute",
-        };
-        if std::mem::discriminant(&saved) != std::mem::discriminant(given) {
-            return Err(Error::Input(format!(
-                "the checkpoint is of a {} scene, the scene given is a {} scene",
-                kind(&saved),
-                kind(given)
-            )));
-        }
-        let json = |s: &SavedScene| {
-            match s {
-                SavedScene::Periodic(s) => serde_json::to_value(s),
-                SavedScene::Couette(s) => serde_json::to_value(s),
-                SavedScene::Chute(s) => serde_json::to_value(s),
-            }
-            .unwrap_or_default()
-        };
-        let mut diffs = Vec::new();
-        differences("", &json(&saved), &json(given), &mut diffs);
-        Err(Error::Input(format!(
-            "the scene differs from the checkpoint's: {} (resume with the checkpoint's scene: \
-             `run --resume DIR` alone; only run.checkpoint_every, run.checkpoint_minutes, \
-             engine.max_events and engine.memory_limit_gib may change)",
-            diffs.join("; ")
-        )))
-    }
-}
-
-/// Leaf keys where `a` and `b` differ, as `key: a in the checkpoint, b given`.
-fn differences(key: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
-    use serde_json::Value;
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => {
-            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
-            keys.sort();
-            keys.dedup();
-            for k in keys {
-                let sub = if key.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{key}.{k}")
-                };
-                differences(
-                    &sub,
-                    x.get(k).unwrap_or(&Value::Null),
-                    y.get(k).unwrap_or(&Value::Null),
-                    out,
-                );
-            }
-        }
-        _ if a != b => out.push(format!("`{key}` = {a} in the checkpoint, {b} given")),
-        _ => {}
-    }
+/// A scene as a checkpoint records it: the code of its kind and its TOML text. The
+/// checkpoint format knows no scene kind; `crate::scenes::AnyScene` reads and writes these.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SceneText {
+    /// The kind's code (see `crate::scenes::Kind`).
+    pub kind: u8,
+    /// The scene as TOML (overrides applied).
+    pub toml: String,
 }
 
 /// The scene file a run writes into its output folder, `scene.toml`: the scene as run
 /// (overrides applied), so that the folder says what made it.
 pub const SCENE_FILE: &str = "scene.toml";
 
-/// Creates the output folder `out` and writes [`SCENE_FILE`] into it.
-pub(crate) fn write_scene(out: &Path, scene: &SavedScene) -> Result<()> {
+/// Creates the output folder `out` and writes the scene's TOML `text` into it as
+/// [`SCENE_FILE`].
+pub(crate) fn write_scene(out: &Path, text: &str) -> Result<()> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    crate::io::write_atomic(&out.join(SCENE_FILE), scene.to_toml()?.as_bytes())
+    crate::io::write_atomic(&out.join(SCENE_FILE), text.as_bytes())
 }
 
-/// The scene a run wrote into `out` ([`SCENE_FILE`]), if any.
-pub fn read_scene(out: &Path) -> Result<Option<SavedScene>> {
+/// The text of the scene a run wrote into `out` ([`SCENE_FILE`]), if any, with the file's
+/// path.
+pub fn read_scene(out: &Path) -> Result<Option<(String, PathBuf)>> {
     let path = out.join(SCENE_FILE);
     if !path.is_file() {
         return Ok(None);
     }
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    SavedScene::from_toml(SavedScene::kind_of(&text), &text)
-        .map(Some)
-        .map_err(|e| Error::Input(format!("{}: {e}", path.display())))
+    Ok(Some((text, path)))
 }
 
 /// Whether the run in `out` has written any checkpoint file (valid or not).
@@ -236,16 +86,10 @@ pub fn any(out: &Path) -> bool {
     dir.is_dir() && list(&dir).is_ok_and(|l| !l.is_empty())
 }
 
-/// Whether `progress` is `every` past `last` (to within rounding: progress is counted in
-/// whole sample intervals).
-pub(crate) fn reached(progress: f64, last: f64, every: f64) -> bool {
-    progress - last >= every * (1.0 - 1e-9)
-}
-
 /// Writes one run's checkpoints into `<out>/checkpoints`.
 pub(crate) struct Writer {
     dir: PathBuf,
-    scene: SavedScene,
+    scene: SceneText,
     schedule: Schedule,
     last_progress: f64,
     last_time: Instant,
@@ -257,7 +101,7 @@ impl Writer {
     /// A writer for a run at `progress` whose next checkpoint gets number `next`.
     pub(crate) fn new(
         out: &Path,
-        scene: SavedScene,
+        scene: SceneText,
         schedule: Schedule,
         progress: f64,
         next: u64,
@@ -277,7 +121,7 @@ impl Writer {
         let by_progress = self
             .schedule
             .every
-            .is_some_and(|e| reached(progress, self.last_progress, e));
+            .is_some_and(|e| crate::schedule::reached(progress, self.last_progress, e));
         let by_clock = self.schedule.minutes > 0.0
             && self.last_time.elapsed().as_secs_f64() >= 60.0 * self.schedule.minutes;
         by_progress || by_clock
@@ -340,10 +184,10 @@ struct Body<'a> {
     state: &'a [u8],
 }
 
-fn encode(scene: &SavedScene, sequence: u64, state: &[u8]) -> Result<Vec<u8>> {
+fn encode(scene: &SceneText, sequence: u64, state: &[u8]) -> Result<Vec<u8>> {
     let body = Body {
-        kind: scene.kind(),
-        scene: scene.to_toml()?,
+        kind: scene.kind,
+        scene: scene.toml.clone(),
         sequence,
         state,
     };
@@ -367,14 +211,21 @@ fn encode(scene: &SavedScene, sequence: u64, state: &[u8]) -> Result<Vec<u8>> {
 pub struct Checkpoint {
     /// The file.
     pub path: PathBuf,
-    /// The scene the run came from.
-    pub scene: SavedScene,
+    /// The scene the run came from (`crate::scenes::AnyScene::of_checkpoint` reads it).
+    pub scene: SceneText,
     /// Its number in the run (0 for the first).
     pub sequence: u64,
     /// Newer files in the folder that could not be used, each with the reason (e.g. a file
     /// cut short by a crash); the checkpoint above is the newest valid one.
     pub skipped: Vec<String>,
     pub(crate) state: Vec<u8>,
+}
+
+impl Checkpoint {
+    /// What a resumed run's summary says of [`Checkpoint::skipped`]: `skipped <file>: <reason>`.
+    pub fn skipped_warnings(&self) -> impl Iterator<Item = String> + '_ {
+        self.skipped.iter().map(|s| format!("skipped {s}"))
+    }
 }
 
 /// Why a file is not a usable checkpoint; `Foreign` ones (another version) are never
@@ -386,7 +237,7 @@ enum Bad {
     Foreign(String),
 }
 
-fn decode(bytes: &[u8]) -> std::result::Result<(SavedScene, u64, Vec<u8>), Bad> {
+fn decode(bytes: &[u8]) -> std::result::Result<(SceneText, u64, Vec<u8>), Bad> {
     let damaged = |m: String| Bad::Damaged(m);
     if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
         return Err(damaged(
@@ -439,8 +290,10 @@ fn decode(bytes: &[u8]) -> std::result::Result<(SavedScene, u64, Vec<u8>), Bad> 
     }
     let body: Body = postcard::from_bytes(&bytes[header..end])
         .map_err(|e| damaged(format!("its body does not decode ({e})")))?;
-    let scene = SavedScene::from_toml(body.kind, &body.scene)
-        .map_err(|e| damaged(format!("its scene does not read back ({e})")))?;
+    let scene = SceneText {
+        kind: body.kind,
+        toml: body.scene,
+    };
     Ok((scene, body.sequence, body.state.to_vec()))
 }
 
@@ -541,8 +394,11 @@ pub(crate) fn encode_state<T: Serialize>(state: &T) -> Vec<u8> {
 mod tests {
     use super::*;
 
-    fn scene() -> SavedScene {
-        SavedScene::Periodic(Scene::system_i(&[]).unwrap())
+    fn scene() -> SceneText {
+        SceneText {
+            kind: 1,
+            toml: "name = \"x\"\n".into(),
+        }
     }
 
     #[test]
@@ -570,52 +426,5 @@ mod tests {
         foreign.extend_from_slice(&crc.to_le_bytes());
         assert!(matches!(decode(&foreign), Err(Bad::Foreign(_))));
         assert!(reason(&foreign).contains(&id));
-    }
-
-    #[test]
-    fn every_bundled_scene_reads_back_equal() {
-        for entry in std::fs::read_dir("data/scenes").unwrap() {
-            let path = entry.unwrap().path();
-            let text = std::fs::read_to_string(&path).unwrap();
-            let name = path.display().to_string();
-            let scene = if ChuteScene::is_chute(&text) {
-                SavedScene::Chute(ChuteScene::parse(&text, &name, &[]).unwrap())
-            } else if CouetteScene::is_couette(&text) {
-                SavedScene::Couette(CouetteScene::parse(&text, &name, &[]).unwrap())
-            } else {
-                SavedScene::Periodic(Scene::parse(&text, &name, &[]).unwrap())
-            };
-            let bytes = encode(&scene, 0, &[]).unwrap();
-            let back = decode(&bytes).ok().unwrap().0;
-            assert_eq!(back, scene, "{name}");
-        }
-    }
-
-    #[test]
-    fn scene_differences_are_listed_by_key() {
-        let a = scene();
-        let b = SavedScene::Periodic(
-            Scene::system_i(&[
-                "collision.restitution=0.7".into(),
-                "run.checkpoint_every=3".into(),
-                "engine.max_events=1000".into(),
-            ])
-            .unwrap(),
-        );
-        let e = a.check_same(&b).unwrap_err().to_string();
-        assert!(
-            e.contains("`collision.restitution` = 0.6 in the checkpoint, 0.7 given"),
-            "{e}"
-        );
-        assert!(!e.contains("`run.checkpoint_every`"), "{e}");
-        assert!(!e.contains("`engine.max_events`"), "{e}");
-        let c = SavedScene::Periodic(
-            Scene::system_i(&[
-                "run.checkpoint_every=3".into(),
-                "engine.max_events=9".into(),
-            ])
-            .unwrap(),
-        );
-        a.check_same(&c).unwrap();
     }
 }

@@ -1,8 +1,8 @@
 //! The one run loop every scene kind goes through — stretches of the engine between samples, with stop requests, the event budget, checkpoints, trajectory frames and probes handled alike — and [`Probe`], a measurement of one's own that sees every sample and the end of a run.
 
 use crate::boundary::Boundary;
-use crate::checkpoint::{SavedScene, Schedule};
-use crate::dispatch::Engine;
+use crate::checkpoint::{Checkpoint, SceneText, Schedule};
+use crate::dispatch::{Engine, choose_calendar};
 use crate::error::Result;
 
 use crate::particle::Particle;
@@ -151,11 +151,54 @@ pub(crate) trait Stages<B: Boundary> {
     fn pause(&mut self) {}
 }
 
+/// What every scene kind does before its run: with an output folder, creates it and writes
+/// the scene into it as `scene.toml`, then, for a fresh run, removes the checkpoints an
+/// earlier run left there, or, to resume, checks that `resume` is a checkpoint of this scene
+/// (see [`crate::scenes::spec::check_same`]).
+pub(crate) fn begin(
+    scene: &SceneText,
+    out: Option<&Path>,
+    resume: Option<&Checkpoint>,
+) -> Result<()> {
+    if let Some(ck) = resume {
+        crate::scenes::spec::check_same(&ck.scene, scene)?;
+    }
+    if let Some(dir) = out {
+        crate::checkpoint::write_scene(dir, &scene.toml)?;
+        if resume.is_none() {
+            crate::checkpoint::clear_folder(dir)?;
+        }
+    }
+    Ok(())
+}
+
+/// The engine and driver state of a run: restored from `resume` when given (then `true`),
+/// else made by `build`; either way then given the scene's calendar and event budget.
+pub(crate) fn restore_or_build<B: Boundary, D: serde::de::DeserializeOwned>(
+    resume: Option<&Checkpoint>,
+    engine: &crate::scenes::spec::EngineSpec,
+    build: impl FnOnce() -> Result<(Engine<B>, D)>,
+) -> Result<(Engine<B>, D, bool)> {
+    let (mut sim, state, restored) = match resume {
+        Some(ck) => {
+            let (state, bytes): (D, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
+            (crate::engine::Simulation::restore(&bytes)?, state, true)
+        }
+        None => {
+            let (sim, state) = build()?;
+            (sim, state, false)
+        }
+    };
+    choose_calendar(&mut sim, engine.calendar);
+    sim.set_event_limit(engine.max_events.unwrap_or(u64::MAX));
+    Ok((sim, state, restored))
+}
+
 /// Where a run writes: its output folder, the scene checkpoints save, their schedule, the
 /// `[output]` table and the species' diameters (for trajectories).
 pub(crate) struct Outputs<'a> {
     pub dir: Option<&'a Path>,
-    pub scene: SavedScene,
+    pub scene: SceneText,
     pub schedule: Schedule,
     pub output: &'a Option<OutputSpec>,
     pub diameters: &'a [f64],

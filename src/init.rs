@@ -217,7 +217,47 @@ pub fn velocities<B: Boundary>(
         .collect()
 }
 
-/// Particles for `counts[s]` disks of each species at temperature `t0`.
+/// A gas to place in a box: how many disks of each species, at what temperature, from which
+/// seed. [`Gas::place`] draws their positions (random sequential addition, no overlaps) and
+/// Maxwellian velocities about the boundary's streaming profile.
+///
+/// ```
+/// use granular_edmd::prelude::*;
+///
+/// let boundary = Periodic { size: [40.0, 40.0] };
+/// let species = [Species { diameter: 1.0, mass: 1.0 }];
+/// let gas = Gas { species: &species, counts: &[100], temperature: 1.0, seed: 7 };
+/// let particles = gas.place(&boundary)?;
+/// assert_eq!(particles.len(), 100);
+/// # Ok::<(), granular_edmd::error::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct Gas<'a> {
+    /// The species (diameters, masses).
+    pub species: &'a [Species],
+    /// Disks of each species.
+    pub counts: &'a [usize],
+    /// Temperature `T = ½⟨|c|²⟩` of the velocities.
+    pub temperature: f64,
+    /// Seed of the positions and velocities.
+    pub seed: u64,
+}
+
+impl Gas<'_> {
+    /// The gas's particles in `boundary` (see [`particles`]).
+    pub fn place<B: Boundary>(&self, boundary: &B) -> Result<Vec<Particle>> {
+        particles(
+            boundary,
+            self.species,
+            self.counts,
+            self.temperature,
+            self.seed,
+        )
+    }
+}
+
+/// Particles for `counts[s]` disks of each species at temperature `t0` (the positional form
+/// of [`Gas::place`]).
 pub fn particles<B: Boundary>(
     boundary: &B,
     species: &[Species],

@@ -21,7 +21,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Reads a number that JSON output wrote as `null` because it was not finite (serde_json
 /// writes `NaN` and `±∞` as `null`) back as `NaN`.
-pub fn number_or_null<'de, D: serde::Deserializer<'de>>(
+pub(crate) fn number_or_null<'de, D: serde::Deserializer<'de>>(
     d: D,
 ) -> std::result::Result<f64, D::Error> {
     use serde::Deserialize;

@@ -4,6 +4,20 @@
 //!
 //! # Quick start
 //!
+//! A scene built in code and run as the command line runs it:
+//!
+//! ```
+//! use granular_edmd::prelude::*;
+//!
+//! let mut scene = PeriodicScene::system_i(&[])?; // Goldhirsch & Tan's System I, smaller
+//! scene.system.n_particles = 2000;
+//! let summary = periodic::run(&scene, None, &mut |_progress| {})?;
+//! assert!(summary.temperature.mean > 0.0 && summary.temperature.stderr > 0.0);
+//! # Ok::<(), granular_edmd::error::Error>(())
+//! ```
+//!
+//! The engine alone, stepped by hand:
+//!
 //! ```
 //! use granular_edmd::prelude::*;
 //!
@@ -11,21 +25,22 @@
 //! let side = (2000.0 * std::f64::consts::PI / 0.4_f64).sqrt();
 //! let boundary = Periodic { size: [side, side] };
 //! let species = [Species { diameter: 1.0, mass: 1.0 }];
-//! let particles = granular_edmd::init::particles(&boundary, &species, &[2000], 1.0, 7)?;
-//! let mut sim: Simulation<_, _> = Simulation::new(
-//!     boundary, ConstantRestitution { e: 0.9 }, &species, &particles, EngineOptions::default(),
-//! )?;
+//! let gas = Gas { species: &species, counts: &[2000], temperature: 1.0, seed: 7 };
+//! let particles = gas.place(&boundary)?;
+//! let law = ConstantRestitution { e: 0.9 };
+//! let mut sim = Simulation::new(boundary, law, &species, &particles, EngineOptions::default())?;
 //! sim.run_collisions(10_000, &mut ())?;
-//! let (t, _flatness) = granular_edmd::run::temperature_and_flatness(&sim);
+//! let (t, _flatness) = periodic::temperature_and_flatness(&sim);
 //! assert!(t < 1.0); // a free inelastic gas cools (Haff's law)
 //! # Ok::<(), granular_edmd::error::Error>(())
 //! ```
 //!
-//! Whole scenes (TOML files, as the command line runs them) go through [`scene::Scene`] and
-//! [`run::run`] (periodic and Lees–Edwards), [`couette::run`] (wall-driven channels) or
-//! [`chute::run()`] (gravity-driven chute flows); [`kind::SceneKind`] puts the three kinds
-//! behind one trait (read, check, run into a folder, summary), on which [`sweep`] runs
-//! grids of any kind of scene.
+//! The three scene kinds are peers in [`scenes`]: [`scenes::periodic`] (periodic and
+//! Lees–Edwards boxes), [`scenes::couette`] (wall-driven channels) and [`scenes::chute`]
+//! (gravity-driven chute flows), each with its scene type, `run(scene, out, progress)`,
+//! `run_probed` and `resume`, and its summary. [`scenes::AnyScene`] holds a scene of any kind
+//! (read from a file by its tables, [`scenes::Kind::of`]); [`scenes::SceneKind`] puts the
+//! kinds behind one trait, on which [`sweep`] runs grids of any kind of scene.
 //!
 //! # Module map
 //!
@@ -33,7 +48,7 @@
 //! |---|---|
 //! | plain data, geometry and laws | [`particle`] (disks, species), [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
 //! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs, [`engine::flight`] (parabolic flights) |
-//! | scenes and runs | [`scene`], [`kind`], [`dispatch`], [`init`], [`run`], [`couette`], [`chute`], [`sweep`], [`resources`], [`checkpoint`], [`stop`], [`drive`] (the run loop; [`drive::Probe`]) |
+//! | scenes and runs | [`scenes`] (the three kinds and what they share), [`init`], [`dispatch`], [`drive`] (the one run loop; [`drive::Probe`]), [`sweep`], [`resources`], [`checkpoint`] (the file format), [`schedule`], [`stop`] |
 //! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages), [`summary`] (what every summary shares) |
 //! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
 //! | files | [`npy`], [`io`], [`snapshot`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |
@@ -82,8 +97,6 @@ mod manual {
 pub mod analysis;
 pub mod boundary;
 pub mod checkpoint;
-pub mod chute;
-pub mod couette;
 pub mod dispatch;
 pub mod drive;
 pub mod engine;
@@ -91,15 +104,13 @@ pub mod error;
 pub mod geometry;
 pub mod init;
 pub mod io;
-pub mod kind;
 pub mod law;
 pub mod measure;
 pub mod npy;
 pub mod particle;
 pub mod plot;
 pub mod resources;
-pub mod run;
-pub mod scene;
+pub mod scenes;
 pub mod schedule;
 pub mod snapshot;
 pub mod stats;
@@ -111,13 +122,19 @@ pub mod trajectory;
 mod validate;
 pub mod wall;
 
-/// The types most programs need.
+/// What it takes to build and run a scene in code: the engine and its parts, initial
+/// conditions, and the three scene kinds with their runs.
 pub mod prelude {
     pub use crate::boundary::{Boundary, LeesEdwards, Periodic};
     pub use crate::engine::calendar::{Calendar, CalendarQueue, IndexedHeap, TournamentTree};
     pub use crate::engine::observer::{CollisionLog, CollisionRecord, Observer, Virial};
     pub use crate::engine::{EngineOptions, EventCounts, EventKind, Particle, Simulation, Species};
     pub use crate::error::{Error, Result};
+    pub use crate::init::Gas;
     pub use crate::law::{CollisionLaw, ConstantRestitution, Elastic, SpeedThreshold, TcModel};
+    pub use crate::scenes::chute::{self, ChuteScene};
+    pub use crate::scenes::couette::{self, CouetteScene};
+    pub use crate::scenes::periodic::{self, PeriodicScene, PeriodicSummary};
+    pub use crate::scenes::{AnyScene, Kind, Progress};
     pub use crate::wall::{Bumps, Chute, Wall, WallRecord, WallSpeed, Walls};
 }

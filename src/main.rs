@@ -1,12 +1,11 @@
 //! The `granular-edmd` command line: run scenes and write their summaries.
 
 use clap::{Parser, Subcommand};
-use granular_edmd::checkpoint::{Checkpoint, SavedScene};
-use granular_edmd::chute::ChuteScene;
-use granular_edmd::couette::CouetteScene;
+use granular_edmd::checkpoint::Checkpoint;
 use granular_edmd::error::{Error, Result};
-use granular_edmd::kind::SceneKind;
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::couette::CouetteScene;
+use granular_edmd::scenes::periodic::PeriodicScene;
+use granular_edmd::scenes::{AnyScene, Kind, KindWork, SceneKind};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
@@ -206,8 +205,8 @@ fn run_command(
 ) -> Result<()> {
     let Some(dir) = resume else {
         let scene = match &scene {
-            Some(path) => load(path, &overrides)?,
-            None => SavedScene::Periodic(Scene::system_i(&overrides)?),
+            Some(path) => AnyScene::load(path, &overrides)?,
+            None => AnyScene::Periodic(PeriodicScene::system_i(&overrides)?),
         };
         let out = out.unwrap_or_else(|| Path::new("out").join(scene.name()));
         return run_any(&scene, &out, None, quiet);
@@ -221,10 +220,10 @@ fn run_command(
             return Ok(());
         }
         // Killed before its first checkpoint: the same run again, from its scene.
-        if let Some(saved) = granular_edmd::checkpoint::read_scene(&dir)? {
+        if let Some(saved) = AnyScene::of_folder(&dir)? {
             let scene = match &scene {
-                Some(path) => load(path, &overrides)?,
-                None => with_overrides(&saved, &overrides)?,
+                Some(path) => AnyScene::load(path, &overrides)?,
+                None => saved.with_overrides(&overrides)?,
             };
             saved.check_same(&scene)?;
             eprintln!(
@@ -239,15 +238,16 @@ fn run_command(
     for s in &checkpoint.skipped {
         eprintln!("warning: skipped {s}");
     }
+    let saved = AnyScene::of_checkpoint(&checkpoint)?;
     let scene = match &scene {
-        Some(path) => load(path, &overrides)?,
-        None if overrides.is_empty() => checkpoint.scene.clone(),
-        None => with_overrides(&checkpoint.scene, &overrides)?,
+        Some(path) => AnyScene::load(path, &overrides)?,
+        None if overrides.is_empty() => saved.clone(),
+        None => saved.with_overrides(&overrides)?,
     };
-    checkpoint.scene.check_same(&scene)?;
+    saved.check_same(&scene)?;
     eprintln!(
         "resuming {} from {}",
-        checkpoint.scene.name(),
+        saved.name(),
         checkpoint.path.display()
     );
     run_any(&scene, &dir, Some(&checkpoint), quiet)
@@ -275,8 +275,9 @@ fn fit_command(
         (None, Some(dir), Some(d), Some(t)) => {
             let path = dir.join("summary.json");
             let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-            let summary: granular_edmd::run::RunSummary = serde_json::from_str(&text)
-                .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
+            let summary: granular_edmd::scenes::periodic::PeriodicSummary =
+                serde_json::from_str(&text)
+                    .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
             let snaps = granular_edmd::snapshot::read(&dir)?;
             granular_edmd::analysis::velocities::window_velocities(
                 &snaps.frames,
@@ -325,7 +326,7 @@ fn theory_command(
     }: TheoryArgs,
 ) -> Result<()> {
     let text = std::fs::read_to_string(&scene).map_err(|e| Error::io(&scene, e))?;
-    if !CouetteScene::is_couette(&text) {
+    if Kind::of(&text) != Kind::Couette {
         return Err(Error::Input(format!(
             "{}: Babic's theory is for Couette scenes (with a [channel] table)",
             scene.display()
@@ -356,17 +357,24 @@ fn sweep_command(args: SweepArgs) -> Result<()> {
             path.display().to_string(),
         ),
         None => (
-            granular_edmd::scene::SYSTEM_I.to_string(),
+            granular_edmd::scenes::periodic::SYSTEM_I.to_string(),
             "<bundled system_i.toml>".to_string(),
         ),
     };
-    let kind = granular_edmd::kind::kind_of(&text);
-    if kind == ChuteScene::KIND {
-        sweep_kind::<ChuteScene>(args, text, source)
-    } else if kind == CouetteScene::KIND {
-        sweep_kind::<CouetteScene>(args, text, source)
-    } else {
-        sweep_kind::<Scene>(args, text, source)
+    Kind::of(&text).work(Sweep { args, text, source })
+}
+
+/// A sweep waiting for the type of its scene's kind.
+struct Sweep {
+    args: SweepArgs,
+    text: String,
+    source: String,
+}
+
+impl KindWork for Sweep {
+    type Output = Result<()>;
+    fn run<K: SceneKind>(self) -> Result<()> {
+        sweep_kind::<K>(self.args, self.text, self.source)
     }
 }
 
@@ -459,15 +467,15 @@ fn sweep_kind<K: SceneKind>(
 
 /// `granular-edmd sweep collect DIR`, for the kind of scene the sweep in `dir` ran.
 fn collect_command(dir: &Path) -> Result<()> {
-    use granular_edmd::sweep::{collect, kind_in};
-    let kind = kind_in(dir)?;
-    if kind == ChuteScene::KIND {
-        report_sweep(dir, &collect::<ChuteScene>(dir)?)
-    } else if kind == CouetteScene::KIND {
-        report_sweep(dir, &collect::<CouetteScene>(dir)?)
-    } else {
-        report_sweep(dir, &collect::<Scene>(dir)?)
+    /// `collect` waiting for the type of the sweep's kind.
+    struct Collect<'a>(&'a Path);
+    impl KindWork for Collect<'_> {
+        type Output = Result<()>;
+        fn run<K: SceneKind>(self) -> Result<()> {
+            report_sweep(self.0, &granular_edmd::sweep::collect::<K>(self.0)?)
+        }
     }
+    granular_edmd::sweep::kind_in(dir)?.work(Collect(dir))
 }
 
 /// Prints a sweep's finished, failed and missing tasks (each finished one with its first
@@ -540,41 +548,33 @@ fn warn(warnings: &[String]) {
     }
 }
 
-/// Reads a scene file of either kind (a `[channel]` table makes it a Couette scene).
-fn load(path: &Path, overrides: &[String]) -> Result<SavedScene> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let name = path.display().to_string();
-    Ok(if ChuteScene::is_chute(&text) {
-        SavedScene::Chute(ChuteScene::parse(&text, &name, overrides)?)
-    } else if CouetteScene::is_couette(&text) {
-        SavedScene::Couette(CouetteScene::parse(&text, &name, overrides)?)
-    } else {
-        SavedScene::Periodic(Scene::parse(&text, &name, overrides)?)
-    })
-}
-
-/// A checkpoint's scene with overrides applied (through its TOML form).
-fn with_overrides(scene: &SavedScene, overrides: &[String]) -> Result<SavedScene> {
-    let text = scene.to_toml()?;
-    let name = "<the checkpoint's scene>";
-    Ok(match scene {
-        SavedScene::Periodic(_) => SavedScene::Periodic(Scene::parse(&text, name, overrides)?),
-        SavedScene::Couette(_) => SavedScene::Couette(CouetteScene::parse(&text, name, overrides)?),
-        SavedScene::Chute(_) => SavedScene::Chute(ChuteScene::parse(&text, name, overrides)?),
-    })
-}
-
+/// Runs (or resumes) a scene of any kind into `out`.
 fn run_any(
-    scene: &SavedScene,
+    scene: &AnyScene,
     out: &Path,
     checkpoint: Option<&Checkpoint>,
     quiet: bool,
 ) -> Result<()> {
-    match scene {
-        SavedScene::Periodic(s) => run_kind(s, out, checkpoint, quiet),
-        SavedScene::Couette(s) => run_kind(s, out, checkpoint, quiet),
-        SavedScene::Chute(s) => run_kind(s, out, checkpoint, quiet),
+    /// A run waiting for the type of its scene's kind.
+    struct Run<'a> {
+        scene: &'a AnyScene,
+        out: &'a Path,
+        checkpoint: Option<&'a Checkpoint>,
+        quiet: bool,
     }
+    impl KindWork for Run<'_> {
+        type Output = Result<()>;
+        fn run<K: SceneKind>(self) -> Result<()> {
+            let scene = K::of_any(self.scene).expect("a scene of its own kind");
+            run_kind(scene, self.out, self.checkpoint, self.quiet)
+        }
+    }
+    scene.kind().work(Run {
+        scene,
+        out,
+        checkpoint,
+        quiet,
+    })
 }
 
 /// Whether `dir` holds a complete run (`summary.json` with `"complete": true`).
@@ -612,11 +612,7 @@ fn run_kind<K: SceneKind>(
     )?;
     let mut printed = scene.warnings();
     warn(&printed);
-    printed.extend(
-        checkpoint
-            .iter()
-            .flat_map(|c| c.skipped.iter().map(|s| format!("skipped {s}"))),
-    );
+    printed.extend(checkpoint.iter().flat_map(|c| c.skipped_warnings()));
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let bar = if quiet {
         ProgressBar::hidden()
@@ -641,7 +637,7 @@ fn run_kind<K: SceneKind>(
             )
             .progress_chars("=> "),
     );
-    let mut show = |p: granular_edmd::kind::Progress| {
+    let mut show = |p: granular_edmd::scenes::Progress| {
         if counts_collisions {
             bar.set_length(p.total as u64);
             bar.set_position(p.done as u64);

@@ -33,3 +33,9 @@ pub(crate) fn validate_schedule(table: &str, s: Schedule) -> Result<()> {
     }
     Ok(())
 }
+
+/// Whether `progress` is `every` past `last` (to within rounding: progress is counted in
+/// whole sample intervals).
+pub(crate) fn reached(progress: f64, last: f64, every: f64) -> bool {
+    progress - last >= every * (1.0 - 1e-9)
+}

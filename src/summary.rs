@@ -4,8 +4,8 @@ use crate::engine::EventCounts;
 use serde::{Deserialize, Serialize};
 
 /// The part of `summary.json` that every scene kind writes the same way (flattened into
-/// [`crate::run::RunSummary`], [`crate::couette::CouetteSummary`] and
-/// [`crate::chute::ChuteSummary`], so the keys stand at the top level).
+/// [`crate::scenes::periodic::PeriodicSummary`], [`crate::scenes::couette::CouetteSummary`] and
+/// [`crate::scenes::chute::ChuteSummary`], so the keys stand at the top level).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SummaryCore {
     /// Scene name.

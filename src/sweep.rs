@@ -1,8 +1,8 @@
 //! Sweeps: one scene of any kind over a grid of key values and seed replicas, in parallel (feature `parallel`), task by task on a cluster, merged by `collect`.
 
 use crate::error::{Error, Result};
-use crate::kind::{Progress, SceneKind};
-use crate::scene::Scene;
+use crate::scenes::periodic::PeriodicScene;
+use crate::scenes::{AnyScene, Kind, Progress, SceneKind};
 use std::path::Path;
 
 /// One task of a sweep: a point of the parameter grid and, with replicas, a seed.
@@ -20,7 +20,7 @@ pub struct Task {
 /// One finished run of a sweep of scenes of kind `K` (periodic by default).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(bound = "")]
-pub struct SweepRun<K: SceneKind = Scene> {
+pub struct SweepRun<K: SceneKind = PeriodicScene> {
     /// The task.
     pub task: Task,
     /// The run's summary.
@@ -146,7 +146,7 @@ pub const ERROR_FILE: &str = "error.txt";
 
 /// What a sweep (or [`collect`]) ended with.
 #[derive(Clone, Debug)]
-pub struct SweepOutcome<K: SceneKind = Scene> {
+pub struct SweepOutcome<K: SceneKind = PeriodicScene> {
     /// Finished runs, in task order.
     pub runs: Vec<SweepRun<K>>,
     /// Tasks that failed, with their errors (recorded in their folders' `error.txt`).
@@ -157,7 +157,7 @@ pub struct SweepOutcome<K: SceneKind = Scene> {
 
 impl SweepSpec {
     /// The scene of every task, validated, with the tasks (resolved keys); `K` is the
-    /// scene's kind (see [`crate::kind::kind_of`]).
+    /// scene's kind (see [`crate::scenes::Kind::of`]).
     pub fn scenes<K: SceneKind>(&self) -> Result<Vec<(Task, K)>> {
         if self.params.is_empty() || self.params.iter().any(|(_, v)| v.is_empty()) {
             return Err(Error::scene(
@@ -265,7 +265,7 @@ pub fn sweep<K: SceneKind>(
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let list = TaskList {
-        kind: K::KIND.into(),
+        kind: K::KIND.name().into(),
         tasks: all.iter().map(|(t, _)| t.clone()).collect(),
     };
     // Plain structs with string keys: cannot fail.
@@ -320,8 +320,15 @@ pub fn sweep<K: SceneKind>(
 
 /// The scene kind ([`SceneKind::KIND`]) of the sweep in `out`, from its task list (lists
 /// written before sweeps took every kind are of periodic scenes).
-pub fn kind_in(out: &Path) -> Result<String> {
-    Ok(read_tasks(out)?.kind)
+pub fn kind_in(out: &Path) -> Result<Kind> {
+    let list = read_tasks(out)?;
+    Kind::named(&list.kind).ok_or_else(|| {
+        Error::Input(format!(
+            "{}: a sweep of unknown kind `{}`",
+            out.join(TASKS_FILE).display(),
+            list.kind
+        ))
+    })
 }
 
 fn read_tasks(out: &Path) -> Result<TaskList> {
@@ -333,7 +340,7 @@ fn read_tasks(out: &Path) -> Result<TaskList> {
         // The earlier format: a bare list of tasks, of a periodic sweep.
         Err(e) => match serde_json::from_str::<Vec<Task>>(&text) {
             Ok(tasks) => Ok(TaskList {
-                kind: Scene::KIND.into(),
+                kind: PeriodicScene::KIND.name().into(),
                 tasks,
             }),
             Err(_) => Err(bad(e)),
@@ -344,8 +351,8 @@ fn read_tasks(out: &Path) -> Result<TaskList> {
 /// The summary of a complete run of `scene` in `dir`, if that is what `dir` holds; a
 /// folder holding a run of another scene is an error naming the keys that differ.
 fn finished<K: SceneKind>(dir: &Path, scene: &K) -> Result<Option<K::Summary>> {
-    let here = scene.saved();
-    let Some(saved) = crate::checkpoint::read_scene(dir)? else {
+    let here = scene.any();
+    let Some(saved) = AnyScene::of_folder(dir)? else {
         return Ok(None);
     };
     saved
@@ -383,12 +390,12 @@ pub fn collect<K: SceneKind>(out: &Path) -> Result<SweepOutcome<K>> {
 /// The state of every task of the sweep in `out`, from its folders.
 fn scan<K: SceneKind>(out: &Path) -> Result<SweepOutcome<K>> {
     let list = read_tasks(out)?;
-    if list.kind != K::KIND {
+    if list.kind != K::KIND.name() {
         return Err(Error::Input(format!(
             "{} holds a sweep of {} scenes, not {}",
             out.display(),
             list.kind,
-            K::KIND
+            K::KIND.name()
         )));
     }
     let mut outcome = SweepOutcome {
@@ -543,15 +550,15 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let older = r#"[{"name": "a.x=1", "values": [["a.x", "1"]], "seed": null}]"#;
         std::fs::write(dir.join(TASKS_FILE), older).unwrap();
-        assert_eq!(kind_in(&dir).unwrap(), "periodic");
+        assert_eq!(kind_in(&dir).unwrap(), Kind::Periodic);
         assert_eq!(read_tasks(&dir).unwrap().tasks[0].name, "a.x=1");
         let list = TaskList {
             kind: "chute".into(),
             tasks: tasks(&[("chute.angle".into(), vec!["0.2".into()])], Some((1, 2))),
         };
         std::fs::write(dir.join(TASKS_FILE), serde_json::to_string(&list).unwrap()).unwrap();
-        assert_eq!(kind_in(&dir).unwrap(), "chute");
-        let e = scan::<Scene>(&dir).unwrap_err().to_string();
+        assert_eq!(kind_in(&dir).unwrap(), Kind::Chute);
+        let e = scan::<PeriodicScene>(&dir).unwrap_err().to_string();
         assert!(e.contains("a sweep of chute scenes, not periodic"), "{e}");
         std::fs::write(dir.join(TASKS_FILE), "{").unwrap();
         assert!(kind_in(&dir).unwrap_err().to_string().contains(TASKS_FILE));
@@ -560,7 +567,7 @@ mod tests {
 
     #[test]
     fn bare_keys_resolve_to_their_table() {
-        let s = crate::scene::SYSTEM_I;
+        let s = crate::scenes::periodic::SYSTEM_I;
         assert_eq!(
             resolve_key(s, "restitution").unwrap(),
             "collision.restitution"

@@ -151,7 +151,7 @@ impl Writer {
     pub(crate) fn due(&self, progress: f64) -> bool {
         self.mark
             .last
-            .is_none_or(|last| crate::checkpoint::reached(progress, last, self.every))
+            .is_none_or(|last| crate::schedule::reached(progress, last, self.every))
     }
 
     /// Appends a frame of `particles` (id order) at simulated `time`.

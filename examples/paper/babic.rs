@@ -12,8 +12,8 @@
 mod args;
 use args::arg;
 
-use granular_edmd::couette::{self, CouetteRunOutput, CouetteScene, SpeedSpec};
 use granular_edmd::plot::{self, Series};
+use granular_edmd::scenes::couette::{self, CouetteRunOutput, CouetteScene, SpeedSpec};
 use granular_edmd::theory::{BABIC_A, BABIC_B, BABIC_STEADY, babic_transient};
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -36,8 +36,7 @@ fn main() {
         .par_iter()
         .map(|name| {
             let scene = CouetteScene::load(&root.join(format!("{name}.toml")), &[]).unwrap();
-            let result = couette::run(&scene, &mut |_, _| {}).unwrap();
-            couette::write(&result, &out.join(name), true).unwrap();
+            let result = couette::run(&scene, Some(&out.join(name)), &mut |_| {}).unwrap();
             (scene, result)
         })
         .collect();
@@ -294,8 +293,8 @@ fn sweep(root: &std::path::Path, out: &std::path::Path, img: &std::path::Path) {
                 "channel.tc=1e-5".into(),
             ];
             let scene = CouetteScene::load(&root.join("babic_case_i.toml"), &o).unwrap();
-            let r = couette::run(&scene, &mut |_, _| {}).unwrap();
-            couette::write(&r, &out.join(format!("sweep_e{e}_L{l}")), true).unwrap();
+            let dir = out.join(format!("sweep_e{e}_L{l}"));
+            let r = couette::run(&scene, Some(&dir), &mut |_| {}).unwrap();
             let mut q = scene.clone();
             q.channel.area_fraction = inside_mass(&scene, &r.profile);
             (e, l, r.summary, q.theory().ok())
@@ -394,7 +393,7 @@ fn sweep(root: &std::path::Path, out: &std::path::Path, img: &std::path::Path) {
 
 /// Mean concentration the channel `|y| < L` holds (the bumps' valleys hold the rest of the
 /// scene's area fraction).
-fn inside_mass(scene: &CouetteScene, p: &granular_edmd::couette::Profile) -> f64 {
+fn inside_mass(scene: &CouetteScene, p: &granular_edmd::scenes::couette::Profile) -> f64 {
     let strip = scene.run.strip / scene.channel.half_width;
     (0..p.y.len())
         .filter(|&i| p.y[i].abs() <= 1.0)

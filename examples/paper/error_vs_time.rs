@@ -8,8 +8,8 @@
 use granular_edmd::measure::{CollisionStats, Fields};
 use granular_edmd::plot::{self, Series};
 use granular_edmd::prelude::*;
-use granular_edmd::run::{kinetic_stress, temperature_and_flatness};
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::periodic::PeriodicScene;
+use granular_edmd::scenes::periodic::{kinetic_stress, temperature_and_flatness};
 use granular_edmd::stats::{block_average, linear_fit};
 use std::time::Instant;
 
@@ -17,7 +17,7 @@ const NAMES: [&str; 5] = ["T_particle", "T_cell", "flatness", "P_xy", "P_xx-P_yy
 
 /// Per-sample observables of one steady System I run, with the wall time at each sample.
 fn series(n: usize, samples: usize) -> (Vec<[f64; 5]>, Vec<f64>) {
-    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let scene = PeriodicScene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let size = scene.system.box_size;
     let b = scene.lees_edwards();

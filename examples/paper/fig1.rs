@@ -11,8 +11,8 @@ mod args;
 use args::arg;
 
 use granular_edmd::plot::{self, Series};
-use granular_edmd::run::{RunSummary, run};
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::periodic::PeriodicScene;
+use granular_edmd::scenes::periodic::{PeriodicSummary, run};
 use granular_edmd::stats::linear_fit;
 use granular_edmd::theory;
 use rayon::prelude::*;
@@ -22,7 +22,7 @@ fn main() {
     let n = arg("--n", "200000");
     let out = PathBuf::from(arg("--out", "out/fig1"));
     let restitutions = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99];
-    let base = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let base = PeriodicScene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, _) = base.species();
     let (sigma, nu, gamma) = (
         species[0].diameter,
@@ -32,7 +32,7 @@ fn main() {
     let scale = (gamma * sigma / nu).powi(2);
     // Start each run at the dilute-theory temperature so the transient need not heat or
     // cool by orders of magnitude (e = 0.99 relaxes over ~1/(1−e²) collisions per particle).
-    let scenes: Vec<Scene> = restitutions
+    let scenes: Vec<PeriodicScene> = restitutions
         .iter()
         .map(|e| {
             let t0 = theory::dilute_shear_temperature(*e, nu, sigma, gamma);
@@ -42,7 +42,7 @@ fn main() {
             let n_density = 4.0 * nu / (std::f64::consts::PI * sigma * sigma);
             let omega =
                 2.0 * std::f64::consts::PI.sqrt() * n_density * sigma * theory::chi(nu) * t0.sqrt();
-            Scene::system_i(&[
+            PeriodicScene::system_i(&[
                 format!("collision.tc={}", 1e-5 / omega),
                 format!("system.n_particles={n}"),
                 format!("collision.restitution={e}"),
@@ -62,7 +62,7 @@ fn main() {
         })
         .collect();
     // One run per restitution, as many at a time as there are cores.
-    let runs: Vec<RunSummary> = scenes
+    let runs: Vec<PeriodicSummary> = scenes
         .par_iter()
         .map(|scene| {
             let dir = out.join(format!("e={}", scene.collision.restitution));

@@ -298,10 +298,13 @@ fn main() {
     );
     let mut cost = vec![];
     let small_dir = out.join("n20000");
-    let small =
-        granular_edmd::scene::Scene::system_i(&["system.n_particles=20000".into()]).unwrap();
+    let small = granular_edmd::scenes::periodic::PeriodicScene::system_i(&[
+        "system.n_particles=20000".into(),
+    ])
+    .unwrap();
     std::fs::create_dir_all(&small_dir).unwrap();
-    let s_small = granular_edmd::run::run(&small, Some(&small_dir), &mut |_| {}).unwrap();
+    let s_small =
+        granular_edmd::scenes::periodic::run(&small, Some(&small_dir), &mut |_| {}).unwrap();
     std::fs::write(
         small_dir.join("summary.json"),
         serde_json::to_string(&s_small).unwrap(),

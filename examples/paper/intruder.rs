@@ -10,8 +10,8 @@ mod args;
 use args::arg;
 
 use granular_edmd::analysis::spectrum::{log_slope, mean_spectrum};
-use granular_edmd::couette::{self, CouetteScene};
 use granular_edmd::plot::{self, Series};
+use granular_edmd::scenes::couette::{self, CouetteScene};
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -38,8 +38,7 @@ fn main() {
                 ],
             )
             .unwrap();
-            let r = couette::run(&scene, &mut |_, _| {}).unwrap();
-            couette::write(&r, &out.join(&name), true).unwrap();
+            let r = couette::run(&scene, Some(&out.join(&name)), &mut |_| {}).unwrap();
             (*phi, scene, r)
         })
         .collect();

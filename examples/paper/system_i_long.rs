@@ -16,8 +16,8 @@ use args::arg;
 use granular_edmd::measure::{CollisionStats, Fields};
 use granular_edmd::plot::{self, Series};
 use granular_edmd::prelude::*;
-use granular_edmd::run::{kinetic_stress, temperature_and_flatness};
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::periodic::PeriodicScene;
+use granular_edmd::scenes::periodic::{kinetic_stress, temperature_and_flatness};
 use granular_edmd::stats::block_average;
 use std::time::Instant;
 
@@ -67,7 +67,7 @@ fn main() {
         return;
     }
 
-    let scene = Scene::system_i(&[format!("system.n_particles={n}")]).unwrap();
+    let scene = PeriodicScene::system_i(&[format!("system.n_particles={n}")]).unwrap();
     let (species, counts) = scene.species();
     let size = scene.system.box_size;
     let area = size[0] * size[1];

@@ -6,6 +6,6 @@ pub mod f1_likelihood;
 pub mod f1_report;
 pub mod goldhirsch_tan;
 pub mod least_squares;
-pub mod quadrature;
+pub(crate) mod quadrature;
 pub mod spectrum;
 pub mod velocities;

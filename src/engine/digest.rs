@@ -56,12 +56,12 @@ impl Observer for Recorder {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::couette::CouetteScene;
     use crate::engine::calendar::{
         AnyCalendar, Calendar, CalendarKind, CalendarQueue, TournamentTree,
     };
     use crate::engine::{EngineOptions, Simulation};
     use crate::law::{CollisionLaw, ConstantRestitution};
+    use crate::scenes::couette::CouetteScene;
 
     const EVENTS: usize = 100_000;
 
@@ -90,13 +90,19 @@ mod tests {
         let scene = CouetteScene::parse(&text, path, &[]).unwrap();
         let walls = scene.boundary();
         let (species, _) = scene.species();
-        let particles = crate::couette::scene::initial_particles(&scene, &walls).unwrap();
+        let particles = crate::scenes::couette::scene::initial_particles(&scene, &walls).unwrap();
         let law = ConstantRestitution {
             e: scene.channel.restitution,
         };
         digest(
-            Simulation::<_, _, C>::new(walls, law, &species, &particles, EngineOptions::default())
-                .unwrap(),
+            Simulation::<_, _, C>::with_calendar(
+                walls,
+                law,
+                &species,
+                &particles,
+                EngineOptions::default(),
+            )
+            .unwrap(),
         )
     }
 
@@ -117,7 +123,7 @@ mod tests {
     const INTRUDER: u64 = 0x1210_95f9_0282_d641;
 
     fn system_i<C: Calendar>() -> Simulation<crate::boundary::LeesEdwards, ConstantRestitution, C> {
-        let scene = crate::scene::Scene::system_i(&[]).unwrap();
+        let scene = crate::scenes::periodic::PeriodicScene::system_i(&[]).unwrap();
         let (species, counts) = scene.species();
         let b = scene.lees_edwards();
         let particles = crate::init::particles(
@@ -136,7 +142,7 @@ mod tests {
             reorder: scene.engine.reorder,
             ..EngineOptions::default()
         };
-        Simulation::new(b, law, &species, &particles, options).unwrap()
+        Simulation::with_calendar(b, law, &species, &particles, options).unwrap()
     }
 
     fn digests<C: Calendar>() -> [u64; 3] {

@@ -13,6 +13,5 @@ mod simulation;
 pub mod stall;
 
 pub use simulation::{
-    EngineOptions, EventCounts, EventKind, PREFETCH_ABOVE_DISKS, Particle, STATE_FORMAT,
-    Simulation, Species,
+    EngineOptions, EventCounts, EventKind, Particle, STATE_FORMAT, Simulation, Species,
 };

@@ -1,6 +1,6 @@
 //! The drawing itself, with `plotters` (feature `plots`).
 
-use super::{PlotNote, Series, Style};
+use super::series::{PlotNote, Series, Style};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 use std::path::Path;

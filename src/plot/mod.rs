@@ -8,53 +8,9 @@ use std::path::Path;
 
 #[cfg(feature = "plots")]
 mod draw;
+mod series;
 
-/// How a series is drawn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Style {
-    /// Joined by lines.
-    Line,
-    /// Markers (with error bars when given).
-    Points,
-}
-
-/// One named series of a line plot.
-#[derive(Clone, Debug)]
-pub struct Series {
-    /// Legend text.
-    pub name: String,
-    /// `(x, y)` points.
-    pub points: Vec<(f64, f64)>,
-    /// Optional standard errors of `y` (drawn as ±1 error bars).
-    pub errors: Option<Vec<f64>>,
-    /// Line or markers.
-    pub style: Style,
-}
-
-impl Series {
-    /// A line through `points`.
-    pub fn line(name: &str, points: Vec<(f64, f64)>) -> Self {
-        Self {
-            name: name.into(),
-            points,
-            errors: None,
-            style: Style::Line,
-        }
-    }
-    /// Markers at `points` with error bars `errors`.
-    pub fn points(name: &str, points: Vec<(f64, f64)>, errors: Option<Vec<f64>>) -> Self {
-        Self {
-            name: name.into(),
-            points,
-            errors,
-            style: Style::Points,
-        }
-    }
-}
-
-/// What a plot left out: `None` when every point was drawn, else a sentence for the log
-/// (non-finite points are skipped; with none finite the panel is drawn empty with a note).
-pub type PlotNote = Option<String>;
+pub use series::{PlotNote, Series, Style};
 
 /// A line plot of `series` on linear axes, written as PNG (800×560). Points or error bars
 /// that are not finite are left out and counted in the returned note.

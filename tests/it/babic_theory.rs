@@ -127,7 +127,7 @@ fn a_case_takes_well_under_ten_milliseconds() {
 
 #[test]
 fn couette_runs_carry_the_theory_of_their_scene() {
-    use granular_edmd::couette::{self, CouetteScene};
+    use granular_edmd::scenes::couette::{self, CouetteScene};
     let scene = CouetteScene::parse(
         couette::CASE_I,
         "case I",
@@ -136,7 +136,7 @@ fn couette_runs_carry_the_theory_of_their_scene() {
     .unwrap();
     let t = scene.theory().unwrap();
     assert!((t.s_yx - BABIC_STEADY[0][1]).abs() < 5e-4);
-    let out = couette::run(&scene, &mut |_, _| {}).unwrap();
+    let out = couette::run(&scene, None, &mut |_| {}).unwrap();
     let numbers = out.summary.theory.unwrap();
     assert_eq!(numbers.w_over_ws, t.w_over_ws);
     // The profile across the whole channel: y from −1 to 1, c and w even, u odd.
@@ -155,7 +155,7 @@ fn couette_runs_carry_the_theory_of_their_scene() {
     ))
     .unwrap();
     let scene = CouetteScene::parse(&a1, "A1", &["engine.max_events=100000".into()]).unwrap();
-    let out = couette::run(&scene, &mut |_, _| {}).unwrap();
+    let out = couette::run(&scene, None, &mut |_| {}).unwrap();
     assert!(out.summary.theory.is_none());
     assert!(
         out.summary

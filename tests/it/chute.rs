@@ -1,6 +1,6 @@
 //! Chute scenes: key errors, the exact energy budget, steady flow's balances, the command line.
 
-use granular_edmd::chute::{self, ChuteScene};
+use granular_edmd::scenes::chute::{self, ChuteScene};
 
 fn azanza(overrides: &[&str]) -> granular_edmd::error::Result<ChuteScene> {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
@@ -56,7 +56,7 @@ fn the_energy_budget_closes_to_round_off() {
     // An accelerating flow (steep chute): K(t) − K(0) = W_g − D at every sample, where W_g is
     // integrated exactly from the momentum (changed only by gravity and base impulses). Each
     // of the ~10⁶ events rounds at 1e-16 relative, so even adding up they stay below 1e-9.
-    let out = chute::run(&small(0.35, 200.0), None, &mut |_, _| {}).unwrap();
+    let out = chute::run(&small(0.35, 200.0), None, &mut |_| {}).unwrap();
     let s = &out.summary;
     assert!(s.energy_residual < 1e-9, "residual {:e}", s.energy_residual);
     assert_eq!(s.verdict, "accelerating", "{s:?}");
@@ -87,7 +87,7 @@ fn on_a_flat_smooth_base_the_flow_accelerates_at_exactly_g_sin_theta() {
         "run.sample_interval=0.05",
     ])
     .unwrap();
-    let s = chute::run(&scene, None, &mut |_, _| {}).unwrap().summary;
+    let s = chute::run(&scene, None, &mut |_| {}).unwrap().summary;
     let g = 0.3f64.sin();
     assert!(
         (s.acceleration.mean - g).abs() < 1e-9 * g,
@@ -108,7 +108,7 @@ fn in_steady_flow_gravity_power_equals_dissipation_and_the_base_carries_the_weig
     // mean tangential force balances the weight's component along the chute. Both are checked
     // within three standard errors of the blocks' spread (plus the window's residual
     // acceleration, which the verdict requires to be within its own three errors).
-    let out = chute::run(&steady_scene(), None, &mut |_, _| {}).unwrap();
+    let out = chute::run(&steady_scene(), None, &mut |_| {}).unwrap();
     let s = &out.summary;
     assert_eq!(s.verdict, "steady", "{s:#?}");
     let imbalance = &s.energy_imbalance;
@@ -181,7 +181,7 @@ fn steady_scene() -> ChuteScene {
 
 #[test]
 fn a_chute_below_its_flowing_angle_stops_with_a_clear_error() {
-    let err = chute::run(&small(0.05, 400.0), None, &mut |_, _| {})
+    let err = chute::run(&small(0.05, 400.0), None, &mut |_| {})
         .expect_err("a static pile cannot be run");
     let text = err.to_string();
     assert!(text.contains("chute.tc"), "{text}");

@@ -1,9 +1,9 @@
 //! Couette flows between bumpy walls: conservation checks on the strip averages, momentum
 //! balance against the wall forces, Haff's scaling with absorbing walls.
 
-use granular_edmd::couette::{self, CouetteScene};
 use granular_edmd::measure::{KineticStrips, Strips};
 use granular_edmd::prelude::*;
+use granular_edmd::scenes::couette::{self, CouetteScene};
 
 fn scene(overrides: &[&str]) -> CouetteScene {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
@@ -61,7 +61,7 @@ fn the_channel_shear_stress_equals_the_force_on_the_walls_in_steady_flow() {
         "run.profile_window=[6.0, 16.0]",
         "run.tracers=0",
     ]);
-    let out = couette::run(&sc, &mut |_, _| {}).unwrap();
+    let out = couette::run(&sc, None, &mut |_| {}).unwrap();
     let s = &out.summary;
     let (a, b) = (s.shear_stress, s.wall_shear_stress);
     let sigma = (a.stderr.powi(2) + b.stderr.powi(2)).sqrt();
@@ -94,7 +94,7 @@ fn haff_scaling_with_absorbing_walls_stresses_grow_as_u_squared() {
             "run.tracers=0",
             "run.seed=2",
         ]);
-        couette::run(&sc, &mut |_, _| {}).unwrap().summary
+        couette::run(&sc, None, &mut |_| {}).unwrap().summary
     };
     let (a, b) = (run(1.0), run(3.0));
     let close =
@@ -120,7 +120,7 @@ fn extreme_channels_run_or_stop_with_a_clear_error() {
     let run = |extra: &[&str]| {
         let mut o: Vec<&str> = base.to_vec();
         o.extend_from_slice(extra);
-        couette::run(&scene(&o), &mut |_, _| {})
+        couette::run(&scene(&o), None, &mut |_| {})
     };
     // Absorbing walls with very inelastic disks collapse, and say how to protect the run;
     // with the TC model (which also covers wall contacts) the channel runs.
@@ -198,7 +198,7 @@ fn a_binary_mixture_by_area_share_has_the_asked_areas_and_runs() {
     assert!((area(1) - 0.3 * solid).abs() <= 0.5 * area(1) / counts[1] as f64 + 1e-9);
     assert!((area(0) - 0.7 * solid).abs() <= 0.5 * area(0) / counts[0] as f64 + 1e-9);
     assert_eq!(species[1].mass, 1.4 * 1.4);
-    let out = couette::run(&sc, &mut |_, _| {}).unwrap();
+    let out = couette::run(&sc, None, &mut |_| {}).unwrap();
     assert!(out.summary.run.complete && out.summary.collisions > 0);
     for (bad, key) in [
         (

@@ -23,7 +23,7 @@ fn elastic_periodic_gas_conserves_energy_and_obeys_henderson() {
         let t0 = sim.time();
         sim.run_collisions(per_block, &mut virial).unwrap();
         let dt = sim.time() - t0;
-        let (t, k) = granular_edmd::run::temperature_and_flatness(&sim);
+        let (t, k) = granular_edmd::scenes::periodic::temperature_and_flatness(&sim);
         // p A = N T + Σ σ J / (2 Δt): Z − 1 is the collisional part over N T.
         z.push(1.0 + virial.sum / (2.0 * dt * n as f64 * t));
         kappa.push(k);

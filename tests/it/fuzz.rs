@@ -1,7 +1,7 @@
 //! Property tests (bounded, in the suite): the scene parser and the NPY reader never panic,
 //! whatever they are given, and bad values are errors that name their key.
 
-use granular_edmd::scene::{SYSTEM_I, Scene};
+use granular_edmd::scenes::periodic::{PeriodicScene, SYSTEM_I};
 use proptest::prelude::*;
 
 /// Which numbers a key accepts.
@@ -55,7 +55,7 @@ fn acceptable(key: &str, accepts: Range, value: &str) -> bool {
 /// refusal names the key.
 fn check(key: &str, accepts: Range, value: &str) -> std::result::Result<(), String> {
     let expected = acceptable(key, accepts, value);
-    match Scene::system_i(&[format!("{key}={value}")]) {
+    match PeriodicScene::system_i(&[format!("{key}={value}")]) {
         Ok(_) if expected => Ok(()),
         Ok(_) => Err(format!("`{key}={value}` was accepted")),
         Err(e) if expected => Err(format!("`{key}={value}` was refused: {e}")),
@@ -102,7 +102,7 @@ proptest! {
 
     #[test]
     fn scene_parser_never_panics_on_any_text(text in ".{0,400}") {
-        let _ = Scene::parse(&text, "fuzz", &[]);
+        let _ = PeriodicScene::parse(&text, "fuzz", &[]);
     }
 
     #[test]
@@ -110,7 +110,7 @@ proptest! {
         let mut text = SYSTEM_I[..SYSTEM_I.floor_char_boundary(cut)].to_string();
         text.push_str(&insert);
         text.push_str(&SYSTEM_I[SYSTEM_I.floor_char_boundary(cut)..]);
-        let _ = Scene::parse(&text, "fuzz", &[]);
+        let _ = PeriodicScene::parse(&text, "fuzz", &[]);
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The integration tests, one test crate: each module is one file of tests (its own doc says what it checks), and they link the library once.
 
+mod architecture;
 mod babic_theory;
 mod chute;
 mod collapse;

@@ -76,7 +76,7 @@ fn shear_work_equals_dissipation_in_steady_shear() {
         let t0 = sim.time();
         sim.run_collisions(2_000, &mut stats).unwrap();
         let dt = sim.time() - t0;
-        let kin = granular_edmd::run::kinetic_stress(&sim);
+        let kin = granular_edmd::scenes::periodic::kinetic_stress(&sim);
         let pxy = (kin[1] + stats.stress[1] / dt) / (size[0] * size[1]);
         let dissipation = stats.dissipated / (dt * size[0] * size[1]);
         balance.push((-pxy * gamma - dissipation) / dissipation);
@@ -110,7 +110,7 @@ fn kinetic_stress_uses_peculiar_velocities() {
     )
     .unwrap();
     sim.run_collisions(20_000, &mut ()).unwrap();
-    let k = granular_edmd::run::kinetic_stress(&sim);
+    let k = granular_edmd::scenes::periodic::kinetic_stress(&sim);
     let t = common::temperature(&sim);
     // Trace = Σ m |c|² = 2 N T exactly, with c peculiar to the imposed profile ...
     assert!(((k[0] + k[2]) - 2.0 * 1000.0 * t).abs() < 1e-9 * k[0]);
@@ -126,7 +126,7 @@ fn kinetic_stress_uses_peculiar_velocities() {
 #[test]
 fn a_measured_run_writes_fields_that_add_up() {
     let dir = std::env::temp_dir().join(format!("gedmd-measure-{}", std::process::id()));
-    let scene = granular_edmd::scene::Scene::system_i(&[
+    let scene = granular_edmd::scenes::periodic::PeriodicScene::system_i(&[
         "system.n_particles=4000".into(),
         "run.elastic_collisions_per_particle=2".into(),
         "run.transient_collisions_per_particle=3".into(),
@@ -136,7 +136,7 @@ fn a_measured_run_writes_fields_that_add_up() {
         "measure.plots=false".into(),
     ])
     .unwrap();
-    let summary = granular_edmd::run::run(&scene, Some(&dir), &mut |_| {}).unwrap();
+    let summary = granular_edmd::scenes::periodic::run(&scene, Some(&dir), &mut |_| {}).unwrap();
     let density = granular_edmd::npy::read_f64(&dir.join("fields/density.npy")).unwrap();
     assert_eq!(density.shape, vec![3, 20, 20]);
     let cell_area = 1.0 / 400.0;
@@ -161,9 +161,9 @@ fn snapshots_read_back_with_their_species_and_masses() {
     let _ = std::fs::remove_dir_all(&dir);
     let text = format!(
         "{}\n[[species]]\ncount = 1900\n[[species]]\ncount = 100\ndiameter_ratio = 2.0\nmass = 4.0\n",
-        granular_edmd::scene::SYSTEM_I
+        granular_edmd::scenes::periodic::SYSTEM_I
     );
-    let scene = granular_edmd::scene::Scene::parse(
+    let scene = granular_edmd::scenes::periodic::PeriodicScene::parse(
         &text,
         "mixture",
         &[
@@ -176,7 +176,7 @@ fn snapshots_read_back_with_their_species_and_masses() {
         ],
     )
     .unwrap();
-    let summary = granular_edmd::run::run(&scene, Some(&dir), &mut |_| {}).unwrap();
+    let summary = granular_edmd::scenes::periodic::run(&scene, Some(&dir), &mut |_| {}).unwrap();
     let snaps = granular_edmd::snapshot::read(&dir).unwrap();
     assert_eq!(snaps.frames.len(), 2);
     assert_eq!(snaps.masses(), vec![1.0, 4.0]);

@@ -1,8 +1,8 @@
 //! The scenes that used to panic, abort or stall after validation now finish (with warnings)
 //! or are refused up front with errors that name the key the user wrote.
 
-use granular_edmd::couette::{self, CouetteScene};
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::couette::{self, CouetteScene};
+use granular_edmd::scenes::periodic::PeriodicScene;
 
 fn temp(tag: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("gedmd-no-panic-{}-{tag}", std::process::id()));
@@ -42,13 +42,13 @@ fn plots_of_non_finite_values_are_drawn_with_a_note() {
 #[test]
 fn a_few_disks_at_low_density_run_to_the_end_with_warnings() {
     let dir = temp("few");
-    let scene = Scene::system_i(&[
+    let scene = PeriodicScene::system_i(&[
         "system.n_particles=5".into(),
         "system.area_fraction=0.001".into(),
         "measure.snapshots=2".into(),
     ])
     .unwrap();
-    let s = granular_edmd::run::run(&scene, Some(&dir), &mut |_| {}).unwrap();
+    let s = granular_edmd::scenes::periodic::run(&scene, Some(&dir), &mut |_| {}).unwrap();
     assert!(s.run.complete);
     // 5 disks on a 100 × 100 grid: the scene warns, and plots left points out.
     assert!(
@@ -80,18 +80,18 @@ fn a_few_disks_at_low_density_run_to_the_end_with_warnings() {
 
 #[test]
 fn runs_too_big_for_memory_are_refused_naming_the_key() {
-    let scene = Scene::system_i(&["measure.grid=100000".into()]).unwrap();
+    let scene = PeriodicScene::system_i(&["measure.grid=100000".into()]).unwrap();
     let e = scene.check_memory().unwrap_err().to_string();
     assert!(
         e.contains("`measure.grid` = 100000") && e.contains("memory limit"),
         "{e}"
     );
-    let e = granular_edmd::run::run(&scene, None, &mut |_| {})
+    let e = granular_edmd::scenes::periodic::run(&scene, None, &mut |_| {})
         .unwrap_err()
         .to_string();
     assert!(e.contains("measure.grid"), "{e}");
     // The limit is the user's to raise.
-    let scene = Scene::system_i(&[
+    let scene = PeriodicScene::system_i(&[
         "measure.grid=1000".into(),
         "engine.memory_limit_gib=0.01".into(),
     ])
@@ -103,7 +103,7 @@ fn runs_too_big_for_memory_are_refused_naming_the_key() {
             .to_string()
             .contains("0.010 GiB")
     );
-    let scene = Scene::system_i(&[
+    let scene = PeriodicScene::system_i(&[
         "measure.grid=1000".into(),
         "engine.memory_limit_gib=100".into(),
     ])
@@ -138,12 +138,12 @@ fn couette_errors_name_the_users_keys() {
 #[test]
 fn an_event_budget_ends_the_run_as_incomplete_with_its_outputs() {
     let dir = temp("budget");
-    let scene = Scene::system_i(&[
+    let scene = PeriodicScene::system_i(&[
         "system.n_particles=2000".into(),
         "engine.max_events=100000".into(),
     ])
     .unwrap();
-    let s = granular_edmd::run::run(&scene, Some(&dir), &mut |_| {}).unwrap();
+    let s = granular_edmd::scenes::periodic::run(&scene, Some(&dir), &mut |_| {}).unwrap();
     assert!(!s.run.complete);
     assert!(
         s.run.events.total() < 100_000 + 40_000,

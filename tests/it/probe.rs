@@ -3,7 +3,7 @@
 
 use granular_edmd::drive::{Probe, Sample};
 use granular_edmd::error::{Error, Result};
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::periodic::PeriodicScene;
 
 /// Records the progress clock and `Σ |v|²/(2N)` (unit masses) of every sample.
 #[derive(Default)]
@@ -34,7 +34,7 @@ impl Probe for Recorder {
 
 #[test]
 fn a_probe_sees_the_samples_the_run_averages() {
-    let scene = Scene::system_i(&[
+    let scene = PeriodicScene::system_i(&[
         "system.n_particles=2000".into(),
         "boundary.kind=periodic".into(),
         "boundary.shear_velocity=0".into(),
@@ -44,7 +44,8 @@ fn a_probe_sees_the_samples_the_run_averages() {
     ])
     .unwrap();
     let mut rec = Recorder::default();
-    let s = granular_edmd::run::run_probed(&scene, None, &mut rec, &mut |_| {}).unwrap();
+    let s =
+        granular_edmd::scenes::periodic::run_probed(&scene, None, &mut rec, &mut |_| {}).unwrap();
     // One sample per stretch: 2 + 3 in the first phases, then the 10 sampled.
     assert_eq!(rec.clock.len(), 15, "{:?}", rec.clock);
     assert_eq!(rec.finished, [true]);
@@ -60,7 +61,7 @@ fn a_probe_sees_the_samples_the_run_averages() {
 fn couette_and_chute_runs_take_probes_and_a_pair_is_both() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/babic_case_i.toml");
     let text = std::fs::read_to_string(path).unwrap();
-    let scene = granular_edmd::couette::CouetteScene::parse(
+    let scene = granular_edmd::scenes::couette::CouetteScene::parse(
         &text,
         path,
         &[
@@ -70,9 +71,13 @@ fn couette_and_chute_runs_take_probes_and_a_pair_is_both() {
     )
     .unwrap();
     let (mut a, mut b) = (Recorder::default(), Recorder::default());
-    let out =
-        granular_edmd::couette::run_probed(&scene, None, &mut (&mut a, &mut b), &mut |_, _| {})
-            .unwrap();
+    let out = granular_edmd::scenes::couette::run_probed(
+        &scene,
+        None,
+        &mut (&mut a, &mut b),
+        &mut |_| {},
+    )
+    .unwrap();
     assert_eq!(a.clock.len(), out.series.len());
     assert_eq!(a.clock, b.clock);
     assert_eq!(a.finished, [true]);
@@ -81,8 +86,8 @@ fn couette_and_chute_runs_take_probes_and_a_pair_is_both() {
         assert!((row.time - t).abs() < 1e-9, "{} {t}", row.time);
     }
 
-    let chute = granular_edmd::chute::ChuteScene::parse(
-        granular_edmd::chute::scene::AZANZA,
+    let chute = granular_edmd::scenes::chute::ChuteScene::parse(
+        granular_edmd::scenes::chute::scene::AZANZA,
         "chute_azanza.toml",
         &[
             "chute.length=20".into(),
@@ -93,7 +98,7 @@ fn couette_and_chute_runs_take_probes_and_a_pair_is_both() {
     )
     .unwrap();
     let mut c = Recorder::default();
-    let out = granular_edmd::chute::run_probed(&chute, None, &mut c, &mut |_, _| {}).unwrap();
+    let out = granular_edmd::scenes::chute::run_probed(&chute, None, &mut c, &mut |_| {}).unwrap();
     assert_eq!(c.clock.len(), out.series.len());
     for (row, t) in out.series.iter().zip(&c.clock) {
         assert!((row.time - t).abs() < 1e-9, "{} {t}", row.time);
@@ -119,7 +124,8 @@ impl Probe for Failing {
 
 #[test]
 fn a_probe_error_ends_the_run_with_it() {
-    let scene = Scene::system_i(&["system.n_particles=2000".into()]).unwrap();
-    let e = granular_edmd::run::run_probed(&scene, None, &mut Failing(0), &mut |_| {}).unwrap_err();
+    let scene = PeriodicScene::system_i(&["system.n_particles=2000".into()]).unwrap();
+    let e = granular_edmd::scenes::periodic::run_probed(&scene, None, &mut Failing(0), &mut |_| {})
+        .unwrap_err();
     assert!(e.to_string().contains("the probe gave up"), "{e}");
 }

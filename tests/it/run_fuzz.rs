@@ -6,9 +6,9 @@
 //! generated velocity arrays. Seeded and reproducible; `GEDMD_FUZZ_CASES=N` runs N cases per
 //! property instead of the CI default (a longer local mode).
 
-use granular_edmd::couette::{self, CouetteScene};
 use granular_edmd::error::Error;
-use granular_edmd::scene::{SYSTEM_I, Scene};
+use granular_edmd::scenes::couette::{self, CouetteScene};
+use granular_edmd::scenes::periodic::{PeriodicScene, SYSTEM_I};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, FileFailurePersistence, RngAlgorithm, TestRng, TestRunner};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -409,7 +409,7 @@ fn periodic_and_sheared_scenes_finish_or_fail_cleanly() {
     let tally = Tally::default();
     runner(300, 11)
         .run(&periodic_overrides(), |(o, measure)| {
-            let parsed = Scene::parse(SYSTEM_I, "fuzz", &o).map(|mut s| {
+            let parsed = PeriodicScene::parse(SYSTEM_I, "fuzz", &o).map(|mut s| {
                 if !measure {
                     s.measure = None;
                 }
@@ -423,7 +423,7 @@ fn periodic_and_sheared_scenes_finish_or_fail_cleanly() {
                 println!("case {o:?}");
             }
             tally.run(&o, "p", move |d| {
-                granular_edmd::run::run(&scene, Some(d), &mut |_| {})
+                granular_edmd::scenes::periodic::run(&scene, Some(d), &mut |_| {})
                     .map(|s| s.collisions_per_particle.is_finite())
             })
         })
@@ -442,8 +442,8 @@ fn couette_scenes_finish_or_fail_cleanly() {
                 return Ok(());
             };
             tally.run(&o, "c", move |d| {
-                let out = couette::run(&scene, &mut |_, _| {})?;
-                couette::write(&out, d, true).map(|_| out.summary.run.time.is_finite())
+                couette::run(&scene, Some(d), &mut |_| {})
+                    .map(|out| out.summary.run.time.is_finite())
             })
         })
         .unwrap();

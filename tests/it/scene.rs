@@ -1,10 +1,10 @@
 //! Scenes: the bundled System I parses; every bad value is an error naming key, value and range.
 
 use granular_edmd::prelude::*;
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::periodic::PeriodicScene;
 
 fn bad(set: &str) -> String {
-    match Scene::system_i(&[set.to_string()]) {
+    match PeriodicScene::system_i(&[set.to_string()]) {
         Ok(_) => panic!("`{set}` was accepted"),
         Err(e) => e.to_string(),
     }
@@ -12,7 +12,7 @@ fn bad(set: &str) -> String {
 
 #[test]
 fn system_i_is_goldhirsch_tan() {
-    let s = Scene::system_i(&[]).unwrap();
+    let s = PeriodicScene::system_i(&[]).unwrap();
     assert_eq!(s.system.n_particles, 200_000);
     assert_eq!(s.system.area_fraction, 0.05);
     assert_eq!(s.system.box_size, [1.0, 1.0]);
@@ -22,13 +22,13 @@ fn system_i_is_goldhirsch_tan() {
     // σ from N, ν and the box: ν = N π σ² / (4 Lx Ly).
     let sigma = (4.0 * 0.05 / (std::f64::consts::PI * 200_000.0)).sqrt();
     assert!((species[0].diameter - sigma).abs() < 1e-15);
-    let file = Scene::load(std::path::Path::new("data/scenes/system_i.toml"), &[]).unwrap();
+    let file = PeriodicScene::load(std::path::Path::new("data/scenes/system_i.toml"), &[]).unwrap();
     assert_eq!(file, s);
 }
 
 #[test]
 fn overrides_change_keys() {
-    let s = Scene::system_i(&[
+    let s = PeriodicScene::system_i(&[
         "collision.restitution=0.9".into(),
         "system.box=[2.0, 1.0]".into(),
         "name=x".into(),
@@ -91,12 +91,12 @@ fn wrong_types_unknown_keys_and_broken_files_are_errors() {
     );
     let msg = bad("system.n_particles=-5");
     assert!(msg.contains("n_particles"), "{msg}");
-    let truncated = &granular_edmd::scene::SYSTEM_I[..400];
-    let msg = Scene::parse(truncated, "cut.toml", &[])
+    let truncated = &granular_edmd::scenes::periodic::SYSTEM_I[..400];
+    let msg = PeriodicScene::parse(truncated, "cut.toml", &[])
         .unwrap_err()
         .to_string();
     assert!(msg.contains("cut.toml"), "{msg}");
-    let missing = Scene::load(std::path::Path::new("no/such/scene.toml"), &[]).unwrap_err();
+    let missing = PeriodicScene::load(std::path::Path::new("no/such/scene.toml"), &[]).unwrap_err();
     assert!(
         matches!(missing, Error::Io { .. }) && missing.to_string().contains("no/such/scene.toml")
     );
@@ -105,7 +105,7 @@ fn wrong_types_unknown_keys_and_broken_files_are_errors() {
 #[test]
 fn a_box_too_small_for_three_diameters_is_an_error() {
     // Two disks at ν = 0.5 in a unit box have σ = 0.56: the box is under 3σ.
-    let msg = Scene::system_i(&[
+    let msg = PeriodicScene::system_i(&[
         "system.n_particles=2".into(),
         "system.area_fraction=0.5".into(),
     ])
@@ -115,5 +115,5 @@ fn a_box_too_small_for_three_diameters_is_an_error() {
         msg.contains("system.box") && msg.contains("3 × the largest diameter"),
         "{msg}"
     );
-    assert!(Scene::system_i(&["system.n_particles=20".into()]).is_ok());
+    assert!(PeriodicScene::system_i(&["system.n_particles=20".into()]).is_ok());
 }

@@ -1,22 +1,22 @@
 //! The stall watchdog: runs whose simulated time stops while events go on end with
 //! `Error::Stall` naming where; no bundled scene comes near its threshold.
 
-use granular_edmd::couette::{self, CouetteScene};
 use granular_edmd::engine::stall::STALL_RATIO;
 use granular_edmd::error::Error;
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::couette::{self, CouetteScene};
+use granular_edmd::scenes::periodic::PeriodicScene;
 
 #[test]
 fn sticky_pairs_under_the_tc_model_stall_with_an_error() {
     // e = 0 leaves pairs touching at zero normal speed; the TC model cannot help, and the
     // clock stops at one instant while collisions go on (issue 15's second plot case).
-    let scene = Scene::system_i(&[
+    let scene = PeriodicScene::system_i(&[
         "system.n_particles=2000".into(),
         "collision.restitution=0".into(),
         "collision.tc=1e-3".into(),
     ])
     .unwrap();
-    match granular_edmd::run::run(&scene, None, &mut |_| {}) {
+    match granular_edmd::scenes::periodic::run(&scene, None, &mut |_| {}) {
         Err(e @ Error::Stall { .. }) => {
             let text = e.to_string();
             assert!(text.contains("most active particles ["), "{text}");
@@ -41,7 +41,7 @@ fn an_absorbing_wall_stall_names_the_wall() {
         ],
     )
     .unwrap();
-    match couette::run(&scene, &mut |_, _| {}) {
+    match couette::run(&scene, None, &mut |_| {}) {
         Err(e @ Error::Stall { .. }) => {
             let text = e.to_string();
             assert!(text.contains("at the top wall"), "{text}");
@@ -63,30 +63,33 @@ fn bundled_scenes_stay_far_from_the_threshold() {
         let path = entry.unwrap().path();
         let text = std::fs::read_to_string(&path).unwrap();
         let budget = "engine.max_events=2000000".to_string();
-        let slowest = if granular_edmd::chute::ChuteScene::is_chute(&text) {
+        use granular_edmd::scenes::Kind;
+        let kind = Kind::of(&text);
+        let slowest = if kind == Kind::Chute {
             let scene =
-                granular_edmd::chute::ChuteScene::parse(&text, "bundled", &[budget]).unwrap();
-            granular_edmd::chute::run(&scene, None, &mut |_, _| {})
+                granular_edmd::scenes::chute::ChuteScene::parse(&text, "bundled", &[budget])
+                    .unwrap();
+            granular_edmd::scenes::chute::run(&scene, None, &mut |_| {})
                 .unwrap()
                 .summary
                 .run
                 .slowest_progress
-        } else if CouetteScene::is_couette(&text) {
+        } else if kind == Kind::Couette {
             let scene = CouetteScene::parse(&text, "bundled", &[budget]).unwrap();
-            couette::run(&scene, &mut |_, _| {})
+            couette::run(&scene, None, &mut |_| {})
                 .unwrap()
                 .summary
                 .run
                 .slowest_progress
         } else {
             // System I at a tenth of its size, so that the budget spans several windows.
-            let scene = Scene::parse(
+            let scene = PeriodicScene::parse(
                 &text,
                 "bundled",
                 &[budget, "system.n_particles=20000".into()],
             )
             .unwrap();
-            granular_edmd::run::run(&scene, None, &mut |_| {})
+            granular_edmd::scenes::periodic::run(&scene, None, &mut |_| {})
                 .unwrap()
                 .run
                 .slowest_progress

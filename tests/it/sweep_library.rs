@@ -2,7 +2,7 @@
 //! without it one task after another; either way each task's summary is the one its scene
 //! gives when run alone.
 
-use granular_edmd::scene::{SYSTEM_I, Scene};
+use granular_edmd::scenes::periodic::{PeriodicScene, SYSTEM_I};
 use granular_edmd::sweep::{SweepSpec, sweep};
 
 #[test]
@@ -32,14 +32,14 @@ fn each_task_of_a_sweep_gives_the_summary_of_its_scene_run_alone() {
         jobs: 2,
         resume: false,
     };
-    let outcome = sweep::<Scene>(&spec, &out, &|_, _| {}).unwrap();
+    let outcome = sweep::<PeriodicScene>(&spec, &out, &|_, _| {}).unwrap();
     assert!(outcome.failed.is_empty() && outcome.missing.is_empty());
     assert_eq!(outcome.runs.len(), 2);
     for (run, e) in outcome.runs.iter().zip(["0.5", "0.9"]) {
         let mut alone = overrides.clone();
         alone.push(format!("collision.restitution={e}"));
-        let scene = Scene::system_i(&alone).unwrap();
-        let summary = granular_edmd::run::run(&scene, None, &mut |_| {}).unwrap();
+        let scene = PeriodicScene::system_i(&alone).unwrap();
+        let summary = granular_edmd::scenes::periodic::run(&scene, None, &mut |_| {}).unwrap();
         assert_eq!(run.summary.temperature, summary.temperature, "e = {e}");
         assert_eq!(run.summary.collisions, summary.collisions, "e = {e}");
     }

@@ -2,7 +2,7 @@
 //! definition (and by ASE when it is installed): one frame per `every`, the box and the
 //! Lees–Edwards offset as the cell, positions and velocities exactly those of the run.
 
-use granular_edmd::scene::Scene;
+use granular_edmd::scenes::periodic::PeriodicScene;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -104,8 +104,13 @@ fn parse(text: &str) -> Vec<Frame> {
     frames
 }
 
-fn sheared_run(dir: &Path) -> (Scene, granular_edmd::run::RunSummary) {
-    let scene = Scene::system_i(&[
+fn sheared_run(
+    dir: &Path,
+) -> (
+    PeriodicScene,
+    granular_edmd::scenes::periodic::PeriodicSummary,
+) {
+    let scene = PeriodicScene::system_i(&[
         "system.n_particles=500".into(),
         "run.elastic_collisions_per_particle=1".into(),
         "run.transient_collisions_per_particle=2".into(),
@@ -116,7 +121,7 @@ fn sheared_run(dir: &Path) -> (Scene, granular_edmd::run::RunSummary) {
         "output.trajectory.every=1".into(),
     ])
     .unwrap();
-    let summary = granular_edmd::run::run(&scene, Some(dir), &mut |_| {}).unwrap();
+    let summary = granular_edmd::scenes::periodic::run(&scene, Some(dir), &mut |_| {}).unwrap();
     (scene, summary)
 }
 
@@ -213,7 +218,7 @@ fn a_couette_trajectory_is_periodic_in_x_only() {
     let _ = std::fs::remove_dir_all(&dir);
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/scenes/babic_case_i.toml");
     let text = std::fs::read_to_string(path).unwrap();
-    let scene = granular_edmd::couette::CouetteScene::parse(
+    let scene = granular_edmd::scenes::couette::CouetteScene::parse(
         &text,
         path,
         &[
@@ -223,7 +228,7 @@ fn a_couette_trajectory_is_periodic_in_x_only() {
         ],
     )
     .unwrap();
-    let out = granular_edmd::couette::run_in(&scene, &dir, &mut |_, _| {}).unwrap();
+    let out = granular_edmd::scenes::couette::run(&scene, Some(&dir), &mut |_| {}).unwrap();
     let frames = parse(&std::fs::read_to_string(dir.join("trajectory.extxyz")).unwrap());
     assert_eq!(frames.len(), 5);
     for f in &frames {
@@ -236,9 +241,9 @@ fn a_couette_trajectory_is_periodic_in_x_only() {
 
 #[test]
 fn a_bad_frame_interval_names_the_key() {
-    let e = Scene::system_i(&["output.trajectory.every=0".into()]).unwrap_err();
+    let e = PeriodicScene::system_i(&["output.trajectory.every=0".into()]).unwrap_err();
     assert!(e.to_string().contains("output.trajectory.every"), "{e}");
-    let e = Scene::system_i(&["output.trajectory.format=\"pdb\"".into()]).unwrap_err();
+    let e = PeriodicScene::system_i(&["output.trajectory.format=\"pdb\"".into()]).unwrap_err();
     assert!(e.to_string().contains("extxyz"), "{e}");
 }
 
@@ -246,8 +251,8 @@ fn a_bad_frame_interval_names_the_key() {
 fn a_chute_trajectory_starts_at_the_release_and_has_an_open_top() {
     let dir = std::env::temp_dir().join(format!("gedmd-trajectory-ch-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let scene = granular_edmd::chute::ChuteScene::parse(
-        granular_edmd::chute::scene::AZANZA,
+    let scene = granular_edmd::scenes::chute::ChuteScene::parse(
+        granular_edmd::scenes::chute::scene::AZANZA,
         "chute_azanza.toml",
         &[
             "chute.length=20".into(),
@@ -258,7 +263,7 @@ fn a_chute_trajectory_starts_at_the_release_and_has_an_open_top() {
         ],
     )
     .unwrap();
-    let out = granular_edmd::chute::run(&scene, Some(&dir), &mut |_, _| {}).unwrap();
+    let out = granular_edmd::scenes::chute::run(&scene, Some(&dir), &mut |_| {}).unwrap();
     let frames = parse(&std::fs::read_to_string(dir.join("trajectory.extxyz")).unwrap());
     // Every kind writes the state before each stretch a frame is due: t = 0, 1, …, 4.
     let times: Vec<f64> = frames.iter().map(|f| f.numbers("Time")[0]).collect();

@@ -1,7 +1,7 @@
 //! Steps 4–5: the cumulative distribution `h(v, θ)` by counting, its split into `φ(v)` and
 //! the periodic part `ψ(θ, v)`, and ψ's Fourier coefficients counted exactly per particle.
 
-use super::{ANGLE_NODES, PSI_TERMS, SECOND_FIT_RANGE, SPEED_NODES};
+use super::model::{ANGLE_NODES, PSI_TERMS, SECOND_FIT_RANGE, SPEED_NODES};
 use std::f64::consts::PI;
 
 /// The speed quantile of the last node: the sparse tail beyond is not fitted.

@@ -18,8 +18,8 @@
 //! Akaike weights: the basis grows with the data, its error stays below the noise, and the
 //! fit stays a smooth function of the data.
 
-use super::PSI_TERMS;
 use super::cumulative::{Cumulative, Shells};
+use super::model::{NOISE_FACTOR, PSI_TERMS};
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 use statrs::function::gamma::checked_gamma_lr;
@@ -242,7 +242,7 @@ pub fn once_fitted(cum: &Cumulative, m: f64) -> Result<(OnceFitted, [f64; 2])> {
         psi,
         phases,
     };
-    let noise = super::NOISE_FACTOR / m.sqrt();
+    let noise = NOISE_FACTOR / m.sqrt();
     let mut worst = [0.0f64; 2];
     for (k, &u) in grid_u.iter().enumerate() {
         let row = cum.psi_row(k);

@@ -1,7 +1,7 @@
 //! Output of the Goldhirsch–Tan fit: NPY tables and Figs. 7, 8, 9, 11, 13, 16, 17
 //! (`fit.json` is written by [`crate::analysis::f1_report`]).
 
-use super::{Fit, HARMONICS, Tables};
+use super::model::{Fit, HARMONICS, Tables};
 use crate::analysis::f1_form::GtForm;
 use crate::error::{Error, Result};
 use std::f64::consts::PI;

@@ -1,8 +1,8 @@
 //! Step 8: the twice-fitted `−ln f* = b0(θ) + b1(θ) v + b2(θ) v²` per angle, then each
 //! `b_i(θ)` as harmonics whose phases `δ_j` are shared by `b0`, `b1`, `b2`.
 
-use super::HARMONICS;
 use super::first_fit::OnceFitted;
+use super::model::HARMONICS;
 use crate::analysis::least_squares::linear;
 use crate::error::{Error, Result};
 

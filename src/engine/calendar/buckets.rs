@@ -1,7 +1,7 @@
 //! A calendar queue (Paul, J. Comput. Phys. 221, 615 (2007)): pending times in buckets of
 //! equal width, only the current bucket kept in order; O(1) per update on average.
 
-use super::Calendar;
+use super::slots::Calendar;
 use crate::engine::pages;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;

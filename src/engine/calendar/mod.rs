@@ -1,42 +1,15 @@
 //! Event calendars: one pending time per slot (a particle or a row interface), earliest first.
 
 mod buckets;
+mod slots;
 
 pub use buckets::CalendarQueue;
+pub use slots::Calendar;
 
 use ordered_float::OrderedFloat;
 use priority_queue::PriorityQueue;
 use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
-
-/// A priority queue holding exactly one pending time per slot `0..len`.
-///
-/// `f64::INFINITY` means "nothing pending". Ties are broken deterministically. `Send + Sync`
-/// so that a simulation can be read from several threads (its set-up predicts in parallel).
-pub trait Calendar: Send + Sync {
-    /// A calendar with `len` slots, all at `+∞`.
-    fn with_slots(len: usize) -> Self;
-    /// Sets the pending time of `slot`.
-    fn set(&mut self, slot: usize, time: f64);
-    /// The slot with the earliest pending time, and that time (ties: the lowest slot).
-    fn first(&mut self) -> (usize, f64);
-    /// The pending time of `slot`.
-    fn get(&self, slot: usize) -> f64;
-    /// A slot likely to come after [`Self::first`]'s, when the calendar can tell cheaply: the
-    /// engine starts loading its data early. A hint only: `None` by default.
-    fn upcoming(&self) -> Option<usize> {
-        None
-    }
-    /// Whether to request the cache lines of events a few steps ahead (a speed setting that
-    /// leaves the order alone; the engine turns it on where it prefetches its own data).
-    fn set_prefetch(&mut self, on: bool) {
-        let _ = on;
-    }
-    /// Subtracts `dt` from every pending time (clock rebasing; keeps the order).
-    fn shift(&mut self, dt: f64);
-    /// Bytes held, for memory accounting.
-    fn memory_bytes(&self) -> usize;
-}
 
 /// Event calendar implementations (the scene key `engine.calendar`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]

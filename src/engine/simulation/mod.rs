@@ -37,7 +37,7 @@ pub struct EngineOptions {
     /// Start loading data before it is used — the plan and disk of the event the calendar
     /// expects next, the list heads and disks of a neighbourhood before its pair tests, the
     /// calendar's next bucket lists ([`Calendar::set_prefetch`]) — so that cache misses
-    /// overlap. `None`: only above [`PREFETCH_ABOVE_DISKS`] disks (in a small system
+    /// overlap. `None`: only above 16000 disks (in a small system
     /// everything is in cache already and the extra instructions cost a few per cent).
     pub prefetch: Option<bool>,
     /// Threads for the set-up's overlap check and first predictions (large systems only;
@@ -262,7 +262,7 @@ fn wall_profile(walls: &[WallState], nrows: usize) -> Vec<f64> {
 /// N = 2×10³, 0.975× at 6×10³, 1.00× at 1.2×10⁴, 1.18× at 2×10⁴ and 1.25× at 2×10⁵
 /// (`examples/throughput -- --ab no-prefetch,prefetch`); the break-even point depends on the
 /// machine's caches (here 1 MiB of L2 per core).
-pub const PREFETCH_ABOVE_DISKS: usize = 16_000;
+pub(crate) const PREFETCH_ABOVE_DISKS: usize = 16_000;
 
 /// [`EngineOptions::prefetch`]'s automatic choice for `n` disks.
 fn prefetch_by_default(n: usize) -> bool {
@@ -384,11 +384,25 @@ fn no_limit() -> u64 {
 /// Version of [`Simulation::checkpoint`]'s byte layout (bumped whenever it changes).
 pub const STATE_FORMAT: u32 = 4;
 
-impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
-    /// Builds a simulation from explicit particles at time 0. Fails on non-finite values,
-    /// particles outside the box or overlapping, unknown species, or a box narrower than
-    /// three cells.
+impl<B: Boundary, L: CollisionLaw> Simulation<B, L> {
+    /// Builds a simulation from explicit particles at time 0, with the default event
+    /// calendar ([`CalendarQueue`]; [`Simulation::with_calendar`] takes another). Fails on
+    /// non-finite values, particles outside the box or overlapping, unknown species, or a box
+    /// narrower than three cells.
     pub fn new(
+        boundary: B,
+        law: L,
+        species: &[Species],
+        particles: &[Particle],
+        options: EngineOptions,
+    ) -> Result<Self> {
+        Self::with_calendar(boundary, law, species, particles, options)
+    }
+}
+
+impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
+    /// [`Simulation::new`] with the event calendar of type `C`.
+    pub fn with_calendar(
         boundary: B,
         law: L,
         species: &[Species],

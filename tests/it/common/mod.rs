@@ -24,7 +24,7 @@ pub fn gas<B: Boundary>(
 
 /// Mean peculiar kinetic energy per particle.
 pub fn temperature<B: Boundary, L: CollisionLaw, C: Calendar>(sim: &Simulation<B, L, C>) -> f64 {
-    granular_edmd::run::temperature_and_flatness(sim).0
+    granular_edmd::scenes::periodic::temperature_and_flatness(sim).0
 }
 
 /// Total peculiar momentum.

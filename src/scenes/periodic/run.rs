@@ -1,32 +1,22 @@
 //! Running a scene: initial condition, elastic phase, transient, sampling, summary.
 
 use crate::boundary::{Boundary, Periodic};
-use crate::dispatch::{Engine, choose_calendar};
+use crate::dispatch::Engine;
 use crate::engine::calendar::Calendar;
 use crate::engine::observer::Virial;
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{RemedyKeys, Result};
 use crate::law::{AnyLaw, CollisionLaw};
 use crate::measure::{CollisionStats, Fields};
-use crate::scene::{BoundaryKind, Scene};
+use crate::scenes::periodic::{BoundaryKind, PeriodicScene};
 use crate::stats::{Estimate, block_average};
 use crate::{npy, plot};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
+use crate::scenes::Progress;
 use crate::stop::within_budget;
-
-/// Where a run is, for progress reporting.
-#[derive(Clone, Copy, Debug)]
-pub struct Progress {
-    /// Collisions executed so far (all phases).
-    pub collisions: u64,
-    /// Collisions the whole run will execute.
-    pub total: u64,
-    /// Current phase: `elastic`, `transient` or `sampling`.
-    pub phase: &'static str,
-}
 
 /// Wall time spent in each phase, seconds.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
@@ -43,7 +33,7 @@ pub struct PhaseSeconds {
 
 /// Everything a run reports; written as `summary.json` (and read back by resumed sweeps).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct RunSummary {
+pub struct PeriodicSummary {
     /// The run itself: scene, completeness, size, time, events, cost, warnings.
     #[serde(flatten)]
     pub run: crate::summary::SummaryCore,
@@ -93,10 +83,10 @@ pub struct RunSummary {
 /// `run.checkpoint_minutes` ask and when a stop is requested ([`crate::stop::request_stop`]); a run that
 /// completes removes its checkpoints.
 pub fn run(
-    scene: &Scene,
+    scene: &PeriodicScene,
     out: Option<&Path>,
     progress: &mut dyn FnMut(Progress),
-) -> Result<RunSummary> {
+) -> Result<PeriodicSummary> {
     start(scene, out, None, &mut (), progress)
 }
 
@@ -104,49 +94,38 @@ pub fn run(
 /// elastic and transient phases too ([`crate::drive::Sample::progress`] says where) — and the
 /// end of the run.
 pub fn run_probed(
-    scene: &Scene,
+    scene: &PeriodicScene,
     out: Option<&Path>,
     probe: &mut dyn crate::drive::Probe,
     progress: &mut dyn FnMut(Progress),
-) -> Result<RunSummary> {
+) -> Result<PeriodicSummary> {
     start(scene, out, None, probe, progress)
 }
 
 /// Continues the run whose checkpoint is `checkpoint` (see [`crate::checkpoint::latest`])
 /// in `out`, to the summary and outputs the uninterrupted run would have written (wall
 /// times and `bytes_per_particle` aside). `scene` must be the checkpoint's scene (the keys
-/// [`crate::checkpoint::SavedScene::check_same`] lets change aside); the error names every
-/// key that differs.
+/// [`crate::scenes::spec::check_same`] lets change aside); the error names every key that
+/// differs.
 pub fn resume(
-    scene: &Scene,
+    scene: &PeriodicScene,
     checkpoint: &crate::checkpoint::Checkpoint,
     out: &Path,
     progress: &mut dyn FnMut(Progress),
-) -> Result<RunSummary> {
-    checkpoint
-        .scene
-        .check_same(&crate::checkpoint::SavedScene::Periodic(scene.clone()))?;
+) -> Result<PeriodicSummary> {
     start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
 fn start(
-    scene: &Scene,
+    scene: &PeriodicScene,
     out: Option<&Path>,
     resume: Option<&crate::checkpoint::Checkpoint>,
     probe: &mut dyn crate::drive::Probe,
     progress: &mut dyn FnMut(Progress),
-) -> Result<RunSummary> {
+) -> Result<PeriodicSummary> {
     scene.validate()?;
     scene.check_memory()?;
-    if let Some(dir) = out {
-        crate::checkpoint::write_scene(
-            dir,
-            &crate::checkpoint::SavedScene::Periodic(scene.clone()),
-        )?;
-        if resume.is_none() {
-            crate::checkpoint::clear_folder(dir)?;
-        }
-    }
+    crate::drive::begin(&scene.text()?, out, resume)?;
     let [lx, ly] = scene.system.box_size;
     let ctx = Context {
         scene,
@@ -171,7 +150,7 @@ const REMEDY_KEYS: RemedyKeys = RemedyKeys {
 };
 
 struct Context<'a> {
-    scene: &'a Scene,
+    scene: &'a PeriodicScene,
     out: Option<&'a Path>,
     resume: Option<&'a crate::checkpoint::Checkpoint>,
     probe: &'a mut dyn crate::drive::Probe,
@@ -232,7 +211,7 @@ impl PhaseSeconds {
     }
 }
 
-fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<RunSummary> {
+fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> {
     let Context {
         scene,
         out,
@@ -257,63 +236,58 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<RunSummary> {
     let total = elastic + transient + interval * samples as u64;
     let size = scene.system.box_size;
     let masses: Vec<f64> = species.iter().map(|s| s.mass).collect();
-    let (mut sim, st): (Engine<B>, Driver) = match resume {
-        Some(ck) => {
-            let (mut st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
-            let sim = Simulation::restore(&engine)?;
-            if let (Some(rec), Some(dir)) = (st.recorder.as_mut(), out) {
-                rec.dir = dir.to_path_buf();
-            }
-            st.phases.setup += start.elapsed().as_secs_f64();
-            (sim, st)
-        }
-        None => {
-            let particles = crate::init::particles(
-                &boundary,
-                &species,
-                &counts,
-                scene.initial.temperature,
-                scene.initial.seed,
-            )?;
-            let options = EngineOptions {
-                cell_size: scene.engine.cell_size,
-                reorder: scene.engine.reorder,
-                ..EngineOptions::default()
-            };
-            let sim = Simulation::new(
-                boundary,
-                law.elastic_variant(),
-                &species,
-                &particles,
-                options,
-            )?;
-            let recorder = out
-                .zip(scene.measure.as_ref())
-                .map(|(dir, m)| Recorder::new(dir, m, samples))
-                .transpose()?;
-            let st = Driver {
-                phase: Phase::Elastic,
-                sample: 0,
-                taken: 0,
-                timeseries: Vec::new(),
-                series: Samples::default(),
-                stats: scene
-                    .measure
-                    .as_ref()
-                    .map(|m| CollisionStats::new(n, size, m.grid, recorder.is_some())),
-                recorder,
-                phases: PhaseSeconds {
-                    setup: start.elapsed().as_secs_f64(),
-                    ..Default::default()
-                },
-                t_start: 0.0,
-                book: Default::default(),
-            };
-            (sim, st)
-        }
+    let build = || {
+        let particles = crate::init::particles(
+            &boundary,
+            &species,
+            &counts,
+            scene.initial.temperature,
+            scene.initial.seed,
+        )?;
+        let options = EngineOptions {
+            cell_size: scene.engine.cell_size,
+            reorder: scene.engine.reorder,
+            ..EngineOptions::default()
+        };
+        let sim = Simulation::with_calendar(
+            boundary,
+            law.elastic_variant(),
+            &species,
+            &particles,
+            options,
+        )?;
+        let recorder = out
+            .zip(scene.measure.as_ref())
+            .map(|(dir, m)| Recorder::new(dir, m, samples))
+            .transpose()?;
+        let st = Driver {
+            phase: Phase::Elastic,
+            sample: 0,
+            taken: 0,
+            timeseries: Vec::new(),
+            series: Samples::default(),
+            stats: scene
+                .measure
+                .as_ref()
+                .map(|m| CollisionStats::new(n, size, m.grid, recorder.is_some())),
+            recorder,
+            phases: PhaseSeconds {
+                setup: start.elapsed().as_secs_f64(),
+                ..Default::default()
+            },
+            t_start: 0.0,
+            book: Default::default(),
+        };
+        Ok((sim, st))
     };
-    choose_calendar(&mut sim, scene.engine.calendar);
-    sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
+    let (mut sim, mut st, restored): (Engine<B>, Driver, bool) =
+        crate::drive::restore_or_build(resume, &scene.engine, build)?;
+    if restored {
+        if let (Some(rec), Some(dir)) = (st.recorder.as_mut(), out) {
+            rec.dir = dir.to_path_buf();
+        }
+        st.phases.setup += start.elapsed().as_secs_f64();
+    }
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
     let mut stages = Stages {
         st,
@@ -333,7 +307,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<RunSummary> {
     };
     let outputs = crate::drive::Outputs {
         dir: out,
-        scene: crate::checkpoint::SavedScene::Periodic(scene.clone()),
+        scene: scene.text()?,
         schedule: scene.checkpoint_schedule(),
         output: &scene.output,
         diameters: &diameters,
@@ -358,7 +332,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<RunSummary> {
     let phases = st.phases;
     let loop_seconds = phases.elastic + phases.transient + phases.sampling;
     let series = &st.series;
-    let mut summary = RunSummary {
+    let mut summary = PeriodicSummary {
         run: crate::summary::SummaryCore {
             scene: scene.name.clone(),
             complete: st.taken == samples,
@@ -392,10 +366,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<RunSummary> {
         measured: None,
     };
     if let Some(ck) = resume {
-        summary
-            .run
-            .warnings
-            .extend(ck.skipped.iter().map(|s| format!("skipped {s}")));
+        summary.run.warnings.extend(ck.skipped_warnings());
     }
     if st.stats.is_some() {
         summary.measured = Some(series.measured());
@@ -522,8 +493,8 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
             st.timeseries
                 .extend([collisions_per_particle(sim, n), temp, flat]);
             (self.progress)(Progress {
-                collisions: sim.counts().collision,
-                total: plan.total,
+                done: sim.counts().collision as f64,
+                total: plan.total as f64,
                 phase: if st.phase == Phase::Elastic {
                     "elastic"
                 } else {
@@ -584,8 +555,8 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
             }
         }
         (self.progress)(Progress {
-            collisions: sim.counts().collision,
-            total: plan.total,
+            done: sim.counts().collision as f64,
+            total: plan.total as f64,
             phase: "sampling",
         });
         Ok(crate::drive::Step::Stretch)
@@ -696,7 +667,7 @@ struct Recorder {
 
 impl Recorder {
     /// Creates `dir` up front, so that a bad output folder fails before the run, not after.
-    fn new(dir: &Path, m: &crate::scene::MeasureSpec, samples: usize) -> Result<Self> {
+    fn new(dir: &Path, m: &crate::scenes::periodic::MeasureSpec, samples: usize) -> Result<Self> {
         std::fs::create_dir_all(dir).map_err(|e| crate::error::Error::io(dir, e))?;
         Ok(Self {
             dir: dir.to_path_buf(),
@@ -734,7 +705,7 @@ impl Recorder {
 
     fn finish(
         mut self,
-        summary: &RunSummary,
+        summary: &PeriodicSummary,
         species: &[crate::particle::Species],
         timeseries: &[f64],
         sampled_time: f64,

@@ -7,11 +7,15 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Azanza, Chevoir & Moucheront's chute (Strumendo & Canu's Table II), bundled.
-pub const AZANZA: &str = include_str!("../../data/scenes/chute_azanza.toml");
+pub const AZANZA: &str = include_str!("../../../data/scenes/chute_azanza.toml");
 /// Drake's chute (Strumendo & Canu's Table II), bundled.
-pub const DRAKE: &str = include_str!("../../data/scenes/chute_drake.toml");
+pub const DRAKE: &str = include_str!("../../../data/scenes/chute_drake.toml");
 /// A steady flow of 2000 disks on Azanza's base at 0.19 rad, bundled.
-pub const STEADY: &str = include_str!("../../data/scenes/chute_steady.toml");
+pub const STEADY: &str = include_str!("../../../data/scenes/chute_steady.toml");
+
+/// Blocks of a chute run's profile window: profile errors are the spread of the blocks'
+/// profiles (the run's memory holds a profile per block).
+pub const BLOCKS: usize = 10;
 
 /// A chute scene. Lengths are in disk diameters `D`, times in `√(D/g)`, velocities in
 /// `√(gD)`, temperatures in `gD`, the disks' mass is 1. Every key is documented in
@@ -30,7 +34,7 @@ pub struct ChuteScene {
     pub experiment: Option<Experiment>,
     /// Engine tuning (cost only).
     #[serde(default)]
-    pub engine: crate::scene::EngineSpec,
+    pub engine: crate::scenes::spec::EngineSpec,
     /// Trajectories (see [`crate::trajectory`]; `every` in `√(D/g)`).
     #[serde(default)]
     pub output: Option<crate::trajectory::OutputSpec>,
@@ -103,7 +107,7 @@ pub struct ChuteRun {
     #[serde(default)]
     pub checkpoint_every: Option<f64>,
     /// Write a checkpoint every this many wall-clock minutes (0: never by the clock).
-    #[serde(default = "crate::scene::default_checkpoint_minutes")]
+    #[serde(default = "crate::scenes::spec::default_checkpoint_minutes")]
     pub checkpoint_minutes: f64,
 }
 
@@ -131,9 +135,14 @@ fn standard_gravity() -> f64 {
 }
 
 impl ChuteScene {
+    /// The scene as checkpoints and its run folder record it.
+    pub(crate) fn text(&self) -> Result<crate::checkpoint::SceneText> {
+        crate::scenes::spec::text_of(crate::scenes::Kind::Chute, &self.name, self)
+    }
+
     /// Parses and validates a scene with `key=value` overrides.
     pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
-        let scene: Self = crate::scene::parse_toml(text, source_name, overrides)?;
+        let scene: Self = crate::scenes::spec::parse_toml(text, source_name, overrides)?;
         scene.validate()?;
         Ok(scene)
     }
@@ -142,12 +151,6 @@ impl ChuteScene {
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::parse(&text, &path.display().to_string(), overrides)
-    }
-
-    /// Whether a TOML text is a chute scene (has a `[chute]` table).
-    pub fn is_chute(text: &str) -> bool {
-        text.parse::<toml::Table>()
-            .is_ok_and(|t| t.contains_key("chute"))
     }
 
     /// Number of disks, `holdup · Lx` rounded.
@@ -232,7 +235,7 @@ impl ChuteScene {
             Item::new(
                 ("run.bin", r.bin),
                 "profile bins",
-                self.profile_height() / r.bin * super::run::BLOCKS as f64,
+                self.profile_height() / r.bin * BLOCKS as f64,
                 72.0,
             ),
         ]

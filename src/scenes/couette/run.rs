@@ -2,11 +2,12 @@
 
 use super::scene::{CouetteScene, Scales, SpeedSpec, initial_particles};
 use crate::checkpoint::Checkpoint;
-use crate::dispatch::{Engine, choose_calendar};
+use crate::dispatch::Engine;
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{Error, RemedyKeys, Result};
 use crate::law::AnyLaw;
 use crate::measure::{KineticStrips, StripFlux, Strips};
+use crate::scenes::Progress;
 use crate::stats::{Estimate, block_average};
 use crate::wall::Walls;
 use serde::{Deserialize, Serialize};
@@ -169,46 +170,38 @@ pub struct CouetteRunOutput {
     pub cycle: Vec<[f64; 4]>,
 }
 
-/// Runs a Couette scene; `progress(done, total)` in `t_r`. No checkpoints (see [`run_in`]).
-pub fn run(scene: &CouetteScene, progress: &mut dyn FnMut(f64, f64)) -> Result<CouetteRunOutput> {
-    start(scene, None, None, &mut (), progress)
-}
-
-/// Runs a Couette scene writing checkpoints into `out/checkpoints` as `run.checkpoint_every`
-/// and `run.checkpoint_minutes` ask and when a stop is requested; the outputs are written by
-/// [`write()`], which removes the checkpoints of a complete run.
-pub fn run_in(
+/// Runs a Couette scene, reporting progress in `t_r`. With a folder `out`, the run writes
+/// checkpoints into `out/checkpoints` as `run.checkpoint_every` and `run.checkpoint_minutes`
+/// ask and when a stop is requested, and at its end its outputs ([`write()`]: summary, series,
+/// profiles, plots), which removes the checkpoints of a complete run.
+pub fn run(
     scene: &CouetteScene,
-    out: &Path,
-    progress: &mut dyn FnMut(f64, f64),
+    out: Option<&Path>,
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<CouetteRunOutput> {
-    start(scene, Some(out), None, &mut (), progress)
+    start(scene, out, None, &mut (), progress)
 }
 
-/// [`run`] or, with a folder `out`, [`run_in`], with `probe` seeing the state after every
-/// sample interval and the end of the run (see [`crate::drive::Probe`]).
+/// [`run`] with `probe` seeing the state after every sample interval and the end of the run
+/// (see [`crate::drive::Probe`]).
 pub fn run_probed(
     scene: &CouetteScene,
     out: Option<&Path>,
     probe: &mut dyn crate::drive::Probe,
-    progress: &mut dyn FnMut(f64, f64),
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<CouetteRunOutput> {
     start(scene, out, None, probe, progress)
 }
 
-/// Continues a Couette run from its checkpoint (see [`crate::checkpoint::latest`]), writing
-/// further checkpoints into `out/checkpoints`; the result equals the uninterrupted run's
-/// (wall times aside). `scene` must be the checkpoint's (see
-/// [`crate::checkpoint::SavedScene::check_same`]).
+/// Continues a Couette run from its checkpoint (see [`crate::checkpoint::latest`]) in `out`,
+/// as [`run`] would have gone on; the result equals the uninterrupted run's (wall times
+/// aside). `scene` must be the checkpoint's (see [`crate::scenes::spec::check_same`]).
 pub fn resume(
     scene: &CouetteScene,
     checkpoint: &Checkpoint,
     out: &Path,
-    progress: &mut dyn FnMut(f64, f64),
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<CouetteRunOutput> {
-    checkpoint
-        .scene
-        .check_same(&crate::checkpoint::SavedScene::Couette(scene.clone()))?;
     start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
@@ -217,24 +210,20 @@ fn start(
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
     probe: &mut dyn crate::drive::Probe,
-    progress: &mut dyn FnMut(f64, f64),
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<CouetteRunOutput> {
     scene.validate()?;
     scene.check_memory()?;
-    if let Some(dir) = out {
-        crate::checkpoint::write_scene(
-            dir,
-            &crate::checkpoint::SavedScene::Couette(scene.clone()),
-        )?;
-        if resume.is_none() {
-            crate::checkpoint::clear_folder(dir)?;
-        }
-    }
-    let mut result =
-        run_with(scene, out, resume, probe, progress).map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
+    crate::drive::begin(&scene.text()?, out, resume)?;
+    let mut in_time = crate::scenes::spec::in_time(progress);
+    let mut result = run_with(scene, out, resume, probe, &mut in_time)
+        .map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
     if let Some(ck) = resume {
-        let skipped = ck.skipped.iter().map(|s| format!("skipped {s}"));
-        result.summary.run.warnings.extend(skipped);
+        result.summary.run.warnings.extend(ck.skipped_warnings());
+    }
+    if let Some(dir) = out {
+        let notes = write(&result, dir, true)?;
+        result.summary.run.warnings.extend(notes);
     }
     Ok(result)
 }
@@ -300,42 +289,36 @@ fn run_with(
     let samples = (scene.run.duration / scene.run.sample_interval).round() as usize;
     let [w0, w1] = scene.run.profile_window;
     let tracer_ids: Vec<usize> = (0..scene.run.tracers.min(counts[0])).collect();
-    let (mut sim, st): (Engine<Walls>, Driver) = match resume {
-        Some(ck) => {
-            let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
-            (Simulation::restore(&engine)?, st)
-        }
-        None => {
-            let particles = initial_particles(scene, &walls)?;
-            let options = EngineOptions {
-                cell_size: scene.engine.cell_size,
-                reorder: scene.engine.reorder,
-                ..EngineOptions::default()
-            };
-            let c = &scene.channel;
-            let law = AnyLaw::choose(c.restitution, c.tc, c.g_min);
-            let sim = Simulation::new(walls, law, &species, &particles, options)?;
-            let st = Driver {
-                sample: 0,
-                series: Vec::with_capacity(samples),
-                tracers: vec![Vec::with_capacity(samples); tracer_ids.len()],
-                intruder: Vec::new(),
-                strip_samples: vec![Default::default(); count],
-                window: Vec::new(),
-                dissipated: 0.0,
-                work: 0.0,
-                window_time: 0.0,
-                last: Vec::new(),
-                unwrap_shift: vec![0.0; n],
-                intruder_samples: Default::default(),
-                loop_seconds: 0.0,
-                book: Default::default(),
-            };
-            (sim, st)
-        }
+    let build = || {
+        let particles = initial_particles(scene, &walls)?;
+        let options = EngineOptions {
+            cell_size: scene.engine.cell_size,
+            reorder: scene.engine.reorder,
+            ..EngineOptions::default()
+        };
+        let c = &scene.channel;
+        let law = AnyLaw::choose(c.restitution, c.tc, c.g_min);
+        let sim = Simulation::with_calendar(walls, law, &species, &particles, options)?;
+        let st = Driver {
+            sample: 0,
+            series: Vec::with_capacity(samples),
+            tracers: vec![Vec::with_capacity(samples); tracer_ids.len()],
+            intruder: Vec::new(),
+            strip_samples: vec![Default::default(); count],
+            window: Vec::new(),
+            dissipated: 0.0,
+            work: 0.0,
+            window_time: 0.0,
+            last: Vec::new(),
+            unwrap_shift: vec![0.0; n],
+            intruder_samples: Default::default(),
+            loop_seconds: 0.0,
+            book: Default::default(),
+        };
+        Ok((sim, st))
     };
-    choose_calendar(&mut sim, scene.engine.calendar);
-    sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
+    let (mut sim, st, _): (Engine<Walls>, Driver, bool) =
+        crate::drive::restore_or_build(resume, &scene.engine, build)?;
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
     let mut stages = Stages {
         st,
@@ -360,7 +343,7 @@ fn run_with(
     };
     let outputs = crate::drive::Outputs {
         dir: checkpoints,
-        scene: crate::checkpoint::SavedScene::Couette(scene.clone()),
+        scene: scene.text()?,
         schedule: scene.checkpoint_schedule(),
         output: &scene.output,
         diameters: &diameters,
@@ -726,7 +709,7 @@ fn phase_average(window: &[WidthAverage], omega: f64, bins: usize) -> Vec<[f64; 
 
 /// Writes `summary.json`, `series.npy` (`[t/t_r, w/w_s, S_yx*, S_yy*, wall S_yx*, u_w/u_s]`),
 /// `profile.json`, `tracers.npy`, `intruder.npy`, `cycle.npy` and PNG plots into `dir`;
-/// then, if the run is complete, removes the checkpoints [`run_in`] wrote in `dir`.
+/// then, if the run is complete, removes the checkpoints [`run`] wrote in `dir`.
 pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let json = |name: &str, v: String| crate::io::write_atomic(&dir.join(name), v.as_bytes());

@@ -1,19 +1,17 @@
 //! Chute runs: the flow from its start to the end of the profile window, its series, profiles against height and verdict.
 
 use super::budget::Budget;
-use super::scene::ChuteScene;
-use crate::checkpoint::{Checkpoint, SavedScene};
-use crate::dispatch::{Engine, choose_calendar};
+use super::scene::{BLOCKS, ChuteScene};
+use crate::checkpoint::Checkpoint;
+use crate::dispatch::Engine;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
 use crate::error::{Error, Result};
+use crate::scenes::Progress;
 use crate::stats::{Estimate, block_average, linear_fit};
 use crate::wall::Chute;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
-
-/// Blocks of the profile window: profile errors are the spread of the blocks' profiles.
-pub const BLOCKS: usize = 10;
 
 /// One sample of the whole flow.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -136,14 +134,15 @@ pub struct ChuteRunOutput {
     pub profile: HeightProfile,
 }
 
-/// Runs a chute scene; `progress(done, total)` in `√(D/g)`. With a folder `out`, the run
-/// writes its scene there, its trajectory (if any) and checkpoints as `run.checkpoint_every`
-/// and `run.checkpoint_minutes` ask and when a stop is requested; the other outputs are
-/// written by [`write()`], which removes the checkpoints of a complete run.
+/// Runs a chute scene, reporting progress in `√(D/g)`. With a folder `out`, the run writes
+/// checkpoints into `out/checkpoints` as `run.checkpoint_every` and `run.checkpoint_minutes`
+/// ask and when a stop is requested, its trajectory (if any), and at its end its outputs
+/// ([`write()`]: summary, series, profiles, plots), which removes the checkpoints of a
+/// complete run.
 pub fn run(
     scene: &ChuteScene,
     out: Option<&Path>,
-    progress: &mut dyn FnMut(f64, f64),
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<ChuteRunOutput> {
     start(scene, out, None, &mut (), progress)
 }
@@ -154,27 +153,21 @@ pub fn run_probed(
     scene: &ChuteScene,
     out: Option<&Path>,
     probe: &mut dyn crate::drive::Probe,
-    progress: &mut dyn FnMut(f64, f64),
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<ChuteRunOutput> {
     start(scene, out, None, probe, progress)
 }
 
-/// Continues a chute run from its checkpoint (see [`crate::checkpoint::latest`]) in `out`;
-/// the result equals the uninterrupted run's (wall times aside). `scene` must be the
-/// checkpoint's (see [`crate::checkpoint::SavedScene::check_same`]).
+/// Continues a chute run from its checkpoint (see [`crate::checkpoint::latest`]) in `out`,
+/// as [`run()`] would have gone on; the result equals the uninterrupted run's (wall times
+/// aside). `scene` must be the checkpoint's (see [`crate::scenes::spec::check_same`]).
 pub fn resume(
     scene: &ChuteScene,
     checkpoint: &Checkpoint,
     out: &Path,
-    progress: &mut dyn FnMut(f64, f64),
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<ChuteRunOutput> {
-    checkpoint
-        .scene
-        .check_same(&SavedScene::Chute(scene.clone()))?;
-    let mut result = start(scene, Some(out), Some(checkpoint), &mut (), progress)?;
-    let skipped = checkpoint.skipped.iter().map(|s| format!("skipped {s}"));
-    result.summary.run.warnings.extend(skipped);
-    Ok(result)
+    start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
 fn start(
@@ -182,17 +175,22 @@ fn start(
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
     probe: &mut dyn crate::drive::Probe,
-    progress: &mut dyn FnMut(f64, f64),
+    progress: &mut dyn FnMut(Progress),
 ) -> Result<ChuteRunOutput> {
     scene.validate()?;
     scene.check_memory()?;
-    if let Some(dir) = out {
-        crate::checkpoint::write_scene(dir, &SavedScene::Chute(scene.clone()))?;
-        if resume.is_none() {
-            crate::checkpoint::clear_folder(dir)?;
-        }
+    crate::drive::begin(&scene.text()?, out, resume)?;
+    let mut in_time = crate::scenes::spec::in_time(progress);
+    let mut result = run_with(scene, out, resume, probe, &mut in_time)
+        .map_err(|e| e.naming_keys(&scene.remedy_keys()))?;
+    if let Some(ck) = resume {
+        result.summary.run.warnings.extend(ck.skipped_warnings());
     }
-    run_with(scene, out, resume, probe, progress).map_err(|e| e.naming_keys(&scene.remedy_keys()))
+    if let Some(dir) = out {
+        let notes = write(&result, dir, true)?;
+        result.summary.run.warnings.extend(notes);
+    }
+    Ok(result)
 }
 
 /// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y, area covered,
@@ -244,50 +242,44 @@ fn run_with(
     let dt = scene.run.sample_interval;
     let samples = (scene.run.duration / dt).round() as usize;
     let [w0, w1] = scene.run.profile_window;
-    let (mut sim, st): (Engine<Chute>, Driver) = match resume {
-        Some(ck) => {
-            let (st, engine): (Driver, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
-            (Simulation::restore(&engine)?, st)
+    let build = || {
+        let species = scene.species();
+        let mut particles = crate::init::particles(
+            &boundary,
+            &species,
+            &[n],
+            scene.run.temperature,
+            scene.run.seed,
+        )?;
+        for p in &mut particles {
+            p.velocity[0] += scene.run.initial_flow;
         }
-        None => {
-            let species = scene.species();
-            let mut particles = crate::init::particles(
-                &boundary,
-                &species,
-                &[n],
-                scene.run.temperature,
-                scene.run.seed,
-            )?;
-            for p in &mut particles {
-                p.velocity[0] += scene.run.initial_flow;
-            }
-            let options = EngineOptions {
-                cell_size: Some(scene.cell_size()),
-                reorder: scene.engine.reorder,
-                ..EngineOptions::default()
-            };
-            let momentum = particles.iter().fold([0.0; 2], |p, q| {
-                [p[0] + q.velocity[0], p[1] + q.velocity[1]]
-            });
-            let st = Driver {
-                sample: 0,
-                k0: kinetic(&particles),
-                budget: Budget::new(boundary.gravity, momentum, n, bin, bins, BLOCKS),
-                moments: vec![vec![[0.0; 8]; bins]; BLOCKS],
-                slip: [[0.0; 2]; BLOCKS],
-                block_samples: [0; BLOCKS],
-                block_time: [0.0; BLOCKS],
-                block_energy: [[0.0; 3]; BLOCKS],
-                series: Vec::with_capacity(samples),
-                residual: 0.0,
-                book: Default::default(),
-            };
-            let sim = Simulation::new(boundary, scene.law(), &species, &particles, options)?;
-            (sim, st)
-        }
+        let options = EngineOptions {
+            cell_size: Some(scene.cell_size()),
+            reorder: scene.engine.reorder,
+            ..EngineOptions::default()
+        };
+        let momentum = particles.iter().fold([0.0; 2], |p, q| {
+            [p[0] + q.velocity[0], p[1] + q.velocity[1]]
+        });
+        let st = Driver {
+            sample: 0,
+            k0: kinetic(&particles),
+            budget: Budget::new(boundary.gravity, momentum, n, bin, bins, BLOCKS),
+            moments: vec![vec![[0.0; 8]; bins]; BLOCKS],
+            slip: [[0.0; 2]; BLOCKS],
+            block_samples: [0; BLOCKS],
+            block_time: [0.0; BLOCKS],
+            block_energy: [[0.0; 3]; BLOCKS],
+            series: Vec::with_capacity(samples),
+            residual: 0.0,
+            book: Default::default(),
+        };
+        let sim = Simulation::with_calendar(boundary, scene.law(), &species, &particles, options)?;
+        Ok((sim, st))
     };
-    choose_calendar(&mut sim, scene.engine.calendar);
-    sim.set_event_limit(scene.engine.max_events.unwrap_or(u64::MAX));
+    let (mut sim, st, _): (Engine<Chute>, Driver, bool) =
+        crate::drive::restore_or_build(resume, &scene.engine, build)?;
     let mut stages = Stages {
         st,
         plan: Plan {
@@ -305,7 +297,7 @@ fn run_with(
     };
     let outputs = crate::drive::Outputs {
         dir: out,
-        scene: SavedScene::Chute(scene.clone()),
+        scene: scene.text()?,
         schedule: scene.checkpoint_schedule(),
         output: &scene.output,
         diameters: &[1.0],

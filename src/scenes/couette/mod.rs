@@ -11,7 +11,7 @@ pub(crate) mod scene;
 
 pub use run::{
     CouetteRunOutput, CouetteSummary, Profile, TheoryNumbers, TheoryProfile, WidthAverage, resume,
-    run, run_in, run_probed, write,
+    run, run_probed, write,
 };
 pub use scene::{
     CASE_I, Channel, CouetteRun, CouetteScene, IntruderSpec, MixtureSpec, Scales, SpeedSpec,

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Babic's case I (steady at half speed, then the jump), bundled.
-pub const CASE_I: &str = include_str!("../../data/scenes/babic_case_i.toml");
+pub const CASE_I: &str = include_str!("../../../data/scenes/babic_case_i.toml");
 
 /// A Couette scene. Every key is documented in `data/scenes/babic_case_i.toml`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -29,7 +29,7 @@ pub struct CouetteScene {
     pub run: CouetteRun,
     /// Engine tuning (cost only).
     #[serde(default)]
-    pub engine: crate::scene::EngineSpec,
+    pub engine: crate::scenes::spec::EngineSpec,
     /// Trajectories (see [`crate::trajectory`]; `every` in `t_r`).
     #[serde(default)]
     pub output: Option<crate::trajectory::OutputSpec>,
@@ -163,7 +163,7 @@ pub struct CouetteRun {
     #[serde(default)]
     pub checkpoint_every: Option<f64>,
     /// Write a checkpoint every this many wall-clock minutes (0: never by the clock).
-    #[serde(default = "crate::scene::default_checkpoint_minutes")]
+    #[serde(default = "crate::scenes::spec::default_checkpoint_minutes")]
     pub checkpoint_minutes: f64,
 }
 
@@ -195,6 +195,11 @@ pub struct Scales {
 }
 
 impl CouetteScene {
+    /// The scene as checkpoints and its run folder record it.
+    pub(crate) fn text(&self) -> Result<crate::checkpoint::SceneText> {
+        crate::scenes::spec::text_of(crate::scenes::Kind::Couette, &self.name, self)
+    }
+
     /// When the run writes checkpoints (`run.checkpoint_every` in `t_r`, `run.checkpoint_minutes`).
     pub fn checkpoint_schedule(&self) -> crate::schedule::Schedule {
         crate::schedule::Schedule {
@@ -205,7 +210,7 @@ impl CouetteScene {
 
     /// Parses and validates a scene with `key=value` overrides.
     pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
-        let scene: Self = crate::scene::parse_toml(text, source_name, overrides)?;
+        let scene: Self = crate::scenes::spec::parse_toml(text, source_name, overrides)?;
         scene.validate()?;
         Ok(scene)
     }
@@ -214,12 +219,6 @@ impl CouetteScene {
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::parse(&text, &path.display().to_string(), overrides)
-    }
-
-    /// Whether a TOML text is a Couette scene (has a `[channel]` table).
-    pub fn is_couette(text: &str) -> bool {
-        text.parse::<toml::Table>()
-            .is_ok_and(|t| t.contains_key("channel"))
     }
 
     /// Checks every value; errors name the key.

@@ -1,17 +1,18 @@
 //! Scenes: what to simulate, read from TOML, overridable key by key, validated before a run.
 
 use crate::error::{Error, Result};
+use crate::scenes::spec::{EngineSpec, parse_toml};
 use crate::validate::{finite, positive_finite};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Goldhirsch & Tan's System I, bundled so that it runs from anywhere.
-pub const SYSTEM_I: &str = include_str!("../data/scenes/system_i.toml");
+pub const SYSTEM_I: &str = include_str!("../../../data/scenes/system_i.toml");
 
 /// A complete scene. Every table and key is documented in `data/scenes/system_i.toml`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Scene {
+pub struct PeriodicScene {
     /// Short name, used for the output folder.
     #[serde(default = "default_name")]
     pub name: String,
@@ -51,7 +52,7 @@ pub struct MeasureSpec {
     #[serde(default = "default_snapshots")]
     pub snapshots: usize,
     /// Write PNG plots.
-    #[serde(default = "yes")]
+    #[serde(default = "crate::scenes::spec::yes")]
     pub plots: bool,
 }
 
@@ -165,79 +166,20 @@ pub struct RunSpec {
     pub checkpoint_every: Option<f64>,
     /// Write a checkpoint every this many wall-clock minutes (0: never by the clock); runs
     /// shorter than this write none, except on Ctrl-C.
-    #[serde(default = "default_checkpoint_minutes")]
+    #[serde(default = "crate::scenes::spec::default_checkpoint_minutes")]
     pub checkpoint_minutes: f64,
 }
 
-/// Default `run.checkpoint_minutes` of both scene kinds.
-pub(crate) fn default_checkpoint_minutes() -> f64 {
-    10.0
-}
-
-pub use crate::engine::calendar::CalendarKind;
-
-/// Engine tuning.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EngineSpec {
-    /// Cell side in units of the largest diameter (≥ 1); absent: automatic (about 0.57
-    /// particles per cell).
-    #[serde(default)]
-    pub cell_size: Option<f64>,
-    /// Event calendar.
-    #[serde(default)]
-    pub calendar: CalendarKind,
-    /// Re-sort particles by cell at each clock rebase.
-    #[serde(default = "yes")]
-    pub reorder: bool,
-    /// Memory the run may hold, GiB; absent: half the physical memory. Runs estimated to
-    /// need more are refused before they start (see [`crate::resources`]).
-    #[serde(default)]
-    pub memory_limit_gib: Option<f64>,
-    /// Stop after about this many engine events (all kinds; checked every 20 events per
-    /// particle): a budget, e.g. for tests or shared machines. The run ends as if
-    /// interrupted: outputs written, summary marked incomplete. Absent: no limit.
-    #[serde(default)]
-    pub max_events: Option<u64>,
-}
-
-fn yes() -> bool {
-    true
-}
-
-impl EngineSpec {
-    /// Checks the table's values (both scene kinds share it).
-    pub fn validate(&self) -> Result<()> {
-        if let Some(c) = self.cell_size
-            && !(c.is_finite() && (1.0..=100.0).contains(&c))
-        {
-            return Err(Error::scene(
-                "engine.cell_size",
-                c,
-                "a number from 1 to 100 (units of the largest diameter), or leave it out for automatic",
-            ));
-        }
-        crate::resources::validate_limit(self.memory_limit_gib)
+impl PeriodicScene {
+    /// The scene as checkpoints and its run folder record it.
+    pub(crate) fn text(&self) -> Result<crate::checkpoint::SceneText> {
+        crate::scenes::spec::text_of(crate::scenes::Kind::Periodic, &self.name, self)
     }
-}
 
-impl Default for EngineSpec {
-    fn default() -> Self {
-        Self {
-            cell_size: None,
-            calendar: CalendarKind::default(),
-            reorder: true,
-            memory_limit_gib: None,
-            max_events: None,
-        }
-    }
-}
-
-impl Scene {
     /// Parses and validates a scene; `overrides` are `key=value` pairs applied first
     /// (`collision.restitution=0.9`, `system.box=[2.0, 1.0]`, `name="x"`).
     pub fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
-        let scene: Scene = parse_toml(text, source_name, overrides)?;
+        let scene: PeriodicScene = parse_toml(text, source_name, overrides)?;
         scene.validate()?;
         Ok(scene)
     }
@@ -408,7 +350,7 @@ impl Scene {
             return Err(Error::scene(
                 "run.sample_interval",
                 r.sample_interval,
-                "at most 10^7 samples per run",
+                "at most 10^7 samples per run (run.sampling_collisions_per_particle / run.sample_interval)",
             ));
         }
         crate::schedule::validate_schedule("run", self.checkpoint_schedule())?;
@@ -438,7 +380,7 @@ impl Scene {
     }
 }
 
-impl Scene {
+impl PeriodicScene {
     /// What the run will hold in memory, by the key that sizes it.
     pub fn memory(&self) -> Vec<crate::resources::Item> {
         use crate::resources::{Item, cells, engine};
@@ -549,61 +491,3 @@ impl Scene {
 /// Disks per cell above which `engine.cell_size` draws a warning (each event's cost grows
 /// with it).
 const MANY_PER_CELL: f64 = 50.0;
-
-/// Deserializes TOML text after applying `key=value` overrides; syntax and type errors name
-/// the source.
-pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
-    text: &str,
-    source_name: &str,
-    overrides: &[String],
-) -> Result<T> {
-    let syntax = |message: String| Error::SceneSyntax {
-        source_name: source_name.into(),
-        message,
-    };
-    let mut table: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| syntax(e.to_string()))?;
-    for o in overrides {
-        apply_override(&mut table, o)?;
-    }
-    table
-        .try_into()
-        .map_err(|e: toml::de::Error| syntax(e.to_string()))
-}
-
-/// Sets `key=value` in a TOML table; the value is read as TOML (a bare word is a string).
-fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
-    let Some((key, raw)) = assignment.split_once('=') else {
-        return Err(Error::scene(
-            "--set",
-            assignment,
-            "key=value, e.g. collision.restitution=0.9",
-        ));
-    };
-    let (key, raw) = (key.trim(), raw.trim());
-    let value = format!("v = {raw}")
-        .parse::<toml::Table>()
-        .ok()
-        .and_then(|mut t| t.remove("v"))
-        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
-    let parts: Vec<&str> = key.split('.').collect();
-    if parts.iter().any(|p| p.is_empty()) {
-        return Err(Error::scene(
-            "--set",
-            assignment,
-            "a dotted key such as run.sample_interval",
-        ));
-    }
-    let mut node = table;
-    for p in &parts[..parts.len() - 1] {
-        let entry = node
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(Default::default()));
-        node = entry
-            .as_table_mut()
-            .ok_or_else(|| Error::scene(key, raw, format!("`{p}` is not a table")))?;
-    }
-    node.insert(parts[parts.len() - 1].to_string(), value);
-    Ok(())
-}

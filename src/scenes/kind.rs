@@ -1,49 +1,24 @@
 //! Scene kinds (periodic/Lees–Edwards, Couette, chute) behind one trait, for code that handles any scene: sweeps, the command line.
 
-use crate::checkpoint::{Checkpoint, SavedScene};
-use crate::chute::{self, ChuteScene};
-use crate::couette::{self, CouetteScene};
+use crate::checkpoint::Checkpoint;
 use crate::error::Result;
 use crate::resources::Item;
-use crate::run::RunSummary;
-use crate::scene::Scene;
+use crate::scenes::chute::{self, ChuteScene};
+use crate::scenes::couette::{self, CouetteScene};
+use crate::scenes::periodic::{self, PeriodicScene, PeriodicSummary};
+use crate::scenes::{AnyScene, Cost, Kind, Progress};
 use crate::stats::Estimate;
 use crate::summary::SummaryCore;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::Path;
 
-/// How far a run has got, in the units of its length (collisions, or simulated time).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Progress {
-    /// Done so far.
-    pub done: f64,
-    /// The whole run.
-    pub total: f64,
-    /// What the run is doing (`elastic`, `transient`, `sampling`; `running` for runs in
-    /// simulated time).
-    pub phase: &'static str,
-}
-
-/// What a run cost, for tables beside its results.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Cost {
-    /// Name of the run's length (`collisions_per_particle`, `time`).
-    pub length_name: &'static str,
-    /// Its length in those units.
-    pub length: f64,
-    /// Wall seconds.
-    pub wall_seconds: f64,
-    /// Collisions per wall second.
-    pub collisions_per_second: f64,
-}
-
 /// A kind of scene: how to read one, check it, run it into a folder and read its summary.
 pub trait SceneKind: Clone + Send + Sync + Sized {
     /// What a run writes as `summary.json`.
     type Summary: Serialize + DeserializeOwned + Clone + std::fmt::Debug + Send;
-    /// The kind's name in files and messages: `periodic`, `couette`, `chute`.
-    const KIND: &'static str;
+    /// The kind.
+    const KIND: Kind;
     /// The key of the seed of the initial condition (sweep replicas count it up).
     const SEED_KEY: &'static str;
     /// What [`Progress`] counts: `collisions`, or the unit of simulated time (`t_r`,
@@ -66,10 +41,13 @@ pub trait SceneKind: Clone + Send + Sync + Sized {
     fn memory(&self) -> Vec<Item>;
     /// Its `engine.memory_limit_gib`.
     fn memory_limit_gib(&self) -> Option<f64>;
-    /// The scene as checkpoints and run folders record it.
-    fn saved(&self) -> SavedScene;
+    /// The scene as one of any kind.
+    fn any(&self) -> AnyScene;
+    /// The scene inside `any`, if it is of this kind.
+    fn of_any(any: &AnyScene) -> Option<&Self>;
     /// Runs the scene (or continues it from `checkpoint`) into `dir`, writing every output
-    /// there, and returns its summary as `summary.json` holds it (warnings included).
+    /// there, and returns its summary as `summary.json` holds it (warnings included): the
+    /// kind's `run` or `resume`.
     fn run_in(
         &self,
         dir: &Path,
@@ -91,26 +69,23 @@ pub trait SceneKind: Clone + Send + Sync + Sized {
     fn report(summary: &Self::Summary) -> [String; 2];
 }
 
-/// The kind of the scene in `text`: `chute` with a `[chute]` table, `couette` with a
-/// `[channel]` table, else `periodic`.
-pub fn kind_of(text: &str) -> &'static str {
-    if ChuteScene::is_chute(text) {
-        ChuteScene::KIND
-    } else if CouetteScene::is_couette(text) {
-        CouetteScene::KIND
-    } else {
-        Scene::KIND
-    }
+/// Work generic over the scene kind, done for a kind chosen at run time ([`Kind::work`]):
+/// the one place where code for any scene meets the three kinds.
+pub trait KindWork {
+    /// What the work returns.
+    type Output;
+    /// Does the work for scenes of kind `K`.
+    fn run<K: SceneKind>(self) -> Self::Output;
 }
 
-/// The progress callback of runs measured in simulated time, as a [`Progress`] callback.
-fn in_time(progress: &mut dyn FnMut(Progress)) -> impl FnMut(f64, f64) + '_ {
-    move |done, total| {
-        progress(Progress {
-            done,
-            total,
-            phase: "running",
-        })
+impl Kind {
+    /// Does `work` for this kind's scene type.
+    pub fn work<W: KindWork>(self, work: W) -> W::Output {
+        match self {
+            Kind::Periodic => work.run::<PeriodicScene>(),
+            Kind::Couette => work.run::<CouetteScene>(),
+            Kind::Chute => work.run::<ChuteScene>(),
+        }
     }
 }
 
@@ -119,13 +94,13 @@ fn unmeasured() -> Estimate {
     crate::stats::block_average(&[])
 }
 
-impl SceneKind for Scene {
-    type Summary = RunSummary;
-    const KIND: &'static str = "periodic";
+impl SceneKind for PeriodicScene {
+    type Summary = PeriodicSummary;
+    const KIND: Kind = Kind::Periodic;
     const SEED_KEY: &'static str = "initial.seed";
     const PROGRESS_UNIT: &'static str = "collisions";
     fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
-        Scene::parse(text, source_name, overrides)
+        PeriodicScene::parse(text, source_name, overrides)
     }
     fn name(&self) -> &str {
         &self.name
@@ -134,42 +109,41 @@ impl SceneKind for Scene {
         self.initial.seed
     }
     fn validate(&self) -> Result<()> {
-        Scene::validate(self)
+        PeriodicScene::validate(self)
     }
     fn warnings(&self) -> Vec<String> {
-        Scene::warnings(self)
+        PeriodicScene::warnings(self)
     }
     fn memory(&self) -> Vec<Item> {
-        Scene::memory(self)
+        PeriodicScene::memory(self)
     }
     fn memory_limit_gib(&self) -> Option<f64> {
         self.engine.memory_limit_gib
     }
-    fn saved(&self) -> SavedScene {
-        SavedScene::Periodic(self.clone())
+    fn any(&self) -> AnyScene {
+        AnyScene::Periodic(self.clone())
+    }
+    fn of_any(any: &AnyScene) -> Option<&Self> {
+        match any {
+            AnyScene::Periodic(s) => Some(s),
+            _ => None,
+        }
     }
     fn run_in(
         &self,
         dir: &Path,
         checkpoint: Option<&Checkpoint>,
         progress: &mut dyn FnMut(Progress),
-    ) -> Result<RunSummary> {
-        let mut show = |p: crate::run::Progress| {
-            progress(Progress {
-                done: p.collisions as f64,
-                total: p.total as f64,
-                phase: p.phase,
-            })
-        };
+    ) -> Result<PeriodicSummary> {
         match checkpoint {
-            Some(c) => crate::run::resume(self, c, dir, &mut show),
-            None => crate::run::run(self, Some(dir), &mut show),
+            Some(c) => periodic::resume(self, c, dir, progress),
+            None => periodic::run(self, Some(dir), progress),
         }
     }
-    fn core(summary: &RunSummary) -> &SummaryCore {
+    fn core(summary: &PeriodicSummary) -> &SummaryCore {
         &summary.run
     }
-    fn scalars(m: &RunSummary) -> Vec<(&'static str, Estimate)> {
+    fn scalars(m: &PeriodicSummary) -> Vec<(&'static str, Estimate)> {
         let (tc, nsd, ssr) = match &m.measured {
             Some(x) => (
                 x.temperature_cell.unwrap_or_else(unmeasured),
@@ -187,7 +161,7 @@ impl SceneKind for Scene {
             ("shear_stress_ratio", ssr),
         ]
     }
-    fn cost(m: &RunSummary) -> Cost {
+    fn cost(m: &PeriodicSummary) -> Cost {
         Cost {
             length_name: "collisions_per_particle",
             length: m.collisions_per_particle,
@@ -195,7 +169,7 @@ impl SceneKind for Scene {
             collisions_per_second: m.run.collisions_per_second,
         }
     }
-    fn report(m: &RunSummary) -> [String; 2] {
+    fn report(m: &PeriodicSummary) -> [String; 2] {
         [
             format!(
                 "{}: N = {}, e = {}, {:.1} collisions/particle in {:.1} s ({:.3e} collisions/s, {:.2} other events per collision)",
@@ -219,7 +193,7 @@ impl SceneKind for Scene {
 
 impl SceneKind for CouetteScene {
     type Summary = couette::CouetteSummary;
-    const KIND: &'static str = "couette";
+    const KIND: Kind = Kind::Couette;
     const SEED_KEY: &'static str = "run.seed";
     const PROGRESS_UNIT: &'static str = "t_r";
     fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
@@ -240,8 +214,14 @@ impl SceneKind for CouetteScene {
     fn memory_limit_gib(&self) -> Option<f64> {
         self.engine.memory_limit_gib
     }
-    fn saved(&self) -> SavedScene {
-        SavedScene::Couette(self.clone())
+    fn any(&self) -> AnyScene {
+        AnyScene::Couette(self.clone())
+    }
+    fn of_any(any: &AnyScene) -> Option<&Self> {
+        match any {
+            AnyScene::Couette(s) => Some(s),
+            _ => None,
+        }
     }
     fn run_in(
         &self,
@@ -249,14 +229,11 @@ impl SceneKind for CouetteScene {
         checkpoint: Option<&Checkpoint>,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<couette::CouetteSummary> {
-        let mut show = in_time(progress);
-        let mut result = match checkpoint {
-            Some(c) => couette::resume(self, c, dir, &mut show)?,
-            None => couette::run_in(self, dir, &mut show)?,
-        };
-        let notes = couette::write(&result, dir, true)?;
-        result.summary.run.warnings.extend(notes);
-        Ok(result.summary)
+        Ok(match checkpoint {
+            Some(c) => couette::resume(self, c, dir, progress)?,
+            None => couette::run(self, Some(dir), progress)?,
+        }
+        .summary)
     }
     fn core(summary: &couette::CouetteSummary) -> &SummaryCore {
         &summary.run
@@ -306,7 +283,7 @@ impl SceneKind for CouetteScene {
 
 impl SceneKind for ChuteScene {
     type Summary = chute::ChuteSummary;
-    const KIND: &'static str = "chute";
+    const KIND: Kind = Kind::Chute;
     const SEED_KEY: &'static str = "run.seed";
     const PROGRESS_UNIT: &'static str = "√(D/g)";
     fn parse(text: &str, source_name: &str, overrides: &[String]) -> Result<Self> {
@@ -327,8 +304,14 @@ impl SceneKind for ChuteScene {
     fn memory_limit_gib(&self) -> Option<f64> {
         self.engine.memory_limit_gib
     }
-    fn saved(&self) -> SavedScene {
-        SavedScene::Chute(self.clone())
+    fn any(&self) -> AnyScene {
+        AnyScene::Chute(self.clone())
+    }
+    fn of_any(any: &AnyScene) -> Option<&Self> {
+        match any {
+            AnyScene::Chute(s) => Some(s),
+            _ => None,
+        }
     }
     fn run_in(
         &self,
@@ -336,14 +319,11 @@ impl SceneKind for ChuteScene {
         checkpoint: Option<&Checkpoint>,
         progress: &mut dyn FnMut(Progress),
     ) -> Result<chute::ChuteSummary> {
-        let mut show = in_time(progress);
-        let mut result = match checkpoint {
-            Some(c) => chute::resume(self, c, dir, &mut show)?,
-            None => chute::run(self, Some(dir), &mut show)?,
-        };
-        let notes = chute::write(&result, dir, true)?;
-        result.summary.run.warnings.extend(notes);
-        Ok(result.summary)
+        Ok(match checkpoint {
+            Some(c) => chute::resume(self, c, dir, progress)?,
+            None => chute::run(self, Some(dir), progress)?,
+        }
+        .summary)
     }
     fn core(summary: &chute::ChuteSummary) -> &SummaryCore {
         &summary.run

@@ -1,0 +1,13 @@
+//! Periodic boxes, optionally sheared by Lees–Edwards boundaries (Goldhirsch & Tan's System I): scenes in units of the box, runs in collisions per particle, summaries.
+
+mod run;
+mod scene;
+
+pub use run::{
+    Measured, PeriodicSummary, PhaseSeconds, kinetic_stress, resume, run, run_probed,
+    temperature_and_flatness,
+};
+pub use scene::{
+    BoundaryKind, BoundarySpec, CollisionSpec, InitialSpec, MeasureSpec, PeriodicScene, RunSpec,
+    SYSTEM_I, SpeciesSpec, System,
+};

@@ -215,8 +215,9 @@ pub struct Checkpoint {
     pub scene: SceneText,
     /// Its number in the run (0 for the first).
     pub sequence: u64,
-    /// Newer files in the folder that could not be used, each with the reason (e.g. a file
-    /// cut short by a crash); the checkpoint above is the newest valid one.
+    /// Newer files in the folder that could not be used, each named inside the run folder
+    /// (`checkpoints/checkpoint-000007.bin`) with the reason (e.g. a file cut short by a
+    /// crash); the checkpoint above is the newest valid one.
     pub skipped: Vec<String>,
     pub(crate) state: Vec<u8>,
 }
@@ -360,7 +361,12 @@ pub fn latest(out: &Path) -> Result<Checkpoint> {
                     state,
                 });
             }
-            Err(Bad::Damaged(m)) => skipped.push(format!("{}: {m}", path.display())),
+            // Named inside the run folder, so that the summary reads the same wherever the
+            // folder is.
+            Err(Bad::Damaged(m)) => {
+                let name = path.strip_prefix(out).unwrap_or(&path);
+                skipped.push(format!("{}: {m}", name.display()));
+            }
             Err(Bad::Foreign(m)) => {
                 return Err(Error::Checkpoint { path, reason: m });
             }

@@ -4,9 +4,10 @@ use crate::boundary::Boundary;
 use crate::checkpoint::{Checkpoint, SceneText, Schedule};
 use crate::dispatch::{Engine, choose_calendar};
 use crate::error::Result;
+use crate::lock::FolderLock;
 
 use crate::particle::Particle;
-use crate::stop::stop_requested;
+use crate::stop::{Stop, stop_requested};
 use crate::trajectory::Cell;
 use crate::trajectory::OutputSpec;
 use serde::{Deserialize, Serialize};
@@ -151,25 +152,53 @@ pub(crate) trait Stages<B: Boundary> {
     fn pause(&mut self) {}
 }
 
-/// What every scene kind does before its run: with an output folder, creates it and writes
-/// the scene into it as `scene.toml`, then, for a fresh run, removes the checkpoints an
-/// earlier run left there, or, to resume, checks that `resume` is a checkpoint of this scene
-/// (see [`crate::scenes::spec::check_same`]).
+/// What every scene kind does before its run: with an output folder, locks it for this run
+/// (see [`crate::lock`]; the lock is held until the returned guard is dropped), writes the
+/// scene into it as `scene.toml`, then, for a fresh run, removes the checkpoints an earlier
+/// run left there. To resume, first checks that `resume` is a checkpoint of this scene (see
+/// [`crate::scenes::spec::check_same`]).
 pub(crate) fn begin(
     scene: &SceneText,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
-) -> Result<()> {
+) -> Result<Option<FolderLock>> {
     if let Some(ck) = resume {
         crate::scenes::spec::check_same(&ck.scene, scene)?;
     }
-    if let Some(dir) = out {
-        crate::checkpoint::write_scene(dir, &scene.toml)?;
-        if resume.is_none() {
-            crate::checkpoint::clear_folder(dir)?;
+    let Some(dir) = out else {
+        return Ok(None);
+    };
+    let lock = FolderLock::take(dir)?;
+    crate::checkpoint::write_scene(dir, &scene.toml)?;
+    if resume.is_none() {
+        crate::checkpoint::clear_folder(dir)?;
+    }
+    Ok(Some(lock))
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Ending {
+    /// At its end.
+    Complete,
+    /// Early, for this reason (with a checkpoint, when the run has a folder, except for the
+    /// event budget).
+    Stopped(Stop),
+}
+
+impl Ending {
+    /// Whether the run reached its end.
+    pub(crate) fn complete(self) -> bool {
+        self == Ending::Complete
+    }
+
+    /// Why it stopped early, if it did.
+    pub(crate) fn stopped(self) -> Option<Stop> {
+        match self {
+            Ending::Complete => None,
+            Ending::Stopped(s) => Some(s),
         }
     }
-    Ok(())
 }
 
 /// The engine and driver state of a run: restored from `resume` when given (then `true`),
@@ -204,21 +233,42 @@ pub(crate) struct Outputs<'a> {
     pub diameters: &'a [f64],
 }
 
-/// Runs `stages` on `sim` to their end or until a stop request or the event budget ends
-/// them; `Ok(true)` when they reached their end. A trajectory frame is written whenever one is
-/// due before a stretch (so the first and the last state are in it), a checkpoint when one
-/// is due and at a stop request; `probe` sees the state after every stretch and the end.
-/// `start` is when this process took the run over.
+/// Runs `stages` on `sim` to their end or until a stop request, the wall-clock budget or the
+/// event budget ends them. A trajectory frame is written whenever one is due before a stretch
+/// (so the first and the last state are in it), a checkpoint when one is due and when the run
+/// stops (but for the event budget, which stops inside a stretch); `probe` sees the state
+/// after every stretch and the end. `start` is when this process took the run over: the wall
+/// budget counts from it.
 pub(crate) fn drive<B: Boundary, S: Stages<B>>(
     sim: &mut Engine<B>,
     stages: &mut S,
     outputs: Outputs,
     probe: &mut dyn Probe,
     start: Instant,
-) -> Result<bool> {
-    let complete = run_loop(sim, stages, outputs, probe, start)?;
-    probe.finish(complete)?;
-    Ok(complete)
+) -> Result<Ending> {
+    let ending = run_loop(sim, stages, outputs, probe, start)?;
+    probe.finish(ending.complete())?;
+    Ok(ending)
+}
+
+/// The longest stretch and checkpoint write so far in this process, seconds: what the wall
+/// budget must leave room for.
+#[derive(Default)]
+struct Pace {
+    stretch: Option<f64>,
+    write: f64,
+}
+
+impl Pace {
+    /// Whether a stretch and a checkpoint, with margin, no longer fit between `elapsed`
+    /// and `budget`; never before this process has run its first stretch (so that every
+    /// resume makes progress).
+    fn out_of_time(&self, elapsed: f64, budget: Option<f64>) -> bool {
+        match (budget, self.stretch) {
+            (Some(b), Some(stretch)) => elapsed + 1.5 * stretch + 2.0 * self.write >= b,
+            _ => false,
+        }
+    }
 }
 
 fn run_loop<B: Boundary, S: Stages<B>>(
@@ -227,8 +277,9 @@ fn run_loop<B: Boundary, S: Stages<B>>(
     outputs: Outputs,
     probe: &mut dyn Probe,
     start: Instant,
-) -> Result<bool> {
+) -> Result<Ending> {
     let book = *stages.bookkeeping();
+    let budget = outputs.schedule.max_wall_minutes.map(|m| 60.0 * m);
     let mut writer = outputs.dir.map(|dir| {
         crate::checkpoint::Writer::new(
             dir,
@@ -244,6 +295,7 @@ fn run_loop<B: Boundary, S: Stages<B>>(
         outputs.diameters,
         book.trajectory,
     )?;
+    let mut pace = Pace::default();
     loop {
         if let Some(tr) = trajectory.as_mut()
             && tr.due(stages.clock(sim))
@@ -253,12 +305,15 @@ fn run_loop<B: Boundary, S: Stages<B>>(
             stages.bookkeeping().trajectory = tr.mark;
         }
         if stages.finished() {
-            return Ok(true);
+            return Ok(Ending::Complete);
         }
-        let stop = stop_requested();
+        let stop = stop_requested().or(pace
+            .out_of_time(start.elapsed().as_secs_f64(), budget)
+            .then_some(Stop::WallBudget));
         if let Some(w) = writer.as_mut()
-            && (stop || w.due(stages.clock(sim)))
+            && (stop.is_some() || w.due(stages.clock(sim)))
         {
+            let began = Instant::now();
             stages.pause();
             let book = stages.bookkeeping();
             book.next_checkpoint = w.next + 1;
@@ -267,14 +322,22 @@ fn run_loop<B: Boundary, S: Stages<B>>(
             let state = crate::checkpoint::encode_state(&(stages.state(), sim.checkpoint()));
             stages.bookkeeping().wall_before = wall;
             w.write(stages.clock(sim), &state)?;
+            pace.write = pace.write.max(began.elapsed().as_secs_f64());
         }
-        if stop {
-            return Ok(false);
+        if let Some(s) = stop {
+            return Ok(Ending::Stopped(s));
         }
+        let began = Instant::now();
         match stages.step(sim)? {
-            Step::Budget => return Ok(false),
-            Step::Stretch if probe.wants_samples() => probe.sample(&stages.frame(sim))?,
-            Step::Stretch | Step::Phase => {}
+            Step::Budget => return Ok(Ending::Stopped(Stop::EventBudget)),
+            Step::Phase => {}
+            Step::Stretch => {
+                if probe.wants_samples() {
+                    probe.sample(&stages.frame(sim))?;
+                }
+                let took = began.elapsed().as_secs_f64();
+                pace.stretch = Some(pace.stretch.map_or(took, |s: f64| s.max(took)));
+            }
         }
     }
 }

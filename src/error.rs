@@ -101,6 +101,17 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// Another run holds the run folder (see [`crate::lock`]).
+    #[error(
+        "{dir} is in use by another run ({holder}): wait for it to end, or give this run \
+         another folder (--out)"
+    )]
+    Locked {
+        /// The run folder.
+        dir: PathBuf,
+        /// Who holds it, as its lock file says: `pid 4242 on host node17`.
+        holder: String,
+    },
     /// File system error with the path involved.
     #[error("{path}: {source}")]
     Io {

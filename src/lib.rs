@@ -105,6 +105,7 @@ pub mod geometry;
 pub mod init;
 pub mod io;
 pub mod law;
+pub mod lock;
 pub mod measure;
 pub mod npy;
 pub mod particle;

@@ -163,10 +163,22 @@ enum SweepAction {
     },
 }
 
+/// Exit status of a run or sweep stopped early with a checkpoint (a signal, the wall-clock
+/// budget): `run --resume` (`sweep --resume`) continues it. 75 is `EX_TEMPFAIL` of
+/// `sysexits.h`: "try again later".
+const EXIT_STOPPED: i32 = 75;
+
+/// How a command ended, when it did not fail.
+enum Outcome {
+    /// Its work is done (or there was none).
+    Done,
+    /// Stopped early with a checkpoint to resume from.
+    Stopped,
+}
+
 fn main() {
     let cli = Cli::parse();
-    // Ctrl-C: stop at the next sample, write what there is (summary marked incomplete).
-    let _ = ctrlc::set_handler(granular_edmd::stop::request_stop);
+    handle_signals();
     let command = cli.command.unwrap_or(Command::Run(RunArgs {
         scene: None,
         out: None,
@@ -174,17 +186,54 @@ fn main() {
         resume: None,
         quiet: false,
     }));
-    if let Err(e) = dispatch(command) {
-        eprintln!("error: {e}");
-        std::process::exit(1);
+    match dispatch(command) {
+        Ok(Outcome::Done) => {}
+        Ok(Outcome::Stopped) => std::process::exit(EXIT_STOPPED),
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
     }
 }
 
-fn dispatch(command: Command) -> Result<()> {
+/// SIGINT (Ctrl-C), SIGTERM, SIGUSR1 and SIGHUP: the first asks the run to stop at its next
+/// sample boundary, with a checkpoint; a second ends the process at once, as the signal does
+/// by default (the checkpoints already written are whole: each is written to a temporary
+/// name, then renamed).
+#[cfg(unix)]
+fn handle_signals() {
+    use granular_edmd::stop::{Stop, request_stop_for, stop_requested};
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM, SIGUSR1};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGUSR1, SIGHUP])
+    else {
+        eprintln!("warning: signal handlers could not be installed: a signal ends a run at once");
+        return;
+    };
+    std::thread::spawn(move || {
+        for signal in signals.forever() {
+            if stop_requested().is_some() {
+                let _ = signal_hook::low_level::emulate_default_handler(signal);
+                std::process::exit(128 + signal);
+            }
+            request_stop_for(match signal {
+                SIGINT => Stop::Interrupt,
+                SIGTERM => Stop::Terminate,
+                SIGUSR1 => Stop::User1,
+                _ => Stop::Hangup,
+            });
+        }
+    });
+}
+
+/// Without Unix signals, runs end as the platform ends them.
+#[cfg(not(unix))]
+fn handle_signals() {}
+
+fn dispatch(command: Command) -> Result<Outcome> {
     match command {
         Command::Run(a) => run_command(a),
-        Command::Fit(a) => fit_command(a),
-        Command::Theory(a) => theory_command(a),
+        Command::Fit(a) => fit_command(a).map(|()| Outcome::Done),
+        Command::Theory(a) => theory_command(a).map(|()| Outcome::Done),
         Command::Sweep(SweepArgs {
             action: Some(SweepAction::Collect { dir }),
             ..
@@ -202,7 +251,7 @@ fn run_command(
         resume,
         quiet,
     }: RunArgs,
-) -> Result<()> {
+) -> Result<Outcome> {
     let Some(dir) = resume else {
         let scene = match &scene {
             Some(path) => AnyScene::load(path, &overrides)?,
@@ -217,7 +266,15 @@ fn run_command(
                 "{}: the run there is complete (summary.json); nothing to resume",
                 dir.display()
             );
-            return Ok(());
+            return Ok(Outcome::Done);
+        }
+        // Nothing of a run there yet, and a scene given: its first start (a job script's
+        // one command for the first start and every requeue).
+        if let Some(path) = &scene
+            && granular_edmd::checkpoint::read_scene(&dir)?.is_none()
+        {
+            let scene = AnyScene::load(path, &overrides)?;
+            return run_any(&scene, &dir, None, quiet);
         }
         // Killed before its first checkpoint: the same run again, from its scene.
         if let Some(saved) = AnyScene::of_folder(&dir)? {
@@ -350,7 +407,7 @@ fn theory_command(
 }
 
 /// `granular-edmd sweep`.
-fn sweep_command(args: SweepArgs) -> Result<()> {
+fn sweep_command(args: SweepArgs) -> Result<Outcome> {
     let (text, source) = match &args.scene {
         Some(path) => (
             std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?,
@@ -372,8 +429,8 @@ struct Sweep {
 }
 
 impl KindWork for Sweep {
-    type Output = Result<()>;
-    fn run<K: SceneKind>(self) -> Result<()> {
+    type Output = Result<Outcome>;
+    fn run<K: SceneKind>(self) -> Result<Outcome> {
         sweep_kind::<K>(self.args, self.text, self.source)
     }
 }
@@ -395,7 +452,7 @@ fn sweep_kind<K: SceneKind>(
     }: SweepArgs,
     text: String,
     source: String,
-) -> Result<()> {
+) -> Result<Outcome> {
     let params = params
         .iter()
         .map(|p| {
@@ -434,7 +491,7 @@ fn sweep_kind<K: SceneKind>(
             println!("{k} {}", t.name);
         }
         println!("{} tasks", all.len());
-        return Ok(());
+        return Ok(Outcome::Done);
     }
     let bars = indicatif::MultiProgress::new();
     if quiet {
@@ -466,21 +523,25 @@ fn sweep_kind<K: SceneKind>(
 }
 
 /// `granular-edmd sweep collect DIR`, for the kind of scene the sweep in `dir` ran.
-fn collect_command(dir: &Path) -> Result<()> {
+fn collect_command(dir: &Path) -> Result<Outcome> {
     /// `collect` waiting for the type of the sweep's kind.
     struct Collect<'a>(&'a Path);
     impl KindWork for Collect<'_> {
-        type Output = Result<()>;
-        fn run<K: SceneKind>(self) -> Result<()> {
+        type Output = Result<Outcome>;
+        fn run<K: SceneKind>(self) -> Result<Outcome> {
             report_sweep(self.0, &granular_edmd::sweep::collect::<K>(self.0)?)
         }
     }
     granular_edmd::sweep::kind_in(dir)?.work(Collect(dir))
 }
 
-/// Prints a sweep's finished, failed and missing tasks (each finished one with its first
-/// result); failed tasks make it an error.
-fn report_sweep<K: SceneKind>(out: &Path, o: &granular_edmd::sweep::SweepOutcome<K>) -> Result<()> {
+/// Prints a sweep's finished, failed, stopped, missing and busy tasks (each finished one
+/// with its first result); failed tasks make it an error, stopped ones (resumable) the
+/// outcome [`Outcome::Stopped`].
+fn report_sweep<K: SceneKind>(
+    out: &Path,
+    o: &granular_edmd::sweep::SweepOutcome<K>,
+) -> Result<Outcome> {
     for r in &o.runs {
         let (name, first) = K::scalars(&r.summary)[0];
         println!(
@@ -491,25 +552,38 @@ fn report_sweep<K: SceneKind>(out: &Path, o: &granular_edmd::sweep::SweepOutcome
         );
     }
     println!(
-        "{} finished, {} failed, {} missing; wrote {}",
+        "{} finished, {} failed, {} stopped, {} missing; wrote {}",
         o.runs.len(),
         o.failed.len(),
+        o.stopped.len(),
         o.missing.len(),
         out.join("sweep.csv").display()
     );
+    for t in &o.stopped {
+        println!("stopped (resumable): {}", t.name);
+    }
     for t in &o.missing {
         println!("missing: {}", t.name);
+    }
+    for (t, e) in &o.busy {
+        eprintln!("busy: {}: {e}", t.name);
     }
     for (t, e) in &o.failed {
         eprintln!("failed: {}: {e}", t.name);
     }
-    if o.failed.is_empty() {
-        Ok(())
-    } else {
+    if !o.failed.is_empty() {
         Err(Error::Input(format!(
             "{} of the sweep's tasks failed (their folders hold error.txt)",
             o.failed.len()
         )))
+    } else if o.stopped.is_empty() {
+        Ok(Outcome::Done)
+    } else {
+        eprintln!(
+            "{} tasks stopped early with checkpoints: run the same sweep again with --resume",
+            o.stopped.len()
+        );
+        Ok(Outcome::Stopped)
     }
 }
 
@@ -554,7 +628,7 @@ fn run_any(
     out: &Path,
     checkpoint: Option<&Checkpoint>,
     quiet: bool,
-) -> Result<()> {
+) -> Result<Outcome> {
     /// A run waiting for the type of its scene's kind.
     struct Run<'a> {
         scene: &'a AnyScene,
@@ -563,8 +637,8 @@ fn run_any(
         quiet: bool,
     }
     impl KindWork for Run<'_> {
-        type Output = Result<()>;
-        fn run<K: SceneKind>(self) -> Result<()> {
+        type Output = Result<Outcome>;
+        fn run<K: SceneKind>(self) -> Result<Outcome> {
             let scene = K::of_any(self.scene).expect("a scene of its own kind");
             run_kind(scene, self.out, self.checkpoint, self.quiet)
         }
@@ -585,17 +659,6 @@ fn complete(dir: &Path) -> bool {
         .is_some_and(|v| v["complete"] == true)
 }
 
-/// What to tell a user whose run stopped early.
-fn stopped_note(out: &Path) -> String {
-    if out.join(granular_edmd::checkpoint::FOLDER).is_dir() {
-        format!(
-            "; continue it with `granular-edmd run --resume {}`",
-            out.display()
-        )
-    } else {
-        String::new()
-    }
-}
 
 /// Runs (or resumes) a scene of any kind into `out` with a progress bar and prints its
 /// warnings and results.
@@ -604,7 +667,7 @@ fn run_kind<K: SceneKind>(
     out: &Path,
     checkpoint: Option<&Checkpoint>,
     quiet: bool,
-) -> Result<()> {
+) -> Result<Outcome> {
     scene.validate()?;
     granular_edmd::resources::check(
         &scene.memory(),
@@ -650,21 +713,40 @@ fn run_kind<K: SceneKind>(
     };
     let summary = scene.run_in(out, checkpoint, &mut show)?;
     bar.finish_and_clear();
-    let new: Vec<String> = K::core(&summary)
+    let core = K::core(&summary);
+    // The event budget is a bound the user set, not a pause: its run is left as it is.
+    let resumable = core
+        .stopped
+        .is_some_and(|s| s != granular_edmd::stop::Stop::EventBudget)
+        && granular_edmd::checkpoint::any(out);
+    // The summary's note on how to resume names no folder; this one does.
+    let new: Vec<String> = core
         .warnings
         .iter()
-        .filter(|w| !printed.contains(w))
+        .filter(|w| !printed.contains(w) && !(resumable && w.contains("<this folder>")))
         .cloned()
         .collect();
     warn(&new);
-    if !K::complete(&summary) {
+    if let Some(stop) = core.stopped {
         eprintln!(
-            "stopped early (interrupt or engine.max_events): the summary covers the samples taken (marked incomplete){}",
-            stopped_note(out)
+            "stopped early by {}: the summary covers the samples taken (marked incomplete){}",
+            stop.describe(),
+            if resumable {
+                format!(
+                    "; continue it with `granular-edmd run --resume {}`",
+                    out.display()
+                )
+            } else {
+                String::new()
+            }
         );
     }
     let [cost, results] = K::report(&summary);
     println!("{cost}");
     println!("{results}; wrote {}", out.display());
-    Ok(())
+    Ok(if resumable {
+        Outcome::Stopped
+    } else {
+        Outcome::Done
+    })
 }

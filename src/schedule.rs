@@ -1,4 +1,4 @@
-//! When a run writes checkpoints: the scene keys' plain data and their check.
+//! When a run writes checkpoints and when its wall-clock budget ends it: the scene keys' plain data and their check.
 
 use crate::error::{Error, Result};
 
@@ -11,6 +11,10 @@ pub struct Schedule {
     pub every: Option<f64>,
     /// Wall-clock minutes between checkpoints; 0: not by the clock.
     pub minutes: f64,
+    /// The wall-clock budget of one process's part of the run, minutes
+    /// (`run.max_wall_minutes`): the run writes a checkpoint and stops when the next sample
+    /// interval and checkpoint would not fit in what is left. `None`: no budget.
+    pub max_wall_minutes: Option<f64>,
 }
 
 /// Validates a scene's checkpoint keys (`<table>.checkpoint_every`, `<table>.checkpoint_minutes`).
@@ -29,6 +33,15 @@ pub(crate) fn validate_schedule(table: &str, s: Schedule) -> Result<()> {
             &format!("{table}.checkpoint_minutes"),
             s.minutes,
             "minutes ≥ 0 (0: no checkpoints by the clock)",
+        ));
+    }
+    if let Some(m) = s.max_wall_minutes
+        && !(m.is_finite() && m > 0.0)
+    {
+        return Err(Error::scene(
+            &format!("{table}.max_wall_minutes"),
+            m,
+            "minutes > 0, or leave it out for no budget",
         ));
     }
     Ok(())

@@ -10,9 +10,13 @@ use serde::{Deserialize, Serialize};
 pub struct SummaryCore {
     /// Scene name.
     pub scene: String,
-    /// Whether the run went to its end (`false`: interrupted or stopped by
-    /// `engine.max_events`; the estimates cover the samples taken).
+    /// Whether the run went to its end (`false`: stopped early, see `stopped`; the estimates
+    /// cover the samples taken).
     pub complete: bool,
+    /// Why a run stopped early (absent from complete runs): a signal (`"SIGTERM"`, …), a
+    /// `"stop request"` of the program, the `"wall budget"` or the `"event budget"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<crate::stop::Stop>,
     /// Number of disks (fixed bumps not counted).
     pub n_particles: usize,
     /// Simulated time at the end, in the scene's unit of time.
@@ -39,4 +43,46 @@ pub struct SummaryCore {
     /// apply, skipped checkpoints, …); empty when all went as asked.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<String>,
+}
+
+impl SummaryCore {
+    /// What every scene kind adds to its summary at the end: the checkpoints a resumed run
+    /// skipped (`resume`), a run folder its file system could not lock (`lock`), and, for a
+    /// run stopped early with a checkpoint in its folder `out`, how to continue it; then
+    /// [`SummaryCore::portable`].
+    pub(crate) fn close(
+        &mut self,
+        resume: Option<&crate::checkpoint::Checkpoint>,
+        out: Option<&std::path::Path>,
+        lock: Option<&crate::lock::FolderLock>,
+    ) {
+        self.warnings
+            .extend(lock.and_then(|l| l.warning()).map(String::from));
+        if let Some(ck) = resume {
+            self.warnings.extend(ck.skipped_warnings());
+        }
+        if let (Some(stop), Some(_)) = (self.stopped, out)
+            && stop != crate::stop::Stop::EventBudget
+        {
+            self.warnings.push(format!(
+                "stopped by {}, with a checkpoint: continue with `granular-edmd run --resume \
+                 <this folder>`",
+                stop.describe()
+            ));
+        }
+        if let Some(dir) = out {
+            self.portable(dir);
+        }
+    }
+
+    /// Writes the paths inside the run folder `dir` that warnings name relative to it, so
+    /// that the summary of a moved or resumed run reads as the uninterrupted run's.
+    pub(crate) fn portable(&mut self, dir: &std::path::Path) {
+        let prefix = dir.join("").display().to_string();
+        for w in &mut self.warnings {
+            if w.contains(&prefix) {
+                *w = w.replace(&prefix, "");
+            }
+        }
+    }
 }

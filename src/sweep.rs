@@ -151,8 +151,14 @@ pub struct SweepOutcome<K: SceneKind = PeriodicScene> {
     pub runs: Vec<SweepRun<K>>,
     /// Tasks that failed, with their errors (recorded in their folders' `error.txt`).
     pub failed: Vec<(Task, String)>,
+    /// Tasks stopped early with a checkpoint (a signal, the wall budget; not the event
+    /// budget): `--resume` continues them.
+    pub stopped: Vec<Task>,
     /// Tasks with no complete run yet (left to other processes, running, or killed).
     pub missing: Vec<Task>,
+    /// Tasks this invocation left alone because another run holds their folder (see
+    /// [`crate::lock`]), with the error naming the holder; [`collect`] never fills it.
+    pub busy: Vec<(Task, String)>,
 }
 
 impl SweepSpec {
@@ -192,6 +198,11 @@ impl SweepSpec {
         tasks
             .into_iter()
             .map(|t| {
+                crate::validate::file_name(
+                    "--param (the task's folder)",
+                    &t.name,
+                    crate::validate::MAX_TASK_NAME_BYTES,
+                )?;
                 let mut o = self.overrides.clone();
                 o.extend(t.values.iter().map(|(k, v)| format!("{k}={v}")));
                 if let Some(seed) = t.seed {
@@ -273,10 +284,25 @@ pub fn sweep<K: SceneKind>(
     crate::io::write_atomic(&out.join(TASKS_FILE), json.as_bytes())?;
     // A task's failure is written to its folder and the others go on; only a failure to
     // record it stops the sweep.
+    let busy = std::sync::Mutex::new(Vec::new());
     let task = |k: usize| -> Result<()> {
         let (t, scene) = &all[k];
+        // After a stop request, tasks not yet begun are left for `--resume`.
+        if crate::stop::stop_requested().is_some() {
+            return Ok(());
+        }
         let dir = out.join(&t.name);
-        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        // The task's folder is this run's before anything is written there (its run takes
+        // the same lock again).
+        let _lock = match crate::lock::FolderLock::take(&dir) {
+            Err(e @ Error::Locked { .. }) => {
+                // A poisoned list only means another task panicked; the list is still whole.
+                let mut b = busy.lock().unwrap_or_else(|p| p.into_inner());
+                b.push((t.clone(), e.to_string()));
+                return Ok(());
+            }
+            lock => lock?,
+        };
         let error_file = dir.join(ERROR_FILE);
         if error_file.exists() {
             std::fs::remove_file(&error_file).map_err(|e| Error::io(&error_file, e))?;
@@ -311,11 +337,14 @@ pub fn sweep<K: SceneKind>(
     chosen.iter().try_for_each(|&k| task(k))?;
     // One task of a job array leaves the merged tables to `collect` (other tasks may be
     // finishing at the same moment).
-    if spec.task_index.is_some() {
+    let mut outcome = if spec.task_index.is_some() {
         scan(out)
     } else {
         collect(out)
-    }
+    }?;
+    outcome.busy = busy.into_inner().unwrap_or_else(|p| p.into_inner());
+    outcome.busy.sort_by_key(|(t, _)| t.name.clone());
+    Ok(outcome)
 }
 
 /// The scene kind ([`SceneKind::KIND`]) of the sweep in `out`, from its task list (lists
@@ -401,7 +430,9 @@ fn scan<K: SceneKind>(out: &Path) -> Result<SweepOutcome<K>> {
     let mut outcome = SweepOutcome {
         runs: Vec::new(),
         failed: Vec::new(),
+        stopped: Vec::new(),
         missing: Vec::new(),
+        busy: Vec::new(),
     };
     for t in list.tasks {
         let dir = out.join(&t.name);
@@ -411,11 +442,20 @@ fn scan<K: SceneKind>(out: &Path) -> Result<SweepOutcome<K>> {
         }
         let summary = std::fs::read_to_string(dir.join("summary.json"))
             .ok()
-            .and_then(|text| serde_json::from_str::<K::Summary>(&text).ok())
-            .filter(K::complete);
+            .and_then(|text| serde_json::from_str::<K::Summary>(&text).ok());
         match summary {
-            Some(summary) => outcome.runs.push(SweepRun { task: t, summary }),
-            None => outcome.missing.push(t),
+            Some(summary) if K::complete(&summary) => {
+                outcome.runs.push(SweepRun { task: t, summary })
+            }
+            Some(s)
+                if K::core(&s)
+                    .stopped
+                    .is_some_and(|s| s != crate::stop::Stop::EventBudget)
+                    && crate::checkpoint::any(&dir) =>
+            {
+                outcome.stopped.push(t)
+            }
+            _ => outcome.missing.push(t),
         }
     }
     Ok(outcome)

@@ -225,16 +225,18 @@ pub(crate) fn text_of<S: Serialize>(kind: Kind, name: &str, scene: &S) -> Result
 
 /// The keys that may change when a run resumes: its checkpoint schedule, event budget and
 /// memory limit.
-const FREE_ON_RESUME: [[&str; 2]; 4] = [
+const FREE_ON_RESUME: [[&str; 2]; 5] = [
     ["run", "checkpoint_every"],
     ["run", "checkpoint_minutes"],
+    ["run", "max_wall_minutes"],
     ["engine", "max_events"],
     ["engine", "memory_limit_gib"],
 ];
 
 /// Checks that `given` (the scene a user asks to resume with) is `saved` (a checkpoint's
 /// scene), except for the keys that may change on resume: `run.checkpoint_every`,
-/// `run.checkpoint_minutes`, `engine.max_events`, `engine.memory_limit_gib`. The error
+/// `run.checkpoint_minutes`, `run.max_wall_minutes`, `engine.max_events`,
+/// `engine.memory_limit_gib`. The error
 /// lists every key that differs with both values.
 pub fn check_same(saved: &SceneText, given: &SceneText) -> Result<()> {
     let kind = |s: &SceneText| Kind::from_code(s.kind).map_or("unknown", Kind::describe);
@@ -263,7 +265,7 @@ pub fn check_same(saved: &SceneText, given: &SceneText) -> Result<()> {
     Err(Error::Input(format!(
         "the scene differs from the checkpoint's: {} (resume with the checkpoint's scene: \
          `run --resume DIR` alone; only run.checkpoint_every, run.checkpoint_minutes, \
-         engine.max_events and engine.memory_limit_gib may change)",
+         run.max_wall_minutes, engine.max_events and engine.memory_limit_gib may change)",
         diffs.join("; ")
     )))
 }

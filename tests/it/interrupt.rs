@@ -1,5 +1,6 @@
 //! Ctrl-C: the command line stops at the next sample, writes its summary marked incomplete
-//! and only whole files (each written to a temporary name, then renamed).
+//! and only whole files (each written to a temporary name, then renamed), and exits with the
+//! status of a resumable stop (75).
 
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -43,7 +44,7 @@ fn an_interrupted_run_writes_a_consistent_incomplete_summary() {
         );
         std::thread::sleep(Duration::from_millis(50));
     };
-    assert!(exit.success(), "exit status {exit:?}");
+    assert_eq!(exit.code(), Some(75), "stopped with a checkpoint: {exit:?}");
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary written");
     let summary: serde_json::Value = serde_json::from_str(&text).expect("whole JSON");
     assert_eq!(summary["complete"], false);

@@ -3,6 +3,8 @@
 mod architecture;
 mod babic_theory;
 mod chute;
+#[cfg(feature = "cli")]
+mod cluster;
 mod collapse;
 mod common;
 mod cooling;

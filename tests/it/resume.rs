@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
-const BIN: &str = env!("CARGO_BIN_EXE_granular-edmd");
+pub(super) const BIN: &str = env!("CARGO_BIN_EXE_granular-edmd");
 
 /// System I at N = 20000, 50 collisions per particle, fields on a 20 × 20 grid, plots on,
 /// a trajectory frame every 2 collisions per particle: ~1.5 s.
-const PERIODIC: &[&str] = &[
+pub(super) const PERIODIC: &[&str] = &[
     "--set",
     "system.n_particles=20000",
     "--set",
@@ -28,7 +28,7 @@ const PERIODIC: &[&str] = &[
 ];
 
 /// A checkpoint every collision per particle, none by the clock.
-const SCHEDULE: &[&str] = &[
+pub(super) const SCHEDULE: &[&str] = &[
     "--set",
     "run.checkpoint_every=1",
     "--set",
@@ -36,27 +36,27 @@ const SCHEDULE: &[&str] = &[
 ];
 
 /// The keys that report cost, not results: they differ between any two runs.
-const COST_KEYS: &[&str] = &[
+pub(super) const COST_KEYS: &[&str] = &[
     "wall_seconds",
     "phase_seconds",
     "collisions_per_second",
     "bytes_per_particle",
 ];
 
-fn dir(name: &str) -> PathBuf {
+pub(super) fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("gedmd-resume-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
 }
 
-fn cli(args: &[String]) -> Command {
+pub(super) fn cli(args: &[String]) -> Command {
     let mut c = Command::new(BIN);
     c.args(args).stdout(Stdio::null());
     c
 }
 
 /// Owned arguments from literals and paths.
-fn args(parts: &[&dyn AsRef<std::ffi::OsStr>]) -> Vec<String> {
+pub(super) fn args(parts: &[&dyn AsRef<std::ffi::OsStr>]) -> Vec<String> {
     parts
         .iter()
         .map(|p| p.as_ref().to_string_lossy().into_owned())
@@ -64,17 +64,17 @@ fn args(parts: &[&dyn AsRef<std::ffi::OsStr>]) -> Vec<String> {
 }
 
 /// `run --quiet --out OUT` with the periodic scene's keys and `extra`.
-fn periodic(out: &Path, extra: &[&str]) -> Vec<String> {
+pub(super) fn periodic(out: &Path, extra: &[&str]) -> Vec<String> {
     let mut a = args(&[&"run", &"--quiet", &"--out", &out]);
     a.extend(PERIODIC.iter().chain(extra).map(|s| s.to_string()));
     a
 }
 
-fn resume_args(out: &Path) -> Vec<String> {
+pub(super) fn resume_args(out: &Path) -> Vec<String> {
     args(&[&"run", &"--quiet", &"--resume", &out])
 }
 
-fn finish(mut c: Command) -> Output {
+pub(super) fn finish(mut c: Command) -> Output {
     let out = c.stderr(Stdio::piped()).output().expect("run the CLI");
     assert!(
         out.status.success(),
@@ -102,7 +102,7 @@ fn kill_after(mut c: Command, delay: f64, out: &Path) -> bool {
 }
 
 /// Every file of `a` and `b` (relative paths).
-fn files(root: &Path) -> Vec<PathBuf> {
+pub(super) fn files(root: &Path) -> Vec<PathBuf> {
     fn walk(d: &Path, root: &Path, out: &mut Vec<PathBuf>) {
         for e in std::fs::read_dir(d).into_iter().flatten().flatten() {
             let p = e.path();
@@ -144,7 +144,7 @@ fn strip_costs(v: &mut serde_json::Value) {
 
 /// The outputs of two runs are the same: every file byte for byte, JSON files but for the
 /// cost keys, CSV files but for their last two (cost) columns.
-fn assert_same_outputs(a: &Path, b: &Path) {
+pub(super) fn assert_same_outputs(a: &Path, b: &Path) {
     let (fa, fb) = (files(a), files(b));
     assert_eq!(fa, fb, "the folders hold different files");
     for f in &fa {
@@ -152,6 +152,17 @@ fn assert_same_outputs(a: &Path, b: &Path) {
         let name = f.display().to_string();
         if name.ends_with(".json") {
             assert_eq!(results(&pa, a), results(&pb, b), "{name}");
+        } else if name.ends_with(".toml") {
+            // The wall budget may change on resume; nothing else may.
+            let scene = |p: &Path| -> Vec<String> {
+                std::fs::read_to_string(p)
+                    .unwrap()
+                    .lines()
+                    .filter(|l| !l.starts_with("max_wall_minutes"))
+                    .map(String::from)
+                    .collect()
+            };
+            assert_eq!(scene(&pa), scene(&pb), "{name}");
         } else if name.ends_with(".csv") {
             let strip = |p: &Path| -> Vec<String> {
                 std::fs::read_to_string(p)
@@ -190,7 +201,7 @@ fn kill_and_resume(first: &[String], out: &Path, delays: &[f64]) -> usize {
     during_write
 }
 
-fn random_delays(seed: u64, count: usize, range: std::ops::Range<f64>) -> Vec<f64> {
+pub(super) fn random_delays(seed: u64, count: usize, range: std::ops::Range<f64>) -> Vec<f64> {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     (0..count)
         .map(|_| rng.random_range(range.clone()))
@@ -286,12 +297,14 @@ fn ctrl_c_writes_a_checkpoint_that_resumes_to_the_uninterrupted_outputs() {
         .status();
     let out = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
     let text = std::fs::read_to_string(cut.join("summary.json")).unwrap();
     let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
     if summary["complete"] == true {
+        assert!(out.status.success(), "{stderr}");
         eprintln!("the run ended before Ctrl-C (slow machine?); nothing to resume");
     } else {
+        assert_eq!(out.status.code(), Some(75), "stopped, resumable: {stderr}");
+        assert_eq!(summary["stopped"], "SIGINT");
         assert!(stderr.contains("--resume"), "{stderr}");
         let cks = files(&cut.join("checkpoints"));
         assert_eq!(cks.len(), 1, "{cks:?}");

@@ -64,6 +64,9 @@ fn bad_values_name_the_key_the_value_and_the_range() {
         ),
         ("run.sample_interval=1000", "run.sample_interval", "1000"),
         ("engine.cell_size=0.5", "engine.cell_size", "0.5"),
+        ("run.max_wall_minutes=0", "run.max_wall_minutes", "0"),
+        ("run.max_wall_minutes=-5", "run.max_wall_minutes", "-5"),
+        ("run.max_wall_minutes=inf", "run.max_wall_minutes", "inf"),
         (
             "boundary.shear_velocity=nan",
             "boundary.shear_velocity",
@@ -116,4 +119,65 @@ fn a_box_too_small_for_three_diameters_is_an_error() {
         "{msg}"
     );
     assert!(PeriodicScene::system_i(&["system.n_particles=20".into()]).is_ok());
+}
+
+#[test]
+fn scene_names_that_would_leave_their_folder_are_refused_naming_the_key() {
+    use granular_edmd::scenes::AnyScene;
+    let long = "n".repeat(101);
+    let names = [
+        "\"../../escaped\"",
+        "\"a/b\"",
+        "\"/etc\"",
+        "'a\\b'",
+        "\"..\"",
+        "\".\"",
+        "\"x..y\"",
+        "\"nul\\u0000byte\"",
+        "\"line\\nbreak\"",
+        "\"\"",
+        &format!("\"{long}\""),
+    ];
+    let scenes = [
+        ("periodic", granular_edmd::scenes::periodic::SYSTEM_I),
+        ("couette", granular_edmd::scenes::couette::CASE_I),
+        ("chute", granular_edmd::scenes::chute::scene::AZANZA),
+    ];
+    for (kind, text) in scenes {
+        for name in names {
+            let set = format!("name={name}");
+            match AnyScene::parse(text, kind, &[set.clone()]) {
+                Ok(_) => panic!("{kind}: `{set}` was accepted"),
+                Err(e) => {
+                    let e = e.to_string();
+                    assert!(e.starts_with("scene key `name`"), "{kind}: {e}");
+                    assert!(e.contains("file-name component"), "{kind}: {e}");
+                }
+            }
+        }
+        // What a name may be: anything else, up to 100 bytes.
+        for name in ["\"run-1_e=0.9 (long)\"", "\"ünïcode\"", &format!("\"{}\"", &long[1..])] {
+            let set = format!("name={name}");
+            AnyScene::parse(text, kind, &[set]).unwrap_or_else(|e| panic!("{kind}: {name}: {e}"));
+        }
+    }
+}
+
+#[test]
+fn sweep_task_folders_from_values_with_separators_are_refused() {
+    let spec = |value: &str| granular_edmd::sweep::SweepSpec {
+        scene_text: granular_edmd::scenes::periodic::SYSTEM_I.into(),
+        source_name: "system_i".into(),
+        overrides: vec![],
+        params: vec![("name".into(), vec![value.into()])],
+        seeds: None,
+        task_index: None,
+        task_count: None,
+        jobs: 1,
+        resume: false,
+    };
+    for value in ["\"a/b\"", "\"..\""] {
+        let e = spec(value).scenes::<PeriodicScene>().unwrap_err().to_string();
+        assert!(e.contains("file-name component"), "{value}: {e}");
+    }
 }

@@ -179,16 +179,15 @@ fn start(
 ) -> Result<ChuteRunOutput> {
     scene.validate()?;
     scene.check_memory()?;
-    crate::drive::begin(&scene.text()?, out, resume)?;
+    let lock = crate::drive::begin(&scene.text()?, out, resume)?;
     let mut in_time = crate::scenes::spec::in_time(progress);
     let mut result = run_with(scene, out, resume, probe, &mut in_time)
         .map_err(|e| e.naming_keys(&scene.remedy_keys()))?;
-    if let Some(ck) = resume {
-        result.summary.run.warnings.extend(ck.skipped_warnings());
-    }
+    result.summary.run.close(resume, out, lock.as_ref());
     if let Some(dir) = out {
         let notes = write(&result, dir, true)?;
         result.summary.run.warnings.extend(notes);
+        result.summary.run.portable(dir);
     }
     Ok(result)
 }
@@ -302,7 +301,7 @@ fn run_with(
         output: &scene.output,
         diameters: &[1.0],
     };
-    let complete = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
+    let ending = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let st = stages.st;
     let wall_seconds = st.book.wall_before + start.elapsed().as_secs_f64();
     let profile = profiles(
@@ -334,8 +333,9 @@ fn run_with(
     summary.run.collisions_per_second = events.collision as f64 / wall_seconds;
     summary.run.events_per_collision =
         (events.total() - events.collision) as f64 / events.collision.max(1) as f64;
-    summary.run.complete = complete;
-    if !complete {
+    summary.run.complete = ending.complete();
+    summary.run.stopped = ending.stopped();
+    if !ending.complete() {
         summary
             .run
             .warnings
@@ -773,6 +773,7 @@ fn summarize(
             wall_seconds: 0.0,
             slowest_progress: f64::NAN,
             complete: true,
+            stopped: None,
             warnings,
         },
         angle: scene.chute.angle,
@@ -958,6 +959,7 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
     }
     let mut summary = out.summary.clone();
     summary.run.warnings.extend(notes.iter().cloned());
+    summary.run.portable(dir);
     let json = serde_json::to_string_pretty(&summary).expect("plain data serializes");
     crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     // A complete run needs its checkpoints no more.

@@ -214,16 +214,15 @@ fn start(
 ) -> Result<CouetteRunOutput> {
     scene.validate()?;
     scene.check_memory()?;
-    crate::drive::begin(&scene.text()?, out, resume)?;
+    let lock = crate::drive::begin(&scene.text()?, out, resume)?;
     let mut in_time = crate::scenes::spec::in_time(progress);
     let mut result = run_with(scene, out, resume, probe, &mut in_time)
         .map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
-    if let Some(ck) = resume {
-        result.summary.run.warnings.extend(ck.skipped_warnings());
-    }
+    result.summary.run.close(resume, out, lock.as_ref());
     if let Some(dir) = out {
         let notes = write(&result, dir, true)?;
         result.summary.run.warnings.extend(notes);
+        result.summary.run.portable(dir);
     }
     Ok(result)
 }
@@ -348,7 +347,7 @@ fn run_with(
         output: &scene.output,
         diameters: &diameters,
     };
-    let complete = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
+    let ending = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let Stages {
         st,
         plan,
@@ -415,7 +414,8 @@ fn run_with(
     let c = sim.counts();
     out.summary = CouetteSummary {
         run: crate::summary::SummaryCore {
-            complete,
+            complete: ending.complete(),
+            stopped: ending.stopped(),
             time: sim.time() / sc.t_r,
             events: c,
             events_per_collision: (c.total() - c.collision) as f64 / c.collision.max(1) as f64,
@@ -638,6 +638,7 @@ fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSumma
         run: crate::summary::SummaryCore {
             scene: scene.name.clone(),
             complete: false,
+            stopped: None,
             n_particles: n,
             time: 0.0,
             events: Default::default(),
@@ -795,6 +796,7 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<Stri
     }
     let mut summary = out.summary.clone();
     summary.run.warnings.extend(notes.iter().cloned());
+    summary.run.portable(dir);
     json("summary.json", pretty(&summary))?;
     // A complete run needs its checkpoints no more (see `run_in`).
     if summary.run.complete {

@@ -165,6 +165,12 @@ pub struct CouetteRun {
     /// Write a checkpoint every this many wall-clock minutes (0: never by the clock).
     #[serde(default = "crate::scenes::spec::default_checkpoint_minutes")]
     pub checkpoint_minutes: f64,
+    /// Wall-clock budget of each process's part of the run, minutes: the run writes a
+    /// checkpoint and stops (`complete: false`, exit status 75) when the next sample
+    /// interval would not fit in what is left; `run --resume` continues it with a fresh
+    /// budget. Absent: no budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_wall_minutes: Option<f64>,
 }
 
 fn default_strip() -> f64 {
@@ -205,6 +211,7 @@ impl CouetteScene {
         crate::schedule::Schedule {
             every: self.run.checkpoint_every,
             minutes: self.run.checkpoint_minutes,
+            max_wall_minutes: self.run.max_wall_minutes,
         }
     }
 
@@ -223,6 +230,7 @@ impl CouetteScene {
 
     /// Checks every value; errors name the key.
     pub fn validate(&self) -> Result<()> {
+        crate::validate::file_name("name", &self.name, crate::validate::MAX_NAME_BYTES)?;
         let c = &self.channel;
         let pos = crate::validate::positive_finite;
         pos("channel.half_width", c.half_width)?;

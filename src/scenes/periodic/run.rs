@@ -125,7 +125,7 @@ fn start(
 ) -> Result<PeriodicSummary> {
     scene.validate()?;
     scene.check_memory()?;
-    crate::drive::begin(&scene.text()?, out, resume)?;
+    let lock = crate::drive::begin(&scene.text()?, out, resume)?;
     let [lx, ly] = scene.system.box_size;
     let ctx = Context {
         scene,
@@ -134,11 +134,23 @@ fn start(
         probe,
         progress,
     };
-    match scene.boundary.kind {
+    let mut summary = match scene.boundary.kind {
         BoundaryKind::Periodic => run_typed(ctx, Periodic { size: [lx, ly] }),
         BoundaryKind::LeesEdwards => run_typed(ctx, scene.lees_edwards()),
     }
-    .map_err(|e| e.naming_keys(&REMEDY_KEYS))
+    .map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
+    summary.run.close(resume, out, lock.as_ref());
+    if let Some(dir) = out {
+        // Plain structs with string keys (NaN becomes null): cannot fail.
+        let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
+        crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+        // A complete run needs its checkpoints no more; an incomplete one keeps them for
+        // `--resume`.
+        if summary.run.complete {
+            crate::checkpoint::clear_folder(dir)?;
+        }
+    }
+    Ok(summary)
 }
 
 /// The keys of a periodic or Lees–Edwards scene that collapse and stall advice names.
@@ -312,7 +324,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
         output: &scene.output,
         diameters: &diameters,
     };
-    crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
+    let ending = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let Stages { mut st, clock, .. } = stages;
     st.phases.add(st.phase, clock.elapsed().as_secs_f64());
     // A run stopped before sampling began has sampled nothing.
@@ -336,6 +348,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
         run: crate::summary::SummaryCore {
             scene: scene.name.clone(),
             complete: st.taken == samples,
+            stopped: ending.stopped(),
             n_particles: n,
             events: counts_now,
             events_per_collision: (counts_now.total() - counts_now.collision) as f64
@@ -365,25 +378,12 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
         bytes_per_particle: sim.memory_bytes() as f64 / n as f64,
         measured: None,
     };
-    if let Some(ck) = resume {
-        summary.run.warnings.extend(ck.skipped_warnings());
-    }
     if st.stats.is_some() {
         summary.measured = Some(series.measured());
     }
     if let Some(rec) = st.recorder {
         let notes = rec.finish(&summary, &species, &st.timeseries, sampled_time, n)?;
         summary.run.warnings.extend(notes);
-    }
-    if let Some(dir) = out {
-        // Plain structs with string keys (NaN becomes null): cannot fail.
-        let json = serde_json::to_string_pretty(&summary).expect("summary serializes");
-        crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
-        // A complete run needs its checkpoints no more; an incomplete one keeps them for
-        // `--resume`.
-        if summary.run.complete {
-            crate::checkpoint::clear_folder(dir)?;
-        }
     }
     Ok(summary)
 }

@@ -168,6 +168,12 @@ pub struct RunSpec {
     /// shorter than this write none, except on Ctrl-C.
     #[serde(default = "crate::scenes::spec::default_checkpoint_minutes")]
     pub checkpoint_minutes: f64,
+    /// Wall-clock budget of each process's part of the run, minutes: the run writes a
+    /// checkpoint and stops (`complete: false`, exit status 75) when the next sample
+    /// interval would not fit in what is left; `run --resume` continues it with a fresh
+    /// budget. Absent: no budget.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_wall_minutes: Option<f64>,
 }
 
 impl PeriodicScene {
@@ -195,6 +201,7 @@ impl PeriodicScene {
         crate::schedule::Schedule {
             every: self.run.checkpoint_every,
             minutes: self.run.checkpoint_minutes,
+            max_wall_minutes: self.run.max_wall_minutes,
         }
     }
 
@@ -240,6 +247,7 @@ impl PeriodicScene {
 
     /// Checks every value against its allowed range.
     pub fn validate(&self) -> Result<()> {
+        crate::validate::file_name("name", &self.name, crate::validate::MAX_NAME_BYTES)?;
         let s = &self.system;
         if s.n_particles < 2 || s.n_particles > 100_000_000 {
             return Err(Error::scene(

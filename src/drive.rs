@@ -246,7 +246,9 @@ pub(crate) fn drive<B: Boundary, S: Stages<B>>(
     probe: &mut dyn Probe,
     start: Instant,
 ) -> Result<Ending> {
-    let ending = run_loop(sim, stages, outputs, probe, start)?;
+    let ending = run_loop(sim, stages, outputs, probe, start);
+    sim.set_deadline(None);
+    let ending = ending?;
     probe.finish(ending.complete())?;
     Ok(ending)
 }
@@ -295,6 +297,8 @@ fn run_loop<B: Boundary, S: Stages<B>>(
         outputs.diameters,
         book.trajectory,
     )?;
+    // The hard end of the budget, inside a stretch that outlasts it.
+    sim.set_deadline(budget.map(|b| start + std::time::Duration::from_secs_f64(b)));
     let mut pace = Pace::default();
     loop {
         if let Some(tr) = trajectory.as_mut()
@@ -329,7 +333,14 @@ fn run_loop<B: Boundary, S: Stages<B>>(
         }
         let began = Instant::now();
         match stages.step(sim)? {
-            Step::Budget => return Ok(Ending::Stopped(Stop::EventBudget)),
+            Step::Budget => {
+                let late = budget.is_some_and(|b| start.elapsed().as_secs_f64() >= b);
+                return Ok(Ending::Stopped(if late {
+                    Stop::WallBudgetInside
+                } else {
+                    Stop::EventBudget
+                }));
+            }
             Step::Phase => {}
             Step::Stretch => {
                 if probe.wants_samples() {

@@ -84,6 +84,14 @@ pub enum Error {
         /// Events executed.
         events: u64,
     },
+    /// The deadline set with `Simulation::set_deadline` (the hard end of the scene key
+    /// `run.max_wall_minutes`) passed inside a stretch; run drivers end the run there, marked
+    /// incomplete.
+    #[error("wall-clock deadline passed after {events} events")]
+    WallLimit {
+        /// Events executed.
+        events: u64,
+    },
     /// The calendar is empty: no particle will ever have another event.
     #[error("no future events: every particle is at rest relative to its cell and neighbours")]
     NoEvents,

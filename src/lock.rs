@@ -74,7 +74,9 @@ impl FolderLock {
             }
             Err(std::fs::TryLockError::WouldBlock) => {
                 let mut holder = String::new();
-                let _ = file.rewind().and_then(|()| file.read_to_string(&mut holder));
+                let _ = file
+                    .rewind()
+                    .and_then(|()| file.read_to_string(&mut holder));
                 return Err(Error::Locked {
                     dir: dir.to_path_buf(),
                     holder: if holder.trim().is_empty() {

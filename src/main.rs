@@ -551,11 +551,14 @@ fn report_sweep<K: SceneKind>(
             K::cost(&r.summary).wall_seconds
         );
     }
+    let stopped = match o.stopped.len() {
+        0 => String::new(),
+        k => format!(", {k} stopped (resumable)"),
+    };
     println!(
-        "{} finished, {} failed, {} stopped, {} missing; wrote {}",
+        "{} finished, {} failed, {} missing{stopped}; wrote {}",
         o.runs.len(),
         o.failed.len(),
-        o.stopped.len(),
         o.missing.len(),
         out.join("sweep.csv").display()
     );
@@ -659,7 +662,6 @@ fn complete(dir: &Path) -> bool {
         .is_some_and(|v| v["complete"] == true)
 }
 
-
 /// Runs (or resumes) a scene of any kind into `out` with a progress bar and prints its
 /// warnings and results.
 fn run_kind<K: SceneKind>(
@@ -717,13 +719,13 @@ fn run_kind<K: SceneKind>(
     // The event budget is a bound the user set, not a pause: its run is left as it is.
     let resumable = core
         .stopped
-        .is_some_and(|s| s != granular_edmd::stop::Stop::EventBudget)
+        .is_some_and(granular_edmd::stop::Stop::resumable)
         && granular_edmd::checkpoint::any(out);
     // The summary's note on how to resume names no folder; this one does.
     let new: Vec<String> = core
         .warnings
         .iter()
-        .filter(|w| !printed.contains(w) && !(resumable && w.contains("<this folder>")))
+        .filter(|w| !(printed.contains(w) || resumable && w.contains("<this folder>")))
         .cloned()
         .collect();
     warn(&new);

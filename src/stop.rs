@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicU8, Ordering};
 
 /// Why a run stopped before its end (`stopped` in `summary.json`). Every reason but
-/// [`Stop::EventBudget`] leaves a checkpoint to resume from when the run has an output folder.
+/// [`Stop::EventBudget`] and [`Stop::WallBudgetInside`], which stop inside a sample interval,
+/// leaves a checkpoint to resume from when the run has an output folder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Stop {
     /// [`request_stop`], called by the program that links the library.
@@ -23,10 +24,15 @@ pub enum Stop {
     /// The terminal went away.
     #[serde(rename = "SIGHUP")]
     Hangup,
-    /// The wall-clock budget, `run.max_wall_minutes`.
+    /// The wall-clock budget, `run.max_wall_minutes`, at a sample boundary: with a checkpoint.
     #[serde(rename = "wall budget")]
     WallBudget,
-    /// The event budget, `engine.max_events` (no checkpoint is written for it).
+    /// The wall-clock budget ran out inside a sample interval longer than what was left
+    /// (the first of a process, or one far slower than those before): no checkpoint at the
+    /// stop, so resuming would meet the same interval again.
+    #[serde(rename = "wall budget, inside an interval")]
+    WallBudgetInside,
+    /// The event budget, `engine.max_events` (no checkpoint at the stop).
     #[serde(rename = "event budget")]
     EventBudget,
 }
@@ -52,8 +58,17 @@ impl Stop {
             Stop::User1 => "SIGUSR1",
             Stop::Hangup => "SIGHUP",
             Stop::WallBudget => "the wall-clock budget (run.max_wall_minutes)",
+            Stop::WallBudgetInside => {
+                "the wall-clock budget (run.max_wall_minutes), inside a sample interval"
+            }
             Stop::EventBudget => "the event budget (engine.max_events)",
         }
+    }
+
+    /// Whether the stop leaves a checkpoint to continue from (a stop request, or the wall
+    /// budget at a sample boundary), when the run has a folder.
+    pub fn resumable(self) -> bool {
+        !matches!(self, Stop::EventBudget | Stop::WallBudgetInside)
     }
 }
 
@@ -94,11 +109,14 @@ pub fn stop_requested() -> Option<Stop> {
     of_code(STOP.load(Ordering::Relaxed))
 }
 
-/// `Ok(false)` when the engine's event limit (`engine.max_events`) ended the stretch.
+/// `Ok(false)` when the engine's event limit (`engine.max_events`) or deadline (the hard end
+/// of `run.max_wall_minutes`) ended the stretch.
 pub(crate) fn within_budget(r: Result<()>) -> Result<bool> {
     match r {
         Ok(()) => Ok(true),
-        Err(crate::error::Error::EventLimit { .. }) => Ok(false),
+        Err(crate::error::Error::EventLimit { .. } | crate::error::Error::WallLimit { .. }) => {
+            Ok(false)
+        }
         Err(e) => Err(e),
     }
 }

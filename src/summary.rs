@@ -61,8 +61,16 @@ impl SummaryCore {
         if let Some(ck) = resume {
             self.warnings.extend(ck.skipped_warnings());
         }
+        if self.stopped == Some(crate::stop::Stop::WallBudgetInside) {
+            self.warnings.push(
+                "a sample interval outlasted the wall-clock budget left: the run stopped inside \
+                 it, without a checkpoint there, and resuming would meet the same interval; \
+                 raise run.max_wall_minutes or shorten the sample interval"
+                    .into(),
+            );
+        }
         if let (Some(stop), Some(_)) = (self.stopped, out)
-            && stop != crate::stop::Stop::EventBudget
+            && stop.resumable()
         {
             self.warnings.push(format!(
                 "stopped by {}, with a checkpoint: continue with `granular-edmd run --resume \

@@ -450,7 +450,7 @@ fn scan<K: SceneKind>(out: &Path) -> Result<SweepOutcome<K>> {
             Some(s)
                 if K::core(&s)
                     .stopped
-                    .is_some_and(|s| s != crate::stop::Stop::EventBudget)
+                    .is_some_and(crate::stop::Stop::resumable)
                     && crate::checkpoint::any(&dir) =>
             {
                 outcome.stopped.push(t)

@@ -51,6 +51,7 @@ fn sources() -> Vec<Source> {
                 .filter(|l| !l.trim_start().starts_with("//"))
                 .map(|l| format!("{l}\n"))
                 .collect();
+            let code = blank_strings(&code);
             let children = code
                 .lines()
                 .filter_map(|l| {
@@ -68,6 +69,66 @@ fn sources() -> Vec<Source> {
             }
         })
         .collect()
+}
+
+/// `code` with the text of its string literals blanked out (quotes kept), so that words in
+/// messages (`in use by …`) never read as code; char literals are stepped over.
+fn blank_strings(code: &str) -> String {
+    let chars: Vec<char> = code.chars().collect();
+    let mut out = String::with_capacity(code.len());
+    let mut i = 0;
+    while i < chars.len() {
+        let c = chars[i];
+        // A char literal: 'x' or '\x' (a lifetime `'a` has no closing quote there).
+        if c == '\'' {
+            let len = if chars.get(i + 1) == Some(&'\\') {
+                4
+            } else {
+                3
+            };
+            if chars.get(i + len - 1) == Some(&'\'') {
+                out.extend(&chars[i..i + len]);
+                i += len;
+                continue;
+            }
+        }
+        // A raw string r"…" or r#"…"#: ends at the quote and as many hashes.
+        if c == 'r'
+            && !chars
+                .get(i.wrapping_sub(1))
+                .is_some_and(|p| p.is_alphanumeric())
+        {
+            let hashes = chars[i + 1..].iter().take_while(|&&h| h == '#').count();
+            if chars.get(i + 1 + hashes) == Some(&'"') {
+                let close: String = std::iter::once('"')
+                    .chain("#".repeat(hashes).chars())
+                    .collect();
+                let body: String = chars[i + 2 + hashes..].iter().collect();
+                let end = body.find(&close).map_or(body.len(), |e| e);
+                let body_chars = body[..end].chars().count();
+                out.push_str("r\"");
+                out.extend(std::iter::repeat_n(' ', body_chars));
+                out.push('"');
+                i += 2 + hashes + body_chars + close.chars().count();
+                continue;
+            }
+        }
+        if c == '"' {
+            out.push('"');
+            i += 1;
+            while i < chars.len() && chars[i] != '"' {
+                let skip = if chars[i] == '\\' { 2 } else { 1 };
+                out.extend(std::iter::repeat_n(' ', skip.min(chars.len() - i)));
+                i += skip;
+            }
+            out.push('"');
+            i += 1;
+            continue;
+        }
+        out.push(c);
+        i += 1;
+    }
+    out
 }
 
 /// Expands a `use` tree such as `a::{b, c::{d, e}}` into its paths.

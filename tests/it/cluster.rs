@@ -33,7 +33,10 @@ fn wait_at_most(child: &mut Child, limit: Duration) -> ExitStatus {
         if let Some(s) = child.try_wait().unwrap() {
             return s;
         }
-        assert!(start.elapsed() < limit, "the run did not end within {limit:?}");
+        assert!(
+            start.elapsed() < limit,
+            "the run did not end within {limit:?}"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
 }
@@ -104,20 +107,23 @@ fn signals_stop_and_resume(name: &str, seed: u64) {
     let during = signal_and_resume(name, &cut, &moved, &delays);
     eprintln!("{name} at {delays:.2?} s, {during} of them during a checkpoint write");
     assert_same_outputs(&whole, &moved);
+    // Portable: the summary names no folder the run was in.
+    let text = std::fs::read_to_string(moved.join("summary.json")).unwrap();
+    for d in [&cut, &moved] {
+        assert!(!text.contains(&d.display().to_string()), "{text}");
+    }
     for d in [whole, cut, moved] {
         std::fs::remove_dir_all(d).ok();
     }
 }
 
 #[test]
-fn sigterm_at_random_moments_stops_with_a_checkpoint_that_resumes_to_the_uninterrupted_outputs()
-{
+fn sigterm_at_random_moments_stops_with_a_checkpoint_that_resumes_to_the_uninterrupted_outputs() {
     signals_stop_and_resume("SIGTERM", 31);
 }
 
 #[test]
-fn sigusr1_at_random_moments_stops_with_a_checkpoint_that_resumes_to_the_uninterrupted_outputs()
-{
+fn sigusr1_at_random_moments_stops_with_a_checkpoint_that_resumes_to_the_uninterrupted_outputs() {
     signals_stop_and_resume("SIGUSR1", 32);
 }
 
@@ -143,7 +149,11 @@ fn a_second_signal_ends_the_run_at_once_and_its_checkpoints_still_resume() {
     signal(&child, "TERM");
     let sent = Instant::now();
     let status = wait_at_most(&mut child, Duration::from_secs(30));
-    assert_eq!(status.signal(), Some(15), "ended by SIGTERM itself: {status:?}");
+    assert_eq!(
+        status.signal(),
+        Some(15),
+        "ended by SIGTERM itself: {status:?}"
+    );
     assert!(
         sent.elapsed() < Duration::from_millis(500),
         "{:?} after the second signal",
@@ -183,13 +193,18 @@ fn the_wall_budget_stops_with_a_checkpoint_and_resumes_to_the_uninterrupted_outp
         assert!(stderr.contains("--resume"), "{stderr}");
         let notes = s["warnings"].as_array().unwrap();
         assert!(
-            notes.iter().any(|w| w.as_str().unwrap().contains("--resume")),
+            notes
+                .iter()
+                .any(|w| w.as_str().unwrap().contains("--resume")),
             "{notes:?}"
         );
         // Every process makes progress, and stops within its budget (plus starting and
         // writing its outputs, which come after the loop the budget counts).
         eprintln!("process {k}: {took:.2} s");
-        assert!(took < budget_s + 1.0, "{took:.2} s with a {budget_s} s budget");
+        assert!(
+            took < budget_s + 1.0,
+            "{took:.2} s with a {budget_s} s budget"
+        );
     }
     assert!(stops >= 1, "the budget never stopped the run");
     assert_same_outputs(&whole, &cut);
@@ -281,4 +296,36 @@ fn a_sweep_stopped_by_sigterm_checkpoints_its_tasks_and_resumes() {
     for d in [whole, cut] {
         std::fs::remove_dir_all(d).ok();
     }
+}
+
+#[test]
+fn the_wall_budget_also_ends_an_interval_that_outlasts_it() {
+    let out = dir("wall-inside");
+    // One interval of about 2 s against a budget of 0.6 s: the deadline inside the stretch
+    // ends it (checked every 20 N events, ~0.2 s here), without a checkpoint.
+    let long = [
+        "--set",
+        "run.transient_collisions_per_particle=0",
+        "--set",
+        "run.sampling_collisions_per_particle=200",
+        "--set",
+        "run.sample_interval=100",
+        "--set",
+        "run.max_wall_minutes=0.01",
+    ];
+    let start = Instant::now();
+    let o = cli(&periodic(&out, &[SCHEDULE, &long[..]].concat()))
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    let took = start.elapsed().as_secs_f64();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    // Not resumable with progress: not the status a job script requeues on.
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    let s = summary(&out);
+    assert_eq!(s["complete"], false);
+    assert_eq!(s["stopped"], "wall budget, inside an interval", "{s}");
+    assert!(stderr.contains("raise run.max_wall_minutes"), "{stderr}");
+    assert!(took < 0.6 + 1.0, "{took:.2} s with a 0.6 s budget");
+    std::fs::remove_dir_all(out).ok();
 }

@@ -11,7 +11,7 @@ type Range = fn(f64) -> bool;
 /// other values fixed: 50 sampled collisions per particle, a sample every one). Written from
 /// the keys' documented ranges, not from the validation code, so that a check that went
 /// missing or a range that drifted shows.
-const KEYS: [(&str, Range); 12] = [
+const KEYS: [(&str, Range); 13] = [
     ("system.n_particles", |v| {
         v.fract() == 0.0 && (2.0..=1e8).contains(&v)
     }),
@@ -35,12 +35,14 @@ const KEYS: [(&str, Range); 12] = [
     }),
     ("run.sample_interval", |v| (5e-6..=50.0).contains(&v)),
     ("engine.cell_size", |v| (1.0..=100.0).contains(&v)),
+    ("run.max_wall_minutes", |v| v > 0.0 && v.is_finite()),
 ];
 
-/// Whether `key = value` should be accepted: `value` must read as a number (an integer
-/// where the key counts) inside the key's range.
+/// Whether `key = value` should be accepted: `value`, without the white space around it
+/// (`--set` trims it, Unicode white space included), must read as a number (an integer where
+/// the key counts) inside the key's range.
 fn acceptable(key: &str, accepts: Range, value: &str) -> bool {
-    let Ok(table) = format!("v = {value}").parse::<toml::Table>() else {
+    let Ok(table) = format!("v = {}", value.trim()).parse::<toml::Table>() else {
         return false;
     };
     let number = match table.get("v") {

@@ -146,7 +146,7 @@ fn scene_names_that_would_leave_their_folder_are_refused_naming_the_key() {
     for (kind, text) in scenes {
         for name in names {
             let set = format!("name={name}");
-            match AnyScene::parse(text, kind, &[set.clone()]) {
+            match AnyScene::parse(text, kind, std::slice::from_ref(&set)) {
                 Ok(_) => panic!("{kind}: `{set}` was accepted"),
                 Err(e) => {
                     let e = e.to_string();
@@ -156,7 +156,11 @@ fn scene_names_that_would_leave_their_folder_are_refused_naming_the_key() {
             }
         }
         // What a name may be: anything else, up to 100 bytes.
-        for name in ["\"run-1_e=0.9 (long)\"", "\"ünïcode\"", &format!("\"{}\"", &long[1..])] {
+        for name in [
+            "\"run-1_e=0.9 (long)\"",
+            "\"ünïcode\"",
+            &format!("\"{}\"", &long[1..]),
+        ] {
             let set = format!("name={name}");
             AnyScene::parse(text, kind, &[set]).unwrap_or_else(|e| panic!("{kind}: {name}: {e}"));
         }
@@ -177,7 +181,10 @@ fn sweep_task_folders_from_values_with_separators_are_refused() {
         resume: false,
     };
     for value in ["\"a/b\"", "\"..\""] {
-        let e = spec(value).scenes::<PeriodicScene>().unwrap_err().to_string();
+        let e = spec(value)
+            .scenes::<PeriodicScene>()
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("file-name component"), "{value}: {e}");
     }
 }

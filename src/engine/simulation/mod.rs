@@ -375,6 +375,9 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     /// state: not saved in checkpoints).
     #[serde(skip, default = "no_limit")]
     event_limit: u64,
+    /// When [`Self::step`] stops with [`Error::WallLimit`] (a run setting, not saved).
+    #[serde(skip)]
+    deadline: Option<std::time::Instant>,
 }
 
 fn no_limit() -> u64 {
@@ -604,6 +607,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 .collect(),
             stall: StallWatch::default(),
             event_limit: u64::MAX,
+            deadline: None,
         };
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
@@ -729,6 +733,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             loose: self.loose,
             stall: self.stall,
             event_limit: self.event_limit,
+            deadline: self.deadline,
         }
     }
 
@@ -843,6 +848,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if self.events_since_rebase >= self.rebase_interval {
             if self.counts.total() >= self.event_limit {
                 return Err(Error::EventLimit {
+                    events: self.counts.total(),
+                });
+            }
+            if self
+                .deadline
+                .is_some_and(|d| std::time::Instant::now() >= d)
+            {
+                return Err(Error::WallLimit {
                     events: self.counts.total(),
                 });
             }

@@ -186,6 +186,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.event_limit = limit;
     }
 
+    /// Stops the run with [`Error::WallLimit`] once the clock passes `deadline`; checked
+    /// where the event limit is. `None` (the default) never stops.
+    pub fn set_deadline(&mut self, deadline: Option<std::time::Instant>) {
+        self.deadline = deadline;
+    }
+
     /// Smallest ratio of simulated time to the time the state's time scales predict, over
     /// the stall watchdog's windows so far (`∞` before the first; the run stops below
     /// [`crate::engine::stall::STALL_RATIO`] twice in a row).

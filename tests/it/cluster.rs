@@ -6,8 +6,8 @@
 //! task stopped by SIGTERM resumes.
 
 use super::resume::{
-    PERIODIC, SCHEDULE, args, assert_same_outputs, cli, dir, finish, periodic, random_delays,
-    resume_args,
+    PERIODIC, SCHEDULE, assert_same_outputs, cli, dir, finish, periodic, random_delays,
+    resume_args, sweep_args,
 };
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
@@ -16,6 +16,15 @@ use std::time::{Duration, Instant};
 
 /// The exit status of a run stopped early with a checkpoint.
 const STOPPED: i32 = 75;
+
+/// Sampling at once, for 200 collisions per particle: with a long `run.sample_interval`,
+/// intervals of a second or more.
+const LONG_INTERVALS: &[&str] = &[
+    "--set",
+    "run.transient_collisions_per_particle=0",
+    "--set",
+    "run.sampling_collisions_per_particle=200",
+];
 
 fn signal(child: &Child, name: &str) {
     let ok = Command::new("kill")
@@ -131,14 +140,7 @@ fn sigusr1_at_random_moments_stops_with_a_checkpoint_that_resumes_to_the_uninter
 fn a_second_signal_ends_the_run_at_once_and_its_checkpoints_still_resume() {
     let out = dir("second-signal");
     // Sample intervals of about a second: the first signal's stop waits for the next one.
-    let long = [
-        "--set",
-        "run.transient_collisions_per_particle=0",
-        "--set",
-        "run.sampling_collisions_per_particle=200",
-        "--set",
-        "run.sample_interval=50",
-    ];
+    let long = [LONG_INTERVALS, &["--set", "run.sample_interval=50"]].concat();
     let mut child = cli(&periodic(&out, &[SCHEDULE, &long[..]].concat()))
         .stderr(Stdio::null())
         .spawn()
@@ -257,23 +259,8 @@ fn a_second_run_into_a_folder_in_use_is_refused_at_once_and_the_first_runs_undis
 #[test]
 fn a_sweep_stopped_by_sigterm_checkpoints_its_tasks_and_resumes() {
     let (whole, cut) = (dir("sweep-term-whole"), dir("sweep-term-cut"));
-    let sweep = |out: &Path| {
-        let mut a = args(&[
-            &"sweep",
-            &"--quiet",
-            &"--param",
-            &"restitution=0.5,0.7,0.9",
-            &"--jobs",
-            &"2",
-            &"--out",
-            &out,
-        ]);
-        for k in PERIODIC.iter().skip(1).step_by(2) {
-            a.extend(["--set".to_string(), k.to_string()]);
-        }
-        a.extend(SCHEDULE.iter().map(|s| s.to_string()));
-        a
-    };
+    let keys: Vec<&str> = PERIODIC.iter().skip(1).step_by(2).copied().collect();
+    let sweep = |out: &Path| sweep_args(out, &keys);
     finish(cli(&sweep(&whole)));
     let mut child = cli(&sweep(&cut)).stderr(Stdio::piped()).spawn().unwrap();
     std::thread::sleep(Duration::from_millis(800));
@@ -303,16 +290,13 @@ fn the_wall_budget_also_ends_an_interval_that_outlasts_it() {
     let out = dir("wall-inside");
     // One interval of about 2 s against a budget of 0.6 s: the deadline inside the stretch
     // ends it (checked every 20 N events, ~0.2 s here), without a checkpoint.
-    let long = [
-        "--set",
-        "run.transient_collisions_per_particle=0",
-        "--set",
-        "run.sampling_collisions_per_particle=200",
+    let budget = [
         "--set",
         "run.sample_interval=100",
         "--set",
         "run.max_wall_minutes=0.01",
     ];
+    let long = [LONG_INTERVALS, &budget[..]].concat();
     let start = Instant::now();
     let o = cli(&periodic(&out, &[SCHEDULE, &long[..]].concat()))
         .stderr(Stdio::piped())

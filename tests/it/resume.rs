@@ -451,30 +451,35 @@ fn a_damaged_newest_checkpoint_is_skipped_for_the_one_before() {
     std::fs::remove_dir_all(out).ok();
 }
 
+/// A sweep of the periodic scene over three restitutions, two tasks at a time, into `out`,
+/// with `keys` set and a checkpoint every collision per particle.
+pub(super) fn sweep_args(out: &Path, keys: &[&str]) -> Vec<String> {
+    let mut a = args(&[
+        &"sweep",
+        &"--quiet",
+        &"--param",
+        &"restitution=0.5,0.7,0.9",
+        &"--jobs",
+        &"2",
+        &"--out",
+        &out,
+    ]);
+    for k in keys {
+        a.extend(["--set".to_string(), k.to_string()]);
+    }
+    a.extend(SCHEDULE.iter().map(|s| s.to_string()));
+    a
+}
+
 #[test]
 fn a_killed_sweep_resumes_task_by_task() {
     let (whole, cut) = (dir("sweep-whole"), dir("sweep-cut"));
-    let sweep = |out: &Path| {
-        let mut a = args(&[
-            &"sweep",
-            &"--quiet",
-            &"--param",
-            &"restitution=0.5,0.7,0.9",
-            &"--jobs",
-            &"2",
-            &"--out",
-            &out,
-        ]);
-        for k in [
-            "system.n_particles=5000",
-            "measure.grid=10",
-            "measure.snapshots=2",
-        ] {
-            a.extend(["--set".to_string(), k.to_string()]);
-        }
-        a.extend(SCHEDULE.iter().map(|s| s.to_string()));
-        a
-    };
+    let keys = [
+        "system.n_particles=5000",
+        "measure.grid=10",
+        "measure.snapshots=2",
+    ];
+    let sweep = |out: &Path| sweep_args(out, &keys);
     finish(cli(&sweep(&whole)));
     let mut resume = sweep(&cut);
     resume.push("--resume".into());

@@ -330,20 +330,7 @@ fn fit_command(
     let c = match (velocities, run, density, temperature) {
         (Some(v), _, _, _) => granular_edmd::analysis::velocities::velocities_from_npy(&v)?,
         (None, Some(dir), Some(d), Some(t)) => {
-            let path = dir.join("summary.json");
-            let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-            let summary: granular_edmd::scenes::periodic::PeriodicSummary =
-                serde_json::from_str(&text)
-                    .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?;
-            let snaps = granular_edmd::snapshot::read(&dir)?;
-            granular_edmd::analysis::velocities::window_velocities(
-                &snaps.frames,
-                &snaps.masses(),
-                summary.box_size,
-                grid,
-                d,
-                t,
-            )?
+            granular_edmd::analysis::velocities::run_window_velocities(&dir, grid, d, t)?
         }
         _ => {
             return Err(Error::Input(

@@ -183,3 +183,27 @@ fn suggest(cells: &[(f64, f64)]) -> String {
 pub fn velocities_from_npy(path: &std::path::Path) -> Result<Vec<Vec2>> {
     crate::npy::read_pairs(path, "fluctuating velocities")
 }
+
+/// The fluctuating velocities of the cells of a measured periodic run's snapshots (its folder
+/// `run`: `snapshots/` and `summary.json`, for the box) inside the density and temperature
+/// windows, on a `grid` × `grid` coarse-graining: what `granular-edmd fit --run` fits.
+pub fn run_window_velocities(
+    run: &std::path::Path,
+    grid: usize,
+    density: Window,
+    temperature: Window,
+) -> Result<Vec<Vec2>> {
+    let path = run.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| crate::error::Error::io(&path, e))?;
+    let summary: crate::scenes::periodic::PeriodicSummary = serde_json::from_str(&text)
+        .map_err(|e| crate::error::Error::Input(format!("{}: {e}", path.display())))?;
+    let snaps = crate::snapshot::read(run)?;
+    window_velocities(
+        &snaps.frames,
+        &snaps.masses(),
+        summary.box_size,
+        grid,
+        density,
+        temperature,
+    )
+}

@@ -1,11 +1,13 @@
 //! Scenes of three kinds as peers, each with its scene (parse, validate, memory), run and summary: [`periodic`] boxes, optionally sheared; [`couette`] channels between moving walls; [`chute`] flows down a bumpy incline. Beside them, [`AnyScene`] holds a scene of any kind.
 
+mod bundled;
 pub mod chute;
 pub mod couette;
 mod kind;
 pub mod periodic;
 pub mod spec;
 
+pub use bundled::{BUNDLED, bundled};
 pub use kind::{KindWork, SceneKind};
 pub use spec::{Cost, Kind, Progress};
 

@@ -1,0 +1,43 @@
+"""The kinetic theory granular-edmd compares its runs with: Babic's steady Couette theory,
+Jenkins & Richman's dilute shear temperature, Haff's cooling rate."""
+
+from __future__ import annotations
+
+import json
+from typing import Any, Dict
+
+from . import _core
+
+__all__ = ["babic", "jenkins_richman_temperature", "haff_rate"]
+
+
+def babic(scene: "_core.Scene") -> Dict[str, Any]:
+    """Babic's steady solution for a Couette scene, as ``granular-edmd theory --json``
+    prints it: the scaled width averages (``w_over_ws``, ``s_yx``, ``s_yy``), the centre and
+    wall concentrations, the slip and the profiles."""
+    return json.loads(_core.babic(scene))
+
+
+def jenkins_richman_temperature(
+    scene_or_restitution: Any,
+    area_fraction: float = None,
+    diameter: float = None,
+    shear_rate: float = None,
+) -> float:
+    """Jenkins & Richman's temperature of dilute simple shear (Grad closure),
+    ``T = (σγ)² π(3+e) / [4ν²(1−e)(1+e)²(7−3e)²]``, for a sheared periodic scene, or for a
+    restitution ``e``, area fraction ``ν``, diameter ``σ`` and shear rate ``γ``."""
+    if isinstance(scene_or_restitution, _core.Scene):
+        args = _core.shear_state(scene_or_restitution)
+    else:
+        args = (scene_or_restitution, area_fraction, diameter, shear_rate)
+        if any(a is None for a in args):
+            raise TypeError("give a Scene, or restitution, area_fraction, diameter and shear_rate")
+    return _core.jenkins_richman_temperature(*map(float, args))
+
+
+def haff_rate(restitution: float) -> float:
+    """Haff's cooling rate per collision of a free inelastic gas,
+    ``d ln T / d(C/N) = −(1−e²)(1 + 3a₂/16)/(1 − a₂/16)`` (2D, with the Sonine correction
+    ``a₂``), independent of density."""
+    return _core.haff_rate(float(restitution))

@@ -141,7 +141,8 @@ class Result:
     @property
     def fields(self) -> Dict[str, np.ndarray]:
         """The coarse-grained fields of a measured periodic run, by name (``"temperature"``,
-        ``"density"``, …)."""
+        ``"density"``, …): one grid per snapshot, ``(snapshots, grid, grid)`` (vector and
+        tensor fields with their components last)."""
         return {
             k[len("fields/") :]: v for k, v in self.arrays.items() if k.startswith("fields/")
         }

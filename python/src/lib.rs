@@ -131,17 +131,25 @@ impl PyScene {
         Ok(Self { scene })
     }
 
+    /// Sets several keys at once, validated together (as several `--set` do: for keys that
+    /// bound each other, e.g. `run.duration` and `run.profile_window`); values as in
+    /// [`Self::set`].
+    fn update(&mut self, values: &Bound<'_, PyDict>) -> PyResult<()> {
+        let mut overrides = Vec::with_capacity(values.len());
+        for (k, v) in values.iter() {
+            overrides.push(assignment(&k.extract::<String>()?, &v)?);
+        }
+        self.scene = self.scene.with_overrides(&overrides).map_err(py_err)?;
+        Ok(())
+    }
+
     /// Sets `key` to `value`, as `--set key=value` does (same keys, same validation): a
     /// string is read as the command line reads its text (TOML, or a bare word), a number,
     /// bool, list or dict as that TOML value.
     fn set(&mut self, key: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-        let text = match value.cast::<PyString>() {
-            Ok(s) => s.extract::<String>()?,
-            Err(_) => toml_literal(value)?,
-        };
         self.scene = self
             .scene
-            .with_overrides(&[format!("{key}={text}")])
+            .with_overrides(&[assignment(key, value)?])
             .map_err(py_err)?;
         Ok(())
     }
@@ -176,10 +184,14 @@ fn bundled_names() -> Vec<&'static str> {
     granular_edmd::scenes::BUNDLED.iter().map(|(n, _)| *n).collect()
 }
 
-/// A Python value as TOML text: bool, int, float, str, list/tuple and dict.
-fn toml_literal(v: &Bound<'_, PyAny>) -> PyResult<String> {
-    let value = to_toml_value(v)?;
-    Ok(value.to_string())
+/// `key=value` as `--set` takes it: a string as it stands (TOML, or a bare word), any other
+/// value (bool, int, float, list/tuple, dict) as its TOML literal.
+fn assignment(key: &str, value: &Bound<'_, PyAny>) -> PyResult<String> {
+    let text = match value.cast::<PyString>() {
+        Ok(s) => s.extract::<String>()?,
+        Err(_) => to_toml_value(value)?.to_string(),
+    };
+    Ok(format!("{key}={text}"))
 }
 
 fn to_toml_value(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
@@ -355,6 +367,9 @@ macro_rules! with_engine {
 struct PySimulation {
     engine: Stepper,
     n: usize,
+    /// The time the last `advance(time=…)` went to (the engine's clock stands at the last
+    /// event before it); `None` after an advance by collisions.
+    at: Option<f64>,
 }
 
 fn build<B: granular_edmd::boundary::Boundary>(
@@ -406,7 +421,11 @@ impl PySimulation {
             }
         };
         let n = with_engine!(&engine, sim => sim.particles().len());
-        Ok(Self { engine, n })
+        Ok(Self {
+            engine,
+            n,
+            at: None,
+        })
     }
 
     /// Advances by `collisions` more collisions or to simulated `time` (exactly one of the
@@ -428,6 +447,7 @@ impl PySimulation {
                     py.detach(|| with_engine!(&mut self.engine, sim => sim.run_collisions(k, &mut ())))
                         .map_err(py_err)?;
                     left -= k;
+                    self.at = None;
                     py.check_signals()?;
                 }
                 Ok(())
@@ -448,6 +468,7 @@ impl PySimulation {
                     };
                     py.detach(|| with_engine!(&mut self.engine, sim => sim.run_until(target, &mut ())))
                         .map_err(py_err)?;
+                    self.at = Some(target);
                     py.check_signals()?;
                 }
                 Ok(())
@@ -461,7 +482,8 @@ impl PySimulation {
     /// Simulated time.
     #[getter]
     fn time(&self) -> f64 {
-        with_engine!(&self.engine, sim => sim.time())
+        self.at
+            .unwrap_or_else(|| with_engine!(&self.engine, sim => sim.time()))
     }
 
     /// Collisions so far.
@@ -470,8 +492,8 @@ impl PySimulation {
         with_engine!(&self.engine, sim => sim.counts().collision)
     }
 
-    /// Positions, `(N, 2)` float64, disks in id order, folded into the box: a new array
-    /// (a copy of the state) on every read.
+    /// Positions at [`Self::time`], `(N, 2)` float64, disks in id order, folded into the
+    /// box: a new array (a copy of the state) on every read.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         self.column(py, |p| p.position)
@@ -487,7 +509,7 @@ impl PySimulation {
     #[getter]
     fn species<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
         let s: Vec<u32> =
-            with_engine!(&self.engine, sim => sim.particles().iter().map(|p| p.species).collect());
+            with_engine!(&self.engine, sim => sim.particles_at(sim.time()).iter().map(|p| p.species).collect());
         PyArray1::from_vec(py, s)
     }
 
@@ -516,8 +538,9 @@ impl PySimulation {
         py: Python<'py>,
         f: impl Fn(&granular_edmd::particle::Particle) -> [f64; 2],
     ) -> Bound<'py, PyArray2<f64>> {
+        let t = self.time();
         let flat: Vec<f64> =
-            with_engine!(&self.engine, sim => sim.particles().iter().flat_map(&f).collect());
+            with_engine!(&self.engine, sim => sim.particles_at(t).iter().flat_map(&f).collect());
         let n = flat.len() / 2;
         PyArray1::from_vec(py, flat)
             .reshape([n, 2])

@@ -1,0 +1,276 @@
+"""The Python package against the command line: the same summaries and fits bit for bit,
+numpy dtypes and shapes, every error type, Ctrl-C during a run, the GIL released."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import granular_edmd as ge
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# Keys that report what a run cost, not what it found: they differ between any two runs.
+COST_KEYS = {"wall_seconds", "phase_seconds", "collisions_per_second", "bytes_per_particle"}
+
+# A small run of each kind, as overrides for both the package and the command line.
+SMALL = {
+    "system_i": [
+        ("system.n_particles", 2000),
+        ("run.sampling_collisions_per_particle", 20),
+        ("measure.snapshots", 4),
+    ],
+    "babic_case_i": [("run.duration", 2.0), ("run.profile_window", [1.0, 2.0])],
+    "chute_azanza": [("run.duration", 60.0), ("run.profile_window", [30.0, 60.0])],
+}
+
+
+@pytest.fixture(scope="session")
+def cli() -> Path:
+    """The command line of this checkout (built if it is not yet)."""
+    path = Path(os.environ.get("GEDMD_CLI", ROOT / "target" / "release" / "granular-edmd"))
+    if not path.exists():
+        subprocess.run(["cargo", "build", "--release"], cwd=ROOT, check=True)
+    return path
+
+
+def toml_text(value) -> str:
+    """A value as the command line's --set writes it."""
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_text(v) for v in value) + "]"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value)
+
+
+def results(summary: dict) -> dict:
+    """A summary without its cost keys (at any depth)."""
+    if isinstance(summary, dict):
+        return {k: results(v) for k, v in summary.items() if k not in COST_KEYS}
+    if isinstance(summary, list):
+        return [results(v) for v in summary]
+    return summary
+
+
+def scene(name: str) -> ge.Scene:
+    s = ge.Scene.bundled(name)
+    s.update(dict(SMALL[name]))
+    return s
+
+
+@pytest.mark.parametrize("name", sorted(SMALL))
+def test_a_run_writes_the_summary_and_files_of_the_command_line(tmp_path, cli, name):
+    ours = ge.run(scene(name), out=tmp_path / "py")
+    args = [str(cli), "run", "--quiet", str(ROOT / "data" / "scenes" / f"{name}.toml")]
+    for key, value in SMALL[name]:
+        args += ["--set", f"{key}={toml_text(value)}"]
+    subprocess.run(args + ["--out", str(tmp_path / "cli")], check=True, capture_output=True)
+    theirs = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert set(ours.summary) == set(theirs)
+    assert results(ours.summary) == results(theirs)
+    # Every NPY file, bit for bit.
+    cli_npy = sorted(p.relative_to(tmp_path / "cli") for p in (tmp_path / "cli").rglob("*.npy"))
+    assert sorted(Path(k + ".npy") for k in ours.arrays) == cli_npy
+    for rel in cli_npy:
+        theirs_array = np.load(tmp_path / "cli" / rel)
+        ours_array = ours.arrays[rel.with_suffix("").as_posix()]
+        assert ours_array.dtype == theirs_array.dtype
+        assert np.array_equal(ours_array, theirs_array, equal_nan=True), rel
+    assert ours.complete and ours.out == tmp_path / "py"
+
+
+def test_results_come_as_numpy_arrays_of_documented_shapes():
+    r = ge.run(scene("system_i"))
+    assert r.out is None
+    # Every sample interval of the run: its transient and its 20 sampled ones.
+    assert r.series.dtype == np.float64 and r.series.shape[1] == 3
+    assert r.series[-1, 0] == pytest.approx(r.summary["collisions_per_particle"], rel=0.01)
+    n = r.summary["n_particles"]
+    assert len(r.snapshots) == 4
+    for frame in r.snapshots:
+        assert frame["positions"].shape == (n, 2) and frame["positions"].dtype == np.float64
+        assert frame["velocities"].shape == (n, 2)
+        assert frame["species"].shape == (n,)
+    # One grid per snapshot: (snapshots, grid, grid).
+    assert r.fields["temperature"].shape[0] == 4 and r.fields["temperature"].ndim == 3
+    chute = ge.run(scene("chute_azanza"))
+    assert chute.series.dtype.names[0] == "time"
+    assert chute.profiles.dtype.names is not None
+
+
+def test_a_simulation_steps_by_hand_on_numpy_arrays():
+    s = ge.Scene.bundled("system_i")
+    s.set("system.n_particles", 2000)
+    sim = ge.Simulation(s)
+    assert len(sim) == 2000 and sim.time == 0.0
+    x0 = sim.positions
+    assert x0.shape == (2000, 2) and x0.dtype == np.float64
+    assert sim.species.dtype == np.uint32 and sim.spins is None
+    sim.advance(collisions=5000)
+    assert sim.collisions == 5000 and sim.time > 0.0
+    # A copy per read: the earlier array is the earlier state.
+    assert not np.array_equal(x0, sim.positions)
+    t = sim.time
+    sim.advance(time=2 * t)
+    assert sim.time == pytest.approx(2 * t)
+    with pytest.raises(ValueError):
+        sim.advance(collisions=1, time=1.0)
+    with pytest.raises(ge.SceneError, match="periodic scenes"):
+        ge.Simulation(ge.Scene.bundled("babic_case_i"))
+
+
+def test_fit_f1_equals_the_command_lines_fit_of_the_same_npy(tmp_path, cli):
+    rng = np.random.default_rng(7)
+    v = rng.normal(size=(20000, 2)) * [1.0, 0.8]
+    np.save(tmp_path / "v.npy", v)
+    subprocess.run(
+        [str(cli), "fit", "--velocities", str(tmp_path / "v.npy"), "--out", str(tmp_path / "fit")],
+        check=True,
+        capture_output=True,
+    )
+    theirs = json.loads((tmp_path / "fit" / "fit.json").read_text())
+    ours = ge.fit_f1(v, method="both")
+    ours.pop("seconds"), theirs.pop("seconds")
+    assert ours == theirs
+    assert ge.fit_f1(v, method="mle") == theirs["mle"]
+    gt = ge.fit_f1(v, method="gt")
+    assert gt["b2"] == theirs["b2"] and "mle" not in gt
+    # float32 reads as the command line reads a float32 file.
+    np.save(tmp_path / "v32.npy", v.astype(np.float32))
+    subprocess.run(
+        [str(cli), "fit", "--velocities", str(tmp_path / "v32.npy"), "--method", "mle",
+         "--out", str(tmp_path / "fit32")],
+        check=True,
+        capture_output=True,
+    )
+    theirs32 = json.loads((tmp_path / "fit32" / "fit.json").read_text())["mle"]
+    assert ge.fit_f1(v.astype(np.float32), method="mle") == theirs32
+    for bad in (np.zeros((10, 3)), np.zeros(10)):
+        with pytest.raises(ValueError):
+            ge.fit_f1(bad)
+    with pytest.raises(TypeError):
+        ge.fit_f1(np.zeros((10, 2), dtype=np.int64))
+
+
+def test_bad_keys_and_values_raise_value_errors_naming_the_key():
+    s = ge.Scene.bundled("system_i")
+    with pytest.raises(ValueError, match="collision.restitution"):
+        s.set("collision.restitution", 1.5)
+    with pytest.raises(ge.SceneError, match="no_such_key"):
+        s.set("collision.no_such_key", 1)
+    with pytest.raises(ge.SceneError, match="name"):
+        s.set("name", "../escaped")
+    with pytest.raises(TypeError):
+        s.set("collision.restitution", object())
+    with pytest.raises(ge.SceneError, match="no bundled scene"):
+        ge.Scene.bundled("nope")
+    with pytest.raises(ValueError):
+        ge.Scene.from_toml("this is not toml")
+    # Keys that bound each other change together.
+    case = ge.Scene.bundled("babic_case_i")
+    with pytest.raises(ge.SceneError, match="run.profile_window"):
+        case.set("run.duration", 2.0)
+    case.update({"run.duration": 2.0, "run.profile_window": [1.0, 2.0]})
+    # A refused value leaves the scene as it was.
+    assert s == ge.Scene.bundled("system_i")
+    s.set("system.box", [2.0, 1.0])
+    assert "box = [2.0, 1.0]" in s.to_toml()
+    assert ge.Scene.from_toml(s.to_toml()) == s
+    assert {ge.Scene.bundled(n).kind for n in ge.Scene.bundled_names()} == {
+        "periodic",
+        "couette",
+        "chute",
+    }
+
+
+def test_io_failures_raise_os_errors(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        ge.Scene.load(tmp_path / "missing.toml")
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    with pytest.raises(OSError):
+        ge.run(scene("system_i"), out=blocker / "run")
+    with pytest.raises(ge.CheckpointError):
+        ge.resume(tmp_path)
+
+
+def test_a_stall_raises_a_runtime_error_with_the_engines_message():
+    s = ge.Scene.bundled("system_i")
+    for key, value in [
+        ("system.n_particles", 2000),
+        ("collision.restitution", 0.0),
+        ("collision.tc", 1e-3),
+    ]:
+        s.set(key, value)
+    with pytest.raises(RuntimeError, match="simulation stalled") as e:
+        ge.run(s)
+    assert isinstance(e.value, ge.StallError) and "collision.tc" in str(e.value)
+
+
+def long_scene() -> ge.Scene:
+    s = ge.Scene.bundled("system_i")
+    for key, value in [
+        ("system.n_particles", 20000),
+        ("run.sampling_collisions_per_particle", 150),
+        ("measure.plots", False),
+    ]:
+        s.set(key, value)
+    return s
+
+
+def test_ctrl_c_stops_the_run_with_a_checkpoint_and_raises(tmp_path):
+    out = tmp_path / "run"
+    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    start = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        ge.run(long_scene(), out=out)
+    assert time.monotonic() - start < 10.0
+    timer.join()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False and summary["stopped"] == "SIGINT"
+    assert any((out / "checkpoints").iterdir())
+    # The request was that run's: the resumed run goes to its end.
+    done = ge.resume(out)
+    assert done.complete and not (out / "checkpoints").exists()
+
+
+def test_the_gil_is_released_while_a_run_runs():
+    ticks = []
+    stop = threading.Event()
+
+    def tick():
+        while not stop.is_set():
+            ticks.append(time.monotonic())
+            time.sleep(0.01)
+
+    t = threading.Thread(target=tick)
+    t.start()
+    begin = time.monotonic()
+    ge.run(long_scene())
+    end = time.monotonic()
+    stop.set()
+    t.join()
+    during = [x for x in ticks if begin + 0.2 < x < end - 0.2]
+    # Ticking every 10 ms while the engine runs: at least a third of the possible ticks.
+    assert len(during) > (end - begin - 0.4) / 0.01 / 3
+
+
+def test_theory_matches_the_library():
+    case = ge.Scene.bundled("babic_case_i")
+    b = ge.theory.babic(case)
+    assert 0.0 < b["w_over_ws"] < 1.0
+    e = 0.9
+    assert ge.theory.haff_rate(e) < 0.0
+    s = ge.Scene.bundled("system_i")
+    t = ge.theory.jenkins_richman_temperature(s)
+    assert t > 0.0
+    with pytest.raises(ge.SceneError):
+        ge.theory.babic(s)

@@ -91,6 +91,7 @@ mod manual {
         Performance = "docs/performance.md",
         Engine = "docs/engine.md",
         Architecture = "docs/architecture.md",
+        Python = "docs/python.md",
     }
 }
 

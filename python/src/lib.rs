@@ -181,7 +181,10 @@ impl PyScene {
 }
 
 fn bundled_names() -> Vec<&'static str> {
-    granular_edmd::scenes::BUNDLED.iter().map(|(n, _)| *n).collect()
+    granular_edmd::scenes::BUNDLED
+        .iter()
+        .map(|(n, _)| *n)
+        .collect()
 }
 
 /// `key=value` as `--set` takes it: a string as it stands (TOML, or a bare word), any other
@@ -331,8 +334,7 @@ fn resume(py: Python<'_>, out: PathBuf, progress: Option<Py<PyAny>>) -> PyResult
     if !checkpoint::any(&out) {
         let summary = out.join("summary.json");
         if let Ok(text) = std::fs::read_to_string(&summary)
-            && serde_json::from_str::<serde_json::Value>(&text)
-                .is_ok_and(|v| v["complete"] == true)
+            && serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|v| v["complete"] == true)
         {
             return Ok(text);
         }
@@ -444,8 +446,10 @@ impl PySimulation {
                 let mut left = c;
                 while left > 0 {
                     let k = left.min(chunk);
-                    py.detach(|| with_engine!(&mut self.engine, sim => sim.run_collisions(k, &mut ())))
-                        .map_err(py_err)?;
+                    py.detach(
+                        || with_engine!(&mut self.engine, sim => sim.run_collisions(k, &mut ())),
+                    )
+                    .map_err(py_err)?;
                     left -= k;
                     self.at = None;
                     py.check_signals()?;
@@ -466,8 +470,10 @@ impl PySimulation {
                     } else {
                         now + (t - now) * k as f64 / 16.0
                     };
-                    py.detach(|| with_engine!(&mut self.engine, sim => sim.run_until(target, &mut ())))
-                        .map_err(py_err)?;
+                    py.detach(
+                        || with_engine!(&mut self.engine, sim => sim.run_until(target, &mut ())),
+                    )
+                    .map_err(py_err)?;
                     self.at = Some(target);
                     py.check_signals()?;
                 }
@@ -508,8 +514,7 @@ impl PySimulation {
     /// Species index of every disk, `(N,)` uint32.
     #[getter]
     fn species<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
-        let s: Vec<u32> =
-            with_engine!(&self.engine, sim => sim.particles_at(sim.time()).iter().map(|p| p.species).collect());
+        let s: Vec<u32> = with_engine!(&self.engine, sim => sim.particles_at(sim.time()).iter().map(|p| p.species).collect());
         PyArray1::from_vec(py, s)
     }
 
@@ -557,7 +562,11 @@ fn pairs(v: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 2]>> {
                 a.shape()
             )));
         }
-        Ok(a.as_array().rows().into_iter().map(|r| [r[0], r[1]]).collect())
+        Ok(a.as_array()
+            .rows()
+            .into_iter()
+            .map(|r| [r[0], r[1]])
+            .collect())
     };
     if let Ok(a) = v.extract::<PyReadonlyArray2<'_, f64>>() {
         return read(a);
@@ -647,21 +656,19 @@ fn fit_run(
 ) -> PyResult<String> {
     let window = |(centre, half_width): (f64, f64), what: &str| {
         if centre.is_finite() && half_width.is_finite() && half_width > 0.0 {
-            Ok(Window {
-                centre,
-                half_width,
-            })
+            Ok(Window { centre, half_width })
         } else {
             Err(PyValueError::new_err(format!(
                 "{what} = ({centre}, {half_width}): a finite centre and a positive half width"
             )))
         }
     };
-    let (d, t) = (window(density, "density")?, window(temperature, "temperature")?);
+    let (d, t) = (
+        window(density, "density")?,
+        window(temperature, "temperature")?,
+    );
     let c = py
-        .detach(|| {
-            granular_edmd::analysis::velocities::run_window_velocities(&out, grid, d, t)
-        })
+        .detach(|| granular_edmd::analysis::velocities::run_window_velocities(&out, grid, d, t))
         .map_err(py_err)?;
     fit_pairs(
         py,

@@ -50,7 +50,7 @@ def main():
     print(f"T = {t['mean']:.4g} ± {t['stderr']:.2g} in {result.summary['wall_seconds']:.1f} s")
 
     c = np.concatenate(
-        [fluctuating(f, result.summary["box_size"]) for f in result.snapshots]
+        [fluctuating(f, result.summary["box"]) for f in result.snapshots]
     )
     fit = ge.fit_f1(c, method="mle")
     theta = np.linspace(0.0, np.pi, 181)

@@ -3,9 +3,9 @@ numpy dtypes and shapes, every error type, Ctrl-C during a run, the GIL released
 
 import json
 import os
-import shutil
 import signal
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -274,3 +274,15 @@ def test_theory_matches_the_library():
     assert t > 0.0
     with pytest.raises(ge.SceneError):
         ge.theory.babic(s)
+
+
+def test_the_example_runs(tmp_path):
+    example = ROOT / "python" / "examples" / "system_i.py"
+    done = subprocess.run(
+        [sys.executable, str(example), str(tmp_path / "ex")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "likelihood fit of" in done.stdout

@@ -204,8 +204,12 @@ fn main() {
 fn handle_signals() {
     use granular_edmd::stop::{Stop, request_stop_for, stop_requested};
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM, SIGUSR1};
-    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGUSR1, SIGHUP])
-    else {
+    // A signal ignored when the program started stays ignored: SIGHUP under `nohup`, SIGINT
+    // in a shell's background job.
+    let handled = [SIGINT, SIGTERM, SIGUSR1, SIGHUP]
+        .into_iter()
+        .filter(|&s| !ignored(s));
+    let Ok(mut signals) = signal_hook::iterator::Signals::new(handled) else {
         eprintln!("warning: signal handlers could not be installed: a signal ends a run at once");
         return;
     };
@@ -223,6 +227,24 @@ fn handle_signals() {
             });
         }
     });
+}
+
+/// Whether `signal` was ignored when the program started.
+#[cfg(target_os = "linux")]
+fn ignored(signal: i32) -> bool {
+    // SAFETY: `sigaction` with no new action only reads the current one into `old`, a
+    // zeroed plain C struct.
+    unsafe {
+        let mut old: libc::sigaction = std::mem::zeroed();
+        libc::sigaction(signal, std::ptr::null(), &mut old) == 0
+            && old.sa_sigaction == libc::SIG_IGN
+    }
+}
+
+/// Elsewhere, every signal is taken as handled by default.
+#[cfg(all(unix, not(target_os = "linux")))]
+fn ignored(_signal: i32) -> bool {
+    false
 }
 
 /// Without Unix signals, runs end as the platform ends them.

@@ -226,14 +226,20 @@ def long_scene() -> ge.Scene:
 
 
 def test_ctrl_c_stops_the_run_with_a_checkpoint_and_raises(tmp_path):
-    out = tmp_path / "run"
-    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
-    start = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        ge.run(long_scene(), out=out)
-    assert time.monotonic() - start < 10.0
-    timer.join()
+    # Python's own Ctrl-C handler, even where the test process was started with SIGINT
+    # ignored (a shell's background job inherits SIG_IGN, and Python then keeps it).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        out = tmp_path / "run"
+        timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
+        timer.start()
+        start = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            ge.run(long_scene(), out=out)
+        assert time.monotonic() - start < 10.0
+        timer.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["complete"] is False and summary["stopped"] == "SIGINT"
     assert any((out / "checkpoints").iterdir())

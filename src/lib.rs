@@ -115,6 +115,7 @@ pub mod resources;
 pub mod scenes;
 pub mod schedule;
 pub mod snapshot;
+pub mod spin;
 pub mod stats;
 pub mod stop;
 pub mod summary;

@@ -79,6 +79,25 @@ pub const BABIC_STEADY: [[f64; 5]; 4] = [
     [0.4327, 0.3002, 0.3854, 0.5184, 0.4653],
 ];
 
+/// Homogeneous cooling of equal rough disks (reduced moment of inertia `q`, restitutions `e`
+/// and constant `β`) in the Maxwellian approximation, derived in `docs/physics.md` §7 (after
+/// Huthmann & Zippelius 1997 and Luding et al. 1998, in 2D): per collision per particle,
+/// `dT_tr = −a T_tr + b T_rot`, `dT_rot = c T_tr − d T_rot`, with `η = q(1+β)/(2(1+q))`,
+/// `a = (1−e²) + 2η(1−η)`, `b = 2η²/q`, `c = 4η²/q`, `d = (4η/q)(1 − η/q)`. Returns the
+/// plateau `T_rot/T_tr` and the cooling rate `d ln T / d(C/N)` there.
+pub fn rough_cooling(e: f64, beta: f64, q: f64) -> (f64, f64) {
+    let eta = q * (1.0 + beta) / (2.0 * (1.0 + q));
+    let a = (1.0 - e * e) + 2.0 * eta * (1.0 - eta);
+    let b = 2.0 * eta * eta / q;
+    let c = 4.0 * eta * eta / q;
+    let d = 4.0 * eta / q * (1.0 - eta / q);
+    if b == 0.0 {
+        return (0.0, -a);
+    }
+    let x = ((a - d) + ((a - d).powi(2) + 4.0 * b * c).sqrt()) / (2.0 * b);
+    (x, -a + b * x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,5 +141,14 @@ mod tests {
         let zeta = PI.sqrt() * (1.0 - e * e) * n * sigma * t.sqrt();
         let ratio = -zeta * n * t / gamma / (n * t);
         assert!((ratio - dilute_shear_stress_ratio(e)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rough_cooling_has_its_limits() {
+        // Elastic, perfectly rough: equipartition, no cooling.
+        let (x, rate) = super::rough_cooling(1.0, 1.0, 0.5);
+        assert!((x - 1.0).abs() < 1e-12 && rate.abs() < 1e-12, "{x} {rate}");
+        // Smooth: no spin, the Maxwellian Haff rate −(1 − e²).
+        assert_eq!(super::rough_cooling(0.9, -1.0, 0.5), (0.0, -(1.0 - 0.81)));
     }
 }

@@ -24,6 +24,7 @@ mod probe;
 mod reference;
 #[cfg(feature = "cli")]
 mod resume;
+mod rough;
 mod run_fuzz;
 mod scene;
 mod stability;

@@ -34,7 +34,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let consistent = sim.plans.len() == n
             && sim.ids.len() == n
             && slide_times.len() == sim.global_slots()
-            && sim.lists.fits(sim.grid.cell_count(), n);
+            && sim.lists.fits(sim.grid.cell_count(), n)
+            && sim
+                .spins
+                .as_ref()
+                .is_none_or(|s| s.fits(n, sim.species.len()));
         if !consistent {
             return Err(bad("arrays do not agree in length".into()));
         }

@@ -77,5 +77,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             pages::permute(&mut self.streak, &order);
         }
         pages::permute(&mut self.ids, &order);
+        if let Some(s) = self.spins.as_mut() {
+            pages::permute(&mut s.omega, &order);
+        }
     }
 }

@@ -16,6 +16,7 @@ mod audit;
 mod checkpoint;
 mod clock;
 mod kinematics;
+mod rough;
 mod walls;
 mod watchdogs;
 
@@ -378,6 +379,8 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     /// When [`Self::step`] stops with [`Error::WallLimit`] (a run setting, not saved).
     #[serde(skip)]
     deadline: Option<std::time::Instant>,
+    /// Spins and their rule, for rough disks only (see [`Self::set_roughness`]).
+    spins: Option<crate::spin::Spins>,
 }
 
 fn no_limit() -> u64 {
@@ -385,7 +388,7 @@ fn no_limit() -> u64 {
 }
 
 /// Version of [`Simulation::checkpoint`]'s byte layout (bumped whenever it changes).
-pub const STATE_FORMAT: u32 = 4;
+pub const STATE_FORMAT: u32 = 5;
 
 impl<B: Boundary, L: CollisionLaw> Simulation<B, L> {
     /// Builds a simulation from explicit particles at time 0, with the default event
@@ -608,6 +611,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             stall: StallWatch::default(),
             event_limit: u64::MAX,
             deadline: None,
+            spins: None,
         };
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
@@ -734,6 +738,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             stall: self.stall,
             event_limit: self.event_limit,
             deadline: self.deadline,
+            spins: self.spins,
         }
     }
 
@@ -832,6 +837,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             + self.grid.memory_bytes()
             + self.lists.memory_bytes()
             + self.calendar.memory_bytes()
+            + self.spins.as_ref().map_or(0, crate::spin::Spins::memory_bytes)
     }
 
     /// Runs until `n` more collisions have been executed.
@@ -1260,6 +1266,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if let Some(impulse) = collide(r, &mut vi, &mut vj, inv_mi, inv_mj, |gn| {
             law.restitution(gn, since_i, since_j)
         }) {
+            self.spin_kick(i, j, [&mut vi, &mut vj], &impulse);
             self.disks[i].v = vi;
             self.disks[j].v = [vj[0] - image[0], vj[1] - image[1]];
             observer.collision(&CollisionRecord {

@@ -1,0 +1,129 @@
+//! Rough disks in the engine: spins, stored only once the disks are made rough, the tangential part of their collisions, their rotational temperature.
+
+use super::*;
+use crate::spin::{Pair, Roughness, Spins};
+
+impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
+    /// Makes the disks rough: the tangential part of every collision follows `rule` (see
+    /// [`crate::spin`]), species `s` having the reduced moment of inertia `inertia[s]` =
+    /// `4I/(mσ²)` in `(0, 1]` (½ for a uniform disk); spins start at `spins` (by particle id)
+    /// or at 0. A smooth `rule` leaves the disks smooth, with no spin stored. Trajectories
+    /// between collisions do not depend on spin, so the event sequence of a smooth run is
+    /// the same with or without this call.
+    pub fn set_roughness(
+        &mut self,
+        rule: Roughness,
+        inertia: &[f64],
+        spins: Option<&[f64]>,
+    ) -> Result<()> {
+        rule.validate(["tangential_restitution", "friction"])?;
+        if inertia.len() != self.species.len() {
+            return Err(Error::InvalidState(format!(
+                "{} moments of inertia for {} species",
+                inertia.len(),
+                self.species.len()
+            )));
+        }
+        if let Some(q) = inertia.iter().find(|q| !(**q > 0.0 && **q <= 1.0)) {
+            return Err(Error::InvalidState(format!(
+                "reduced moment of inertia {q}: 4I/(mσ²) lies in (0, 1] (½ for a uniform disk)"
+            )));
+        }
+        let n = self.disks.len();
+        let mut omega = vec![0.0; n];
+        if let Some(w) = spins {
+            if w.len() != n || w.iter().any(|x| !x.is_finite()) {
+                return Err(Error::InvalidState(format!(
+                    "{} spins for {n} disks, or a spin not finite",
+                    w.len()
+                )));
+            }
+            for (k, &id) in self.ids.iter().enumerate() {
+                omega[k] = w[id as usize];
+            }
+        }
+        self.spins = (!rule.is_smooth()).then(|| Spins {
+            rule,
+            inertia: inertia.to_vec(),
+            omega,
+        });
+        Ok(())
+    }
+
+    /// The angular velocities by particle id, if the disks are rough.
+    pub fn spins(&self) -> Option<Vec<f64>> {
+        let s = self.spins.as_ref()?;
+        let mut w = vec![0.0; s.omega.len()];
+        for (k, &id) in self.ids.iter().enumerate() {
+            w[id as usize] = s.omega[k];
+        }
+        Some(w)
+    }
+
+    /// The rotational temperature `T_rot = ⟨I (ω − ⟨ω⟩)²⟩` (one rotational degree of freedom,
+    /// so that equipartition gives `T_rot = T`), if the disks are rough.
+    pub fn rotational_temperature(&self) -> Option<f64> {
+        let s = self.spins.as_ref()?;
+        let n = s.omega.len() as f64;
+        let mean = s.omega.iter().sum::<f64>() / n;
+        let sum: f64 = self
+            .disks
+            .iter()
+            .zip(&s.omega)
+            .map(|(d, w)| self.moment(s, d) * (w - mean).powi(2))
+            .sum();
+        Some(sum / n)
+    }
+
+    /// The rotational kinetic energy `Σ ½ I ω²` (0 for smooth disks).
+    pub fn rotational_energy(&self) -> f64 {
+        let Some(s) = self.spins.as_ref() else {
+            return 0.0;
+        };
+        self.disks
+            .iter()
+            .zip(&s.omega)
+            .map(|(d, w)| 0.5 * self.moment(s, d) * w * w)
+            .sum()
+    }
+
+    /// A disk's moment of inertia `q m R²`.
+    fn moment(&self, s: &Spins, d: &Disk) -> f64 {
+        let sp = &self.species[d.species as usize];
+        s.inertia[d.species as usize] * sp.radius * sp.radius / sp.inv_mass
+    }
+
+    /// The tangential part of the collision of disks `i` and `j` (velocities `v`, image
+    /// velocity already added to `j`'s), after its normal part `impulse`.
+    #[inline]
+    pub(super) fn spin_kick(
+        &mut self,
+        i: usize,
+        j: usize,
+        v: [&mut Vec2; 2],
+        impulse: &crate::geometry::Impulse,
+    ) {
+        let Some(s) = self.spins.as_mut() else {
+            return;
+        };
+        let (a, b) = (&self.disks[i], &self.disks[j]);
+        let (si, sj) = (a.species as usize, b.species as usize);
+        let pair = Pair {
+            radius: [a.radius, b.radius],
+            inv_mass: [self.species[si].inv_mass, self.species[sj].inv_mass],
+            inertia: [s.inertia[si], s.inertia[sj]],
+        };
+        let (mut wi, mut wj) = (s.omega[i], s.omega[j]);
+        crate::spin::kick(
+            impulse.normal,
+            v,
+            [&mut wi, &mut wj],
+            &pair,
+            impulse.restitution,
+            impulse.normal_speed,
+            &s.rule,
+        );
+        s.omega[i] = wi;
+        s.omega[j] = wj;
+    }
+}

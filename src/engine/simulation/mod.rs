@@ -837,7 +837,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             + self.grid.memory_bytes()
             + self.lists.memory_bytes()
             + self.calendar.memory_bytes()
-            + self.spins.as_ref().map_or(0, crate::spin::Spins::memory_bytes)
+            + self
+                .spins
+                .as_ref()
+                .map_or(0, crate::spin::Spins::memory_bytes)
     }
 
     /// Runs until `n` more collisions have been executed.

@@ -64,6 +64,12 @@ pub struct Impulse {
     pub magnitude: f64,
     /// Restitution actually applied.
     pub restitution: f64,
+    /// Rough disks: the tangential impulse `P` on `i` along `t = ẑ × normal` (`−P t` on
+    /// `j`; see [`crate::spin`]); 0 for smooth disks.
+    pub tangential: f64,
+    /// Rough disks: the energy the tangential part of the collision dissipated
+    /// (`½ (1 − β²) g_t²/D_t`); 0 for smooth disks.
+    pub tangential_loss: f64,
 }
 
 /// Applies the smooth-disk collision rule in place.
@@ -97,6 +103,8 @@ pub fn collide(
         normal_speed: gn,
         magnitude,
         restitution: e,
+        tangential: 0.0,
+        tangential_loss: 0.0,
     })
 }
 

@@ -304,6 +304,44 @@ pub fn particles<B: Boundary>(
         .collect())
 }
 
+/// Spins for `particles` (id order) of `species` with reduced moments of inertia
+/// `inertia` (per species), drawn from the Maxwellian at rotational temperature `t_rot`
+/// (`I ω²` has mean `t_rot`), then shifted to zero total spin angular momentum and scaled to
+/// exactly `t_rot`. Drawn from their own stream of `seed`, so that the disks' positions and
+/// velocities are those of the smooth scene.
+pub fn spins(
+    particles: &[Particle],
+    species: &[Species],
+    inertia: &[f64],
+    t_rot: f64,
+    seed: u64,
+) -> Vec<f64> {
+    let mut rng = rng(seed ^ 0x5350_494e_5350_494e);
+    let moment: Vec<f64> = particles
+        .iter()
+        .map(|p| {
+            let s = &species[p.species as usize];
+            inertia[p.species as usize] * s.mass * 0.25 * s.diameter * s.diameter
+        })
+        .collect();
+    let mut w: Vec<f64> = moment
+        .iter()
+        .map(|i| {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            (t_rot / i).sqrt() * z
+        })
+        .collect();
+    let total: f64 = moment.iter().sum();
+    let mean = w.iter().zip(&moment).map(|(w, i)| w * i).sum::<f64>() / total;
+    w.iter_mut().for_each(|w| *w -= mean);
+    let now = w.iter().zip(&moment).map(|(w, i)| i * w * w).sum::<f64>() / w.len() as f64;
+    if now > 0.0 {
+        let scale = (t_rot / now).sqrt();
+        w.iter_mut().for_each(|w| *w *= scale);
+    }
+    w
+}
+
 /// `count` disks of species 0 (unit diameter) around one disk of species 1 pinned at
 /// `centre` (an intruder; it comes last, id `count`), at temperature `t0`. The flow disks
 /// are placed by random sequential addition in the boundary's band with extra disks for the

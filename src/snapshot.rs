@@ -1,7 +1,8 @@
 //! Snapshot files of a measured run, written and read by the same code (species and masses kept).
 //!
 //! `<run>/snapshots/NNN_positions.npy` and `NNN_velocities.npy` (`(N, 2)` float64, particles in
-//! id order), `NNN_species.npy` (`(N,)` uint32), `collisions_per_particle.npy` (one value per
+//! id order), `NNN_species.npy` (`(N,)` uint32), for rough disks `NNN_omegas.npy` (`(N,)` float64 angular
+//! velocities), `collisions_per_particle.npy` (one value per
 //! snapshot) and `species.json` (`{"diameters": […], "masses": […]}` indexed by species).
 
 use crate::error::{Error, Result};
@@ -23,6 +24,17 @@ pub fn write(run: &Path, k: usize, particles: &[Particle]) -> Result<()> {
     npy::write_f64(&dir.join(format!("{k:03}_positions.npy")), &[n, 2], &pos)?;
     npy::write_f64(&dir.join(format!("{k:03}_velocities.npy")), &[n, 2], &vel)?;
     npy::write_u32(&dir.join(format!("{k:03}_species.npy")), &[n], &spe)
+}
+
+/// Writes the spins of rough disks at snapshot `k` (id order) as `NNN_omegas.npy`, `(N,)`
+/// float64 angular velocities (counter-clockwise positive).
+pub fn write_spins(run: &Path, k: usize, spins: &[f64]) -> Result<()> {
+    let dir = run.join(FOLDER);
+    npy::write_f64(
+        &dir.join(format!("{k:03}_omegas.npy")),
+        &[spins.len()],
+        spins,
+    )
 }
 
 /// Writes the index of the snapshots: their collisions per particle and the species table.

@@ -27,6 +27,33 @@ use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use serde::{Deserialize, Serialize};
 
+/// The reduced moment of inertia `q = 4I/(mσ²)` of a uniform disk.
+pub const UNIFORM_DISK: f64 = 0.5;
+
+/// Checks a reduced moment of inertia `q = 4I/(mσ²)`: in `(0, 1]` (a ring is 1, a uniform
+/// disk ½); the error names `key`.
+pub fn validate_inertia(key: &str, q: f64) -> Result<()> {
+    if q > 0.0 && q <= 1.0 {
+        Ok(())
+    } else {
+        Err(Error::scene(
+            key,
+            q,
+            "a reduced moment of inertia 4I/(mσ²) in (0, 1] (½ for a uniform disk, 1 for a ring)",
+        ))
+    }
+}
+
+/// The smooth tangential restitution, −1 (serde default of the scenes' keys).
+pub(crate) fn smooth_beta() -> f64 {
+    -1.0
+}
+
+/// Whether `b` is the smooth default (serde: such keys are left out of a scene's text).
+pub(crate) fn is_smooth_beta(b: &f64) -> bool {
+    *b == -1.0
+}
+
 /// How collisions treat the tangential contact velocity.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Roughness {
@@ -99,7 +126,9 @@ pub struct Pair {
 /// Applies the tangential part of a collision (see the module docs) to velocities `v` and
 /// spins `w` of the pair, after its normal part with restitution `e` and approach speed `gn`
 /// along the unit normal `k` from `i` to `j`. Returns the tangential impulse `P` on `i`
-/// along `t = ẑ × k` (0 for a contact without tangential speed).
+/// along `t = ẑ × k` and the energy dissipated, `½ (1 − β²) g_t²/D_t` (both 0 for a contact
+/// without tangential speed). A wall or a fixed bump is a `j` of inverse mass 0, moving at
+/// `v[1]`, with no spin.
 #[inline]
 pub fn kick(
     k: Vec2,
@@ -109,7 +138,7 @@ pub fn kick(
     e: f64,
     gn: f64,
     rule: &Roughness,
-) -> f64 {
+) -> (f64, f64) {
     let t = [-k[1], k[0]];
     let [vi, vj] = v;
     let [wi, wj] = w;
@@ -118,7 +147,7 @@ pub fn kick(
     let [qi, qj] = pair.inertia;
     let gt = (vi[0] - vj[0]) * t[0] + (vi[1] - vj[1]) * t[1] + ri * *wi + rj * *wj;
     if gt == 0.0 {
-        return 0.0;
+        return (0.0, 0.0);
     }
     let dt = (1.0 + 1.0 / qi) * ai + (1.0 + 1.0 / qj) * aj;
     let beta = rule.beta(e, gn, gt.abs(), dt / (ai + aj));
@@ -129,7 +158,8 @@ pub fn kick(
     vj[1] -= p * aj * t[1];
     *wi += p * ai / (qi * ri);
     *wj += p * aj / (qj * rj);
-    p
+    // −P g_t = (1 + β) g_t²/D_t, so the loss ½ (1 − β²) g_t²/D_t is −½ P g_t (1 − β).
+    (p, -0.5 * p * gt * (1.0 - beta))
 }
 
 /// The spins of rough disks and the rule their collisions follow.
@@ -207,7 +237,7 @@ mod tests {
         let [ai, aj] = c.pair.inv_mass;
         let imp = crate::geometry::collide(c.rj, &mut vi, &mut vj, ai, aj, |_| e)?;
         let (mut wi, mut wj) = (c.w[0], c.w[1]);
-        let p = kick(
+        let (p, _) = kick(
             imp.normal,
             [&mut vi, &mut vj],
             [&mut wi, &mut wj],

@@ -5,19 +5,25 @@ use crate::boundary::fold;
 use crate::engine::observer::{CollisionRecord, Observer};
 use crate::geometry::Vec2;
 
-/// Accumulates, over an interval, `Σ J k ⊗ r` (the collisional momentum flux), the energy
-/// dissipated, and per horizontal strip the number of collisions and the free paths
+/// Accumulates, over an interval, `Σ r ⊗ J` (the collisional momentum flux: `r = r_j − r_i`,
+/// `J` the impulse on `j`, normal and, for rough disks, tangential), the energy dissipated, and per horizontal strip the number of collisions and the free paths
 /// `|v| Δt` ended by them.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct CollisionStats {
     size: Vec2,
     grid: usize,
     cells: bool,
-    /// `Σ J σ k_a k_b` as `[xx, xy, yy]`.
+    /// The symmetric part of `Σ r_a J_b` as `[xx, xy, yy]` (`Σ J σ k_a k_b` for smooth
+    /// disks).
     pub stress: [f64; 3],
+    /// Its antisymmetric part `Σ (r_x J_y − r_y J_x)/2 = −Σ P σ/2`, from the tangential
+    /// impulses `P` of rough disks (0 for smooth ones): `P_xy − P_yx` is twice this over
+    /// `A Δt`.
+    pub antisymmetric: f64,
     /// The same per cell of the `grid × grid` partition (row-major, y outer), empty if not kept.
     pub cell_stress: Vec<[f64; 3]>,
-    /// Kinetic energy dissipated, `Σ ½ J (1 − e) g_n`.
+    /// Kinetic energy (translational and rotational) dissipated, `Σ ½ J (1 − e) g_n` plus
+    /// the tangential losses of rough disks.
     pub dissipated: f64,
     /// Collisions seen.
     pub collisions: u64,
@@ -39,6 +45,7 @@ impl CollisionStats {
             grid,
             cells,
             stress: [0.0; 3],
+            antisymmetric: 0.0,
             cell_stress: if cells {
                 vec![[0.0; 3]; grid * grid]
             } else {
@@ -56,6 +63,7 @@ impl CollisionStats {
     /// Starts a new interval (the free-path clocks run on).
     pub fn reset(&mut self) {
         self.stress = [0.0; 3];
+        self.antisymmetric = 0.0;
         self.cell_stress.iter_mut().for_each(|c| *c = [0.0; 3]);
         self.dissipated = 0.0;
         self.collisions = 0;
@@ -79,11 +87,22 @@ impl Observer for CollisionStats {
     #[inline]
     fn collision(&mut self, c: &CollisionRecord) {
         let k = c.impulse.normal;
-        let js = c.impulse.magnitude * (c.contact[0] * k[0] + c.contact[1] * k[1]);
-        let s = [js * k[0] * k[0], js * k[0] * k[1], js * k[1] * k[1]];
+        let r = c.contact;
+        let js = c.impulse.magnitude * (r[0] * k[0] + r[1] * k[1]);
+        let mut s = [js * k[0] * k[0], js * k[0] * k[1], js * k[1] * k[1]];
+        let p = c.impulse.tangential;
+        if p != 0.0 {
+            // The impulse on j is −P t, t = ẑ × k = (−k_y, k_x).
+            let jt = [p * k[1], -p * k[0]];
+            s[0] += r[0] * jt[0];
+            s[1] += 0.5 * (r[0] * jt[1] + r[1] * jt[0]);
+            s[2] += r[1] * jt[1];
+            self.antisymmetric += 0.5 * (r[0] * jt[1] - r[1] * jt[0]);
+        }
         add(&mut self.stress, s);
         self.dissipated +=
-            0.5 * c.impulse.magnitude * (1.0 - c.impulse.restitution) * c.impulse.normal_speed;
+            0.5 * c.impulse.magnitude * (1.0 - c.impulse.restitution) * c.impulse.normal_speed
+                + c.impulse.tangential_loss;
         self.collisions += 1;
         let mid = [
             c.position_i[0] + 0.5 * c.contact[0],

@@ -36,6 +36,12 @@ pub struct Fields {
     pub collisional_stress: Vec<[f64; 3]>,
     /// rms deviation of the particles' x from the cell centre (`l_x/√12` if uniform).
     pub x_deviation: Vec<f64>,
+    /// Rough disks ([`Fields::add_spins`]): the moment-weighted mean angular velocity
+    /// `Ω = Σ I ω / Σ I`; empty for smooth disks.
+    pub spin: Vec<f64>,
+    /// Rough disks: the cell's rotational temperature `Σ I (ω − Ω)² / n_cell` (`NaN` with
+    /// fewer than two disks); empty for smooth disks.
+    pub rotational_temperature: Vec<f64>,
 }
 
 impl Fields {
@@ -126,7 +132,57 @@ impl Fields {
                 .map(|k| [k[0] / area, k[1] / area, k[2] / area])
                 .collect(),
             collisional_stress,
+            spin: Vec::new(),
+            rotational_temperature: Vec::new(),
         }
+    }
+
+    /// Adds the spin fields of rough disks: `spins` by particle id, `moments` the moment of
+    /// inertia `I = q m σ²/4` per species; `size` the box of [`Fields::compute`].
+    pub fn add_spins(
+        &mut self,
+        particles: &[Particle],
+        spins: &[f64],
+        moments: &[f64],
+        size: Vec2,
+    ) {
+        let g = self.grid;
+        let (cw, ch) = (size[0] / g as f64, size[1] / g as f64);
+        let cell_of = |r: Vec2| {
+            let cx = ((r[0] / cw) as usize).min(g - 1);
+            let cy = ((r[1] / ch) as usize).min(g - 1);
+            cy * g + cx
+        };
+        let (mut sum_i, mut sum_iw) = (vec![0.0; g * g], vec![0.0; g * g]);
+        for (p, w) in particles.iter().zip(spins) {
+            let (c, i) = (cell_of(p.position), moments[p.species as usize]);
+            sum_i[c] += i;
+            sum_iw[c] += i * w;
+        }
+        let spin: Vec<f64> = (0..g * g)
+            .map(|c| {
+                if sum_i[c] > 0.0 {
+                    sum_iw[c] / sum_i[c]
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
+        let mut sq = vec![0.0; g * g];
+        for (p, w) in particles.iter().zip(spins) {
+            let c = cell_of(p.position);
+            sq[c] += moments[p.species as usize] * (w - spin[c]).powi(2);
+        }
+        self.rotational_temperature = (0..g * g)
+            .map(|c| {
+                if self.count[c] >= 2 {
+                    sq[c] / self.count[c] as f64
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
+        self.spin = spin;
     }
 
     /// `T_cell`: the mean over cells holding at least two particles of the cell temperature.
@@ -152,7 +208,20 @@ impl Fields {
                 0.5 * (self.collisional_stress[i][0] + self.collisional_stress[i][2])
             }),
             x_deviation: row(&|i| self.x_deviation[i]),
+            spin: self.spin_row(&self.spin),
+            rotational_temperature: self.spin_row(&self.rotational_temperature),
         }
+    }
+
+    /// Row averages of a spin field (empty for smooth disks).
+    fn spin_row(&self, field: &[f64]) -> Vec<f64> {
+        let g = self.grid;
+        if field.is_empty() {
+            return Vec::new();
+        }
+        (0..g)
+            .map(|r| mean((0..g).map(|c| field[r * g + c])))
+            .collect()
     }
 }
 
@@ -173,6 +242,10 @@ pub struct Profiles {
     pub collisional_pressure: Vec<f64>,
     /// rms x deviation from the cell centre.
     pub x_deviation: Vec<f64>,
+    /// Mean spin (rough disks; empty for smooth ones).
+    pub spin: Vec<f64>,
+    /// Rotational temperature (rough disks; empty for smooth ones).
+    pub rotational_temperature: Vec<f64>,
 }
 
 /// Finest meaningful coarse-graining grid (cells a side) for `particles` disks: cells no

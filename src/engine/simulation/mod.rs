@@ -1266,10 +1266,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             (f64::INFINITY, f64::INFINITY)
         };
         let law = &self.law;
-        if let Some(impulse) = collide(r, &mut vi, &mut vj, inv_mi, inv_mj, |gn| {
+        if let Some(mut impulse) = collide(r, &mut vi, &mut vj, inv_mi, inv_mj, |gn| {
             law.restitution(gn, since_i, since_j)
         }) {
-            self.spin_kick(i, j, [&mut vi, &mut vj], &impulse);
+            self.spin_kick(i, j, [&mut vi, &mut vj], &mut impulse);
             self.disks[i].v = vi;
             self.disks[j].v = [vj[0] - image[0], vj[1] - image[1]];
             observer.collision(&CollisionRecord {

@@ -50,6 +50,24 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         Ok(())
     }
 
+    /// Changes the tangential rule of rough disks, keeping their spins: e.g.
+    /// [`Roughness::SMOOTH`] for an elastic phase that leaves the spins alone, then the
+    /// scene's rule. Disks made smooth by [`Simulation::set_roughness`] hold no spins and
+    /// take only a smooth rule.
+    pub fn set_tangential_rule(&mut self, rule: Roughness) -> Result<()> {
+        rule.validate(["tangential_restitution", "friction"])?;
+        match self.spins.as_mut() {
+            Some(s) => s.rule = rule,
+            None if rule.is_smooth() => {}
+            None => {
+                return Err(Error::InvalidState(
+                    "smooth disks hold no spins: make them rough with set_roughness first".into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The angular velocities by particle id, if the disks are rough.
     pub fn spins(&self) -> Option<Vec<f64>> {
         let s = self.spins.as_ref()?;
@@ -73,6 +91,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             .map(|(d, w)| self.moment(s, d) * (w - mean).powi(2))
             .sum();
         Some(sum / n)
+    }
+
+    /// The mean angular velocity `⟨ω⟩` (0 for smooth disks).
+    pub fn mean_spin(&self) -> f64 {
+        self.spins
+            .as_ref()
+            .map_or(0.0, |s| s.omega.iter().sum::<f64>() / s.omega.len() as f64)
     }
 
     /// The rotational kinetic energy `Σ ½ I ω²` (0 for smooth disks).
@@ -101,9 +126,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         i: usize,
         j: usize,
         v: [&mut Vec2; 2],
-        impulse: &crate::geometry::Impulse,
+        impulse: &mut crate::geometry::Impulse,
     ) {
-        let Some(s) = self.spins.as_mut() else {
+        let Some(s) = self.spins.as_mut().filter(|s| !s.rule.is_smooth()) else {
             return;
         };
         let (a, b) = (&self.disks[i], &self.disks[j]);
@@ -114,7 +139,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             inertia: [s.inertia[si], s.inertia[sj]],
         };
         let (mut wi, mut wj) = (s.omega[i], s.omega[j]);
-        crate::spin::kick(
+        (impulse.tangential, impulse.tangential_loss) = crate::spin::kick(
             impulse.normal,
             v,
             [&mut wi, &mut wj],

@@ -9,6 +9,7 @@ use crate::error::{RemedyKeys, Result};
 use crate::law::{AnyLaw, CollisionLaw};
 use crate::measure::{CollisionStats, Fields};
 use crate::scenes::periodic::{BoundaryKind, PeriodicScene};
+use crate::spin::Roughness;
 use crate::stats::{Estimate, block_average};
 use crate::{npy, plot};
 use serde::{Deserialize, Serialize};
@@ -58,6 +59,14 @@ pub struct PeriodicSummary {
     pub samples: usize,
     /// Particle temperature `T = Σ m|v − u(y)|²/(2N)` over the sampling phase.
     pub temperature: Estimate,
+    /// Rough disks: the rotational temperature `T_rot = Σ I (ω − ⟨ω⟩)²/N` over the sampling
+    /// phase (one rotational degree of freedom per disk, so equipartition is `T_rot = T`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotational_temperature: Option<Estimate>,
+    /// Rough disks: the mean angular velocity `⟨ω⟩` over the sampling phase (`−γ/2`, half
+    /// the vorticity, if the spins follow the shear).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_spin: Option<Estimate>,
     /// Flatness `⟨|c|⁴⟩/⟨|c|²⟩²` (2 for a 2D Maxwellian).
     pub flatness: Estimate,
     /// Pressure `p = (N T + Σ σ J / (2Δt)) / A` (kinetic plus collisional, half trace).
@@ -70,6 +79,9 @@ pub struct PeriodicSummary {
     pub total_momentum: [f64; 2],
     /// Total peculiar kinetic energy `Σ ½ m |v − u(y)|²` at the end.
     pub kinetic_energy: f64,
+    /// Rough disks: the rotational kinetic energy `Σ ½ I ω²` at the end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotational_energy: Option<f64>,
     /// Engine memory, bytes per particle.
     pub bytes_per_particle: f64,
     /// Stresses, `T_cell` and the energy balance, when the scene has a `[measure]` table.
@@ -248,6 +260,13 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
     let total = elastic + transient + interval * samples as u64;
     let size = scene.system.box_size;
     let masses: Vec<f64> = species.iter().map(|s| s.mass).collect();
+    let (rule, inertia) = (scene.roughness(), scene.inertia());
+    let moments: Vec<f64> = species
+        .iter()
+        .zip(&inertia)
+        .map(|(s, q)| q * s.mass * 0.25 * s.diameter * s.diameter)
+        .collect();
+    let rough = (!rule.is_smooth()).then_some(moments);
     let build = || {
         let particles = crate::init::particles(
             &boundary,
@@ -261,13 +280,26 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
             reorder: scene.engine.reorder,
             ..EngineOptions::default()
         };
-        let sim = Simulation::with_calendar(
+        let mut sim = Simulation::with_calendar(
             boundary,
             law.elastic_variant(),
             &species,
             &particles,
             options,
         )?;
+        if !rule.is_smooth() {
+            // Spins at equipartition with the initial temperature; the elastic phase leaves
+            // them alone (smooth and elastic), the transient switches the rule on.
+            let w = crate::init::spins(
+                &particles,
+                &species,
+                &inertia,
+                scene.initial.temperature,
+                scene.initial.seed,
+            );
+            sim.set_roughness(rule, &inertia, Some(&w))?;
+            sim.set_tangential_rule(Roughness::SMOOTH)?;
+        }
         let recorder = out
             .zip(scene.measure.as_ref())
             .map(|(dir, m)| Recorder::new(dir, m, samples))
@@ -304,6 +336,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
     let mut stages = Stages {
         st,
         law,
+        rule,
         plan: Plan {
             n,
             interval,
@@ -313,6 +346,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
             total,
             size,
             masses,
+            rough,
         },
         progress,
         clock: Instant::now(),
@@ -342,6 +376,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
     }
     let counts_now = sim.counts();
     let phases = st.phases;
+    let rough = is_rough(&sim);
     let loop_seconds = phases.elastic + phases.transient + phases.sampling;
     let series = &st.series;
     let mut summary = PeriodicSummary {
@@ -369,12 +404,15 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
         phase_seconds: phases,
         samples: st.taken,
         temperature: block_average(&series.temperature),
+        rotational_temperature: rough.then(|| block_average(&series.rotational_temperature)),
+        mean_spin: rough.then(|| block_average(&series.spin)),
         flatness: block_average(&series.flatness),
         pressure: block_average(&series.pressure),
         compressibility: block_average(&series.compressibility),
         collision_frequency: block_average(&series.frequency),
         total_momentum: momentum,
         kinetic_energy: ke,
+        rotational_energy: rough.then(|| sim.rotational_energy()),
         bytes_per_particle: sim.memory_bytes() as f64 / n as f64,
         measured: None,
     };
@@ -382,10 +420,15 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
         summary.measured = Some(series.measured());
     }
     if let Some(rec) = st.recorder {
-        let notes = rec.finish(&summary, &species, &st.timeseries, sampled_time, n)?;
+        let notes = rec.finish(&summary, &species, &st.timeseries, sampled_time, n, rough)?;
         summary.run.warnings.extend(notes);
     }
     Ok(summary)
+}
+
+/// Whether `sim`'s disks are rough (hold spins).
+fn is_rough<B: Boundary, L: CollisionLaw, C: Calendar>(sim: &Simulation<B, L, C>) -> bool {
+    sim.rotational_temperature().is_some()
 }
 
 /// `2 × collisions / n` of `sim`'s `n` disks: the periodic runs' clock.
@@ -409,12 +452,16 @@ struct Plan {
     total: u64,
     size: [f64; 2],
     masses: Vec<f64>,
+    /// Rough disks: the moment of inertia per species.
+    rough: Option<Vec<f64>>,
 }
 
 /// A periodic run in the run loop: elastic phase, transient, then sampling stretches.
 struct Stages<'a> {
     st: Driver,
     law: AnyLaw,
+    /// The scene's tangential rule (the elastic phase runs smooth).
+    rule: Roughness,
     plan: Plan,
     progress: &'a mut dyn FnMut(Progress),
     /// Start of the wall-time span not yet added to the phase's seconds.
@@ -483,6 +530,7 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
                     Phase::Sampling
                 };
                 sim.set_law(self.law);
+                sim.set_tangential_rule(self.rule)?;
                 return Ok(crate::drive::Step::Phase);
             }
             // Elastic and transient phases: T and flatness every sample interval (Fig. 2).
@@ -492,6 +540,7 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
             let (temp, flat) = temperature_and_flatness(sim);
             st.timeseries
                 .extend([collisions_per_particle(sim, n), temp, flat]);
+            st.timeseries.extend(sim.rotational_temperature());
             (self.progress)(Progress {
                 done: sim.counts().collision as f64,
                 total: plan.total as f64,
@@ -523,6 +572,11 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
         let (temp, flat) = temperature_and_flatness(sim);
         st.timeseries
             .extend([collisions_per_particle(sim, n), temp, flat]);
+        if let Some(t_rot) = sim.rotational_temperature() {
+            st.timeseries.push(t_rot);
+            st.series.rotational_temperature.push(t_rot);
+            st.series.spin.push(sim.mean_spin());
+        }
         let p = (n as f64 * temp + virial.sum / (2.0 * dt)) / area;
         st.series.push(temp, flat, p, p * area / (n as f64 * temp));
         st.series
@@ -531,8 +585,10 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
         if let Some(stats) = &st.stats {
             let kin = kinetic_stress(sim);
             let tensor = [0, 1, 2].map(|a| (kin[a] + stats.stress[a] / dt) / area);
+            let anti = stats.antisymmetric / (dt * area);
             st.series.push_stress(
                 tensor,
+                anti,
                 stats.dissipated / (dt * area),
                 sim.boundary().shear_rate(),
             );
@@ -540,17 +596,26 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
                 rec.strips(stats);
                 if k + rec.snapshots >= plan.samples {
                     let particles = sim.particles();
-                    let fields = Fields::compute(
+                    let mut fields = Fields::compute(
                         &particles,
                         &plan.masses,
                         plan.size,
                         rec.grid,
                         Some((&stats.cell_stress, dt)),
                     );
+                    let spins = sim.spins();
+                    if let (Some(w), Some(moments)) = (&spins, &plan.rough) {
+                        fields.add_spins(&particles, w, moments, plan.size);
+                    }
                     st.series
                         .cell_temperature
                         .push(fields.mean_cell_temperature());
-                    rec.snapshot(&particles, fields, collisions_per_particle(sim, n))?;
+                    rec.snapshot(
+                        &particles,
+                        spins.as_deref(),
+                        fields,
+                        collisions_per_particle(sim, n),
+                    )?;
                 }
             }
         }
@@ -590,6 +655,9 @@ struct Samples {
     dissipation: Vec<f64>,
     shear_work: Vec<f64>,
     cell_temperature: Vec<f64>,
+    rotational_temperature: Vec<f64>,
+    spin: Vec<f64>,
+    antisymmetric: Vec<f64>,
 }
 
 impl Samples {
@@ -600,7 +668,9 @@ impl Samples {
         self.compressibility.push(z);
     }
 
-    fn push_stress(&mut self, s: [f64; 3], dissipation: f64, shear_rate: f64) {
+    /// `s` the symmetric stress `[xx, xy, yy]`, `anti` its antisymmetric part
+    /// `(P_xy − P_yx)/2` (0 for smooth disks).
+    fn push_stress(&mut self, s: [f64; 3], anti: f64, dissipation: f64, shear_rate: f64) {
         for (series, v) in self.stress.iter_mut().zip(s) {
             series.push(v);
         }
@@ -608,7 +678,9 @@ impl Samples {
         self.normal_difference_ratio.push((s[0] - s[2]) / p);
         self.shear_ratio.push(s[1] / p);
         self.dissipation.push(dissipation);
-        self.shear_work.push(-s[1] * shear_rate);
+        // The shear works through the flux of x momentum along y, P_yx = P_xy(sym) − anti.
+        self.shear_work.push(-(s[1] - anti) * shear_rate);
+        self.antisymmetric.push(anti);
     }
 
     fn measured(&self) -> Measured {
@@ -622,6 +694,8 @@ impl Samples {
             shear_stress_ratio: block_average(&self.shear_ratio),
             dissipation_rate: block_average(&self.dissipation),
             shear_work_rate: block_average(&self.shear_work),
+            stress_antisymmetric: (!self.rotational_temperature.is_empty())
+                .then(|| block_average(&self.antisymmetric)),
         }
     }
 }
@@ -632,9 +706,12 @@ pub struct Measured {
     /// `T_cell`: mean over coarse-graining cells of `½⟨|v − V_cell|²⟩`, over the snapshots
     /// (only when snapshots are written).
     pub temperature_cell: Option<Estimate>,
-    /// Full stress tensor `P = (Σ m c⊗c + Σ J k⊗r / Δt) / A`, kinetic plus collisional.
+    /// Stress tensor `P_ab = (Σ m c_a c_b + Σ r_a J_b / Δt) / A`, kinetic plus collisional
+    /// (`r = r_j − r_i`, `J` the impulse on `j`: `a` is the direction the `b` momentum
+    /// flows in), symmetric part; see `stress_antisymmetric` for rough disks.
     pub stress_xx: Estimate,
-    /// `P_xy` (negative for a positive shear rate: momentum flows down the gradient).
+    /// `P_xy` (symmetric part; negative for a positive shear rate: momentum flows down the
+    /// gradient).
     pub stress_xy: Estimate,
     /// `P_yy`.
     pub stress_yy: Estimate,
@@ -644,8 +721,13 @@ pub struct Measured {
     pub shear_stress_ratio: Estimate,
     /// Energy dissipated by collisions per unit area and time.
     pub dissipation_rate: Estimate,
-    /// Work of the shear per unit area and time, `−P_xy γ` (equals the dissipation in steady state).
+    /// Work of the shear per unit area and time, `−P_yx γ` (equals the dissipation in steady
+    /// state).
     pub shear_work_rate: Estimate,
+    /// Rough disks: the antisymmetric part of the stress, `(P_xy − P_yx)/2`, from the
+    /// tangential impulses (the couple the collisions exert on the spins).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stress_antisymmetric: Option<Estimate>,
 }
 
 /// Writes snapshots, fields, profiles and plots as a run goes.
@@ -694,10 +776,14 @@ impl Recorder {
     fn snapshot(
         &mut self,
         particles: &[crate::particle::Particle],
+        spins: Option<&[f64]>,
         fields: Fields,
         cpp: f64,
     ) -> Result<()> {
         crate::snapshot::write(&self.dir, self.fields.len(), particles)?;
+        if let Some(w) = spins {
+            crate::snapshot::write_spins(&self.dir, self.fields.len(), w)?;
+        }
         self.fields.push(fields);
         self.snapshot_cpp.push(cpp);
         Ok(())
@@ -710,12 +796,18 @@ impl Recorder {
         timeseries: &[f64],
         sampled_time: f64,
         n: usize,
+        rough: bool,
     ) -> Result<Vec<String>> {
         self.size = summary.box_size;
         let d = &self.dir;
+        let mut series_names = vec!["collisions_per_particle", "temperature", "flatness"];
+        if rough {
+            series_names.push("rotational_temperature");
+        }
+        let width = series_names.len();
         npy::write_f64(
             &d.join("timeseries.npy"),
-            &[timeseries.len() / 3, 3],
+            &[timeseries.len() / width, width],
             timeseries,
         )?;
         let (s, g) = (self.fields.len(), self.grid);
@@ -758,6 +850,18 @@ impl Recorder {
             &[s, g, g],
             &stack(&|f| f.x_deviation.clone()),
         )?;
+        if rough {
+            npy::write_f64(
+                &fd.join("spin.npy"),
+                &[s, g, g],
+                &stack(&|f| f.spin.clone()),
+            )?;
+            npy::write_f64(
+                &fd.join("rotational_temperature.npy"),
+                &[s, g, g],
+                &stack(&|f| f.rotational_temperature.clone()),
+            )?;
+        }
         npy::write_u32(
             &fd.join("count.npy"),
             &[s, g, g],
@@ -777,7 +881,7 @@ impl Recorder {
         };
         let strip_area = self.size[0] * self.size[1] / g as f64;
         let density = avg(&|p| &p.density);
-        let cols: Vec<(&str, Vec<f64>)> = vec![
+        let mut cols: Vec<(&str, Vec<f64>)> = vec![
             (
                 "y",
                 (0..g)
@@ -819,12 +923,19 @@ impl Recorder {
                     .collect(),
             ),
         ];
+        if rough {
+            cols.push(("spin", avg(&|p| &p.spin)));
+            cols.push((
+                "rotational_temperature",
+                avg(&|p| &p.rotational_temperature),
+            ));
+        }
         let table: Vec<f64> = (0..g)
             .flat_map(|r| cols.iter().map(move |c| c.1[r]))
             .collect();
         npy::write_f64(&d.join("profiles.npy"), &[g, cols.len()], &table)?;
         let names: Vec<&str> = cols.iter().map(|c| c.0).collect();
-        let meta = serde_json::json!({ "profiles.npy columns": names, "timeseries.npy columns": ["collisions_per_particle", "temperature", "flatness"], "particles": n });
+        let meta = serde_json::json!({ "profiles.npy columns": names, "timeseries.npy columns": series_names, "particles": n });
         crate::io::write_atomic(
             &d.join("columns.json"),
             // A literal of strings and numbers: serialization cannot fail.
@@ -833,13 +944,13 @@ impl Recorder {
                 .as_bytes(),
         )?;
         if self.plots {
-            return self.plot(&cols, timeseries);
+            return self.plot(&cols, timeseries, width);
         }
         Ok(Vec::new())
     }
 
     /// Field, profile and series plots from the last snapshot; returns the plots' notes.
-    fn plot(&self, cols: &[(&str, Vec<f64>)], ts: &[f64]) -> Result<Vec<String>> {
+    fn plot(&self, cols: &[(&str, Vec<f64>)], ts: &[f64], width: usize) -> Result<Vec<String>> {
         let d = &self.dir;
         let mut notes = Vec::new();
         // `finish` calls this only with at least one snapshot.
@@ -885,7 +996,7 @@ impl Recorder {
                 &[plot::Series::line(name, pts)],
             )?);
         }
-        let rows: Vec<&[f64]> = ts.chunks_exact(3).collect();
+        let rows: Vec<&[f64]> = ts.chunks_exact(width).collect();
         for (k, name) in [(1, "temperature"), (2, "flatness")] {
             let pts = rows.iter().map(|r| (r[0], r[k])).collect();
             notes.extend(plot::lines(

@@ -79,6 +79,10 @@ pub struct System {
     /// Box size `[Lx, Ly]`.
     #[serde(rename = "box")]
     pub box_size: [f64; 2],
+    /// Reduced moment of inertia `q = 4I/(mσ²)` of every species that does not set its own,
+    /// in `(0, 1]`; absent: ½, a uniform disk. Matters only for rough disks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<f64>,
 }
 
 /// One species: its count, its diameter relative to the others, its mass.
@@ -93,6 +97,9 @@ pub struct SpeciesSpec {
     /// Mass.
     #[serde(default = "one")]
     pub mass: f64,
+    /// Reduced moment of inertia `q = 4I/(mσ²)`; absent: `system.inertia`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<f64>,
 }
 
 fn one() -> f64 {
@@ -132,6 +139,16 @@ pub struct CollisionSpec {
     /// Normal speed below which collisions are elastic.
     #[serde(default)]
     pub g_min: Option<f64>,
+    /// Tangential restitution `β` of rough disks (see [`crate::spin`]), from −1 (smooth, the
+    /// default: no spin) to +1 (perfectly rough); with `friction`, Walton's cap `β0`.
+    #[serde(
+        default = "crate::spin::smooth_beta",
+        skip_serializing_if = "crate::spin::is_smooth_beta"
+    )]
+    pub tangential_restitution: f64,
+    /// Walton's sliding friction coefficient `μ ≥ 0`; absent: `β` is constant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
 }
 
 /// Initial condition.
@@ -225,6 +242,7 @@ impl PeriodicScene {
                 count: self.system.n_particles,
                 diameter_ratio: 1.0,
                 mass: 1.0,
+                inertia: None,
             }]
         } else {
             self.species.clone()
@@ -243,6 +261,27 @@ impl PeriodicScene {
             })
             .collect();
         (species, specs.iter().map(|s| s.count).collect())
+    }
+
+    /// The tangential rule of the disks' collisions.
+    pub fn roughness(&self) -> crate::spin::Roughness {
+        crate::spin::Roughness {
+            tangential_restitution: self.collision.tangential_restitution,
+            friction: self.collision.friction,
+        }
+    }
+
+    /// Reduced moment of inertia per species (`species[i].inertia`, else `system.inertia`,
+    /// else ½).
+    pub fn inertia(&self) -> Vec<f64> {
+        let default = self.system.inertia.unwrap_or(crate::spin::UNIFORM_DISK);
+        if self.species.is_empty() {
+            return vec![default];
+        }
+        self.species
+            .iter()
+            .map(|s| s.inertia.unwrap_or(default))
+            .collect()
     }
 
     /// Checks every value against its allowed range.
@@ -285,6 +324,9 @@ impl PeriodicScene {
             for (i, sp) in self.species.iter().enumerate() {
                 positive_finite(&format!("species[{i}].diameter_ratio"), sp.diameter_ratio)?;
                 positive_finite(&format!("species[{i}].mass"), sp.mass)?;
+                if let Some(q) = sp.inertia {
+                    crate::spin::validate_inertia(&format!("species[{i}].inertia"), q)?;
+                }
             }
         }
         let b = &self.boundary;
@@ -317,6 +359,11 @@ impl PeriodicScene {
                 "not together with collision.tc: choose one protection",
             ));
         }
+        if let Some(q) = s.inertia {
+            crate::spin::validate_inertia("system.inertia", q)?;
+        }
+        self.roughness()
+            .validate(["collision.tangential_restitution", "collision.friction"])?;
         positive_finite("initial.temperature", self.initial.temperature)?;
         let r = &self.run;
         for (k, v) in [

@@ -140,8 +140,13 @@ pub struct Wall {
     pub restitution: f64,
     /// Tangential restitution `β` of the flat surface: the tangential velocity relative to the
     /// wall becomes `−β` times itself; `−1` (smooth, the default) transfers no tangential
-    /// momentum, `+1` reverses it (bounce-back). Bumps are smooth.
+    /// momentum, `+1` reverses it (bounce-back). Bumps are smooth. This rule ignores spin:
+    /// it is for smooth disks; rough disks follow `rough`.
     pub tangential: f64,
+    /// How the wall's flat surface and bumps treat the tangential contact velocity of rough
+    /// disks, spin included ([`crate::spin`]; the wall is a partner of infinite mass moving at
+    /// the wall's speed, its bumps without spin). Smooth disks ignore it.
+    pub rough: crate::spin::Roughness,
     /// Bumps, if the wall is bumpy.
     pub bumps: Option<Bumps>,
     /// Speed program.
@@ -154,6 +159,7 @@ impl Wall {
         Self {
             restitution: e,
             tangential: -1.0,
+            rough: crate::spin::Roughness::SMOOTH,
             bumps: None,
             speed: WallSpeed::Constant { speed: 0.0 },
         }
@@ -164,6 +170,7 @@ impl Wall {
         Self {
             restitution: e,
             tangential: -1.0,
+            rough: crate::spin::Roughness::SMOOTH,
             bumps: Some(Bumps {
                 diameter: d,
                 gap: 0.0,
@@ -201,6 +208,10 @@ impl Wall {
                 "a number in [-1, 1]",
             ));
         }
+        self.rough.validate([
+            &format!("{key}.tangential_restitution"),
+            &format!("{key}.friction"),
+        ])?;
         if let Some(b) = self.bumps {
             if !(b.diameter.is_finite() && b.diameter > 0.0 && b.diameter < lx / 3.0) {
                 return Err(Error::scene(

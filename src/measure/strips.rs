@@ -78,6 +78,9 @@ pub struct KineticStrips {
     pub momentum: Vec<[f64; 2]>,
     /// `Σ f m v ⊗ v`.
     pub second: Vec<[f64; 3]>,
+    /// Rough disks ([`KineticStrips::add_spins`]): `[Σ f, Σ f I, Σ f I ω, Σ f I ω²]` per
+    /// strip; empty for smooth disks.
+    pub spin: Vec<[f64; 4]>,
 }
 
 impl KineticStrips {
@@ -89,6 +92,7 @@ impl KineticStrips {
             mass: vec![0.0; n],
             momentum: vec![[0.0; 2]; n],
             second: vec![[0.0; 3]; n],
+            spin: Vec::new(),
         };
         for p in particles {
             let s = species[p.species as usize];
@@ -106,6 +110,41 @@ impl KineticStrips {
             }
         }
         k
+    }
+
+    /// Adds the spins of rough disks (`spins` in the order of `particles`, `moments` the
+    /// moment of inertia per species).
+    pub fn add_spins(
+        &mut self,
+        strips: &Strips,
+        particles: &[Particle],
+        species: &[Species],
+        spins: &[f64],
+        moments: &[f64],
+    ) {
+        self.spin = vec![[0.0; 4]; strips.count];
+        for (p, &w) in particles.iter().zip(spins) {
+            let i = moments[p.species as usize];
+            for (j, f) in
+                strips.area_fractions(p.position[1], 0.5 * species[p.species as usize].diameter)
+            {
+                let acc = &mut self.spin[j];
+                acc[0] += f;
+                acc[1] += f * i;
+                acc[2] += f * i * w;
+                acc[3] += f * i * w * w;
+            }
+        }
+    }
+
+    /// Rough disks: strip `j`'s mean spin `Ω = Σ f I ω / Σ f I` and rotational temperature
+    /// `Σ f I (ω − Ω)² / Σ f` (`NaN` if empty or smooth).
+    pub fn spin_and_rotational_temperature(&self, j: usize) -> [f64; 2] {
+        let Some(&[f, i, iw, iw2]) = self.spin.get(j) else {
+            return [f64::NAN; 2];
+        };
+        let omega = iw / i;
+        [omega, (iw2 - iw * omega) / f]
     }
 
     /// Concentration of strip `j`: solid area over strip area.
@@ -150,7 +189,9 @@ impl KineticStrips {
 pub struct StripFlux {
     /// The strips.
     pub strips: Strips,
-    /// `Σ s r ⊗ J`, `[xx, xy, yy]`, per strip.
+    /// `Σ s r ⊗ J`, as `[r_x J_x, r_y J_x, r_y J_y]` per strip: the middle one is the flux
+    /// of x momentum along y, `P_yx`, which the walls' shear force balances (the same as
+    /// `r_x J_y` for smooth disks, whose impulses lie along `r`).
     pub collisional: Vec<[f64; 3]>,
     /// Momentum given by each wall (bottom, top) to the disks.
     pub wall_impulse: [[f64; 2]; 2],
@@ -181,7 +222,7 @@ impl StripFlux {
     }
 
     fn add(&mut self, ya: f64, r: [f64; 2], j: [f64; 2]) {
-        let t = [r[0] * j[0], r[0] * j[1], r[1] * j[1]];
+        let t = [r[0] * j[0], r[1] * j[0], r[1] * j[1]];
         let strips = self.strips;
         for (k, f) in strips.length_fractions(ya, ya + r[1]) {
             for (a, b) in self.collisional[k].iter_mut().zip(t) {
@@ -193,12 +234,14 @@ impl StripFlux {
 
 impl Observer for StripFlux {
     fn collision(&mut self, c: &CollisionRecord) {
-        let (k, m) = (c.impulse.normal, c.impulse.magnitude);
-        let j = [m * k[0], m * k[1]];
+        let (k, m, p) = (c.impulse.normal, c.impulse.magnitude, c.impulse.tangential);
+        // On j: J k, and for rough disks −P t with t = ẑ × k = (−k_y, k_x).
+        let j = [m * k[0] + p * k[1], m * k[1] - p * k[0]];
         self.add(c.position_i[1], c.contact, j);
         let e = c.impulse.restitution;
-        // ½ μ (1 − e²) g_n² with J = (1 + e) μ g_n.
-        self.dissipation += 0.5 * (1.0 - e) * m * c.impulse.normal_speed;
+        // ½ μ (1 − e²) g_n² with J = (1 + e) μ g_n, and the tangential loss.
+        self.dissipation +=
+            0.5 * (1.0 - e) * m * c.impulse.normal_speed + c.impulse.tangential_loss;
         if let Some((id, f)) = self.watch.as_mut() {
             if c.i == *id {
                 f[0] -= j[0];

@@ -289,8 +289,12 @@ fn a_sweep_stopped_by_sigterm_checkpoints_its_tasks_and_resumes() {
 fn the_wall_budget_also_ends_an_interval_that_outlasts_it() {
     let out = dir("wall-inside");
     // One interval of about 2 s against a budget of 0.6 s: the deadline inside the stretch
-    // ends it (checked every 20 N events, ~0.2 s here), without a checkpoint.
+    // ends it (checked every 20 N events, ~0.2 s here), without a checkpoint. No elastic
+    // phase: its short stretch first would let a loaded machine's pace stop the run before
+    // the long interval began (status 75), which is not what this test is about.
     let budget = [
+        "--set",
+        "run.elastic_collisions_per_particle=0",
         "--set",
         "run.sample_interval=100",
         "--set",

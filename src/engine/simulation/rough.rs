@@ -118,6 +118,49 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         s.inertia[d.species as usize] * sp.radius * sp.radius / sp.inv_mass
     }
 
+    /// The tangential part of disk `i`'s contact with a wall or bump moving at `u` along x
+    /// (unit normal `n` from the wall to the disk, restitution `e`, approach speed `g_n`),
+    /// after its normal part left the disk at `v`: changes `v` and the disk's spin, and
+    /// returns the rotational energy the contact took, `½ I (ω² − ω'²)` (0 for smooth disks
+    /// or a smooth rule).
+    pub(super) fn wall_spin_kick(
+        &mut self,
+        i: usize,
+        v: &mut Vec2,
+        u: f64,
+        n: Vec2,
+        e: f64,
+        g_n: f64,
+        rule: &Roughness,
+    ) -> f64 {
+        let Some(s) = self.spins.as_mut().filter(|_| !rule.is_smooth()) else {
+            return 0.0;
+        };
+        let d = &self.disks[i];
+        let sp = d.species as usize;
+        let inv_mass = self.species[sp].inv_mass;
+        let q = s.inertia[sp];
+        let pair = Pair {
+            radius: [d.radius, 1.0],
+            inv_mass: [inv_mass, 0.0],
+            inertia: [q, 1.0],
+        };
+        let (mut wall_v, mut wall_w) = ([u, 0.0], 0.0);
+        let w0 = s.omega[i];
+        let mut w = w0;
+        crate::spin::kick(
+            [-n[0], -n[1]],
+            [v, &mut wall_v],
+            [&mut w, &mut wall_w],
+            &pair,
+            e,
+            g_n,
+            rule,
+        );
+        s.omega[i] = w;
+        0.5 * q * d.radius * d.radius / inv_mass * (w0 * w0 - w * w)
+    }
+
     /// The tangential part of the collision of disks `i` and `j` (velocities `v`, image
     /// velocity already added to `j`'s), after its normal part `impulse`.
     #[inline]

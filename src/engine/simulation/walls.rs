@@ -23,8 +23,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let d = self.disks[i];
         let s = self.walls[w];
         let radius = d.radius;
+        // Rough disks take the wall's rule for rough disks (after a smooth reflection).
+        let rough = self.spins.is_some();
         let (n, beta) = if bump == NONE {
-            ([0.0, s.normal], s.wall.tangential)
+            (
+                [0.0, s.normal],
+                if rough { -1.0 } else { s.wall.tangential },
+            )
         } else {
             let r = self.bump_to_disk(i, w, bump, t);
             let len = (r[0] * r[0] + r[1] * r[1]).sqrt();
@@ -70,11 +75,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             }
             v
         });
-        if let Some(v) = v {
+        if let Some(mut v) = v {
             let m = 1.0 / self.species[d.species as usize].inv_mass;
+            let g_n = -((d.v[0] - u) * n[0] + d.v[1] * n[1]);
+            let rotational_loss = self.wall_spin_kick(i, &mut v, u, n, e, g_n, &s.wall.rough);
             let (g0, g1) = ([d.v[0] - u, d.v[1]], [v[0] - u, v[1]]);
             let energy_lost =
-                0.5 * m * (g0[0] * g0[0] + g0[1] * g0[1] - g1[0] * g1[0] - g1[1] * g1[1]);
+                0.5 * m * (g0[0] * g0[0] + g0[1] * g0[1] - g1[0] * g1[0] - g1[1] * g1[1])
+                    + rotational_loss;
             self.disks[i].v = v;
             observer.wall(&WallRecord {
                 time: self.epoch + t,

@@ -108,12 +108,19 @@ impl Observer for Budget {
         let imp = &r.impulse;
         // Unit masses: reduced mass ½, energy lost ½ μ (1 − e²) g_n².
         let e = imp.restitution;
-        self.dissipated += 0.25 * (1.0 - e * e) * imp.normal_speed * imp.normal_speed;
+        self.dissipated +=
+            0.25 * (1.0 - e * e) * imp.normal_speed * imp.normal_speed + imp.tangential_loss;
         if let Some(b) = self.block {
             // Irving–Kirkwood: the collision's virial, (r_j − r_i) ⊗ J_j, spread along the
             // line of centres.
-            let (c, n, j) = (r.contact, imp.normal, imp.magnitude);
-            let v = [c[0] * j * n[0], c[0] * j * n[1], c[1] * j * n[1]];
+            // J_j = J k − P t (rough disks), t = ẑ × k; the middle entry is r_y J_x, the flux
+            // of momentum along the chute across the height.
+            let (c, n, p) = (r.contact, imp.normal, imp.tangential);
+            let j = [
+                imp.magnitude * n[0] + p * n[1],
+                imp.magnitude * n[1] - p * n[0],
+            ];
+            let v = [c[0] * j[0], c[1] * j[0], c[1] * j[1]];
             let y0 = r.position_i[1];
             self.spread(b, y0, y0 + c[1], v);
         }
@@ -133,7 +140,7 @@ impl Observer for Budget {
             // (r_disk − r_contact) ⊗ J_disk along the line from the contact to the centre (the
             // rest of the line lies inside the bump, outside the flow).
             let (c, j) = (r.to_contact, r.impulse);
-            let v = [-c[0] * j[0], -c[0] * j[1], -c[1] * j[1]];
+            let v = [-c[0] * j[0], -c[1] * j[0], -c[1] * j[1]];
             let y0 = r.position[1];
             self.spread(b, y0, y0 + c[1], v);
         }

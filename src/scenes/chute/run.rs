@@ -52,6 +52,12 @@ pub struct HeightProfile {
     pub anisotropy: Vec<Estimate>,
     /// Granular temperature `T = (M_xx + M_yy)/2`.
     pub temperature: Vec<Estimate>,
+    /// Rough disks: the mean spin `⟨ω⟩` (in `√(g/D)`); empty for smooth disks.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub spin: Vec<Estimate>,
+    /// Rough disks: the rotational temperature `I (⟨ω²⟩ − ⟨ω⟩²)`; empty for smooth disks.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rotational_temperature: Vec<Estimate>,
     /// Kinetic stress `ρ M` (`[xx, xy, yy]`; `ρ` = disks per unit area, unit mass).
     pub kinetic_stress: Vec<[Estimate; 3]>,
     /// Collisional stress: each collision's `r_a J_b` spread over the bins its line of
@@ -84,6 +90,10 @@ pub struct ChuteSummary {
     pub verdict: String,
     /// Mean flow velocity over the window.
     pub flow_velocity: Estimate,
+    /// Rough disks: the rotational temperature `T_rot = Σ I (ω − ⟨ω⟩)²/N` of all disks over
+    /// the window (in `gD`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotational_temperature: Option<Estimate>,
     /// `dU/dt` over the window (linear fit to the blocks' means), with its error.
     pub acceleration: Estimate,
     /// Mean power of gravity per disk over the window.
@@ -221,6 +231,11 @@ struct Driver {
     /// Per block: work of gravity, dissipation, base impulse along x.
     block_energy: [[f64; 3]; BLOCKS],
     series: Vec<ChuteSample>,
+    /// Rough disks: per block and bin, disks and the sums of `ω` and `ω²`; empty for smooth
+    /// disks.
+    spin: Vec<Vec<[f64; 3]>>,
+    /// Rough disks: `T_rot` of every sample in the window.
+    rotational: Vec<f64>,
     /// Largest relative energy-budget residual so far.
     residual: f64,
     book: crate::drive::Bookkeeping,
@@ -261,9 +276,24 @@ fn run_with(
         let momentum = particles.iter().fold([0.0; 2], |p, q| {
             [p[0] + q.velocity[0], p[1] + q.velocity[1]]
         });
+        let mut sim =
+            Simulation::with_calendar(boundary, scene.law(), &species, &particles, options)?;
+        let rule = scene.roughness();
+        if !rule.is_smooth() {
+            let q = [scene.inertia()];
+            let w = crate::init::spins(
+                &particles,
+                &species,
+                &q,
+                scene.run.temperature,
+                scene.run.seed,
+            );
+            sim.set_roughness(rule, &q, Some(&w))?;
+        }
         let st = Driver {
             sample: 0,
-            k0: kinetic(&particles),
+            // Translational and rotational.
+            k0: kinetic(&particles) + sim.rotational_energy(),
             budget: Budget::new(boundary.gravity, momentum, n, bin, bins, BLOCKS),
             moments: vec![vec![[0.0; 8]; bins]; BLOCKS],
             slip: [[0.0; 2]; BLOCKS],
@@ -271,10 +301,15 @@ fn run_with(
             block_time: [0.0; BLOCKS],
             block_energy: [[0.0; 3]; BLOCKS],
             series: Vec::with_capacity(samples),
+            spin: if rule.is_smooth() {
+                Vec::new()
+            } else {
+                vec![vec![[0.0; 3]; bins]; BLOCKS]
+            },
+            rotational: Vec::new(),
             residual: 0.0,
             book: Default::default(),
         };
-        let sim = Simulation::with_calendar(boundary, scene.law(), &species, &particles, options)?;
         Ok((sim, st))
     };
     let (mut sim, st, _): (Engine<Chute>, Driver, bool) =
@@ -304,7 +339,7 @@ fn run_with(
     let ending = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let st = stages.st;
     let wall_seconds = st.book.wall_before + start.elapsed().as_secs_f64();
-    let profile = profiles(
+    let mut profile = profiles(
         &st.moments,
         &st.budget.collisional,
         &st.block_samples,
@@ -312,6 +347,9 @@ fn run_with(
         bin,
         lx,
     );
+    if !st.spin.is_empty() {
+        spin_profiles(&mut profile, &st.spin, 0.25 * scene.inertia());
+    }
     let events = sim.counts();
     let mut summary = summarize(
         scene,
@@ -325,6 +363,9 @@ fn run_with(
         },
     );
     summary.run.time = st.series.last().map_or(0.0, |s| s.time);
+    if !st.spin.is_empty() {
+        summary.rotational_temperature = Some(block_average(&st.rotational));
+    }
     summary.energy_residual = st.residual;
     summary.base_dissipation_share = st.budget.dissipated_base / st.budget.dissipated;
     summary.run.events = events;
@@ -418,9 +459,11 @@ impl crate::drive::Stages<Chute> for Stages<'_> {
         let parts = sim.particles_at(t);
         let kin = kinetic(&parts);
         let (w, d) = (budget.gravity_work(), budget.dissipated);
+        // Rough disks: the budget's kinetic energy includes the spins'.
+        let total = kin + sim.rotational_energy();
         st.residual = st
             .residual
-            .max((kin - st.k0 - w + d).abs() / (st.k0 + w.abs()));
+            .max((total - st.k0 - w + d).abs() / (st.k0 + w.abs()));
         let (sum_vx, sum_y) = parts.iter().fold((0.0, 0.0), |(a, b), p| {
             (a + p.velocity[0], b + p.position[1])
         });
@@ -432,6 +475,20 @@ impl crate::drive::Stages<Chute> for Stages<'_> {
             dissipated: d / n as f64,
             centre_height: sum_y / n as f64,
         });
+        let spins = sim.spins();
+        if let (Some(b), Some(omega)) = (budget.block, &spins) {
+            st.rotational
+                .push(sim.rotational_temperature().unwrap_or(f64::NAN));
+            for (p, &w) in parts.iter().zip(omega) {
+                let j = (p.position[1] / bin).floor();
+                if j >= 0.0 && (j as usize) < bins {
+                    let acc = &mut st.spin[b][j as usize];
+                    acc[0] += 1.0;
+                    acc[1] += w;
+                    acc[2] += w * w;
+                }
+            }
+        }
         if let Some(b) = budget.block {
             st.block_samples[b] += 1;
             st.block_time[b] += dt;
@@ -604,6 +661,36 @@ fn profiles(
         above += pooled(j, 0);
     }
     p
+}
+
+/// Adds the spin profiles of rough disks (moment of inertia `moment`) from per-block,
+/// per-bin sums `[disks, Σ ω, Σ ω²]`, with block errors as the other profiles have.
+fn spin_profiles(p: &mut HeightProfile, spin: &[Vec<[f64; 3]>], moment: f64) {
+    let bins = spin.first().map_or(0, Vec::len);
+    let values = |a: &[f64; 3]| {
+        let w = a[1] / a[0];
+        [w, moment * (a[2] / a[0] - w * w)]
+    };
+    for j in 0..bins {
+        let mut pooled = [0.0; 3];
+        for block in spin {
+            for k in 0..3 {
+                pooled[k] += block[j][k];
+            }
+        }
+        let per_block: Vec<[f64; 2]> = spin
+            .iter()
+            .filter(|b| b[j][0] > 0.0)
+            .map(|b| values(&b[j]))
+            .collect();
+        let whole = values(&pooled);
+        let est = |k: usize| {
+            let v: Vec<f64> = per_block.iter().map(|x| x[k]).collect();
+            spread(whole[k], &v)
+        };
+        p.spin.push(est(0));
+        p.rotational_temperature.push(est(1));
+    }
 }
 
 struct Blocks<'a> {
@@ -782,6 +869,7 @@ fn summarize(
         window: [w0, w1],
         verdict: verdict.into(),
         flow_velocity,
+        rotational_temperature: None,
         acceleration,
         gravity_power,
         dissipation_rate,

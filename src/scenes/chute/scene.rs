@@ -55,6 +55,27 @@ pub struct ChuteSpec {
     /// Disk–base restitution (default `e`).
     #[serde(default)]
     pub base_restitution: Option<f64>,
+    /// Tangential restitution `β` of disk–disk collisions (see [`crate::spin`]): −1 smooth
+    /// (the default: no spin) … +1 perfectly rough; with `friction`, Walton's cap `β0`.
+    #[serde(
+        default = "crate::spin::smooth_beta",
+        skip_serializing_if = "crate::spin::is_smooth_beta"
+    )]
+    pub tangential_restitution: f64,
+    /// Walton's friction coefficient `μ` of disk–disk collisions; absent: constant `β`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
+    /// Rough disks against the base (its bumps, or a flat base): their tangential
+    /// restitution (default `tangential_restitution`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_tangential_restitution: Option<f64>,
+    /// Rough disks against the base: Walton's friction coefficient (default `friction`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_friction: Option<f64>,
+    /// Reduced moment of inertia `q = 4I/(mσ²)` of the disks, in `(0, 1]`; absent: ½ (a
+    /// uniform disk).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<f64>,
     /// Diameter of the base's fixed bumps (0: a flat, smooth base).
     #[serde(default)]
     pub bump_diameter: f64,
@@ -190,6 +211,7 @@ impl ChuteScene {
         Wall {
             restitution: c.base_restitution.unwrap_or(c.restitution),
             tangential: -1.0,
+            rough: self.base_roughness(),
             bumps: (c.bump_diameter > 0.0).then_some(Bumps {
                 diameter: c.bump_diameter,
                 gap: c.bump_gap,
@@ -197,6 +219,30 @@ impl ChuteScene {
             }),
             speed: WallSpeed::Constant { speed: 0.0 },
         }
+    }
+
+    /// The disks' tangential rule.
+    pub fn roughness(&self) -> crate::spin::Roughness {
+        crate::spin::Roughness {
+            tangential_restitution: self.chute.tangential_restitution,
+            friction: self.chute.friction,
+        }
+    }
+
+    /// The base's tangential rule for rough disks (defaults: the disks' rule).
+    pub fn base_roughness(&self) -> crate::spin::Roughness {
+        let c = &self.chute;
+        crate::spin::Roughness {
+            tangential_restitution: c
+                .base_tangential_restitution
+                .unwrap_or(c.tangential_restitution),
+            friction: c.base_friction.or(c.friction),
+        }
+    }
+
+    /// The disks' reduced moment of inertia (`chute.inertia`, else ½).
+    pub fn inertia(&self) -> f64 {
+        self.chute.inertia.unwrap_or(crate::spin::UNIFORM_DISK)
     }
 
     /// The engine's boundary: gravity 1 along `(sin θ, −cos θ)`.
@@ -308,6 +354,11 @@ impl ChuteScene {
             // The wall's keys come out as `chute.bump_diameter`, `chute.bump_gap`.
             self.base().validate("chute", c.length)?;
         }
+        crate::spin::validate_inertia("chute.inertia", self.inertia())?;
+        self.roughness()
+            .validate(["chute.tangential_restitution", "chute.friction"])?;
+        self.base_roughness()
+            .validate(["chute.base_tangential_restitution", "chute.base_friction"])?;
         if let Some(tc) = c.tc {
             pos("chute.tc", tc)?;
         }

@@ -46,6 +46,14 @@ pub struct Profile {
     pub w: Vec<Estimate>,
     /// `S_xx*`, `S_yx*`, `S_yy*` (kinetic + collisional, scales and signs as in [`WidthAverage`]).
     pub stress: [Vec<Estimate>; 3],
+    /// Rough disks: mean spin `ω L/u_s` (about `−½ (du/dy) L/u_s` where the spins follow
+    /// the flow's vorticity); empty for smooth disks.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub spin: Vec<Estimate>,
+    /// Rough disks: `√T_rot / w_s`, the rotational counterpart of `w`; empty for smooth
+    /// disks.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub rotational_w: Vec<Estimate>,
     /// Babic's steady theory across the channel, where it applies.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub theory: Option<TheoryProfile>,
@@ -69,6 +77,10 @@ pub struct CouetteSummary {
     pub normal_stress: Estimate,
     /// `S_yx*` from the force on the top wall.
     pub wall_shear_stress: Estimate,
+    /// Rough disks: the channel's rotational temperature `T_rot/w_s²` over the profile
+    /// window (mass-weighted like `w̄²`; `w̄² = T̄/w_s²` is its translational counterpart).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotational_temperature: Option<Estimate>,
     /// Concentration at the centre line (strips within one σ) and next to the walls (strips
     /// within one σ of `±L`).
     pub concentration_centre: Estimate,
@@ -245,7 +257,11 @@ struct Driver {
     tracers: Vec<Vec<[f64; 2]>>,
     intruder: Vec<[f64; 7]>,
     /// Per strip, per-sample values inside the profile window, for block errors.
-    strip_samples: Vec<[Vec<f64>; 7]>,
+    /// Per strip over the window: c, u, v, w, S_xx, S_yx, S_yy, and for rough disks the
+    /// spin and √T_rot.
+    strip_samples: Vec<[Vec<f64>; 9]>,
+    /// Rough disks: the channel's `T_rot/w_s²` per window sample.
+    rotational: Vec<f64>,
     window: Vec<WidthAverage>,
     dissipated: f64,
     work: f64,
@@ -297,13 +313,21 @@ fn run_with(
         };
         let c = &scene.channel;
         let law = AnyLaw::choose(c.restitution, c.tc, c.g_min);
-        let sim = Simulation::with_calendar(walls, law, &species, &particles, options)?;
+        let mut sim = Simulation::with_calendar(walls, law, &species, &particles, options)?;
+        let rule = scene.roughness();
+        if !rule.is_smooth() {
+            let inertia = scene.inertia();
+            let t0 = scene.run.temperature * sc.w_s.powi(2);
+            let w = crate::init::spins(&particles, &species, &inertia, t0, scene.run.seed);
+            sim.set_roughness(rule, &inertia, Some(&w))?;
+        }
         let st = Driver {
             sample: 0,
             series: Vec::with_capacity(samples),
             tracers: vec![Vec::with_capacity(samples); tracer_ids.len()],
             intruder: Vec::new(),
             strip_samples: vec![Default::default(); count],
+            rotational: Vec::new(),
             window: Vec::new(),
             dissipated: 0.0,
             work: 0.0,
@@ -319,6 +343,13 @@ fn run_with(
     let (mut sim, st, _): (Engine<Walls>, Driver, bool) =
         crate::drive::restore_or_build(resume, &scene.engine, build)?;
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
+    let moments = (!scene.roughness().is_smooth()).then(|| {
+        species
+            .iter()
+            .zip(scene.inertia())
+            .map(|(s, q)| q * s.mass * 0.25 * s.diameter * s.diameter)
+            .collect()
+    });
     let mut stages = Stages {
         st,
         flux,
@@ -336,6 +367,7 @@ fn run_with(
             window: [w0, w1],
             size: [lx, ly],
             half_width: l,
+            moments,
         },
         progress,
         loop_start: Instant::now(),
@@ -372,6 +404,7 @@ fn run_with(
         window_time,
         intruder_samples,
         book,
+        rotational,
         ..
     } = st;
     let mut out = CouetteRunOutput {
@@ -429,6 +462,7 @@ fn run_with(
         shear_stress: col(|r| r.shear_stress),
         normal_stress: col(|r| r.normal_stress),
         wall_shear_stress: col(|r| r.wall_shear_stress),
+        rotational_temperature: (!rotational.is_empty()).then(|| block_average(&rotational)),
         concentration_centre: near(true),
         concentration_wall: near(false),
         dissipation_rate: dissipated / window_time,
@@ -469,6 +503,8 @@ struct Plan {
     intruder_id: Option<u32>,
     tracer_ids: Vec<usize>,
     species: Vec<crate::particle::Species>,
+    /// Rough disks: the moment of inertia per species.
+    moments: Option<Vec<f64>>,
     scales: Scales,
     /// Sample interval in engine time, and in `t_r`.
     dt: f64,
@@ -546,7 +582,10 @@ impl crate::drive::Stages<Walls> for Stages<'_> {
             st.unwrap_shift[i] -= lx * (jump / lx).round();
             st.last[i] = p.position;
         }
-        let kin = KineticStrips::compute(&plan.strips, &parts, &plan.species);
+        let mut kin = KineticStrips::compute(&plan.strips, &parts, &plan.species);
+        if let (Some(moments), Some(w)) = (&plan.moments, sim.spins()) {
+            kin.add_spins(&plan.strips, &parts, &plan.species, &w, moments);
+        }
         let area = lx * plan.strips.dy;
         let (mut pm, mut pxy, mut pyy, mut mass, mut trace) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for &j in &plan.in_channel {
@@ -601,6 +640,18 @@ impl crate::drive::Stages<Walls> for Stages<'_> {
                 st.work += w[0] * mean_speed;
             }
             st.window_time += dt;
+            if !kin.spin.is_empty() {
+                let (mut sq, mut f) = (0.0, 0.0);
+                for &j in &plan.in_channel {
+                    let [n, _, _, _] = kin.spin[j];
+                    let [_, t_rot] = kin.spin_and_rotational_temperature(j);
+                    if n > 0.0 {
+                        sq += t_rot * n;
+                        f += n;
+                    }
+                }
+                st.rotational.push(sq / f / sc.w_s.powi(2));
+            }
             for (j, samples) in st.strip_samples.iter_mut().enumerate() {
                 let s = kin.peculiar_second(j);
                 let c = self.flux.collisional[j];
@@ -616,6 +667,11 @@ impl crate::drive::Stages<Walls> for Stages<'_> {
                 ];
                 for (acc, v) in samples.iter_mut().zip(vals) {
                     acc.push(v);
+                }
+                if !kin.spin.is_empty() {
+                    let [omega, t_rot] = kin.spin_and_rotational_temperature(j);
+                    samples[7].push(omega * l / sc.u_s);
+                    samples[8].push(t_rot.sqrt() / sc.w_s);
                 }
             }
             if let Some(id) = plan.intruder_id {
@@ -654,6 +710,7 @@ fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSumma
         shear_stress: nan,
         normal_stress: nan,
         wall_shear_stress: nan,
+        rotational_temperature: None,
         concentration_centre: nan,
         concentration_wall: nan,
         dissipation_rate: 0.0,
@@ -663,7 +720,7 @@ fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSumma
     }
 }
 
-fn profile(strips: &Strips, mid: f64, l: f64, samples: &[[Vec<f64>; 7]]) -> Profile {
+fn profile(strips: &Strips, mid: f64, l: f64, samples: &[[Vec<f64>; 9]]) -> Profile {
     let mut p = Profile::default();
     for (j, s) in samples.iter().enumerate() {
         if s[0].is_empty() {
@@ -677,6 +734,10 @@ fn profile(strips: &Strips, mid: f64, l: f64, samples: &[[Vec<f64>; 7]]) -> Prof
         p.w.push(e[3]);
         for a in 0..3 {
             p.stress[a].push(e[4 + a]);
+        }
+        if !s[7].is_empty() {
+            p.spin.push(e[7]);
+            p.rotational_w.push(e[8]);
         }
     }
     p

@@ -56,9 +56,31 @@ pub struct Channel {
     /// Gap between bumps.
     #[serde(default)]
     pub bump_gap: f64,
-    /// Tangential restitution of flat walls (−1 smooth … +1 bounce-back).
+    /// Tangential restitution of flat walls for smooth disks (−1 smooth … +1 bounce-back; a
+    /// rule without spin). Rough disks take `wall_tangential_restitution` instead.
     #[serde(default = "smooth")]
     pub tangential: f64,
+    /// Tangential restitution `β` of disk–disk collisions (see [`crate::spin`]): −1 smooth
+    /// (the default: no spin) … +1 perfectly rough; with `friction`, Walton's cap `β0`.
+    #[serde(
+        default = "crate::spin::smooth_beta",
+        skip_serializing_if = "crate::spin::is_smooth_beta"
+    )]
+    pub tangential_restitution: f64,
+    /// Walton's friction coefficient `μ` of disk–disk collisions; absent: constant `β`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
+    /// Rough disks against the walls' flat surface and bumps: their tangential restitution
+    /// (default `tangential_restitution`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_tangential_restitution: Option<f64>,
+    /// Rough disks against the walls: Walton's friction coefficient (default `friction`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_friction: Option<f64>,
+    /// Reduced moment of inertia `q = 4I/(mσ²)` of every species, in `(0, 1]`; absent: ½
+    /// (a uniform disk).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<f64>,
     /// TC model duration `t_c` (absolute time) against inelastic collapse; absent: none.
     #[serde(default)]
     pub tc: Option<f64>,
@@ -377,6 +399,22 @@ impl CouetteScene {
                 ));
             }
         }
+        let q = c.inertia.unwrap_or(crate::spin::UNIFORM_DISK);
+        crate::spin::validate_inertia("channel.inertia", q)?;
+        self.roughness()
+            .validate(["channel.tangential_restitution", "channel.friction"])?;
+        self.wall_roughness().validate([
+            "channel.wall_tangential_restitution",
+            "channel.wall_friction",
+        ])?;
+        if !self.roughness().is_smooth() && c.tangential != -1.0 {
+            return Err(Error::scene(
+                "channel.tangential",
+                c.tangential,
+                "−1 with rough disks (channel.tangential_restitution): their walls take \
+                 channel.wall_tangential_restitution and channel.wall_friction",
+            ));
+        }
         self.engine.validate()?;
         let (_, counts) = self.species();
         if counts[0] < 2 {
@@ -392,6 +430,31 @@ impl CouetteScene {
             ));
         }
         self.boundary().validate().map_err(user_keys)
+    }
+
+    /// The disks' tangential rule.
+    pub fn roughness(&self) -> crate::spin::Roughness {
+        crate::spin::Roughness {
+            tangential_restitution: self.channel.tangential_restitution,
+            friction: self.channel.friction,
+        }
+    }
+
+    /// The walls' tangential rule for rough disks (defaults: the disks' rule).
+    pub fn wall_roughness(&self) -> crate::spin::Roughness {
+        let c = &self.channel;
+        crate::spin::Roughness {
+            tangential_restitution: c
+                .wall_tangential_restitution
+                .unwrap_or(c.tangential_restitution),
+            friction: c.wall_friction.or(c.friction),
+        }
+    }
+
+    /// Reduced moment of inertia per species (`channel.inertia`, else ½).
+    pub fn inertia(&self) -> Vec<f64> {
+        let q = self.channel.inertia.unwrap_or(crate::spin::UNIFORM_DISK);
+        vec![q; self.species().0.len()]
     }
 
     /// A disk of diameter `d` (σ) fits the channel: below the half-width, and at most a third
@@ -543,6 +606,7 @@ impl CouetteScene {
         let wall = |sign: f64| Wall {
             restitution: c.wall_restitution.unwrap_or(c.restitution),
             tangential: c.tangential,
+            rough: self.wall_roughness(),
             bumps: (c.bump_diameter > 0.0).then_some(Bumps {
                 diameter: c.bump_diameter,
                 gap: c.bump_gap,
@@ -613,6 +677,8 @@ fn user_keys(e: Error) -> Error {
     let user = match leaf {
         "restitution" => "channel.wall_restitution",
         "tangential" => "channel.tangential",
+        "tangential_restitution" => "channel.wall_tangential_restitution",
+        "friction" => "channel.wall_friction",
         "bump_diameter" => "channel.bump_diameter",
         "bump_gap" => "channel.bump_gap",
         "speed.speed" => "wall_speed.speed",

@@ -25,6 +25,7 @@ mod reference;
 #[cfg(feature = "cli")]
 mod resume;
 mod rough;
+mod rough_scenes;
 mod run_fuzz;
 mod scene;
 mod stability;

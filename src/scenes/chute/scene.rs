@@ -340,6 +340,11 @@ impl ChuteScene {
         if let Some(e) = c.base_restitution {
             restitution("chute.base_restitution", e)?;
         }
+        crate::spin::validate_inertia("chute.inertia", self.inertia())?;
+        self.roughness()
+            .validate(["chute.tangential_restitution", "chute.friction"])?;
+        self.base_roughness()
+            .validate(["chute.base_tangential_restitution", "chute.base_friction"])?;
         if !(c.bump_diameter.is_finite() && c.bump_diameter >= 0.0) {
             return Err(Error::scene(
                 "chute.bump_diameter",
@@ -354,11 +359,6 @@ impl ChuteScene {
             // The wall's keys come out as `chute.bump_diameter`, `chute.bump_gap`.
             self.base().validate("chute", c.length)?;
         }
-        crate::spin::validate_inertia("chute.inertia", self.inertia())?;
-        self.roughness()
-            .validate(["chute.tangential_restitution", "chute.friction"])?;
-        self.base_roughness()
-            .validate(["chute.base_tangential_restitution", "chute.base_friction"])?;
         if let Some(tc) = c.tc {
             pos("chute.tc", tc)?;
         }

@@ -321,7 +321,7 @@ pub fn spins(
         .iter()
         .map(|p| {
             let s = &species[p.species as usize];
-            inertia[p.species as usize] * s.mass * 0.25 * s.diameter * s.diameter
+            s.moment_of_inertia(inertia[p.species as usize])
         })
         .collect();
     let mut w: Vec<f64> = moment

@@ -11,6 +11,14 @@ pub struct Species {
     pub mass: f64,
 }
 
+impl Species {
+    /// The moment of inertia `I = q m σ²/4` of a disk of this species with reduced moment
+    /// of inertia `q` (½ for a uniform disk).
+    pub fn moment_of_inertia(&self, q: f64) -> f64 {
+        q * self.mass * 0.25 * self.diameter * self.diameter
+    }
+}
+
 /// A particle as given to or read from the engine.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Particle {

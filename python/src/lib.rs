@@ -391,6 +391,7 @@ fn build<B: granular_edmd::boundary::Boundary>(
     let law = AnyLaw::choose(c.restitution, c.tc, c.g_min);
     let mut sim = Sim::with_calendar(boundary, law, &species, &particles, options)?;
     choose_calendar(&mut sim, scene.engine.calendar);
+    scene.make_rough(&mut sim, &particles)?;
     Ok(sim)
 }
 
@@ -518,10 +519,18 @@ impl PySimulation {
         PyArray1::from_vec(py, s)
     }
 
-    /// Angular velocities: `None`, since disks are smooth and carry no spin.
+    /// Angular velocities `(N,)` float64 in id order (counter-clockwise positive), a new
+    /// array on every read; `None` for smooth disks, which carry no spin.
     #[getter]
-    fn spins(&self) -> Option<Py<PyAny>> {
-        None
+    fn spins<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let w = with_engine!(&self.engine, sim => sim.spins())?;
+        Some(PyArray1::from_vec(py, w))
+    }
+
+    /// Rotational temperature `Σ I (ω − ⟨ω⟩)²/N` of rough disks; `None` for smooth ones.
+    #[getter]
+    fn rotational_temperature(&self) -> Option<f64> {
+        with_engine!(&self.engine, sim => sim.rotational_temperature())
     }
 
     /// Mean peculiar kinetic energy per disk, `T`.

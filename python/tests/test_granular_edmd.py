@@ -126,6 +126,43 @@ def test_a_simulation_steps_by_hand_on_numpy_arrays():
         ge.Simulation(ge.Scene.bundled("babic_case_i"))
 
 
+def test_rough_disks_spin_in_a_simulation_and_in_a_run():
+    s = ge.Scene.bundled("system_i")
+    s.update(
+        {
+            "system.n_particles": 2000,
+            "boundary.kind": "periodic",
+            "boundary.shear_velocity": 0.0,
+            "collision.restitution": 1.0,
+            "collision.tangential_restitution": 1.0,
+        }
+    )
+    sim = ge.Simulation(s)
+    w = sim.spins
+    assert w.shape == (2000,) and w.dtype == np.float64
+    # Spins start at equipartition with the initial temperature.
+    assert sim.rotational_temperature == pytest.approx(sim.temperature, rel=1e-9)
+    sim.advance(collisions=20000)
+    assert not np.array_equal(w, sim.spins)
+    with pytest.raises(ge.SceneError, match="tangential_restitution"):
+        s.set("collision.tangential_restitution", 1.5)
+    rough = ge.Scene.bundled("system_i")
+    rough.update(
+        {
+            "system.n_particles": 1000,
+            "collision.tangential_restitution": 0.0,
+            "run.transient_collisions_per_particle": 5,
+            "run.sampling_collisions_per_particle": 5,
+            "measure.snapshots": 2,
+            "measure.plots": False,
+        }
+    )
+    r = ge.run(rough)
+    assert r.summary["rotational_temperature"]["mean"] > 0.0
+    assert r.snapshots[-1]["omegas"].shape == (1000,)
+    assert "spin" in r.fields and "rotational_temperature" in r.fields
+
+
 def test_fit_f1_equals_the_command_lines_fit_of_the_same_npy(tmp_path, cli):
     rng = np.random.default_rng(7)
     v = rng.normal(size=(20000, 2)) * [1.0, 0.8]

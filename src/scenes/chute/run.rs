@@ -348,7 +348,11 @@ fn run_with(
         lx,
     );
     if !st.spin.is_empty() {
-        spin_profiles(&mut profile, &st.spin, 0.25 * scene.inertia());
+        spin_profiles(
+            &mut profile,
+            &st.spin,
+            scene.species()[0].moment_of_inertia(scene.inertia()),
+        );
     }
     let events = sim.counts();
     let mut summary = summarize(

@@ -347,7 +347,7 @@ fn run_with(
         species
             .iter()
             .zip(scene.inertia())
-            .map(|(s, q)| q * s.mass * 0.25 * s.diameter * s.diameter)
+            .map(|(s, q)| s.moment_of_inertia(q))
             .collect()
     });
     let mut stages = Stages {

@@ -264,7 +264,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
     let moments: Vec<f64> = species
         .iter()
         .zip(&inertia)
-        .map(|(s, q)| q * s.mass * 0.25 * s.diameter * s.diameter)
+        .map(|(s, q)| s.moment_of_inertia(*q))
         .collect();
     let rough = (!rule.is_smooth()).then_some(moments);
     let build = || {
@@ -290,14 +290,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
         if !rule.is_smooth() {
             // Spins at equipartition with the initial temperature; the elastic phase leaves
             // them alone (smooth and elastic), the transient switches the rule on.
-            let w = crate::init::spins(
-                &particles,
-                &species,
-                &inertia,
-                scene.initial.temperature,
-                scene.initial.seed,
-            );
-            sim.set_roughness(rule, &inertia, Some(&w))?;
+            scene.make_rough(&mut sim, &particles)?;
             sim.set_tangential_rule(Roughness::SMOOTH)?;
         }
         let recorder = out

@@ -284,6 +284,34 @@ impl PeriodicScene {
             .collect()
     }
 
+    /// Makes `sim`'s disks rough as the scene asks (nothing for smooth disks): the scene's
+    /// tangential rule, moments of inertia, and spins at equipartition with
+    /// `initial.temperature` (see [`crate::init::spins`]; `particles` the initial state).
+    pub fn make_rough<
+        B: crate::boundary::Boundary,
+        L: crate::law::CollisionLaw,
+        C: crate::engine::calendar::Calendar,
+    >(
+        &self,
+        sim: &mut crate::engine::Simulation<B, L, C>,
+        particles: &[crate::particle::Particle],
+    ) -> Result<()> {
+        let rule = self.roughness();
+        if rule.is_smooth() {
+            return Ok(());
+        }
+        let (species, _) = self.species();
+        let inertia = self.inertia();
+        let w = crate::init::spins(
+            particles,
+            &species,
+            &inertia,
+            self.initial.temperature,
+            self.initial.seed,
+        );
+        sim.set_roughness(rule, &inertia, Some(&w))
+    }
+
     /// Checks every value against its allowed range.
     pub fn validate(&self) -> Result<()> {
         crate::validate::file_name("name", &self.name, crate::validate::MAX_NAME_BYTES)?;

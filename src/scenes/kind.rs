@@ -182,13 +182,21 @@ impl SceneKind for PeriodicScene {
                 m.run.events_per_collision
             ),
             format!(
-                "T = {}, flatness = {}, p = {}",
+                "T = {}{}, flatness = {}, p = {}",
                 m.temperature.show(|x| format!("{x:.5}")),
+                rotational(&m.rotational_temperature, "T_rot", |x| format!("{x:.5}")),
                 m.flatness.show(|x| format!("{x:.4}")),
                 m.pressure.show(|x| format!("{x:.4e}")),
             ),
         ]
     }
+}
+
+/// `, NAME = value ± error` of a rough run's rotational temperature (nothing for smooth
+/// disks).
+fn rotational(t: &Option<Estimate>, name: &str, f: impl Fn(f64) -> String) -> String {
+    t.map(|t| format!(", {name} = {}", t.show(f)))
+        .unwrap_or_default()
 }
 
 impl SceneKind for CouetteScene {
@@ -269,8 +277,9 @@ impl SceneKind for CouetteScene {
                 s.run.events_per_collision
             ),
             format!(
-                "w/w_s = {}, S_yx* = {} (wall {}), S_yy* = {}, c centre {} wall {}",
+                "w/w_s = {}{}, S_yx* = {} (wall {}), S_yy* = {}, c centre {} wall {}",
                 s.w.show(f4),
+                rotational(&s.rotational_temperature, "T_rot/w_s²", f4),
                 s.shear_stress.show(f4),
                 s.wall_shear_stress.show(f4),
                 s.normal_stress.show(f4),
@@ -365,9 +374,10 @@ impl SceneKind for ChuteScene {
                 s.run.events_per_collision
             ),
             format!(
-                "{}: U = {} √(gD), dU/dt = {}, (power − dissipation)/power = {}, base friction/weight = {}, slip = {}; ν = 0.1 at y = {:.2} D (T = {}, u_x = {}, M_yy/M_xx = {})",
+                "{}: U = {} √(gD){}, dU/dt = {}, (power − dissipation)/power = {}, base friction/weight = {}, slip = {}; ν = 0.1 at y = {:.2} D (T = {}, u_x = {}, M_yy/M_xx = {})",
                 s.verdict,
                 s.flow_velocity.show(f),
+                rotational(&s.rotational_temperature, "T_rot", f),
                 s.acceleration.show(|x| format!("{x:.2e}")),
                 s.energy_imbalance.show(f),
                 s.base_friction_ratio.show(f),

@@ -1,18 +1,23 @@
 //! Homogeneous cooling of rough disks: the plateau of `T_rot/T_tr` and the cooling rate
-//! `d ln T_tr / d(C/N)` (C collisions, N disks), measured over 8 seeds of 1000 disks at area
+//! `d ln T_tr / d(C/N)` (C collisions, N disks), measured over SEEDS seeds of N disks at area
 //! fraction 0.05, against the Maxwellian theory (`theory::rough_cooling`).
 //!
-//! `cargo run --release --features examples --example rough_cooling -- [PRE]`: the first
-//! PRE collisions per disk (C/N, default 10) are left out, for the plateau to settle.
+//! `cargo run --release --features examples --example rough_cooling -- [PRE [N [SEEDS]]]`:
+//! the first PRE collisions per disk (C/N, default 10) are left out, for the plateau to
+//! settle; N disks (default 1000), SEEDS runs (default 8). Small boxes (N = 200: about ten
+//! mean free paths a side) stay below the clustering instability's length for longer.
 
 use granular_edmd::prelude::*;
 use granular_edmd::spin::Roughness;
 
 fn main() {
-    let (n, nu, q) = (1000usize, 0.05, 0.5);
-    let pre: u64 = std::env::args()
-        .nth(1)
-        .map_or(10, |a| a.parse().expect("PRE: a whole number"));
+    let (nu, q) = (0.05, 0.5);
+    let arg = |k: usize, default: u64| {
+        std::env::args().nth(k).map_or(default, |a| {
+            a.parse().expect("PRE, N, SEEDS: whole numbers")
+        })
+    };
+    let (pre, n, seeds) = (arg(1, 10), arg(2, 1000) as usize, arg(3, 8));
     println!("| e | β | T_rot/T_tr measured | theory | d ln T/d(C/N) measured | theory |");
     println!("|---|---|---|---|---|---|");
     for (e, beta) in [
@@ -23,7 +28,7 @@ fn main() {
         (0.8, 0.0),
     ] {
         let (mut plateaus, mut rates) = (vec![], vec![]);
-        for seed in 0..8 {
+        for seed in 0..seeds {
             let side = (n as f64 * std::f64::consts::PI / (4.0 * nu)).sqrt();
             let b = Periodic { size: [side, side] };
             let species = [Species {

@@ -98,6 +98,43 @@ pub fn rough_cooling(e: f64, beta: f64, q: f64) -> (f64, f64) {
     (x, -a + b * x)
 }
 
+/// Dilute simple shear of equal rough disks (constant tangential restitution `β`, reduced
+/// moment of inertia `q`), in the Grad closure of [`dilute_shear_temperature`] with
+/// Maxwellian spins (derived in the book's physics chapter, §7; `β = −1` gives the smooth
+/// results exactly).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoughShear {
+    /// `T/(σγ)²` at area fraction `ν`.
+    pub temperature: f64,
+    /// `T_rot/T_tr = η/(1 − η/q)`, `η = q(1+β)/(2(1+q))`: the spins' energy balance, which
+    /// the shear does not feed.
+    pub rotational_ratio: f64,
+    /// `(P_xx − P_yy)/p = 2Z/D`.
+    pub normal_stress_difference: f64,
+    /// `P_xy/p = −√(Z(D − Z))/D` (the sign of `−γ`).
+    pub shear_stress_ratio: f64,
+}
+
+/// [`RoughShear`] for restitution `e`, tangential restitution `beta`, inertia `q`, area
+/// fraction `nu`. With `α = (1+e)/2`, `η` as above and `x` the rotational ratio:
+/// `Z = 2α(1−α) + η(1−η) − η²x/q` (energy loss), `D = (3/2)α(1−α) + α + η − 2αη + η(1−η)/4
+/// + η²x/(4q)` (the relaxation of the stress deviator), and `T/(σγ)² = π(D − Z)/(64ν²D²Z)`.
+pub fn rough_dilute_shear(e: f64, beta: f64, q: f64, nu: f64) -> RoughShear {
+    let alpha = 0.5 * (1.0 + e);
+    let eta = q * (1.0 + beta) / (2.0 * (1.0 + q));
+    let x = eta / (1.0 - eta / q);
+    let z = 2.0 * alpha * (1.0 - alpha) + eta * (1.0 - eta) - eta * eta * x / q;
+    let d = 1.5 * alpha * (1.0 - alpha) + alpha + eta - 2.0 * alpha * eta
+        + 0.25 * eta * (1.0 - eta)
+        + 0.25 * eta * eta * x / q;
+    RoughShear {
+        temperature: PI * (d - z) / (64.0 * nu * nu * d * d * z),
+        rotational_ratio: x,
+        normal_stress_difference: 2.0 * z / d,
+        shear_stress_ratio: -(z * (d - z)).sqrt() / d,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -141,6 +178,37 @@ mod tests {
         let zeta = PI.sqrt() * (1.0 - e * e) * n * sigma * t.sqrt();
         let ratio = -zeta * n * t / gamma / (n * t);
         assert!((ratio - dilute_shear_stress_ratio(e)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rough_shear_is_the_smooth_grad_result_at_beta_minus_one() {
+        for e in [0.3, 0.6, 0.9, 0.99] {
+            let r = super::rough_dilute_shear(e, -1.0, 0.5, 0.05);
+            let t = dilute_shear_temperature(e, 0.05, 1.0, 1.0);
+            assert!((r.temperature / t - 1.0).abs() < 1e-12, "e = {e}");
+            assert!(
+                (r.normal_stress_difference - dilute_normal_stress_difference(e)).abs() < 1e-12
+            );
+            assert!((r.shear_stress_ratio - dilute_shear_stress_ratio(e)).abs() < 1e-12);
+            assert_eq!(r.rotational_ratio, 0.0);
+        }
+        // Perfectly rough: equipartition of the spins; the cooling rate's a − b x of
+        // rough_cooling is 2Z.
+        for (e, beta) in [(0.9, 1.0), (0.7, 0.0), (0.95, -0.5)] {
+            let r = super::rough_dilute_shear(e, beta, 0.5, 0.05);
+            let eta = 0.5 * (1.0 + beta) / 3.0;
+            let (a, b) = (
+                (1.0 - e * e) + 2.0 * eta * (1.0 - eta),
+                2.0 * eta * eta / 0.5,
+            );
+            let alpha = 0.5 * (1.0 + e);
+            let z = 2.0 * alpha * (1.0 - alpha) + eta * (1.0 - eta)
+                - eta * eta * r.rotational_ratio / 0.5;
+            assert!((2.0 * z - (a - b * r.rotational_ratio)).abs() < 1e-12);
+        }
+        assert!(
+            (super::rough_dilute_shear(0.9, 1.0, 0.5, 0.05).rotational_ratio - 1.0).abs() < 1e-12
+        );
     }
 
     #[test]

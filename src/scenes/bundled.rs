@@ -5,7 +5,7 @@ use super::couette::CASE_I;
 use super::periodic::SYSTEM_I;
 
 /// Every bundled scene: its name (the file's stem) and its TOML text.
-pub const BUNDLED: [(&str, &str); 14] = [
+pub const BUNDLED: [(&str, &str); 17] = [
     ("system_i", SYSTEM_I),
     ("babic_case_i", CASE_I),
     (
@@ -34,6 +34,18 @@ pub const BUNDLED: [(&str, &str); 14] = [
     (
         "intruder_phi3",
         include_str!("../../data/scenes/intruder_phi3.toml"),
+    ),
+    (
+        "intruder_phi1_friction",
+        include_str!("../../data/scenes/intruder_phi1_friction.toml"),
+    ),
+    (
+        "intruder_phi2_friction",
+        include_str!("../../data/scenes/intruder_phi2_friction.toml"),
+    ),
+    (
+        "intruder_phi3_friction",
+        include_str!("../../data/scenes/intruder_phi3_friction.toml"),
     ),
     ("chute_steady", STEADY),
     ("chute_azanza", AZANZA),

@@ -39,6 +39,8 @@ pub struct Sample {
     /// The run's own clock: `("collisions_per_particle", c)` for periodic runs, `("t_r", t)`
     /// for Couette runs, `("t", t)` for chutes.
     pub progress: (&'static str, f64),
+    /// Rough disks: the angular velocities in id order; `None` for smooth disks.
+    pub spins: Option<Vec<f64>>,
 }
 
 /// A measurement of one's own, given to `run::run_probed`, `couette::run_probed` or
@@ -99,6 +101,7 @@ impl Sample {
     /// A sample of a box periodic in x only (walls or a base below: Couette and chute runs).
     pub(crate) fn periodic_in_x(
         particles: Vec<Particle>,
+        spins: Option<Vec<f64>>,
         size: [f64; 2],
         time: f64,
         progress: (&'static str, f64),
@@ -114,6 +117,7 @@ impl Sample {
             cell,
             time,
             progress,
+            spins,
         }
     }
 }
@@ -305,7 +309,7 @@ fn run_loop<B: Boundary, S: Stages<B>>(
             && tr.due(stages.clock(sim))
         {
             let f = stages.frame(sim);
-            tr.frame(&f.particles, f.cell, f.time, f.progress)?;
+            tr.frame(&f.particles, f.spins.as_deref(), f.cell, f.time, f.progress)?;
             stages.bookkeeping().trajectory = tr.mark;
         }
         if stages.finished() {

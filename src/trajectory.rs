@@ -17,6 +17,7 @@
 //! frame, numbers are written in Rust's shortest round-trip form (they read back exactly).
 //! Species `k` is written as the chemical symbol of atomic number `k + 1` (H, He, Li, …)
 //! because ASE reads the `species` column as chemical symbols; `type` holds `k` itself.
+//! Rough disks add their angular velocity as a last column (`…:type:I:1:omega:R:1`).
 
 use crate::error::{Error, Result};
 use crate::particle::Particle;
@@ -154,15 +155,17 @@ impl Writer {
             .is_none_or(|last| crate::schedule::reached(progress, last, self.every))
     }
 
-    /// Appends a frame of `particles` (id order) at simulated `time`.
+    /// Appends a frame of `particles` (id order, with their `spins` if rough) at simulated
+    /// `time`.
     pub(crate) fn frame(
         &mut self,
         particles: &[Particle],
+        spins: Option<&[f64]>,
         cell: Cell,
         time: f64,
         progress: (&str, f64),
     ) -> Result<()> {
-        let text = frame_text(particles, &self.radii, cell, time, progress);
+        let text = frame_text(particles, spins, &self.radii, cell, time, progress);
         let mut f = std::fs::OpenOptions::new()
             .append(true)
             .open(&self.path)
@@ -182,6 +185,7 @@ const SYMBOLS: [&str; 10] = ["H", "He", "Li", "Be", "B", "C", "N", "O", "F", "Ne
 
 fn frame_text(
     particles: &[Particle],
+    spins: Option<&[f64]>,
     radii: &[f64],
     cell: Cell,
     time: f64,
@@ -196,19 +200,24 @@ fn frame_text(
     let _ = writeln!(
         s,
         "Lattice=\"{lx} 0 0 {} {ly} 0 0 0 1\" \
-         Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:type:I:1 Time={time} {unit}={progress} \
-         pbc=\"{} {} F\"",
+         Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:type:I:1{} Time={time} \
+         {unit}={progress} pbc=\"{} {} F\"",
         cell.tilt,
+        if spins.is_some() { ":omega:R:1" } else { "" },
         t(cell.periodic[0]),
         t(cell.periodic[1])
     );
-    for p in particles {
+    for (i, p) in particles.iter().enumerate() {
         let k = p.species as usize;
         let symbol = SYMBOLS.get(k).copied().unwrap_or("X");
         let [x, y] = p.position;
         let [vx, vy] = p.velocity;
         let r = radii.get(k).copied().unwrap_or(f64::NAN);
-        let _ = writeln!(s, "{symbol} {x} {y} 0 {vx} {vy} 0 {r} {k}");
+        let _ = write!(s, "{symbol} {x} {y} 0 {vx} {vy} 0 {r} {k}");
+        let _ = match spins {
+            Some(w) => writeln!(s, " {}", w[i]),
+            None => writeln!(s),
+        };
     }
     s
 }

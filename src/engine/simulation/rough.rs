@@ -3,6 +3,19 @@
 use super::*;
 use crate::spin::{Pair, Roughness, Spins};
 
+/// A disk's contact with a wall or bump, as its tangential part sees it.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct WallContact {
+    /// The wall's speed along x.
+    pub(super) u: f64,
+    /// Unit normal from the wall (or bump centre) to the disk.
+    pub(super) n: Vec2,
+    /// Normal restitution applied.
+    pub(super) e: f64,
+    /// Normal approach speed.
+    pub(super) g_n: f64,
+}
+
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Makes the disks rough: the tangential part of every collision follows `rule` (see
     /// [`crate::spin`]), species `s` having the reduced moment of inertia `inertia[s]` =
@@ -127,12 +140,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         &mut self,
         i: usize,
         v: &mut Vec2,
-        u: f64,
-        n: Vec2,
-        e: f64,
-        g_n: f64,
+        contact: WallContact,
         rule: &Roughness,
     ) -> f64 {
+        let WallContact { u, n, e, g_n } = contact;
         let Some(s) = self.spins.as_mut().filter(|_| !rule.is_smooth()) else {
             return 0.0;
         };

@@ -78,7 +78,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if let Some(mut v) = v {
             let m = 1.0 / self.species[d.species as usize].inv_mass;
             let g_n = -((d.v[0] - u) * n[0] + d.v[1] * n[1]);
-            let rotational_loss = self.wall_spin_kick(i, &mut v, u, n, e, g_n, &s.wall.rough);
+            let contact = super::rough::WallContact { u, n, e, g_n };
+            let rotational_loss = self.wall_spin_kick(i, &mut v, contact, &s.wall.rough);
             let (g0, g1) = ([d.v[0] - u, d.v[1]], [v[0] - u, v[1]]);
             let energy_lost =
                 0.5 * m * (g0[0] * g0[0] + g0[1] * g0[1] - g1[0] * g1[0] - g1[1] * g1[1])

@@ -437,7 +437,13 @@ impl crate::drive::Stages<Chute> for Stages<'_> {
 
     fn frame(&self, sim: &Engine<Chute>) -> crate::drive::Sample {
         let t = self.st.sample as f64 * self.plan.dt;
-        crate::drive::Sample::periodic_in_x(sim.particles_at(t), self.plan.size, t, ("t", t))
+        crate::drive::Sample::periodic_in_x(
+            sim.particles_at(t),
+            sim.spins(),
+            self.plan.size,
+            t,
+            ("t", t),
+        )
     }
 
     fn step(&mut self, sim: &mut Engine<Chute>) -> Result<crate::drive::Step> {

@@ -549,7 +549,13 @@ impl crate::drive::Stages<Walls> for Stages<'_> {
     fn frame(&self, sim: &Engine<Walls>) -> crate::drive::Sample {
         let t = self.st.sample as f64 * self.plan.dt;
         let now = self.st.sample as f64 * self.plan.interval;
-        crate::drive::Sample::periodic_in_x(sim.particles_at(t), self.plan.size, t, ("t_r", now))
+        crate::drive::Sample::periodic_in_x(
+            sim.particles_at(t),
+            sim.spins(),
+            self.plan.size,
+            t,
+            ("t_r", now),
+        )
     }
 
     fn pause(&mut self) {

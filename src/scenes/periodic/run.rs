@@ -493,6 +493,7 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
                 "collisions_per_particle",
                 collisions_per_particle(sim, self.plan.n),
             ),
+            spins: sim.spins(),
         }
     }
 

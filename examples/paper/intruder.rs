@@ -3,7 +3,9 @@
 //! of its transverse trajectory (`P ∝ f^β`, Table 1: β ≈ −2.4, −2.8, −3.06), its rms
 //! transverse velocity and force against φ, and what each run cost.
 //!
-//! `cargo run --release --features examples --example intruder [-- --out out/intruder --img out/intruder --duration 400]`
+//! `cargo run --release --features examples --example intruder [-- --out out/intruder --img out/intruder --duration 400 --friction yes]`:
+//! with `--friction yes`, the frictional twins (`intruder_phi{1,2,3}_friction.toml`: Walton's
+//! μ = 0.02 on disks and bumps, as in the paper).
 
 #[path = "../common/args.rs"]
 mod args;
@@ -24,12 +26,17 @@ fn main() {
     let out = PathBuf::from(arg("--out", "out/intruder"));
     let img = PathBuf::from(arg("--img", "out/intruder"));
     let duration: f64 = arg("--duration", "400").parse().unwrap();
+    let suffix = if arg("--friction", "no") == "yes" {
+        "_friction"
+    } else {
+        ""
+    };
     std::fs::create_dir_all(&img).unwrap();
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/scenes");
     let runs: Vec<_> = [1, 2, 3]
         .par_iter()
         .map(|phi| {
-            let name = format!("intruder_phi{phi}");
+            let name = format!("intruder_phi{phi}{suffix}");
             let scene = CouetteScene::load(
                 &root.join(format!("{name}.toml")),
                 &[
@@ -44,10 +51,10 @@ fn main() {
         .collect();
     let (mut hist, mut spectra) = (Vec::new(), Vec::new());
     println!(
-        "| φ | N | mean height y/L | rms v_y / w_s | rms force / (m w_s²/σ) | β (fit {}–{} per t_r) | collisions/s | events/collision | s |",
+        "| φ | N | mean height y/L | rms v_y / w_s | rms force / (m w_s²/σ) | β (fit {}–{} per t_r) | w̄/w_s | S_yx* | T_rot/T | collisions/s | events/collision | s |",
         FIT_RANGE.0, FIT_RANGE.1
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (phi, scene, r) in &runs {
         let window = scene.run.profile_window[0];
         let l = scene.channel.half_width;
@@ -85,8 +92,11 @@ fn main() {
         ));
         let s = &r.summary;
         let [height, v, f] = s.intruder.unwrap();
+        let t_ratio = s
+            .rotational_temperature
+            .map_or(0.0, |t| t.mean / s.w.mean.powi(2));
         println!(
-            "| {phi} | {} | {:.3} ± {:.3} | {:.4} ± {:.4} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:.3e} | {:.2} | {:.1} |",
+            "| {phi} | {} | {:.3} ± {:.3} | {:.4} ± {:.4} | {:.3} ± {:.3} | {:.2} ± {:.2} | {:.4} ± {:.4} | {:.4} ± {:.4} | {t_ratio:.3} | {:.3e} | {:.2} | {:.1} |",
             s.run.n_particles,
             height.mean,
             height.stderr,
@@ -96,13 +106,17 @@ fn main() {
             f.stderr,
             beta,
             err,
+            s.w.mean,
+            s.w.stderr,
+            s.shear_stress.mean,
+            s.shear_stress.stderr,
             s.run.collisions_per_second,
             s.run.events_per_collision,
             s.run.wall_seconds
         );
     }
     plot::lines(
-        &img.join("intruder_height.png"),
+        &img.join(format!("intruder_height{suffix}.png")),
         "intruder height histogram (trapping at the mid-plane)",
         "y / L",
         "fraction of samples",
@@ -110,7 +124,7 @@ fn main() {
     )
     .unwrap();
     plot::lines(
-        &img.join("intruder_spectrum.png"),
+        &img.join(format!("intruder_spectrum{suffix}.png")),
         "power spectrum of the intruder's transverse trajectory",
         "log10 f t_r",
         "log10 P",

@@ -95,7 +95,10 @@ fn wrong_types_unknown_keys_and_broken_files_are_errors() {
     let msg = bad("system.n_particles=-5");
     assert!(msg.contains("n_particles"), "{msg}");
     let text = granular_edmd::scenes::periodic::SYSTEM_I;
-    let cut = (0..=400).rev().find(|&i| text.is_char_boundary(i)).unwrap_or(0);
+    let cut = (0..=400)
+        .rev()
+        .find(|&i| text.is_char_boundary(i))
+        .unwrap_or(0);
     let truncated = &text[..cut];
     let msg = PeriodicScene::parse(truncated, "cut.toml", &[])
         .unwrap_err()

@@ -963,6 +963,10 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
         let _ = write!(s, ",{name},{name}_err");
     }
     s.push_str(names_end);
+    let rough = !p.spin.is_empty();
+    if rough {
+        s.push_str(",spin,spin_err,rotational_temperature,rotational_temperature_err");
+    }
     s.push('\n');
     for j in 0..p.y.len() {
         let cols = [
@@ -986,6 +990,11 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
             let _ = write!(s, ",{},{}", c.mean, c.stderr);
         }
         let _ = write!(s, ",{}", p.load[j]);
+        if rough {
+            for c in [&p.spin[j], &p.rotational_temperature[j]] {
+                let _ = write!(s, ",{},{}", c.mean, c.stderr);
+            }
+        }
         s.push('\n');
     }
     crate::io::write_atomic(&dir.join("profile.csv"), s.as_bytes())?;

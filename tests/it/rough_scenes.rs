@@ -42,6 +42,7 @@ fn bad_roughness_keys_are_refused_naming_the_key() {
         ("babic_case_i", "channel.inertia", "-0.5"),
         ("babic_case_i", "channel.wall_tangential_restitution", "1.1"),
         ("babic_case_i", "channel.wall_friction", "nan"),
+        ("intruder_phi2", "intruder.inertia", "0.0"),
         ("chute_azanza", "chute.tangential_restitution", "-3.0"),
         ("chute_azanza", "chute.friction", "-0.2"),
         ("chute_azanza", "chute.inertia", "1.5"),

@@ -139,6 +139,9 @@ pub struct MixtureSpec {
     /// Its mass ratio (default `diameter_ratio²`: the same material).
     #[serde(default)]
     pub mass_ratio: Option<f64>,
+    /// Rough disks: its reduced moment of inertia `q` (default `channel.inertia`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<f64>,
 }
 
 /// A single large disk.
@@ -153,6 +156,9 @@ pub struct IntruderSpec {
     /// Starting height `y/L` of its centre (0: mid-plane; near ±1: next to a wall).
     #[serde(default)]
     pub height: f64,
+    /// Rough disks: its reduced moment of inertia `q` (default `channel.inertia`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<f64>,
 }
 
 /// Duration and sampling, in `t_r`.
@@ -401,6 +407,14 @@ impl CouetteScene {
         }
         let q = c.inertia.unwrap_or(crate::spin::UNIFORM_DISK);
         crate::spin::validate_inertia("channel.inertia", q)?;
+        for (key, own) in [
+            ("mixture.inertia", self.mixture.and_then(|m| m.inertia)),
+            ("intruder.inertia", self.intruder.and_then(|i| i.inertia)),
+        ] {
+            if let Some(q) = own {
+                crate::spin::validate_inertia(key, q)?;
+            }
+        }
         self.roughness()
             .validate(["channel.tangential_restitution", "channel.friction"])?;
         self.wall_roughness().validate([
@@ -451,10 +465,15 @@ impl CouetteScene {
         }
     }
 
-    /// Reduced moment of inertia per species (`channel.inertia`, else ½).
+    /// Reduced moment of inertia per species, in [`Self::species`]' order: the flow disks
+    /// take `channel.inertia` (else ½); the mixture's second species and the intruder their
+    /// own `inertia`, else the flow disks'.
     pub fn inertia(&self) -> Vec<f64> {
         let q = self.channel.inertia.unwrap_or(crate::spin::UNIFORM_DISK);
-        vec![q; self.species().0.len()]
+        let mut all = vec![q];
+        all.extend(self.mixture.map(|m| m.inertia.unwrap_or(q)));
+        all.extend(self.intruder.map(|i| i.inertia.unwrap_or(q)));
+        all
     }
 
     /// A disk of diameter `d` (σ) fits the channel: below the half-width, and at most a third

@@ -21,10 +21,12 @@ fn main() {
     println!("| e | β | T_rot/T_tr measured | theory | d ln T/d(C/N) measured | theory |");
     println!("|---|---|---|---|---|---|");
     for (e, beta) in [
+        (0.95, -0.9),
         (0.95, -0.5),
         (0.95, 0.0),
         (0.95, 0.5),
         (0.95, 0.9),
+        (0.95, 1.0),
         (0.8, 0.0),
     ] {
         let (mut plateaus, mut rates) = (vec![], vec![]);

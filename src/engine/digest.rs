@@ -118,9 +118,18 @@ mod tests {
     /// each wall contact's time and disk, every event's kind and time and the final state
     /// was the same before and after in all three scenes (System I 0x5620_6abc_bb63_3c16,
     /// channel 0xb262_9652_02e6_bbb5, intruder 0xa83b_8e49_f91a_fe0c).
-    const SYSTEM_I: u64 = 0x822e_f586_437c_0a40;
-    const CHANNEL: u64 = 0x5fa4_b07a_a558_4a0e;
-    const INTRUDER: u64 = 0x1210_95f9_0282_d641;
+    ///
+    /// Re-recorded (2026-12-20, the 32-byte flight state): a disk's position is now
+    /// `r₀ + v t` from its flight's anchor at the clock's zero instead of `r + v (t − t_i)`
+    /// from its last event, so times, positions and impulses differ in their last bits, and
+    /// the differences grow as collisions amplify them. Dumped side by side from the old and
+    /// new engines, System I's collisions (unordered pairs) were the same for the first
+    /// 247 723 (1.2 per disk); their times differed by at most 1.5×10⁻¹⁰
+    /// (relative) over the 72 107 collisions of the first 4×10⁵ events, and 3.4×10⁻⁸ just
+    /// before the first difference.
+    const SYSTEM_I: u64 = 0x8ceb_0363_b064_dd36;
+    const CHANNEL: u64 = 0x9ab4_25fb_57d2_a988;
+    const INTRUDER: u64 = 0xa976_6c22_f110_bdbe;
 
     fn system_i<C: Calendar>() -> Simulation<crate::boundary::LeesEdwards, ConstantRestitution, C> {
         let scene = crate::scenes::periodic::PeriodicScene::system_i(&[]).unwrap();

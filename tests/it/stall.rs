@@ -14,6 +14,10 @@ fn sticky_pairs_under_the_tc_model_stall_with_an_error() {
         "system.n_particles=2000".into(),
         "collision.restitution=0".into(),
         "collision.tc=1e-3".into(),
+        // When the first pair sticks depends on the run's last bits; with the 32-byte flight
+        // state it sticks at t = 0.0853, just before the default run's last collision, and
+        // the watchdog needs two stalled windows (2 × 20 N events) to conclude.
+        "run.sampling_collisions_per_particle=100".into(),
     ])
     .unwrap();
     match granular_edmd::scenes::periodic::run(&scene, None, &mut |_| {}) {
@@ -41,10 +45,21 @@ fn an_absorbing_wall_stall_names_the_wall() {
         ],
     )
     .unwrap();
+    let height = granular_edmd::boundary::Boundary::size(&scene.boundary())[1];
     match couette::run(&scene, None, &mut |_| {}) {
         Err(e @ Error::Stall { .. }) => {
             let text = e.to_string();
-            assert!(text.contains("at the top wall"), "{text}");
+            // Which wall the Zeno sequence starts at depends on the run's last bits; the
+            // message must name the one at the height it reports.
+            let y: f64 = text
+                .split("(x, y) = (")
+                .nth(1)
+                .and_then(|rest| rest.split(')').next())
+                .and_then(|xy| xy.split(", ").nth(1))
+                .and_then(|y| y.parse().ok())
+                .unwrap_or_else(|| panic!("no place in {text}"));
+            let wall = if y < 0.5 * height { "bottom" } else { "top" };
+            assert!(text.contains(&format!("at the {wall} wall")), "{text}");
             assert!(text.contains("`channel.wall_restitution`"), "{text}");
             assert!(!text.contains("collision."), "{text}");
         }

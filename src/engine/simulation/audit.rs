@@ -16,7 +16,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     fn overlap_at(&self, i: usize) -> Option<Error> {
         for w in 0..self.walls.len() {
             let gap = self.wall_gap(i, w);
-            if gap < -1e-12 * self.disks[i].radius {
+            if gap < -1e-12 * self.radius_of(i) {
                 return Some(Error::InvalidState(format!(
                     "particle {} overlaps the {} wall by {:.6e}",
                     self.ids[i],
@@ -25,12 +25,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 )));
             }
         }
-        let a = &self.disks[i];
+        let a = &self.flights[i];
         for j in self.neighbours(i) {
-            let b = &self.disks[j as usize];
+            let b = &self.flights[j as usize];
             if (j as usize) > i {
                 let (r, _) = self.nearest(a, b, self.now);
-                let sigma = self.contact_distance(a, b);
+                let sigma = self.contact_distance(i, j as usize);
                 if r[0] * r[0] + r[1] * r[1] < sigma * sigma * (1.0 - 1e-12) {
                     return Some(Error::InvalidState(format!(
                         "particles {} and {} overlap (distance {:.6e} < contact {sigma:.6e})",
@@ -47,9 +47,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Every particle that can touch `i` without either crossing a cell: its window's and
     /// the loose ones (all particles for a loose `i`). For diagnostics.
     pub(super) fn neighbours(&self, i: usize) -> impl Iterator<Item = u32> + '_ {
-        let a = &self.disks[i];
+        let a = &self.tags[i];
         let (all, loose, window) = if a.row == NONE {
-            (0..self.disks.len() as u32, &[][..], None)
+            (0..self.flights.len() as u32, &[][..], None)
         } else {
             let window = self.grid.window(a.row as usize, a.col as usize);
             (0..0, &self.loose[..], Some(window))
@@ -63,11 +63,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// in O(N) through the cells; `+∞` with fewer than two particles.
     pub fn min_gap(&self) -> f64 {
         let mut best = f64::INFINITY;
-        for (i, a) in self.disks.iter().enumerate() {
+        for (i, a) in self.flights.iter().enumerate() {
             for j in self.neighbours(i) {
-                let b = &self.disks[j as usize];
+                let b = &self.flights[j as usize];
                 if j as usize > i {
-                    let sigma = self.contact_distance(a, b);
+                    let sigma = self.contact_distance(i, j as usize);
                     let (r, _) = self.nearest(a, b, self.now);
                     best = best.min(((r[0] * r[0] + r[1] * r[1]).sqrt() - sigma) / sigma);
                 }
@@ -85,7 +85,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Returns the smallest relative gap `(|r| − σ)/σ`.
     #[doc(hidden)]
     pub fn audit(&self, overlap_tolerance: f64) -> std::result::Result<f64, String> {
-        let n = self.disks.len();
+        let n = self.flights.len();
         let pending = |i: usize| {
             let p = &self.plans[i];
             p.collision.min(p.crossing)
@@ -95,7 +95,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         for i in 0..n {
             for w in 0..self.walls.len() {
                 let id = self.ids[i];
-                let reach = self.walls[w].wall.reach(self.disks[i].radius);
+                let reach = self.walls[w].wall.reach(self.radius_of(i));
                 let gap = self.wall_gap(i, w) / reach;
                 min_gap = min_gap.min(gap);
                 if gap < -overlap_tolerance {
@@ -111,12 +111,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     ));
                 }
             }
-            let a = &self.disks[i];
-            let window = (a.row != NONE).then(|| self.grid.window(a.row as usize, a.col as usize));
+            let (a, tag) = (&self.flights[i], &self.tags[i]);
+            let window =
+                (tag.row != NONE).then(|| self.grid.window(tag.row as usize, tag.col as usize));
             for j in (i + 1)..n {
-                let b = &self.disks[j];
+                let (b, tag_b) = (&self.flights[j], &self.tags[j]);
                 let (id_a, id_b) = (self.ids[i], self.ids[j]);
-                let sigma = self.contact_distance(a, b);
+                let sigma = self.contact_distance(i, j);
                 let (r, _) = self.nearest(a, b, self.now);
                 let dist = (r[0] * r[0] + r[1] * r[1]).sqrt();
                 let gap = (dist - sigma) / sigma;
@@ -125,8 +126,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     return Err(format!("ids {id_a} and {id_b} overlap by {:.3e} σ", -gap));
                 }
                 let neighbours = match &window {
-                    Some(w) if b.row != NONE => {
-                        w.contains(self.grid.cell(b.row as usize, b.col as usize))
+                    Some(w) if tag_b.row != NONE => {
+                        w.contains(self.grid.cell(tag_b.row as usize, tag_b.col as usize))
                     }
                     _ => true, // a loose particle is every particle's neighbour
                 };
@@ -138,7 +139,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     }
                     continue;
                 }
-                let t = self.predict_pair(a, b);
+                let t = self.predict_pair(i, j);
                 let slack = 1e-9 * (1.0 + self.now.abs());
                 if t < pending(i).min(pending(j)) - slack {
                     return Err(format!(

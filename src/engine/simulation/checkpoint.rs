@@ -7,7 +7,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// continues bit-identically (the calendar is rebuilt; its order is a function of the
     /// pending times alone).
     pub fn checkpoint(&self) -> Vec<u8> {
-        let n = self.disks.len();
+        let n = self.flights.len();
         let slide_times: Vec<f64> = (0..self.global_slots())
             .map(|r| self.calendar.get(n + r))
             .collect();
@@ -30,8 +30,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 "format {format}, this build reads {STATE_FORMAT}"
             )));
         }
-        let n = sim.disks.len();
+        let n = sim.flights.len();
         let consistent = sim.plans.len() == n
+            && sim.tags.len() == n
             && sim.ids.len() == n
             && slide_times.len() == sim.global_slots()
             && sim.lists.fits(sim.grid.cell_count(), n)
@@ -43,18 +44,21 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             return Err(bad("arrays do not agree in length".into()));
         }
         // The arrays as deserialized lie wherever the decoder put them: onto huge pages.
-        pages::renew(&mut sim.disks);
+        pages::renew(&mut sim.flights);
+        pages::renew(&mut sim.tags);
         pages::renew(&mut sim.plans);
         pages::renew(&mut sim.ids);
         pages::renew(&mut sim.last_collision);
         pages::renew(&mut sim.streak);
         sim.lists.renew();
-        for d in &mut sim.disks {
-            let Some(species) = sim.species.get(d.species as usize) else {
-                return Err(bad(format!("unknown species {}", d.species)));
-            };
-            d.radius = species.radius;
+        if let Some(t) = sim
+            .tags
+            .iter()
+            .find(|t| t.species as usize >= sim.species.len())
+        {
+            return Err(bad(format!("unknown species {}", t.species)));
         }
+        sim.set_radii();
         sim.prefetch = prefetch_by_default(n);
         sim.calendar = C::with_slots(n + sim.global_slots());
         sim.calendar.set_prefetch(sim.prefetch);

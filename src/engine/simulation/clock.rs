@@ -2,14 +2,17 @@
 
 use super::*;
 
+/// Box lengths a disk may travel between two rebases (see [`Simulation::rebase_horizon`]).
+const HORIZON_BOXES: f64 = 4.0;
+
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Advances every particle to now and restarts the clock at zero, so that time-stamps
     /// stay small and exact however long the run; optionally re-sorts particles by cell.
     pub(super) fn rebase(&mut self) {
         let t = self.now;
-        for i in 0..self.disks.len() {
-            self.advance(i, t);
-            self.disks[i].t = 0.0;
+        for i in 0..self.flights.len() {
+            let (r, v) = self.flight(&self.flights[i], t);
+            self.set_flight(i, r, v, 0.0);
         }
         for p in &mut self.plans {
             p.collision -= t;
@@ -28,14 +31,47 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.epoch += t;
         self.now = 0.0;
         if self.counts.collision > 0 {
-            let n = self.disks.len() as f64;
+            let n = self.flights.len() as f64;
             self.mean_collision_interval = self.epoch * n / (2.0 * self.counts.collision as f64);
         }
         if self.reorder {
             self.sort_by_cell();
         }
+        self.rebase_at = self.rebase_horizon();
         self.events_since_rebase = 0;
         self.counts.rebase += 1;
+    }
+
+    /// The clock time by which the next rebase is due: when the fastest disk (lab frame, plus
+    /// a Lees–Edwards wrap's jump) could have travelled [`HORIZON_BOXES`] times the box's
+    /// shorter side, and, under gravity, when `½ |g| t²` reaches the smallest diameter. A
+    /// flight's anchor `r₀` then lies within a few box lengths of its position, so that
+    /// `r₀ + v t` keeps all but the last few bits, and a disk's height above a floor is as
+    /// exact as its last bounce's (a run's last bits decide whether tiny bounces on an
+    /// inelastic base end in a stall). Dense systems reach their event interval first; sparse
+    /// ones (a few disks bouncing under gravity) would otherwise extrapolate over thousands of
+    /// flights.
+    pub(super) fn rebase_horizon(&self) -> f64 {
+        let speed = self
+            .flights
+            .iter()
+            .map(|d| d.v0[0].abs().max(d.v0[1].abs()))
+            .fold(0.0, f64::max)
+            + self.shear_velocity.abs();
+        let reach = HORIZON_BOXES * self.size[0].min(self.size[1]);
+        let mut horizon = reach / speed;
+        if B::GRAVITY {
+            let g = self.boundary.gravity();
+            let g = g[0].abs().max(g[1].abs());
+            let diameter = 2.0
+                * self
+                    .species
+                    .iter()
+                    .map(|s| s.radius)
+                    .fold(f64::INFINITY, f64::min);
+            horizon = horizon.min((2.0 * diameter / g).sqrt());
+        }
+        self.now + horizon
     }
 
     /// Permutes particles so that each cell's particles sit together in memory, and
@@ -47,7 +83,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// [`Self::sort_by_cell`]'s permutation alone (the calendar is left as it was).
     pub(super) fn permute_by_cell(&mut self) {
-        let n = self.disks.len();
+        let n = self.flights.len();
         let order = self.scan_order();
         let mut new_index = vec![0u32; n];
         for (new, &old) in order.iter().enumerate() {
@@ -61,7 +97,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             }
         };
         // In place: the arrays keep the memory (and the huge pages) they were given.
-        pages::permute(&mut self.disks, &order);
+        pages::permute(&mut self.flights, &order);
+        pages::permute(&mut self.tags, &order);
+        if !self.radii.is_empty() {
+            pages::permute(&mut self.radii, &order);
+        }
         pages::permute(&mut self.plans, &order);
         for p in &mut self.plans {
             p.partner = remap(p.partner);

@@ -15,26 +15,31 @@ pub(super) struct Scan {
     pub(super) best: (f64, u32),
 }
 
+/// Position on a straight flight at clock `t` (x not folded).
+#[inline(always)]
+fn at(d: &Flight, t: f64) -> Vec2 {
+    [d.r0[0] + d.v0[0] * t, d.r0[1] + d.v0[1] * t]
+}
+
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     #[inline(always)]
-    pub(super) fn contact_distance(&self, a: &Disk, b: &Disk) -> f64 {
-        a.radius + b.radius
+    pub(super) fn contact_distance(&self, i: usize, j: usize) -> f64 {
+        self.radius_of(i) + self.radius_of(j)
     }
 
     /// Position and velocity of `d` at clock `t` (x not folded).
     #[inline(always)]
-    pub(super) fn flight(&self, d: &Disk, t: f64) -> (Vec2, Vec2) {
-        let dt = t - d.t;
+    pub(super) fn flight(&self, d: &Flight, t: f64) -> (Vec2, Vec2) {
         if B::GRAVITY {
-            fly(d.r, d.v, self.boundary.gravity(), dt)
+            fly(d.r0, d.v0, self.boundary.gravity(), t)
         } else {
-            ([d.r[0] + d.v[0] * dt, d.r[1] + d.v[1] * dt], d.v)
+            (at(d, t), d.v0)
         }
     }
 
     /// `r_b − r_a` and `v_b − v_a` at time `t`, through the nearest image in y, then in x.
     #[inline(always)]
-    pub(super) fn relative(&self, a: &Disk, b: &Disk, t: f64) -> (Vec2, Vec2) {
+    pub(super) fn relative(&self, a: &Flight, b: &Flight, t: f64) -> (Vec2, Vec2) {
         if B::GRAVITY {
             // Both accelerate alike: the relative motion is straight.
             let ((ra, va), (rb, vb)) = (self.flight(a, t), self.flight(b, t));
@@ -44,22 +49,18 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 t,
             )
         } else {
-            let da = t - a.t;
-            self.straight_from([a.r[0] + a.v[0] * da, a.r[1] + a.v[1] * da], a.v, b, t)
+            self.straight_from(at(a, t), a.v0, b, t)
         }
     }
 
     /// [`Self::relative`] without gravity, from `a`'s position `ra` at `t` (unfolded) and its
     /// velocity `va`: a scan over many `b` computes them once.
     #[inline(always)]
-    pub(super) fn straight_from(&self, ra: Vec2, va: Vec2, b: &Disk, t: f64) -> (Vec2, Vec2) {
-        let db = t - b.t;
+    pub(super) fn straight_from(&self, ra: Vec2, va: Vec2, b: &Flight, t: f64) -> (Vec2, Vec2) {
+        let rb = at(b, t);
         self.through_images(
-            [
-                (b.r[0] + b.v[0] * db) - ra[0],
-                (b.r[1] + b.v[1] * db) - ra[1],
-            ],
-            [b.v[0] - va[0], b.v[1] - va[1]],
+            [rb[0] - ra[0], rb[1] - ra[1]],
+            [b.v0[0] - va[0], b.v0[1] - va[1]],
             t,
         )
     }
@@ -91,13 +92,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// A search for `i`'s earliest collision, none found yet.
     #[inline(always)]
     pub(super) fn scan(&self, i: usize) -> Scan {
-        let a = &self.disks[i];
-        let da = self.now - a.t;
+        let a = &self.flights[i];
         Scan {
             i: i as u32,
-            ra: [a.r[0] + a.v[0] * da, a.r[1] + a.v[1] * da],
-            va: a.v,
-            radius: a.radius,
+            ra: at(a, self.now),
+            va: a.v0,
+            radius: self.radius_of(i),
             best: (f64::INFINITY, NONE),
         }
     }
@@ -109,12 +109,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if j == scan.i {
             return;
         }
-        let b = &self.disks[j as usize];
         let t = if B::GRAVITY || self.all_images {
-            self.predict_pair(&self.disks[scan.i as usize], b)
+            self.predict_pair(scan.i as usize, j as usize)
         } else {
+            let b = &self.flights[j as usize];
             let (r, v) = self.straight_from(scan.ra, scan.va, b, self.now);
-            self.now + contact_time_or_never(r, v, scan.radius + b.radius)
+            self.now + contact_time_or_never(r, v, scan.radius + self.radius_of(j as usize))
         };
         if t < scan.best.0 {
             scan.best = (t, j);
@@ -123,7 +123,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Like [`Self::relative`], but through the image that is nearest in distance (they differ
     /// only in small boxes, where every image is a candidate).
-    pub(super) fn nearest(&self, a: &Disk, b: &Disk, t: f64) -> (Vec2, Vec2) {
+    pub(super) fn nearest(&self, a: &Flight, b: &Flight, t: f64) -> (Vec2, Vec2) {
         let (r, v) = self.relative(a, b, t);
         if !self.all_images || B::WALLS {
             return (r, v);
@@ -140,11 +140,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         best
     }
 
-    /// Absolute time at which disks `a` and `b` touch (`+∞` if never), predicted from now.
+    /// Absolute time at which disks `i` and `j` touch (`+∞` if never), predicted from now.
     #[inline(always)]
-    pub(super) fn predict_pair(&self, a: &Disk, b: &Disk) -> f64 {
-        let sigma = self.contact_distance(a, b);
-        let (r, v) = self.relative(a, b, self.now);
+    pub(super) fn predict_pair(&self, i: usize, j: usize) -> f64 {
+        let sigma = self.contact_distance(i, j);
+        let (r, v) = self.relative(&self.flights[i], &self.flights[j], self.now);
         if !self.all_images {
             return self.now + contact_time_or_never(r, v, sigma);
         }
@@ -166,38 +166,40 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// The cell `(row, column)` containing particle `i` (from its current position).
     pub(super) fn locate(&self, i: usize) -> (usize, usize) {
-        let d = &self.disks[i];
-        let row = self.grid.row_of(d.r[1]);
-        (row, self.grid.col_of(row, d.r[0], d.t))
+        let (r, _) = self.flight(&self.flights[i], self.now);
+        let row = self.grid.row_of(r[1]);
+        (row, self.grid.col_of(row, r[0], self.now))
     }
 
     /// Next cell crossing of particle `i`: (absolute time, kind, no bump).
     pub(super) fn predict_crossing(&self, i: usize) -> (f64, Transit, u32) {
-        let d = &self.disks[i];
-        if d.row == NONE {
+        let tag = &self.tags[i];
+        if tag.row == NONE {
             return (f64::INFINITY, Transit::Cross(Side::XPlus), NONE);
         }
-        let (row, col) = (d.row as usize, d.col as usize);
+        let (row, col) = (tag.row as usize, tag.col as usize);
         let (w, h) = (self.grid.w, self.grid.h);
+        let t = self.now;
+        let (r, v) = self.flight(&self.flights[i], t);
         let xi = fold_centered(
-            d.r[0] - self.grid.row_x(row, d.t) - col as f64 * w,
+            r[0] - self.grid.row_x(row, t) - col as f64 * w,
             self.size[0],
         );
-        let vxi = d.v[0] - self.grid.speed[row];
-        let yi = d.r[1] - row as f64 * h;
+        let vxi = v[0] - self.grid.speed[row];
+        let yi = r[1] - row as f64 * h;
         if B::GRAVITY {
             // Parabolas: the first exit from the cell, [0, w] × [0, h]; walls close the grid
             // below, and the top row holds everything above it.
             let g = self.boundary.gravity();
             let (tx, up_x) = exit_time(xi, vxi, g[0], w, [false, false]);
             let open = [row == 0, row + 1 == self.grid.nrows];
-            let (ty, up_y) = exit_time(yi, d.v[1], g[1], h, open);
+            let (ty, up_y) = exit_time(yi, v[1], g[1], h, open);
             let (dt, side) = if tx <= ty {
                 (tx, if up_x { Side::XPlus } else { Side::XMinus })
             } else {
                 (ty, if up_y { Side::YPlus } else { Side::YMinus })
             };
-            return (d.t + dt, Transit::Cross(side), NONE);
+            return (t + dt, Transit::Cross(side), NONE);
         }
         let (tx, kx) = if vxi > 0.0 {
             ((w - xi) / vxi, Side::XPlus)
@@ -206,10 +208,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         } else {
             (f64::INFINITY, Side::XPlus)
         };
-        let (mut ty, ky) = if d.v[1] > 0.0 {
-            ((h - yi) / d.v[1], Side::YPlus)
-        } else if d.v[1] < 0.0 {
-            (yi / -d.v[1], Side::YMinus)
+        let (mut ty, ky) = if v[1] > 0.0 {
+            ((h - yi) / v[1], Side::YPlus)
+        } else if v[1] < 0.0 {
+            (yi / -v[1], Side::YMinus)
         } else {
             (f64::INFINITY, Side::YPlus)
         };
@@ -225,26 +227,27 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             }
         }
         let (dt, side) = if tx <= ty { (tx, kx) } else { (ty, ky) };
-        (d.t + dt.max(0.0), Transit::Cross(side), NONE)
+        (t + dt.max(0.0), Transit::Cross(side), NONE)
     }
 
     /// Next contact of particle `i` with wall `w` (or the time to re-predict it):
     /// (absolute time, kind, bump). Under gravity, bump contacts after `before` (an event the
     /// disk has anyway) are not looked for: each costs a quartic.
     pub(super) fn predict_wall(&self, i: usize, w: usize, before: f64) -> (f64, Transit, u32) {
-        let d = &self.disks[i];
         let s = &self.walls[w];
-        let radius = d.radius;
+        let radius = self.radius_of(i);
         let kind = Transit::Wall(w as u8);
         let mut best = (f64::INFINITY, kind, NONE);
-        let vn = s.normal * d.v[1];
+        let t = self.now;
+        let (p, v) = self.flight(&self.flights[i], t);
+        let vn = s.normal * v[1];
         if B::GRAVITY {
-            let gap = s.normal * (d.r[1] - s.y) - radius;
+            let gap = s.normal * (p[1] - s.y) - radius;
             let an = s.normal * self.boundary.gravity()[1];
-            best.0 = d.t + reach_time(gap, -vn, -an);
+            best.0 = t + reach_time(gap, -vn, -an);
         } else if vn < 0.0 {
-            let gap = s.normal * (d.r[1] - s.y) - radius;
-            best.0 = d.t + (gap / -vn).max(0.0);
+            let gap = s.normal * (p[1] - s.y) - radius;
+            best.0 = t + (gap / -vn).max(0.0);
         }
         if s.bumps == 0 {
             return best;
@@ -252,15 +255,13 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if B::GRAVITY {
             return self.predict_bumps_under_gravity(i, w, best, before);
         }
-        let t = self.now;
-        let dt = t - d.t;
-        let (x, y) = (d.r[0] + d.v[0] * dt, d.r[1] + d.v[1] * dt);
+        let [x, y] = p;
         let lx = self.size[0];
         let xr = fold(x - s.displacement(t), lx);
         let reach = radius + s.bump_radius;
         let k0 = (xr / s.pitch).floor() as i64;
         let span = ((reach + self.bump_margin) / s.pitch).ceil() as i64;
-        let v = [s.speed - d.v[0], -d.v[1]];
+        let v = [s.speed - v[0], -v[1]];
         for k in (k0 - span)..=(k0 + 1 + span) {
             let r = [k as f64 * s.pitch - xr, s.y - y];
             if let Some(dt) = contact_time(r, v, reach)
@@ -286,10 +287,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         mut best: (f64, Transit, u32),
         before: f64,
     ) -> (f64, Transit, u32) {
-        let (d, s) = (&self.disks[i], &self.walls[w]);
-        let radius = d.radius;
+        let s = &self.walls[w];
+        let radius = self.radius_of(i);
         let t = self.now;
-        let ((p, v), g) = (self.flight(d, t), self.boundary.gravity());
+        let ((p, v), g) = (self.flight(&self.flights[i], t), self.boundary.gravity());
         let xr = fold(p[0] - s.displacement(t), self.size[0]);
         let reach = radius + s.bump_radius;
         let k0 = (xr / s.pitch).floor() as i64;

@@ -137,18 +137,23 @@ enum Side {
     YMinus,
 }
 
-/// Hot per-particle state, one cache line: all a pair test reads.
-#[repr(C, align(64))]
+/// A disk's flight, half a cache line: all a pair test reads (with the radius, in mixtures).
+///
+/// Stored as the straight path's position at clock zero, `r₀ = r(t) − v t` (under gravity the
+/// parabola's `r₀` and `v₀`, `r(t) = r₀ + v₀ t + ½ g t²`), so that no time stamp is needed and a
+/// disk is moved only when its velocity changes; the clock's rebases keep `t` small.
+#[repr(C, align(32))]
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
-struct Disk {
-    r: Vec2,
-    v: Vec2,
-    /// Time at which `r` is valid.
-    t: f64,
-    /// The species' radius, kept here so that a pair test reads nothing else (not saved in
-    /// checkpoints: restoring sets it from the species).
-    #[serde(skip)]
-    radius: f64,
+struct Flight {
+    /// Position at clock zero (x folded into the box when the flight is set).
+    r0: Vec2,
+    /// Velocity (at clock zero under gravity).
+    v0: Vec2,
+}
+
+/// A disk's bookkeeping, read by its own events only (a quarter of a cache line).
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+struct Tag {
     /// Bumped whenever the velocity changes; stale predictions compare it.
     counter: u32,
     species: u32,
@@ -332,7 +337,15 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     #[serde(skip)]
     calendar: C,
     species: Vec<SpeciesData>,
-    disks: Vec<Disk>,
+    /// Flights and bookkeeping per particle, in the internal order.
+    flights: Vec<Flight>,
+    tags: Vec<Tag>,
+    /// Radius per particle in mixtures; empty when all disks share [`Self::radius`] (set from
+    /// the species, not saved in checkpoints).
+    #[serde(skip)]
+    radii: Vec<f64>,
+    #[serde(skip)]
+    radius: f64,
     plans: Vec<Plan>,
     /// Caller's index of each particle (internal order changes when particles are re-sorted).
     ids: Vec<u32>,
@@ -354,6 +367,9 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     counts: EventCounts,
     events_since_rebase: u64,
     rebase_interval: u64,
+    /// Clock time by which the next rebase is due whatever the events (see
+    /// [`Self::rebase_horizon`]).
+    rebase_at: f64,
     reorder: bool,
     /// See [`EngineOptions::prefetch`] (a speed setting: not saved in checkpoints, a restored
     /// simulation makes the automatic choice).
@@ -388,7 +404,7 @@ fn no_limit() -> u64 {
 }
 
 /// Version of [`Simulation::checkpoint`]'s byte layout (bumped whenever it changes).
-pub const STATE_FORMAT: u32 = 5;
+pub const STATE_FORMAT: u32 = 6;
 
 impl<B: Boundary, L: CollisionLaw> Simulation<B, L> {
     /// Builds a simulation from explicit particles at time 0, with the default event
@@ -535,7 +551,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             })
             .collect();
         let bump_margin = walls.iter().map(|w| w.pitch).fold(grid.w, f64::max);
-        let mut disks = pages::with_capacity(particles.len());
+        let mut flights = pages::with_capacity(particles.len());
+        let mut tags = pages::with_capacity(particles.len());
         for (i, p) in particles.iter().enumerate() {
             let [x, y] = p.position;
             if !(p.position.iter().chain(&p.velocity).all(|v| v.is_finite())) {
@@ -555,18 +572,18 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     p.species
                 )));
             }
-            disks.push(Disk {
-                r: p.position,
-                v: p.velocity,
-                t: 0.0,
-                radius: 0.5 * species[p.species as usize].diameter,
+            flights.push(Flight {
+                r0: p.position,
+                v0: p.velocity,
+            });
+            tags.push(Tag {
                 counter: 0,
                 species: p.species,
                 row: 0,
                 col: 0,
             });
         }
-        let n = disks.len();
+        let n = flights.len();
         let species_data = species
             .iter()
             .map(|s| SpeciesData {
@@ -583,7 +600,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             law,
             calendar: C::with_slots(n + nrows + usize::from(B::WALLS)),
             species: species_data,
-            disks,
+            flights,
+            tags,
+            radii: Vec::new(),
+            radius: 0.0,
             plans: pages::filled(n, NO_PLAN),
             ids: pages::collected(0..n as u32),
             last_collision,
@@ -598,6 +618,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             counts: EventCounts::default(),
             events_since_rebase: 0,
             rebase_interval,
+            rebase_at: f64::INFINITY,
             reorder: options.reorder,
             prefetch: options.prefetch.unwrap_or_else(|| prefetch_by_default(n)),
             mean_collision_interval: f64::INFINITY,
@@ -613,10 +634,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             deadline: None,
             spins: None,
         };
+        sim.set_radii();
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
             if sim.loose.contains(&(i as u32)) {
-                sim.disks[i].row = NONE;
+                sim.tags[i].row = NONE;
                 continue;
             }
             let (row, col) = sim.locate(i);
@@ -635,7 +657,31 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         sim.mean_collision_interval = scales.collision_interval();
         sim.stall = StallWatch::start(0, scales.event_rate_bound);
         sim.predict_all(threads);
+        sim.rebase_at = sim.rebase_horizon();
         Ok(sim)
+    }
+
+    /// Sets the radii from the species: one shared radius, or one per particle in mixtures
+    /// (a pair test then reads one more array).
+    fn set_radii(&mut self) {
+        let radius_of = |t: &Tag| self.species[t.species as usize].radius;
+        let first = self.tags.first().map_or(0.0, radius_of);
+        if self.tags.iter().all(|t| radius_of(t) == first) {
+            (self.radius, self.radii) = (first, Vec::new());
+        } else {
+            (self.radius, self.radii) =
+                (f64::NAN, pages::collected(self.tags.iter().map(radius_of)));
+        }
+    }
+
+    /// Radius of particle `i`.
+    #[inline(always)]
+    fn radius_of(&self, i: usize) -> f64 {
+        if self.radii.is_empty() {
+            self.radius
+        } else {
+            self.radii[i]
+        }
     }
 
     /// Absolute simulation time.
@@ -645,12 +691,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Number of particles.
     pub fn len(&self) -> usize {
-        self.disks.len()
+        self.flights.len()
     }
 
     /// Whether there are no particles.
     pub fn is_empty(&self) -> bool {
-        self.disks.is_empty()
+        self.flights.is_empty()
     }
 
     /// Event counts so far.
@@ -672,7 +718,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// that tracks what the one before did not (collision histories, collapse streaks) starts
     /// them empty: no collision counts as recent.
     pub fn set_law(&mut self, law: L) {
-        let n = self.disks.len();
+        let n = self.flights.len();
         if law.tracks_history() && self.last_collision.len() != n {
             self.last_collision = history(&law, n);
         }
@@ -692,7 +738,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// the kind a scene chose. The event sequence does not change (every calendar yields the
     /// same order, ties to the lowest slot).
     pub fn use_calendar(&mut self, make: impl FnOnce(usize) -> C) {
-        let slots = self.disks.len() + self.global_slots();
+        let slots = self.flights.len() + self.global_slots();
         let mut calendar = make(slots);
         calendar.set_prefetch(self.prefetch);
         for s in 0..slots {
@@ -704,14 +750,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// The same simulation under another kind of collision law (e.g. an elastic start that
     /// continues inelastic). Histories start empty: no collision counts as recent.
     pub fn with_law<L2: CollisionLaw>(self, law: L2) -> Simulation<B, L2, C> {
-        let n = self.disks.len();
+        let n = self.flights.len();
         let (last_collision, streak) = (history(&law, n), collapse_streaks(&law, n));
         Simulation {
             boundary: self.boundary,
             law,
             calendar: self.calendar,
             species: self.species,
-            disks: self.disks,
+            flights: self.flights,
+            tags: self.tags,
+            radii: self.radii,
+            radius: self.radius,
             plans: self.plans,
             ids: self.ids,
             last_collision,
@@ -727,6 +776,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             counts: self.counts,
             events_since_rebase: self.events_since_rebase,
             rebase_interval: self.rebase_interval,
+            rebase_at: self.rebase_at,
             reorder: self.reorder,
             prefetch: self.prefetch,
             mean_collision_interval: self.mean_collision_interval,
@@ -785,9 +835,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 velocity: [0.0; 2],
                 species: 0
             };
-            self.disks.len()
+            self.flights.len()
         ];
-        for (d, &id) in self.disks.iter().zip(&self.ids) {
+        for ((d, tag), &id) in self.flights.iter().zip(&self.tags).zip(&self.ids) {
             let (mut r, mut v) = self.flight(d, now);
             // A particle exactly at its wrap time is still on the old side; report it inside.
             if B::SHEARED && r[1] >= self.size[1] {
@@ -805,7 +855,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             out[id as usize] = Particle {
                 position: r,
                 velocity: v,
-                species: d.species,
+                species: tag.species,
             };
         }
         out
@@ -813,14 +863,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Peculiar velocities `v − u(y)` and masses, in id order.
     pub fn peculiar_velocities(&self) -> Vec<(Vec2, f64)> {
-        let mut out = vec![([0.0; 2], 0.0); self.disks.len()];
-        for (d, &id) in self.disks.iter().zip(&self.ids) {
+        let mut out = vec![([0.0; 2], 0.0); self.flights.len()];
+        for ((d, tag), &id) in self.flights.iter().zip(&self.tags).zip(&self.ids) {
             // `v_x − γ y` is invariant under the Lees–Edwards wrap, so the unfolded y serves.
             let (r, v) = self.flight(d, self.now);
             let u = self.boundary.streaming_velocity(r[1]);
             out[id as usize] = (
                 [v[0] - u, v[1]],
-                1.0 / self.species[d.species as usize].inv_mass,
+                1.0 / self.species[tag.species as usize].inv_mass,
             );
         }
         out
@@ -829,7 +879,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Bytes held by the engine's arrays.
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
-        self.disks.capacity() * size_of::<Disk>()
+        self.flights.capacity() * size_of::<Flight>()
+            + self.tags.capacity() * size_of::<Tag>()
+            + self.radii.capacity() * 8
             + self.plans.capacity() * size_of::<Plan>()
             + self.ids.capacity() * 4
             + self.last_collision.capacity() * 8
@@ -854,7 +906,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Executes the next event.
     pub fn step<O: Observer>(&mut self, observer: &mut O) -> Result<EventKind> {
-        if self.events_since_rebase >= self.rebase_interval {
+        if self.events_since_rebase >= self.rebase_interval || self.now >= self.rebase_at {
             if self.counts.total() >= self.event_limit {
                 return Err(Error::EventLimit {
                     events: self.counts.total(),
@@ -878,13 +930,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             return Err(Error::NoEvents);
         }
         self.now = t;
-        let n = self.disks.len();
+        let n = self.flights.len();
         if self.prefetch
             && let Some(next) = self.calendar.upcoming()
             && next < n
         {
             prefetch(&self.plans[next]);
-            prefetch(&self.disks[next]);
+            prefetch(&self.flights[next]);
+            prefetch(&self.tags[next]);
         }
         if slot >= n + self.grid.nrows {
             self.update_walls();
@@ -915,7 +968,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     Ok(EventKind::Wall)
                 }
             }
-        } else if self.disks[plan.partner as usize].counter != plan.partner_counter {
+        } else if self.tags[plan.partner as usize].counter != plan.partner_counter {
             self.rescan(slot);
             self.counts.stale += 1;
             Ok(EventKind::Stale)
@@ -930,12 +983,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     fn insert(&mut self, i: usize, row: usize, col: usize) {
         self.lists.insert(self.grid.cell(row, col), i as u32);
-        let d = &mut self.disks[i];
+        let d = &mut self.tags[i];
         (d.row, d.col) = (row as u32, col as u32);
     }
 
     fn remove(&mut self, i: usize) {
-        let d = &self.disks[i];
+        let d = &self.tags[i];
         self.lists
             .remove(self.grid.cell(d.row as usize, d.col as usize), i as u32);
     }
@@ -952,7 +1005,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// its arrays; its order of events, ties to the lowest slot, does not depend on the order
     /// of insertion).
     fn schedule_particles(&mut self) {
-        for i in 0..self.disks.len() {
+        for i in 0..self.flights.len() {
             self.schedule(i);
         }
     }
@@ -988,7 +1041,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     batch.iter().for_each(|&k| self.test(&mut scan, k));
                     len = 0;
                 }
-                prefetch(&self.disks[j as usize]);
+                prefetch(&self.flights[j as usize]);
                 batch[len] = j;
                 len += 1;
                 j = self.lists.after(j);
@@ -1008,7 +1061,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         plan.collision = time;
         plan.partner = partner;
         if partner != NONE {
-            plan.partner_counter = self.disks[partner as usize].counter;
+            plan.partner_counter = self.tags[partner as usize].counter;
         }
         plan
     }
@@ -1022,9 +1075,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// What [`Self::rescan`] plans for `i`, without changing anything.
     #[inline]
     fn fresh_plan(&self, i: usize) -> Plan {
-        let d = &self.disks[i];
+        let d = &self.tags[i];
         let best = if d.row == NONE {
-            self.best_of(i, 0..self.disks.len() as u32)
+            self.best_of(i, 0..self.flights.len() as u32)
         } else {
             let window = self.grid.window(d.row as usize, d.col as usize);
             self.best_in(i, window)
@@ -1057,7 +1110,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     fn next_transit(&self, i: usize, collision: f64) -> (f64, Transit, u32) {
         let mut next = self.predict_crossing(i);
         if B::WALLS {
-            let row = self.disks[i].row;
+            let row = self.tags[i].row;
             let bits = if row == NONE {
                 0b11
             } else {
@@ -1098,7 +1151,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let shift = self.shift_at(self.now);
         for ifc in 0..self.grid.nrows {
             let t = self.next_slide(ifc, shift);
-            self.calendar.set(self.disks.len() + ifc, t);
+            self.calendar.set(self.flights.len() + ifc, t);
         }
     }
 
@@ -1130,27 +1183,32 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     // ---- events -----------------------------------------------------------------------
 
-    /// Moves particle `i` to time `t` along its straight path (x folded into the box).
+    /// Sets particle `i`'s flight so that it is at `r` (x folded into the box here) with
+    /// velocity `v` at clock `t`.
     #[inline]
-    fn advance(&mut self, i: usize, t: f64) {
-        let lx = self.size[0];
-        if B::GRAVITY {
-            let (r, v) = self.flight(&self.disks[i], t);
-            let d = &mut self.disks[i];
-            (d.r, d.v, d.t) = ([fold(r[0], lx), r[1]], v, t);
-            return;
-        }
-        let d = &mut self.disks[i];
-        let dt = t - d.t;
-        d.r[0] = fold(d.r[0] + d.v[0] * dt, lx);
-        d.r[1] += d.v[1] * dt;
-        d.t = t;
+    fn set_flight(&mut self, i: usize, r: Vec2, v: Vec2, t: f64) {
+        let x = fold(r[0], self.size[0]);
+        self.flights[i] = if B::GRAVITY {
+            // r(τ) = r₀ + v₀ τ + ½ g τ²: v₀ = v − g t and r₀ = r − (v − ½ g t) t.
+            let g = self.boundary.gravity();
+            Flight {
+                r0: [
+                    x - (v[0] - 0.5 * g[0] * t) * t,
+                    r[1] - (v[1] - 0.5 * g[1] * t) * t,
+                ],
+                v0: [v[0] - g[0] * t, v[1] - g[1] * t],
+            }
+        } else {
+            Flight {
+                r0: [x - v[0] * t, r[1] - v[1] * t],
+                v0: v,
+            }
+        };
     }
 
     fn cross(&mut self, i: usize, side: Side) {
         let t = self.now;
-        self.advance(i, t);
-        let (row, col) = (self.disks[i].row as usize, self.disks[i].col as usize);
+        let (row, col) = (self.tags[i].row as usize, self.tags[i].col as usize);
         let ncols = self.grid.ncols;
         let (new_row, new_col) = match side {
             Side::XPlus => (row, if col + 1 == ncols { 0 } else { col + 1 }),
@@ -1163,19 +1221,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     self.grid.below(row)
                 };
                 let wrapped = if up { new_row == 0 } else { row == 0 };
+                let (mut r, mut v) = self.flight(&self.flights[i], t);
                 if wrapped {
                     let sign = if up { -1.0 } else { 1.0 };
-                    let shift = self.shift_at(t);
-                    let (lx, ly, u) = (self.size[0], self.size[1], self.shear_velocity);
-                    let d = &mut self.disks[i];
-                    d.r[1] += sign * ly;
+                    r[1] += sign * self.size[1];
                     if B::SHEARED {
-                        d.r[0] = fold(d.r[0] + sign * shift, lx);
-                        d.v[0] += sign * u;
+                        r[0] += sign * self.shift_at(t);
+                        v[0] += sign * self.shear_velocity;
                     }
+                    self.set_flight(i, r, v, t);
                 }
-                let x = self.disks[i].r[0];
-                (new_row, self.grid.col_of(new_row, x, t))
+                (new_row, self.grid.col_of(new_row, r[0], t))
             }
         };
         self.remove(i);
@@ -1184,7 +1240,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         // In a small box every image is a candidate, and which images are near changes as
         // the particle moves: re-predict against everything at each crossing.
         let candidate_valid = !self.all_images
-            && (p.partner == NONE || self.disks[p.partner as usize].counter == p.partner_counter);
+            && (p.partner == NONE || self.tags[p.partner as usize].counter == p.partner_counter);
         let best = if !candidate_valid {
             let window = self.grid.window(new_row, new_col);
             self.best_in(i, window)
@@ -1229,7 +1285,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 let mut b = self.lists.first(upper);
                 while b != NONE {
                     let (ia, ib) = (a as usize, b as usize);
-                    let t = self.predict_pair(&self.disks[ia], &self.disks[ib]);
+                    let t = self.predict_pair(ia, ib);
                     if t < self.plans[ia].collision {
                         self.set_candidate(ia, (t, b));
                         self.schedule(ia);
@@ -1244,21 +1300,20 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             }
         }
         let t = self.next_slide(ifc, shift);
-        self.calendar.set(self.disks.len() + ifc, t);
+        self.calendar.set(self.flights.len() + ifc, t);
     }
 
     fn collide<O: Observer>(&mut self, i: usize, j: usize, observer: &mut O) -> Result<()> {
         let t = self.now;
-        self.advance(i, t);
-        self.advance(j, t);
-        let (a, b) = (self.disks[i], self.disks[j]);
+        let (a, b) = (self.flights[i], self.flights[j]);
+        let ((ra, va), (rb, vb)) = (self.flight(&a, t), self.flight(&b, t));
         let (r, v) = self.nearest(&a, &b, t);
         // Collide with j's image: its velocity differs from j's by the image velocity.
-        let image = [v[0] - (b.v[0] - a.v[0]), v[1] - (b.v[1] - a.v[1])];
-        let (mut vi, mut vj) = (a.v, [b.v[0] + image[0], b.v[1] + image[1]]);
+        let image = [v[0] - (vb[0] - va[0]), v[1] - (vb[1] - va[1])];
+        let (mut vi, mut vj) = (va, [vb[0] + image[0], vb[1] + image[1]]);
         let (inv_mi, inv_mj) = (
-            self.species[a.species as usize].inv_mass,
-            self.species[b.species as usize].inv_mass,
+            self.species[self.tags[i].species as usize].inv_mass,
+            self.species[self.tags[j].species as usize].inv_mass,
         );
         let (since_i, since_j) = if self.law.tracks_history() {
             (t - self.last_collision[i], t - self.last_collision[j])
@@ -1270,15 +1325,15 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             law.restitution(gn, since_i, since_j)
         }) {
             self.spin_kick(i, j, [&mut vi, &mut vj], &mut impulse);
-            self.disks[i].v = vi;
-            self.disks[j].v = [vj[0] - image[0], vj[1] - image[1]];
+            self.set_flight(i, ra, vi, t);
+            self.set_flight(j, rb, [vj[0] - image[0], vj[1] - image[1]], t);
             observer.collision(&CollisionRecord {
                 time: self.epoch + t,
                 i: self.ids[i],
                 j: self.ids[j],
-                position_i: a.r,
+                position_i: [fold(ra[0], self.size[0]), ra[1]],
                 contact: r,
-                velocities_before: [a.v, b.v],
+                velocities_before: [va, vb],
                 impulse,
             });
         }
@@ -1289,8 +1344,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.last_collision[i] = t;
             self.last_collision[j] = t;
         }
-        self.disks[i].counter = self.disks[i].counter.wrapping_add(1);
-        self.disks[j].counter = self.disks[j].counter.wrapping_add(1);
+        self.tags[i].counter = self.tags[i].counter.wrapping_add(1);
+        self.tags[j].counter = self.tags[j].counter.wrapping_add(1);
         self.rescan(i);
         self.rescan(j);
         Ok(())

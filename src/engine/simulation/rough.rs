@@ -42,7 +42,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 "reduced moment of inertia {q}: 4I/(mσ²) lies in (0, 1] (½ for a uniform disk)"
             )));
         }
-        let n = self.disks.len();
+        let n = self.flights.len();
         let mut omega = vec![0.0; n];
         if let Some(w) = spins {
             if w.len() != n || w.iter().any(|x| !x.is_finite()) {
@@ -98,7 +98,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let n = s.omega.len() as f64;
         let mean = s.omega.iter().sum::<f64>() / n;
         let sum: f64 = self
-            .disks
+            .tags
             .iter()
             .zip(&s.omega)
             .map(|(d, w)| self.moment(s, d) * (w - mean).powi(2))
@@ -118,7 +118,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let Some(s) = self.spins.as_ref() else {
             return 0.0;
         };
-        self.disks
+        self.tags
             .iter()
             .zip(&s.omega)
             .map(|(d, w)| 0.5 * self.moment(s, d) * w * w)
@@ -126,7 +126,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     }
 
     /// A disk's moment of inertia `q m R²`.
-    fn moment(&self, s: &Spins, d: &Disk) -> f64 {
+    fn moment(&self, s: &Spins, d: &Tag) -> f64 {
         let sp = &self.species[d.species as usize];
         s.inertia[d.species as usize] * sp.radius * sp.radius / sp.inv_mass
     }
@@ -147,12 +147,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let Some(s) = self.spins.as_mut().filter(|_| !rule.is_smooth()) else {
             return 0.0;
         };
-        let d = &self.disks[i];
-        let sp = d.species as usize;
+        let sp = self.tags[i].species as usize;
+        let radius = self.species[sp].radius;
         let inv_mass = self.species[sp].inv_mass;
         let q = s.inertia[sp];
         let pair = Pair {
-            radius: [d.radius, 1.0],
+            radius: [radius, 1.0],
             inv_mass: [inv_mass, 0.0],
             inertia: [q, 1.0],
         };
@@ -169,7 +169,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             rule,
         );
         s.omega[i] = w;
-        0.5 * q * d.radius * d.radius / inv_mass * (w0 * w0 - w * w)
+        0.5 * q * radius * radius / inv_mass * (w0 * w0 - w * w)
     }
 
     /// The tangential part of the collision of disks `i` and `j` (velocities `v`, image
@@ -185,10 +185,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let Some(s) = self.spins.as_mut().filter(|s| !s.rule.is_smooth()) else {
             return;
         };
-        let (a, b) = (&self.disks[i], &self.disks[j]);
-        let (si, sj) = (a.species as usize, b.species as usize);
+        let (si, sj) = (self.tags[i].species as usize, self.tags[j].species as usize);
         let pair = Pair {
-            radius: [a.radius, b.radius],
+            radius: [self.species[si].radius, self.species[sj].radius],
             inv_mass: [self.species[si].inv_mass, self.species[sj].inv_mass],
             inertia: [s.inertia[si], s.inertia[sj]],
         };

@@ -5,8 +5,8 @@ use super::*;
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Vector from bump `k` of wall `w` to particle `i` at clock `t` (nearest image in x).
     pub(super) fn bump_to_disk(&self, i: usize, w: usize, k: u32, t: f64) -> Vec2 {
-        let (d, s) = (&self.disks[i], &self.walls[w]);
-        let (p, _) = self.flight(d, t);
+        let s = &self.walls[w];
+        let (p, _) = self.flight(&self.flights[i], t);
         let bx = s.displacement(t) + k as f64 * s.pitch;
         [fold_centered(p[0] - bx, self.size[0]), p[1] - s.y]
     }
@@ -19,10 +19,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         observer: &mut O,
     ) {
         let t = self.now;
-        self.advance(i, t);
-        let d = self.disks[i];
+        let (r, v0) = self.flight(&self.flights[i], t);
+        let species = self.tags[i].species as usize;
         let s = self.walls[w];
-        let radius = d.radius;
+        let radius = self.radius_of(i);
         // Rough disks take the wall's rule for rough disks (after a smooth reflection).
         let rough = self.spins.is_some();
         let (n, beta) = if bump == NONE {
@@ -48,7 +48,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             } else {
                 f64::INFINITY
             };
-            let g_n = -((d.v[0] - exact) * n[0] + d.v[1] * n[1]);
+            let g_n = -((v0[0] - exact) * n[0] + v0[1] * n[1]);
             if self.law.nominal() < 1.0 && self.law.restitution(g_n, since, f64::INFINITY) == 1.0 {
                 e = 1.0;
             }
@@ -57,9 +57,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             }
         }
         let receding = |v: Vec2| (v[0] - s.speed) * n[0] + v[1] * n[1] >= 0.0;
-        let (u, v) = match reflect(d.v, n, exact, e, beta) {
+        let (u, v) = match reflect(v0, n, exact, e, beta) {
             Some(v) if receding(v) => (exact, Some(v)),
-            _ => (s.speed, reflect(d.v, n, s.speed, e, beta)),
+            _ => (s.speed, reflect(v0, n, s.speed, e, beta)),
         };
         // Leave with at least a round-off-proof normal speed relative to the moving surface
         // (10⁻⁹ of the approach speed; matters only for e_w ≈ 0): otherwise the next
@@ -67,7 +67,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         // touching and approaching and hit it again and again at the same instant.
         let v = v.map(|mut v| {
             let g_n = (v[0] - s.speed) * n[0] + v[1] * n[1];
-            let g_in = ((d.v[0] - s.speed) * n[0] + d.v[1] * n[1]).abs();
+            let g_in = ((v0[0] - s.speed) * n[0] + v0[1] * n[1]).abs();
             let floor = 1e-9 * g_in;
             if g_n < floor {
                 v[0] += (floor - g_n) * n[0];
@@ -76,28 +76,28 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             v
         });
         if let Some(mut v) = v {
-            let m = 1.0 / self.species[d.species as usize].inv_mass;
-            let g_n = -((d.v[0] - u) * n[0] + d.v[1] * n[1]);
+            let m = 1.0 / self.species[species].inv_mass;
+            let g_n = -((v0[0] - u) * n[0] + v0[1] * n[1]);
             let contact = super::rough::WallContact { u, n, e, g_n };
             let rotational_loss = self.wall_spin_kick(i, &mut v, contact, &s.wall.rough);
-            let (g0, g1) = ([d.v[0] - u, d.v[1]], [v[0] - u, v[1]]);
+            let (g0, g1) = ([v0[0] - u, v0[1]], [v[0] - u, v[1]]);
             let energy_lost =
                 0.5 * m * (g0[0] * g0[0] + g0[1] * g0[1] - g1[0] * g1[0] - g1[1] * g1[1])
                     + rotational_loss;
-            self.disks[i].v = v;
+            self.set_flight(i, r, v, t);
             observer.wall(&WallRecord {
                 time: self.epoch + t,
                 particle: self.ids[i],
                 wall: w as u8,
                 bump: (bump != NONE).then_some(bump),
-                position: d.r,
+                position: [fold(r[0], self.size[0]), r[1]],
                 to_contact: [-radius * n[0], -radius * n[1]],
-                velocity_before: d.v,
-                impulse: [m * (v[0] - d.v[0]), m * (v[1] - d.v[1])],
+                velocity_before: v0,
+                impulse: [m * (v[0] - v0[0]), m * (v[1] - v0[1])],
                 energy_lost,
             });
         }
-        self.disks[i].counter = self.disks[i].counter.wrapping_add(1);
+        self.tags[i].counter = self.tags[i].counter.wrapping_add(1);
         self.rescan(i);
     }
 
@@ -124,7 +124,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if self.rows_follow_walls {
             let speeds = wall_profile(&self.walls, self.grid.nrows);
             self.grid.set_speeds(t, &speeds);
-            for i in 0..self.disks.len() {
+            for i in 0..self.flights.len() {
                 self.update_crossing(i);
             }
             self.schedule_slides();
@@ -154,7 +154,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             .iter()
             .map(|s| s.end)
             .fold(f64::INFINITY, f64::min);
-        let slot = self.disks.len() + self.grid.nrows;
+        let slot = self.flights.len() + self.grid.nrows;
         self.calendar.set(slot, end - self.epoch);
     }
 
@@ -179,9 +179,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Smallest gap `distance − reach` between any disk and wall `w` now, by brute force
     /// over every bump (negative: the disk is inside the wall).
     pub(super) fn wall_gap(&self, i: usize, w: usize) -> f64 {
-        let (d, s) = (&self.disks[i], &self.walls[w]);
-        let radius = d.radius;
-        let y = self.flight(d, self.now).0[1];
+        let s = &self.walls[w];
+        let radius = self.radius_of(i);
+        let y = self.flight(&self.flights[i], self.now).0[1];
         let mut gap = s.normal * (y - s.y) - radius;
         if gap > 2.0 * s.bump_radius {
             // Too far above the bumps' tops to touch one.
@@ -197,10 +197,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Earliest contact of `i` with wall `w` on its current path, by brute force over every
     /// bump and the wall's present speed (for the audit).
     pub(super) fn wall_contact_brute_force(&self, i: usize, w: usize) -> f64 {
-        let (d, s) = (&self.disks[i], &self.walls[w]);
-        let radius = d.radius;
+        let s = &self.walls[w];
+        let radius = self.radius_of(i);
         let mut best = f64::INFINITY;
-        let (p, v) = self.flight(d, self.now);
+        let (p, v) = self.flight(&self.flights[i], self.now);
         let g = self.boundary.gravity();
         let gap = s.normal * (p[1] - s.y) - radius;
         if B::GRAVITY {

@@ -22,7 +22,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if worst < COLLAPSE_STREAK {
             return Ok(());
         }
-        let d = &self.disks[if self.disks[i].row == NONE { j } else { i }];
+        let d = &self.tags[if self.tags[i].row == NONE { j } else { i }];
         let mut particles = vec![self.ids[i], self.ids[j]];
         let window = (d.row != NONE).then(|| self.grid.window(d.row as usize, d.col as usize));
         for cell in window.iter().flat_map(|w| w.cells()) {
@@ -48,7 +48,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// The state's time scales: Enskog's collision frequency and the bound on the rate of
     /// particle events used by the stall watchdog (see [`super::stall`]).
     pub(super) fn time_scales(&self) -> TimeScales {
-        let n = self.disks.len() as f64;
+        let n = self.flights.len() as f64;
         let area = self.size[0] * self.size[1];
         let (mut ke, mut speed) = (0.0, [0.0; 2]);
         for (v, m) in self.peculiar_velocities() {
@@ -57,8 +57,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             speed[1] += v[1].abs();
         }
         let (mut sigma, mut solid) = (0.0, 0.0);
-        for d in &self.disks {
-            let s = 2.0 * d.radius;
+        for i in 0..self.flights.len() {
+            let s = 2.0 * self.radius_of(i);
             sigma += s;
             solid += std::f64::consts::PI * s * s / 4.0;
         }
@@ -96,7 +96,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         match self.stall.judge(self.particle_events(), self.now, rate) {
             Verdict::Fine => Ok(()),
             Verdict::Suspect => {
-                let counters = self.disks.iter().map(|d| d.counter).collect();
+                let counters = self.tags.iter().map(|d| d.counter).collect();
                 self.stall.suspect(counters);
                 Ok(())
             }
@@ -112,7 +112,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// were recorded, and the wall they sit at, if any.
     pub(super) fn stall_error(&self, counters: &[u32], events: u64, ratio: f64) -> Error {
         let mut active: Vec<(u32, usize)> = self
-            .disks
+            .tags
             .iter()
             .zip(counters)
             .enumerate()
@@ -123,15 +123,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         active.truncate(12);
         let (mut place, mut at_wall) = (String::new(), false);
         if let Some(&(_, i)) = active.first() {
-            let d = &self.disks[i];
-            let (r, _) = self.flight(d, self.now);
+            let (r, _) = self.flight(&self.flights[i], self.now);
             let (x, y) = (fold(r[0], self.size[0]), r[1]);
             place = format!(" around (x, y) = ({x:.4}, {y:.4})");
             let gap = |w: usize| (self.wall_gap(i, w), w);
             if let Some((g, w)) = (0..self.walls.len())
                 .map(gap)
                 .min_by(|a, b| a.0.total_cmp(&b.0))
-                && g < d.radius
+                && g < self.radius_of(i)
             {
                 at_wall = true;
                 place.push_str(if w == 0 {

@@ -47,7 +47,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Every particle that can touch `i` without either crossing a cell: its window's and
     /// the loose ones (all particles for a loose `i`). For diagnostics.
     pub(super) fn neighbours(&self, i: usize) -> impl Iterator<Item = u32> + '_ {
-        let a = &self.tags[i];
+        let a = &self.entries[i].tag;
         let (all, loose, window) = if a.row == NONE {
             (0..self.flights.len() as u32, &[][..], None)
         } else {
@@ -87,7 +87,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     pub fn audit(&self, overlap_tolerance: f64) -> std::result::Result<f64, String> {
         let n = self.flights.len();
         let pending = |i: usize| {
-            let p = &self.plans[i];
+            let p = &self.entries[i].plan;
             p.collision.min(p.crossing)
         };
         let cell_side = self.grid.w.min(self.grid.h);
@@ -111,11 +111,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     ));
                 }
             }
-            let (a, tag) = (&self.flights[i], &self.tags[i]);
+            let (a, tag) = (&self.flights[i], &self.entries[i].tag);
             let window =
                 (tag.row != NONE).then(|| self.grid.window(tag.row as usize, tag.col as usize));
             for j in (i + 1)..n {
-                let (b, tag_b) = (&self.flights[j], &self.tags[j]);
+                let (b, tag_b) = (&self.flights[j], &self.entries[j].tag);
                 let (id_a, id_b) = (self.ids[i], self.ids[j]);
                 let sigma = self.contact_distance(i, j);
                 let (r, _) = self.nearest(a, b, self.now);

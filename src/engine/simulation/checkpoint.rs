@@ -31,8 +31,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             )));
         }
         let n = sim.flights.len();
-        let consistent = sim.plans.len() == n
-            && sim.tags.len() == n
+        let consistent = sim.entries.len() == n
             && sim.ids.len() == n
             && slide_times.len() == sim.global_slots()
             && sim.lists.fits(sim.grid.cell_count(), n)
@@ -45,17 +44,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         // The arrays as deserialized lie wherever the decoder put them: onto huge pages.
         pages::renew(&mut sim.flights);
-        pages::renew(&mut sim.tags);
-        pages::renew(&mut sim.plans);
+        pages::renew(&mut sim.entries);
         pages::renew(&mut sim.ids);
         pages::renew(&mut sim.last_collision);
         pages::renew(&mut sim.streak);
         sim.lists.renew();
-        if let Some(t) = sim
-            .tags
-            .iter()
-            .find(|t| t.species as usize >= sim.species.len())
-        {
+        if let Some(t) = sim.tags().find(|t| t.species as usize >= sim.species.len()) {
             return Err(bad(format!("unknown species {}", t.species)));
         }
         sim.set_radii();

@@ -3,7 +3,7 @@
 use super::*;
 
 /// Box lengths a disk may travel between two rebases (see [`Simulation::rebase_horizon`]).
-const HORIZON_BOXES: f64 = 4.0;
+const HORIZON_BOXES: f64 = 16.0;
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Advances every particle to now and restarts the clock at zero, so that time-stamps
@@ -14,10 +14,19 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             let (r, v) = self.flight(&self.flights[i], t);
             self.set_flight(i, r, v, 0.0);
         }
-        for p in &mut self.plans {
+        // Stamps start again: a current plan keeps stamp 1, a stale one 0, every disk changed
+        // at 1.
+        for i in 0..self.entries.len() {
+            let current = self.is_current(&self.entries[i].plan);
+            let p = &mut self.entries[i].plan;
             p.collision -= t;
             p.crossing -= t;
+            p.predicted = u32::from(current);
         }
+        for e in &mut self.entries {
+            e.tag.changed = 1;
+        }
+        self.stamp = 1;
         for l in &mut self.last_collision {
             *l -= t;
         }
@@ -98,13 +107,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         };
         // In place: the arrays keep the memory (and the huge pages) they were given.
         pages::permute(&mut self.flights, &order);
-        pages::permute(&mut self.tags, &order);
         if !self.radii.is_empty() {
             pages::permute(&mut self.radii, &order);
         }
-        pages::permute(&mut self.plans, &order);
-        for p in &mut self.plans {
-            p.partner = remap(p.partner);
+        pages::permute(&mut self.entries, &order);
+        for e in &mut self.entries {
+            e.plan.partner = remap(e.plan.partner);
         }
         self.lists.renumber(&order, remap);
         for l in &mut self.loose {

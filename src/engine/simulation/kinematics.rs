@@ -173,7 +173,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Next cell crossing of particle `i`: (absolute time, kind, no bump).
     pub(super) fn predict_crossing(&self, i: usize) -> (f64, Transit, u32) {
-        let tag = &self.tags[i];
+        let tag = &self.entries[i].tag;
         if tag.row == NONE {
             return (f64::INFINITY, Transit::Cross(Side::XPlus), NONE);
         }

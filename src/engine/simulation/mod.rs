@@ -151,14 +151,26 @@ struct Flight {
     v0: Vec2,
 }
 
-/// A disk's bookkeeping, read by its own events only (a quarter of a cache line).
+/// A disk's bookkeeping, read by its own events and when a plan naming it comes due.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct Tag {
-    /// Bumped whenever the velocity changes; stale predictions compare it.
+    /// Bumped whenever the velocity changes (the stall watchdog counts them).
     counter: u32,
+    /// The [`Simulation::stamp`] of the last velocity change: a plan made at a later or
+    /// equal stamp saw this flight, an earlier one is stale.
+    changed: u32,
     species: u32,
     row: u32,
     col: u32,
+}
+
+/// A disk's pending events and bookkeeping, one cache line: what each of its own events
+/// reads and writes besides its flight.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+struct Entry {
+    plan: Plan,
+    tag: Tag,
 }
 
 /// A particle's pending events: its best collision candidate and its next cell crossing.
@@ -167,7 +179,9 @@ struct Plan {
     collision: f64,
     crossing: f64,
     partner: u32,
-    partner_counter: u32,
+    /// [`Simulation::stamp`] when the collision candidate was found: it is current while
+    /// the partner's `changed` is not later (no read of the partner when predicting).
+    predicted: u32,
     /// Bump hit by a pending wall contact (`NONE`: the flat surface).
     wall_target: u32,
     transit: Transit,
@@ -177,7 +191,7 @@ const NO_PLAN: Plan = Plan {
     collision: f64::INFINITY,
     crossing: f64::INFINITY,
     partner: NONE,
-    partner_counter: 0,
+    predicted: 0,
     wall_target: NONE,
     transit: Transit::Cross(Side::XPlus),
 };
@@ -339,14 +353,13 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     species: Vec<SpeciesData>,
     /// Flights and bookkeeping per particle, in the internal order.
     flights: Vec<Flight>,
-    tags: Vec<Tag>,
     /// Radius per particle in mixtures; empty when all disks share [`Self::radius`] (set from
     /// the species, not saved in checkpoints).
     #[serde(skip)]
     radii: Vec<f64>,
     #[serde(skip)]
     radius: f64,
-    plans: Vec<Plan>,
+    entries: Vec<Entry>,
     /// Caller's index of each particle (internal order changes when particles are re-sorted).
     ids: Vec<u32>,
     /// Last collision time per particle (only for laws that track history).
@@ -367,6 +380,10 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     counts: EventCounts,
     events_since_rebase: u64,
     rebase_interval: u64,
+    /// Velocity changes so far in this rebase window, plus one: stamps a plan's prediction and
+    /// a disk's change (renumbered at each rebase, so that it never wraps: a window holds at
+    /// most `rebase_interval` < 2³¹ events).
+    stamp: u32,
     /// Clock time by which the next rebase is due whatever the events (see
     /// [`Self::rebase_horizon`]).
     rebase_at: f64,
@@ -552,7 +569,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             .collect();
         let bump_margin = walls.iter().map(|w| w.pitch).fold(grid.w, f64::max);
         let mut flights = pages::with_capacity(particles.len());
-        let mut tags = pages::with_capacity(particles.len());
+        let mut entries = pages::with_capacity(particles.len());
         for (i, p) in particles.iter().enumerate() {
             let [x, y] = p.position;
             if !(p.position.iter().chain(&p.velocity).all(|v| v.is_finite())) {
@@ -576,11 +593,15 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 r0: p.position,
                 v0: p.velocity,
             });
-            tags.push(Tag {
-                counter: 0,
-                species: p.species,
-                row: 0,
-                col: 0,
+            entries.push(Entry {
+                plan: NO_PLAN,
+                tag: Tag {
+                    counter: 0,
+                    changed: 0,
+                    species: p.species,
+                    row: 0,
+                    col: 0,
+                },
             });
         }
         let n = flights.len();
@@ -592,7 +613,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             })
             .collect();
         let all_images = ncols < 8 || nrows < 8;
-        let rebase_interval = ((options.rebase_every * n as f64) as u64).max(1000);
+        let rebase_interval = ((options.rebase_every * n as f64) as u64).clamp(1000, 1 << 31);
         let (last_collision, streak) = (history(&law, n), collapse_streaks(&law, n));
         let mut sim = Self {
             shear_velocity: boundary.shear_velocity(),
@@ -601,10 +622,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             calendar: C::with_slots(n + nrows + usize::from(B::WALLS)),
             species: species_data,
             flights,
-            tags,
             radii: Vec::new(),
             radius: 0.0,
-            plans: pages::filled(n, NO_PLAN),
+            entries,
             ids: pages::collected(0..n as u32),
             last_collision,
             streak,
@@ -619,6 +639,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             events_since_rebase: 0,
             rebase_interval,
             rebase_at: f64::INFINITY,
+            stamp: 1,
             reorder: options.reorder,
             prefetch: options.prefetch.unwrap_or_else(|| prefetch_by_default(n)),
             mean_collision_interval: f64::INFINITY,
@@ -638,7 +659,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         sim.grid.init_offsets(0.0, 0.0);
         for i in 0..n {
             if sim.loose.contains(&(i as u32)) {
-                sim.tags[i].row = NONE;
+                sim.entries[i].tag.row = NONE;
                 continue;
             }
             let (row, col) = sim.locate(i);
@@ -665,13 +686,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// (a pair test then reads one more array).
     fn set_radii(&mut self) {
         let radius_of = |t: &Tag| self.species[t.species as usize].radius;
-        let first = self.tags.first().map_or(0.0, radius_of);
-        if self.tags.iter().all(|t| radius_of(t) == first) {
+        let first = self.tags().next().map_or(0.0, radius_of);
+        if self.tags().all(|t| radius_of(t) == first) {
             (self.radius, self.radii) = (first, Vec::new());
         } else {
-            (self.radius, self.radii) =
-                (f64::NAN, pages::collected(self.tags.iter().map(radius_of)));
+            (self.radius, self.radii) = (f64::NAN, pages::collected(self.tags().map(radius_of)));
         }
+    }
+
+    /// Every particle's bookkeeping, in the internal order.
+    fn tags(&self) -> impl ExactSizeIterator<Item = &Tag> {
+        self.entries.iter().map(|e| &e.tag)
     }
 
     /// Radius of particle `i`.
@@ -758,10 +783,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             calendar: self.calendar,
             species: self.species,
             flights: self.flights,
-            tags: self.tags,
             radii: self.radii,
             radius: self.radius,
-            plans: self.plans,
+            entries: self.entries,
             ids: self.ids,
             last_collision,
             streak,
@@ -777,6 +801,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             events_since_rebase: self.events_since_rebase,
             rebase_interval: self.rebase_interval,
             rebase_at: self.rebase_at,
+            stamp: self.stamp,
             reorder: self.reorder,
             prefetch: self.prefetch,
             mean_collision_interval: self.mean_collision_interval,
@@ -837,7 +862,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             };
             self.flights.len()
         ];
-        for ((d, tag), &id) in self.flights.iter().zip(&self.tags).zip(&self.ids) {
+        for ((d, tag), &id) in self.flights.iter().zip(self.tags()).zip(&self.ids) {
             let (mut r, mut v) = self.flight(d, now);
             // A particle exactly at its wrap time is still on the old side; report it inside.
             if B::SHEARED && r[1] >= self.size[1] {
@@ -864,7 +889,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Peculiar velocities `v − u(y)` and masses, in id order.
     pub fn peculiar_velocities(&self) -> Vec<(Vec2, f64)> {
         let mut out = vec![([0.0; 2], 0.0); self.flights.len()];
-        for ((d, tag), &id) in self.flights.iter().zip(&self.tags).zip(&self.ids) {
+        for ((d, tag), &id) in self.flights.iter().zip(self.tags()).zip(&self.ids) {
             // `v_x − γ y` is invariant under the Lees–Edwards wrap, so the unfolded y serves.
             let (r, v) = self.flight(d, self.now);
             let u = self.boundary.streaming_velocity(r[1]);
@@ -880,9 +905,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         self.flights.capacity() * size_of::<Flight>()
-            + self.tags.capacity() * size_of::<Tag>()
             + self.radii.capacity() * 8
-            + self.plans.capacity() * size_of::<Plan>()
+            + self.entries.capacity() * size_of::<Entry>()
             + self.ids.capacity() * 4
             + self.last_collision.capacity() * 8
             + self.streak.capacity() * 2
@@ -935,9 +959,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             && let Some(next) = self.calendar.upcoming()
             && next < n
         {
-            prefetch(&self.plans[next]);
+            prefetch(&self.entries[next].plan);
             prefetch(&self.flights[next]);
-            prefetch(&self.tags[next]);
+            prefetch(&self.entries[next].tag);
         }
         if slot >= n + self.grid.nrows {
             self.update_walls();
@@ -949,7 +973,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.counts.row_slide += 1;
             return Ok(EventKind::RowSlide);
         }
-        let plan = self.plans[slot];
+        let plan = self.entries[slot].plan;
         if plan.crossing <= plan.collision {
             match plan.transit {
                 Transit::Cross(side) => {
@@ -968,7 +992,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     Ok(EventKind::Wall)
                 }
             }
-        } else if self.tags[plan.partner as usize].counter != plan.partner_counter {
+        } else if !self.is_current(&plan) {
             self.rescan(slot);
             self.counts.stale += 1;
             Ok(EventKind::Stale)
@@ -983,12 +1007,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     fn insert(&mut self, i: usize, row: usize, col: usize) {
         self.lists.insert(self.grid.cell(row, col), i as u32);
-        let d = &mut self.tags[i];
+        let d = &mut self.entries[i].tag;
         (d.row, d.col) = (row as u32, col as u32);
     }
 
     fn remove(&mut self, i: usize) {
-        let d = &self.tags[i];
+        let d = &self.entries[i].tag;
         self.lists
             .remove(self.grid.cell(d.row as usize, d.col as usize), i as u32);
     }
@@ -997,7 +1021,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     #[inline]
     fn schedule(&mut self, i: usize) {
-        let p = &self.plans[i];
+        let p = &self.entries[i].plan;
         self.calendar.set(i, p.collision.min(p.crossing));
     }
 
@@ -1051,8 +1075,23 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         scan.best
     }
 
+    /// Whether `plan`'s collision candidate was predicted with its partner's present flight.
+    #[inline(always)]
+    fn is_current(&self, plan: &Plan) -> bool {
+        plan.partner != NONE && self.entries[plan.partner as usize].tag.changed <= plan.predicted
+    }
+
+    /// Records that disk `i`'s velocity changes now: plans made before with `i` as partner
+    /// become stale.
+    #[inline]
+    fn mark_changed(&mut self, i: usize) {
+        let tag = &mut self.entries[i].tag;
+        tag.counter = tag.counter.wrapping_add(1);
+        tag.changed = self.stamp;
+    }
+
     fn set_candidate(&mut self, i: usize, candidate: (f64, u32)) {
-        self.plans[i] = self.with_candidate(self.plans[i], candidate);
+        self.entries[i].plan = self.with_candidate(self.entries[i].plan, candidate);
     }
 
     /// `plan` with its collision candidate replaced.
@@ -1060,29 +1099,27 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     fn with_candidate(&self, mut plan: Plan, (time, partner): (f64, u32)) -> Plan {
         plan.collision = time;
         plan.partner = partner;
-        if partner != NONE {
-            plan.partner_counter = self.tags[partner as usize].counter;
-        }
+        plan.predicted = self.stamp;
         plan
     }
 
     /// Full re-prediction of `i` against its whole neighbourhood, plus its next crossing.
     fn rescan(&mut self, i: usize) {
-        self.plans[i] = self.fresh_plan(i);
+        self.entries[i].plan = self.fresh_plan(i);
         self.schedule(i);
     }
 
     /// What [`Self::rescan`] plans for `i`, without changing anything.
     #[inline]
     fn fresh_plan(&self, i: usize) -> Plan {
-        let d = &self.tags[i];
+        let d = &self.entries[i].tag;
         let best = if d.row == NONE {
             self.best_of(i, 0..self.flights.len() as u32)
         } else {
             let window = self.grid.window(d.row as usize, d.col as usize);
             self.best_in(i, window)
         };
-        let mut plan = self.with_candidate(self.plans[i], best);
+        let mut plan = self.with_candidate(self.entries[i].plan, best);
         (plan.crossing, plan.transit, plan.wall_target) = self.next_transit(i, plan.collision);
         plan
     }
@@ -1099,8 +1136,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// went stale, a full re-prediction) comes first, and a planned collision only moves
     /// earlier until then.
     fn update_crossing(&mut self, i: usize) {
-        let next = self.next_transit(i, self.plans[i].collision);
-        let p = &mut self.plans[i];
+        let next = self.next_transit(i, self.entries[i].plan.collision);
+        let p = &mut self.entries[i].plan;
         (p.crossing, p.transit, p.wall_target) = next;
         self.schedule(i);
     }
@@ -1110,7 +1147,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     fn next_transit(&self, i: usize, collision: f64) -> (f64, Transit, u32) {
         let mut next = self.predict_crossing(i);
         if B::WALLS {
-            let row = self.tags[i].row;
+            let row = self.entries[i].tag.row;
             let bits = if row == NONE {
                 0b11
             } else {
@@ -1138,7 +1175,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 .collect::<Vec<_>>()
         });
         for (&i, plan) in order.iter().zip(plans.into_iter().flatten()) {
-            self.plans[i as usize] = plan;
+            self.entries[i as usize].plan = plan;
         }
         self.schedule_particles();
         self.schedule_slides();
@@ -1208,7 +1245,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     fn cross(&mut self, i: usize, side: Side) {
         let t = self.now;
-        let (row, col) = (self.tags[i].row as usize, self.tags[i].col as usize);
+        let (row, col) = (
+            self.entries[i].tag.row as usize,
+            self.entries[i].tag.col as usize,
+        );
         let ncols = self.grid.ncols;
         let (new_row, new_col) = match side {
             Side::XPlus => (row, if col + 1 == ncols { 0 } else { col + 1 }),
@@ -1236,11 +1276,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         };
         self.remove(i);
         self.insert(i, new_row, new_col);
-        let p = self.plans[i];
+        let p = self.entries[i].plan;
         // In a small box every image is a candidate, and which images are near changes as
         // the particle moves: re-predict against everything at each crossing.
-        let candidate_valid = !self.all_images
-            && (p.partner == NONE || self.tags[p.partner as usize].counter == p.partner_counter);
+        let candidate_valid = !self.all_images && (p.partner == NONE || self.is_current(&p));
         let best = if !candidate_valid {
             let window = self.grid.window(new_row, new_col);
             self.best_in(i, window)
@@ -1286,11 +1325,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 while b != NONE {
                     let (ia, ib) = (a as usize, b as usize);
                     let t = self.predict_pair(ia, ib);
-                    if t < self.plans[ia].collision {
+                    if t < self.entries[ia].plan.collision {
                         self.set_candidate(ia, (t, b));
                         self.schedule(ia);
                     }
-                    if t < self.plans[ib].collision {
+                    if t < self.entries[ib].plan.collision {
                         self.set_candidate(ib, (t, a));
                         self.schedule(ib);
                     }
@@ -1312,8 +1351,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let image = [v[0] - (vb[0] - va[0]), v[1] - (vb[1] - va[1])];
         let (mut vi, mut vj) = (va, [vb[0] + image[0], vb[1] + image[1]]);
         let (inv_mi, inv_mj) = (
-            self.species[self.tags[i].species as usize].inv_mass,
-            self.species[self.tags[j].species as usize].inv_mass,
+            self.species[self.entries[i].tag.species as usize].inv_mass,
+            self.species[self.entries[j].tag.species as usize].inv_mass,
         );
         let (since_i, since_j) = if self.law.tracks_history() {
             (t - self.last_collision[i], t - self.last_collision[j])
@@ -1344,8 +1383,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.last_collision[i] = t;
             self.last_collision[j] = t;
         }
-        self.tags[i].counter = self.tags[i].counter.wrapping_add(1);
-        self.tags[j].counter = self.tags[j].counter.wrapping_add(1);
+        self.stamp += 1;
+        self.mark_changed(i);
+        self.mark_changed(j);
         self.rescan(i);
         self.rescan(j);
         Ok(())

@@ -98,8 +98,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let n = s.omega.len() as f64;
         let mean = s.omega.iter().sum::<f64>() / n;
         let sum: f64 = self
-            .tags
-            .iter()
+            .tags()
             .zip(&s.omega)
             .map(|(d, w)| self.moment(s, d) * (w - mean).powi(2))
             .sum();
@@ -118,8 +117,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let Some(s) = self.spins.as_ref() else {
             return 0.0;
         };
-        self.tags
-            .iter()
+        self.tags()
             .zip(&s.omega)
             .map(|(d, w)| 0.5 * self.moment(s, d) * w * w)
             .sum()
@@ -147,7 +145,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let Some(s) = self.spins.as_mut().filter(|_| !rule.is_smooth()) else {
             return 0.0;
         };
-        let sp = self.tags[i].species as usize;
+        let sp = self.entries[i].tag.species as usize;
         let radius = self.species[sp].radius;
         let inv_mass = self.species[sp].inv_mass;
         let q = s.inertia[sp];
@@ -185,7 +183,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let Some(s) = self.spins.as_mut().filter(|s| !s.rule.is_smooth()) else {
             return;
         };
-        let (si, sj) = (self.tags[i].species as usize, self.tags[j].species as usize);
+        let (si, sj) = (
+            self.entries[i].tag.species as usize,
+            self.entries[j].tag.species as usize,
+        );
         let pair = Pair {
             radius: [self.species[si].radius, self.species[sj].radius],
             inv_mass: [self.species[si].inv_mass, self.species[sj].inv_mass],

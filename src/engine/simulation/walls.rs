@@ -20,7 +20,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     ) {
         let t = self.now;
         let (r, v0) = self.flight(&self.flights[i], t);
-        let species = self.tags[i].species as usize;
+        let species = self.entries[i].tag.species as usize;
         let s = self.walls[w];
         let radius = self.radius_of(i);
         // Rough disks take the wall's rule for rough disks (after a smooth reflection).
@@ -97,7 +97,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 energy_lost,
             });
         }
-        self.tags[i].counter = self.tags[i].counter.wrapping_add(1);
+        self.stamp += 1;
+        self.mark_changed(i);
         self.rescan(i);
     }
 
@@ -219,7 +220,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 let ri = [r[0] + m as f64 * self.size[0], r[1]];
                 let reach = radius + s.bump_radius;
                 let dt = if B::GRAVITY {
-                    let horizon = self.plans[i].collision.min(self.plans[i].crossing) - self.now;
+                    let horizon = self.entries[i]
+                        .plan
+                        .collision
+                        .min(self.entries[i].plan.crossing)
+                        - self.now;
                     crate::engine::flight::first_contact(ri, u, a, reach, 2.0 * horizon + 1e-9)
                 } else {
                     contact_time(ri, u, reach)

@@ -22,7 +22,12 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if worst < COLLAPSE_STREAK {
             return Ok(());
         }
-        let d = &self.tags[if self.tags[i].row == NONE { j } else { i }];
+        let d = &self.entries[if self.entries[i].tag.row == NONE {
+            j
+        } else {
+            i
+        }]
+        .tag;
         let mut particles = vec![self.ids[i], self.ids[j]];
         let window = (d.row != NONE).then(|| self.grid.window(d.row as usize, d.col as usize));
         for cell in window.iter().flat_map(|w| w.cells()) {
@@ -96,7 +101,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         match self.stall.judge(self.particle_events(), self.now, rate) {
             Verdict::Fine => Ok(()),
             Verdict::Suspect => {
-                let counters = self.tags.iter().map(|d| d.counter).collect();
+                let counters = self.tags().map(|d| d.counter).collect();
                 self.stall.suspect(counters);
                 Ok(())
             }
@@ -112,8 +117,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// were recorded, and the wall they sit at, if any.
     pub(super) fn stall_error(&self, counters: &[u32], events: u64, ratio: f64) -> Error {
         let mut active: Vec<(u32, usize)> = self
-            .tags
-            .iter()
+            .tags()
             .zip(counters)
             .enumerate()
             .map(|(i, (d, &c))| (d.counter.wrapping_sub(c), i))

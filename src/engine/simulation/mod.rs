@@ -30,7 +30,10 @@ pub struct EngineOptions {
     /// 0.57 particles per cell (3 diameters in System I), never below that diameter. Boxes
     /// too small for three such cells a side get three smaller ones.
     pub cell_size: Option<f64>,
-    /// Rebase the clock (and re-sort particles by cell) every this many events per particle.
+    /// Rebase the clock (and re-sort particles by cell) every this many events per particle,
+    /// or sooner when a disk could have travelled 16 box lengths or, under gravity, when
+    /// `½ |g| t²` reaches a diameter (flights extrapolate from the clock's zero: see
+    /// `docs/engine.md`).
     pub rebase_every: f64,
     /// Sort particles in memory by cell at construction and re-sort them at each rebase, for
     /// cache locality.

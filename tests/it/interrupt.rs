@@ -2,6 +2,8 @@
 //! and only whole files (each written to a temporary name, then renamed), and exits with the
 //! status of a resumable stop (75).
 
+#[cfg(target_os = "linux")]
+use std::os::unix::process::CommandExt;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -24,6 +26,7 @@ fn an_interrupted_run_writes_a_consistent_incomplete_summary() {
             "--set",
             "measure.plots=false",
         ])
+        .with_sigint_at_default()
         .spawn()
         .expect("start the CLI");
     // Wait until sampling has begun, then interrupt.
@@ -71,4 +74,26 @@ fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
         }
     }
     out
+}
+
+/// A command whose child starts with SIGINT at its default action. A shell without job
+/// control starts background jobs with SIGINT ignored, and the command line then rightly
+/// leaves it ignored (as under `nohup`): so that this test also runs under such a job (a CI
+/// script started with `&`), the child gets the disposition an interactive shell gives it.
+trait SigintAtDefault {
+    fn with_sigint_at_default(&mut self) -> &mut Self;
+}
+
+impl SigintAtDefault for Command {
+    fn with_sigint_at_default(&mut self) -> &mut Self {
+        // SAFETY: between fork and exec only `signal`, which is async-signal-safe, is called.
+        #[cfg(target_os = "linux")]
+        unsafe {
+            self.pre_exec(|| {
+                libc::signal(libc::SIGINT, libc::SIG_DFL);
+                Ok(())
+            });
+        }
+        self
+    }
 }

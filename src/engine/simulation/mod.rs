@@ -354,14 +354,16 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     #[serde(skip)]
     calendar: C,
     species: Vec<SpeciesData>,
-    /// Flights and bookkeeping per particle, in the internal order.
+    /// Flights per particle, in the internal order.
     flights: Vec<Flight>,
     /// Radius per particle in mixtures; empty when all disks share [`Self::radius`] (set from
     /// the species, not saved in checkpoints).
     #[serde(skip)]
     radii: Vec<f64>,
+    /// The one radius of a one-species scene (NaN in mixtures).
     #[serde(skip)]
     radius: f64,
+    /// Plans and bookkeeping per particle, in the internal order.
     entries: Vec<Entry>,
     /// Caller's index of each particle (internal order changes when particles are re-sorted).
     ids: Vec<u32>,

@@ -41,10 +41,11 @@ fn an_interrupted_run_writes_a_consistent_incomplete_summary() {
         if let Some(s) = child.try_wait().unwrap() {
             break s;
         }
-        assert!(
-            start.elapsed() < Duration::from_secs(30),
-            "the run did not stop after Ctrl-C"
-        );
+        if start.elapsed() > Duration::from_secs(30) {
+            // Not left running (it would take hours) when the test fails.
+            let _ = child.kill();
+            panic!("the run did not stop after Ctrl-C");
+        }
         std::thread::sleep(Duration::from_millis(50));
     };
     assert_eq!(exit.code(), Some(75), "stopped with a checkpoint: {exit:?}");

@@ -964,9 +964,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             && let Some(next) = self.calendar.upcoming()
             && next < n
         {
-            prefetch(&self.entries[next].plan);
+            prefetch(&self.entries[next]);
             prefetch(&self.flights[next]);
-            prefetch(&self.entries[next].tag);
         }
         if slot >= n + self.grid.nrows {
             self.update_walls();

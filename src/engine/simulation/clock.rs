@@ -54,7 +54,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// The clock time by which the next rebase is due: when the fastest disk (lab frame, plus
     /// a Lees–Edwards wrap's jump) could have travelled [`HORIZON_BOXES`] times the box's
     /// shorter side, and, under gravity, when `½ |g| t²` reaches the smallest diameter. A
-    /// flight's anchor `r₀` then lies within a few box lengths of its position, so that
+    /// flight's anchor `r₀` then lies within 16 box lengths of its position, so that
     /// `r₀ + v t` keeps all but the last few bits, and a disk's height above a floor is as
     /// exact as its last bounce's (a run's last bits decide whether tiny bounces on an
     /// inelastic base end in a stall). Dense systems reach their event interval first; sparse

@@ -6,52 +6,70 @@ use crate::engine::pages;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-/// End of a bucket's list; in `prev`, the first of its bucket.
-const END: u32 = u32::MAX;
-/// `prev` of a slot in the current bucket's heap.
-const IN_CURRENT: u32 = u32::MAX - 1;
-/// `prev` of a slot in the overflow list.
-const IN_OVERFLOW: u32 = u32::MAX - 2;
-/// `prev` of a slot with nothing pending (or while the calendar is being rebuilt).
-const UNQUEUED: u32 = u32::MAX - 3;
+/// No chunk.
+const NOT: u32 = u32::MAX;
+
+/// Slots a chunk holds.
+const CHUNK: usize = 14;
 
 /// Pending times per bucket aimed at when the width is chosen.
-const PER_BUCKET: f64 = 2.0;
+const PER_BUCKET: f64 = 8.0;
 
-/// Buckets ahead of the current one whose lists a bucket load starts bringing into cache
+/// Slots per bucket: with [`PER_BUCKET`], a sweep of the buckets spans 4 times a slot's mean
+/// wait near the front, so that few times go to the overflow, and a bucket's live and stale
+/// entries mostly fit its one chunk.
+const SLOTS_PER_BUCKET: usize = 2;
+
+/// Buckets ahead of the current one whose slots a bucket load starts bringing into cache
 /// (with prefetching on).
 const LEAD: usize = 2;
 
-/// One slot: its pending time and its place — in a bucket's doubly linked list (`prev` the
-/// slot before it or [`END`], `next` the slot after it or [`END`]), in the current heap, in
-/// the overflow, or nowhere.
+/// Up to [`CHUNK`] slots queued in one bucket, one cache line: a bucket's newest chunk, and
+/// the chunk of its earlier slots (or [`NOT`]).
 #[derive(Clone, Copy, Debug)]
-struct Node {
-    time: f64,
-    prev: u32,
+#[repr(C, align(64))]
+struct Chunk {
+    len: u32,
     next: u32,
+    slots: [u32; CHUNK],
+}
+
+impl Chunk {
+    const EMPTY: Self = Self {
+        len: 0,
+        next: NOT,
+        slots: [0; CHUNK],
+    };
 }
 
 /// Times in buckets of width `w` from `base`: bucket `k` holds `[base + k w, base + (k+1) w)`.
-/// Each slot has one node, which holds its time and its links, so a slot is in exactly one
-/// bucket's list and rescheduling it unlinks it (no stale entries, no pool). The current
-/// bucket's slots sit in a small heap ordered by `(time, slot)` (entries there are checked
-/// against their node: a slot moved out leaves a stale heap entry), times beyond the last
-/// bucket in an overflow list revisited once per sweep. The width is re-chosen from the
-/// pending times whenever the clock is shifted (the engine does so every ~20 events per
-/// particle), for about two pending times per bucket; since the bucket index is a monotone
-/// function of time, the order is exact whatever the width: the same sequence as
-/// [`super::TournamentTree`].
+/// Queuing a slot appends it to its bucket's newest chunk (one cache line) and leaves any
+/// earlier entry of the slot where it was: an entry counts only if the slot's time still
+/// belongs where the entry is, which a bucket load and the current bucket's heap check. So a
+/// reschedule touches the slot's time and one bucket, not the neighbours of a linked list.
+/// The current bucket's slots sit in a small heap ordered by `(time, slot)`, times beyond
+/// the last bucket in an overflow list revisited once per sweep. The width is re-chosen from
+/// the pending times whenever the clock is shifted (the engine does so every ~20 events per
+/// particle), for about [`PER_BUCKET`] pending times per bucket near the front; since the
+/// bucket index is a monotone function of time, the order is exact whatever the width: the
+/// same sequence as [`super::TournamentTree`]. Stale entries are bounded: when they outnumber
+/// twice the slots, everything is re-bucketed.
 ///
-/// At most [`CalendarQueue::MAX_SLOTS`] slots (the largest `u32` values mark a node's place).
+/// At most [`CalendarQueue::MAX_SLOTS`] slots.
 #[derive(Clone, Debug)]
 pub struct CalendarQueue {
-    /// Each slot's pending time (`∞`: none) and links.
-    nodes: Vec<Node>,
-    /// Slots in the bucket lists.
+    /// Each slot's pending time (`∞`: none).
+    times: Vec<f64>,
+    /// Slots with a finite time.
+    pending: usize,
+    /// Bucket `k`'s newest chunk at index `k`, then the chunks of earlier slots and spares.
+    chunks: Vec<Chunk>,
+    /// Number of buckets.
+    buckets: usize,
+    /// First spare chunk (spares chained by `next`).
+    spare: u32,
+    /// Entries in the buckets' chunks (stale ones included).
     listed: usize,
-    /// First slot of each bucket.
-    heads: Vec<u32>,
     /// The current bucket's slots, earliest first (stale entries included).
     current: BinaryHeap<Reverse<(u64, u32)>>,
     /// Slots beyond the last bucket (stale entries included).
@@ -60,9 +78,10 @@ pub struct CalendarQueue {
     inv_width: f64,
     /// Index of the current bucket.
     at: usize,
-    /// Times changed in bulk (start, [`Calendar::shift`]): rebuild before the next query.
+    /// Times changed in bulk (start, [`Calendar::shift`]) or too many stale entries:
+    /// rebuild before the next query.
     dirty: bool,
-    /// Whether a bucket load requests the nodes of the next buckets' lists.
+    /// Whether a bucket load requests the next buckets' chunks and times.
     prefetch: bool,
 }
 
@@ -78,8 +97,8 @@ fn key(time: f64) -> u64 {
 }
 
 impl CalendarQueue {
-    /// The most slots a queue holds: the four largest `u32` values mark a node's place.
-    pub const MAX_SLOTS: usize = UNQUEUED as usize;
+    /// The most slots a queue holds (slots are `u32`, and [`NOT`] marks no chunk).
+    pub const MAX_SLOTS: usize = NOT as usize;
 
     /// `time`'s position in buckets from `base` (its bucket is the integer part).
     #[inline(always)]
@@ -87,95 +106,102 @@ impl CalendarQueue {
         (time - self.base) * self.inv_width
     }
 
-    /// Queues `slot` (unqueued, finite time) where its time belongs. The bucket is ⌊x⌋;
-    /// comparing x itself decides the same (⌊x⌋ ≤ at ⟺ x < at + 1, ⌊x⌋ < len ⟺ x < len).
+    /// Entries held beside the live ones.
+    fn entries(&self) -> usize {
+        self.listed + self.overflow.len() + self.current.len()
+    }
+
+    /// Queues `slot` (finite time) where its time belongs. The bucket is ⌊x⌋; comparing x
+    /// itself decides the same (⌊x⌋ ≤ at ⟺ x < at + 1, ⌊x⌋ < len ⟺ x < len).
     #[inline]
     fn push(&mut self, slot: u32) {
-        let time = self.nodes[slot as usize].time;
+        let time = self.times[slot as usize];
         let x = self.position(time);
         if x < (self.at + 1) as f64 {
-            self.nodes[slot as usize].prev = IN_CURRENT;
             self.current.push(Reverse((key(time), slot)));
-        } else if x < self.heads.len() as f64 {
-            let k = x as usize;
-            let head = self.heads[k];
-            if head != END {
-                self.nodes[head as usize].prev = slot;
-            }
-            let node = &mut self.nodes[slot as usize];
-            (node.prev, node.next) = (END, head);
-            self.heads[k] = slot;
-            self.listed += 1;
+        } else if x < self.buckets as f64 {
+            self.append(x as usize, slot);
         } else {
-            self.nodes[slot as usize].prev = IN_OVERFLOW;
             self.overflow.push(slot);
         }
-        if self.overflow.len() + self.current.len() > 2 * self.nodes.len() + 1024 {
-            // Mostly stale entries (a burst of rescheduling): re-bucket, which also bounds
-            // the memory held.
-            self.dirty = true;
-        }
     }
 
-    /// Takes `slot` out of wherever it is queued (heap and overflow entries go stale).
+    /// Appends `slot` to bucket `k`, starting a new newest chunk when the present one is full.
     #[inline]
-    fn unlink(&mut self, slot: u32) {
-        let Node { time, prev, next } = self.nodes[slot as usize];
-        match prev {
-            IN_CURRENT | IN_OVERFLOW | UNQUEUED => {}
-            _ => {
-                if prev == END {
-                    // First of its bucket, which its time gives (base and width are those
-                    // it was queued with: both change only when everything is re-queued).
-                    let k = self.position(time) as usize;
-                    self.heads[k] = next;
-                } else {
-                    self.nodes[prev as usize].next = next;
-                }
-                if next != END {
-                    self.nodes[next as usize].prev = prev;
-                }
-                self.listed -= 1;
-            }
+    fn append(&mut self, k: usize, slot: u32) {
+        if self.chunks[k].len as usize == CHUNK {
+            let older = self.spare_chunk();
+            self.chunks[older as usize] = self.chunks[k];
+            self.chunks[k] = Chunk {
+                next: older,
+                ..Chunk::EMPTY
+            };
         }
-        self.nodes[slot as usize].prev = UNQUEUED;
+        let chunk = &mut self.chunks[k];
+        chunk.slots[chunk.len as usize] = slot;
+        chunk.len += 1;
+        self.listed += 1;
     }
 
-    /// Moves bucket `at`'s slots into the heap.
+    /// A chunk not in use (a spare, or a new one).
+    fn spare_chunk(&mut self) -> u32 {
+        if self.spare == NOT {
+            if self.chunks.len() == self.chunks.capacity() {
+                // Grown on huge pages too (a plain `push` would move them onto small ones).
+                let mut grown = pages::with_capacity(2 * self.chunks.len().max(16));
+                grown.extend_from_slice(&self.chunks);
+                self.chunks = grown;
+            }
+            self.chunks.push(Chunk::EMPTY);
+            (self.chunks.len() - 1) as u32
+        } else {
+            let c = self.spare;
+            self.spare = self.chunks[c as usize].next;
+            c
+        }
+    }
+
+    /// Moves bucket `at`'s live slots into the heap and frees its older chunks.
     fn load(&mut self) {
         if self.prefetch {
             self.prefetch_ahead();
         }
-        let mut s = std::mem::replace(&mut self.heads[self.at], END);
-        while s != END {
-            let node = &mut self.nodes[s as usize];
-            node.prev = IN_CURRENT;
-            let next = node.next;
-            self.current.push(Reverse((key(node.time), s)));
-            self.listed -= 1;
-            s = next;
-        }
-    }
-
-    /// Requests the nodes of the next [`LEAD`] buckets' lists, a step at a time: a list is a
-    /// chain of nodes each found from the one before, so walking it when its bucket comes up
-    /// waits for one miss after another. A bucket's first node is requested [`LEAD`] loads
-    /// ahead, its second (named by the first, arrived by then) one load later.
-    fn prefetch_ahead(&self) {
-        use crate::engine::prefetch::prefetch;
-        for k in self.at + 1..=self.at + LEAD {
-            if let Some(&first) = self.heads.get(k)
-                && first != END
-            {
-                let second = self.nodes[first as usize].next;
-                if second != END {
-                    prefetch(&self.nodes[second as usize]);
+        let k = self.at;
+        let (lo, hi) = (k as f64, (k + 1) as f64);
+        let mut c = k as u32;
+        loop {
+            let chunk = self.chunks[c as usize];
+            for &s in &chunk.slots[..chunk.len as usize] {
+                let time = self.times[s as usize];
+                let x = self.position(time);
+                if x >= lo && x < hi {
+                    self.current.push(Reverse((key(time), s)));
                 }
             }
-            if let Some(&first) = self.heads.get(k + 1)
-                && first != END
-            {
-                prefetch(&self.nodes[first as usize]);
+            self.listed -= chunk.len as usize;
+            if c as usize != k {
+                self.chunks[c as usize].next = self.spare;
+                self.spare = c;
+            }
+            if chunk.next == NOT {
+                break;
+            }
+            c = chunk.next;
+        }
+        self.chunks[k] = Chunk::EMPTY;
+    }
+
+    /// Requests the chunk of the bucket [`LEAD`] loads ahead, and the times of the next
+    /// bucket's newest chunk (requested one load before, arrived by now): a load then finds
+    /// its slots' times in cache, and the heap's checks find them too.
+    fn prefetch_ahead(&self) {
+        use crate::engine::prefetch::prefetch;
+        if let Some(ahead) = self.chunks[..self.buckets].get(self.at + LEAD) {
+            prefetch(ahead);
+        }
+        if let Some(next) = self.chunks[..self.buckets].get(self.at + 1) {
+            for &s in &next.slots[..next.len as usize] {
+                prefetch(&self.times[s as usize]);
             }
         }
     }
@@ -184,23 +210,30 @@ impl CalendarQueue {
     /// there now), so that no sweep passes empty.
     fn wrap(&mut self) {
         let mut overflow = std::mem::take(&mut self.overflow);
-        // Stale entries and repeats out: a slot still in the overflow is taken once.
+        // In slot order (the times are then read along their array), each slot once, and
+        // only those whose time is still beyond the sweep (the others are queued elsewhere).
+        overflow.sort_unstable();
+        overflow.dedup();
+        let end = self.buckets as f64;
         overflow.retain(|&s| {
-            let node = &mut self.nodes[s as usize];
-            let live = node.prev == IN_OVERFLOW;
-            node.prev = UNQUEUED;
-            live
+            let time = self.times[s as usize];
+            time.is_finite() && self.position(time) >= end
         });
         self.base = overflow
             .iter()
-            .map(|&s| self.nodes[s as usize].time)
+            .map(|&s| self.times[s as usize])
             .fold(f64::INFINITY, f64::min);
         if !self.base.is_finite() {
             self.base = 0.0;
         }
         self.at = 0;
-        for slot in overflow {
+        for &slot in &overflow {
             self.push(slot);
+        }
+        overflow.clear();
+        if self.overflow.is_empty() {
+            // Keep the larger allocation.
+            self.overflow = overflow;
         }
     }
 
@@ -210,9 +243,9 @@ impl CalendarQueue {
         self.current.clear();
         self.overflow.clear();
         let mut finite: Vec<f64> = self
-            .nodes
+            .times
             .iter()
-            .map(|n| n.time)
+            .copied()
             .filter(|t| t.is_finite())
             .collect();
         let earliest = finite.iter().copied().fold(f64::INFINITY, f64::min);
@@ -232,21 +265,19 @@ impl CalendarQueue {
             1.0
         };
         drop(finite);
-        let buckets = self.nodes.len().max(16);
-        if self.heads.capacity() < buckets {
-            self.heads = pages::with_capacity(buckets);
+        self.buckets = (self.times.len() / SLOTS_PER_BUCKET).max(16);
+        if self.chunks.capacity() < self.buckets {
+            self.chunks = pages::with_capacity(self.buckets + self.buckets / 4);
         }
-        self.heads.clear();
-        self.heads.resize(buckets, END);
+        self.chunks.clear();
+        self.chunks.resize(self.buckets, Chunk::EMPTY);
+        self.spare = NOT;
         self.base = if earliest.is_finite() { earliest } else { 0.0 };
         self.inv_width = 1.0 / width;
         self.at = 0;
-        for node in &mut self.nodes {
-            node.prev = UNQUEUED;
-        }
         self.dirty = false;
-        for slot in 0..self.nodes.len() {
-            if self.nodes[slot].time.is_finite() {
+        for slot in 0..self.times.len() {
+            if self.times[slot].is_finite() {
                 self.push(slot as u32);
             }
         }
@@ -256,16 +287,12 @@ impl CalendarQueue {
 impl Calendar for CalendarQueue {
     fn with_slots(len: usize) -> Self {
         Self {
-            nodes: pages::filled(
-                len,
-                Node {
-                    time: f64::INFINITY,
-                    prev: UNQUEUED,
-                    next: END,
-                },
-            ),
+            times: pages::filled(len, f64::INFINITY),
+            pending: 0,
+            chunks: Vec::new(),
+            buckets: 0,
+            spare: NOT,
             listed: 0,
-            heads: Vec::new(),
             current: BinaryHeap::new(),
             overflow: Vec::new(),
             base: 0.0,
@@ -278,17 +305,20 @@ impl Calendar for CalendarQueue {
 
     #[inline]
     fn set(&mut self, slot: usize, time: f64) {
-        if self.nodes[slot].time == time {
+        let old = self.times[slot];
+        if old == time {
             return;
         }
-        if self.dirty {
-            self.nodes[slot].time = time;
+        self.times[slot] = time;
+        self.pending = self.pending + usize::from(time.is_finite()) - usize::from(old.is_finite());
+        if self.dirty || !time.is_finite() {
             return;
         }
-        self.unlink(slot as u32);
-        self.nodes[slot].time = time;
-        if time.is_finite() {
-            self.push(slot as u32);
+        self.push(slot as u32);
+        if self.entries() > 3 * self.times.len() + 1024 {
+            // Mostly stale entries (a burst of rescheduling): re-bucket, which also bounds
+            // the memory held.
+            self.dirty = true;
         }
     }
 
@@ -298,21 +328,21 @@ impl Calendar for CalendarQueue {
         }
         loop {
             while let Some(&Reverse((k, slot))) = self.current.peek() {
-                let node = self.nodes[slot as usize];
-                if node.prev == IN_CURRENT && key(node.time) == k {
-                    return (slot as usize, node.time);
+                let time = self.times[slot as usize];
+                if key(time) == k {
+                    return (slot as usize, time);
                 }
                 self.current.pop();
             }
+            if self.pending == 0 {
+                return (0, f64::INFINITY);
+            }
             if self.listed == 0 {
-                if self.overflow.is_empty() {
-                    return (0, f64::INFINITY);
-                }
                 // Nothing left in this sweep: straight to the next.
-                self.at = self.heads.len() - 1;
+                self.at = self.buckets - 1;
             }
             self.at += 1;
-            if self.at == self.heads.len() {
+            if self.at == self.buckets {
                 self.wrap();
             }
             self.load();
@@ -320,7 +350,7 @@ impl Calendar for CalendarQueue {
     }
 
     fn get(&self, slot: usize) -> f64 {
-        self.nodes[slot].time
+        self.times[slot]
     }
 
     /// The earlier of the current bucket's heap's two runners-up.
@@ -340,16 +370,16 @@ impl Calendar for CalendarQueue {
     }
 
     fn shift(&mut self, dt: f64) {
-        for node in &mut self.nodes {
-            node.time -= dt;
+        for time in &mut self.times {
+            *time -= dt;
         }
         self.dirty = true;
     }
 
     fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
-        self.nodes.capacity() * size_of::<Node>()
-            + self.heads.capacity() * 4
+        self.times.capacity() * 8
+            + self.chunks.capacity() * size_of::<Chunk>()
             + self.current.capacity() * 16
             + self.overflow.capacity() * 4
     }

@@ -341,10 +341,11 @@ mod tests {
             }
         }
     }
-    /// Rescheduling moves a slot's one node: a burst of reschedules between two queries
-    /// leaves no entries behind to be dropped later, so the memory held stays what it was.
+    /// Rescheduling leaves stale entries behind, but never more than the re-bucketing
+    /// threshold (three per slot, plus 1024) allows: however long a burst of reschedules
+    /// between two queries, the memory held stays under what that many entries can take.
     #[test]
-    fn calendar_queue_memory_does_not_grow_with_rescheduling() {
+    fn calendar_queue_memory_is_bounded_under_rescheduling() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
         let n = 2000;
         let mut queue = CalendarQueue::with_slots(n);
@@ -352,13 +353,23 @@ mod tests {
             queue.set(s, rng.random_range(0.0..1.0));
         }
         queue.first();
-        let held = queue.memory_bytes();
-        for _ in 0..100_000 {
-            // Within the buckets' span, away from the current bucket.
-            queue.set(rng.random_range(0..n), rng.random_range(0.5..1.0));
+        // At most 3n + 1024 entries: chunks of 14 (64 bytes) beyond the n/2 buckets' own, heap
+        // entries of 16 bytes, overflow entries of 4, each vector at most twice its length;
+        // then the times.
+        let entries = 3 * n + 1025;
+        let bound = 8 * n + 2 * 64 * (n / 2 + entries / 14 + 1) + 2 * (16 + 4) * entries;
+        for burst in [100_000, 1_000_000] {
+            for _ in 0..burst {
+                // Within the buckets' span, away from the current bucket.
+                queue.set(rng.random_range(0..n), rng.random_range(0.5..1.0));
+            }
+            assert!(
+                queue.memory_bytes() <= bound,
+                "{} > {bound}",
+                queue.memory_bytes()
+            );
+            let (_, t) = queue.first();
+            assert!(t >= 0.5);
         }
-        assert_eq!(queue.memory_bytes(), held);
-        let (_, t) = queue.first();
-        assert!(t >= 0.5);
     }
 }

@@ -50,7 +50,7 @@ impl Chunk {
 /// The current bucket's slots sit in a small heap ordered by `(time, slot)`, times beyond
 /// the last bucket in an overflow list revisited once per sweep. The width is re-chosen from
 /// the pending times whenever the clock is shifted (the engine does so every ~20 events per
-/// particle), for about [`PER_BUCKET`] pending times per bucket near the front; since the
+/// particle), for about 8 pending times per bucket near the front; since the
 /// bucket index is a monotone function of time, the order is exact whatever the width: the
 /// same sequence as [`super::TournamentTree`]. Stale entries are bounded: when they outnumber
 /// twice the slots, everything is re-bucketed.
@@ -97,7 +97,7 @@ fn key(time: f64) -> u64 {
 }
 
 impl CalendarQueue {
-    /// The most slots a queue holds (slots are `u32`, and [`NOT`] marks no chunk).
+    /// The most slots a queue holds (slots are `u32`, and the largest value marks no chunk).
     pub const MAX_SLOTS: usize = NOT as usize;
 
     /// `time`'s position in buckets from `base` (its bucket is the integer part).

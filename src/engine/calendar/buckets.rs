@@ -10,7 +10,7 @@ use std::collections::BinaryHeap;
 const NOT: u32 = u32::MAX;
 
 /// Slots a chunk holds.
-const CHUNK: usize = 14;
+const CHUNK: usize = 15;
 
 /// Pending times per bucket aimed at when the width is chosen.
 const PER_BUCKET: f64 = 8.0;
@@ -24,19 +24,18 @@ const SLOTS_PER_BUCKET: usize = 2;
 /// (with prefetching on).
 const LEAD: usize = 2;
 
-/// Up to [`CHUNK`] slots queued in one bucket, one cache line: a bucket's newest chunk, and
-/// the chunk of its earlier slots (or [`NOT`]).
+/// Up to [`CHUNK`] slots queued in one bucket, one cache line, and the chunk of the bucket's
+/// earlier slots (or [`NOT`]). A bucket's newest chunk holds as many as its fill says, the
+/// earlier ones are full.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 struct Chunk {
-    len: u32,
     next: u32,
     slots: [u32; CHUNK],
 }
 
 impl Chunk {
     const EMPTY: Self = Self {
-        len: 0,
         next: NOT,
         slots: [0; CHUNK],
     };
@@ -66,6 +65,10 @@ pub struct CalendarQueue {
     chunks: Vec<Chunk>,
     /// Number of buckets.
     buckets: usize,
+    /// Slots in each bucket's newest chunk: a compact array of its own, so that appending to
+    /// a chunk only stores into its line (a store that misses does not stall the way a load
+    /// does).
+    fill: Vec<u8>,
     /// First spare chunk (spares chained by `next`).
     spare: u32,
     /// Entries in the buckets' chunks (stale ones included).
@@ -129,17 +132,15 @@ impl CalendarQueue {
     /// Appends `slot` to bucket `k`, starting a new newest chunk when the present one is full.
     #[inline]
     fn append(&mut self, k: usize, slot: u32) {
-        if self.chunks[k].len as usize == CHUNK {
+        let mut len = self.fill[k] as usize;
+        if len == CHUNK {
             let older = self.spare_chunk();
             self.chunks[older as usize] = self.chunks[k];
-            self.chunks[k] = Chunk {
-                next: older,
-                ..Chunk::EMPTY
-            };
+            self.chunks[k].next = older;
+            len = 0;
         }
-        let chunk = &mut self.chunks[k];
-        chunk.slots[chunk.len as usize] = slot;
-        chunk.len += 1;
+        self.chunks[k].slots[len] = slot;
+        self.fill[k] = (len + 1) as u8;
         self.listed += 1;
     }
 
@@ -169,16 +170,18 @@ impl CalendarQueue {
         let k = self.at;
         let (lo, hi) = (k as f64, (k + 1) as f64);
         let mut c = k as u32;
+        let mut len = self.fill[k] as usize;
         loop {
             let chunk = self.chunks[c as usize];
-            for &s in &chunk.slots[..chunk.len as usize] {
+            for &s in &chunk.slots[..len] {
                 let time = self.times[s as usize];
                 let x = self.position(time);
                 if x >= lo && x < hi {
                     self.current.push(Reverse((key(time), s)));
                 }
             }
-            self.listed -= chunk.len as usize;
+            self.listed -= len;
+            len = CHUNK;
             if c as usize != k {
                 self.chunks[c as usize].next = self.spare;
                 self.spare = c;
@@ -188,7 +191,8 @@ impl CalendarQueue {
             }
             c = chunk.next;
         }
-        self.chunks[k] = Chunk::EMPTY;
+        self.chunks[k].next = NOT;
+        self.fill[k] = 0;
     }
 
     /// Requests the chunk of the bucket [`LEAD`] loads ahead, and the times of the next
@@ -200,7 +204,7 @@ impl CalendarQueue {
             prefetch(ahead);
         }
         if let Some(next) = self.chunks[..self.buckets].get(self.at + 1) {
-            for &s in &next.slots[..next.len as usize] {
+            for &s in &next.slots[..self.fill[self.at + 1] as usize] {
                 prefetch(&self.times[s as usize]);
             }
         }
@@ -271,6 +275,8 @@ impl CalendarQueue {
         }
         self.chunks.clear();
         self.chunks.resize(self.buckets, Chunk::EMPTY);
+        self.fill.clear();
+        self.fill.resize(self.buckets, 0);
         self.spare = NOT;
         self.base = if earliest.is_finite() { earliest } else { 0.0 };
         self.inv_width = 1.0 / width;
@@ -291,6 +297,7 @@ impl Calendar for CalendarQueue {
             pending: 0,
             chunks: Vec::new(),
             buckets: 0,
+            fill: Vec::new(),
             spare: NOT,
             listed: 0,
             current: BinaryHeap::new(),
@@ -380,6 +387,7 @@ impl Calendar for CalendarQueue {
         use std::mem::size_of;
         self.times.capacity() * 8
             + self.chunks.capacity() * size_of::<Chunk>()
+            + self.fill.capacity()
             + self.current.capacity() * 16
             + self.overflow.capacity() * 4
     }

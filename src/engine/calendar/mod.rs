@@ -353,11 +353,11 @@ mod tests {
             queue.set(s, rng.random_range(0.0..1.0));
         }
         queue.first();
-        // At most 3n + 1024 entries: chunks of 14 (64 bytes) beyond the n/2 buckets' own, heap
-        // entries of 16 bytes, overflow entries of 4, each vector at most twice its length;
-        // then the times.
+        // At most 3n + 1024 entries: full chunks of 15 (64 bytes) beyond the n/2 buckets' own,
+        // heap entries of 16 bytes, overflow entries of 4, each vector at most twice its
+        // length; then the times and the buckets' fill counts.
         let entries = 3 * n + 1025;
-        let bound = 8 * n + 2 * 64 * (n / 2 + entries / 14 + 1) + 2 * (16 + 4) * entries;
+        let bound = 8 * n + n / 2 + 2 * 64 * (n / 2 + entries / 15 + 1) + 2 * (16 + 4) * entries;
         for burst in [100_000, 1_000_000] {
             for _ in 0..burst {
                 // Within the buckets' span, away from the current bucket.

@@ -15,8 +15,8 @@ use std::cmp::Reverse;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum CalendarKind {
-    /// Calendar queue: buckets of equal time width, O(1) per update (default: as fast as the
-    /// tree at N = 2×10³, up to ~1.15× faster from 2×10⁴ on, see `docs/performance.md`).
+    /// Calendar queue: buckets of equal time width, O(1) per update (default: in one process
+    /// 1.11× the tree's rate at N = 2×10³ and 1.69× at 2×10⁵, see `docs/performance.md`).
     #[default]
     CalendarQueue,
     /// Complete binary tournament tree.

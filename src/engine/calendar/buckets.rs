@@ -109,7 +109,7 @@ impl CalendarQueue {
         (time - self.base) * self.inv_width
     }
 
-    /// Entries held beside the live ones.
+    /// Entries held, live and stale (in the heap, the buckets and the overflow).
     fn entries(&self) -> usize {
         self.listed + self.overflow.len() + self.current.len()
     }

@@ -46,8 +46,6 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         pages::renew(&mut sim.flights);
         pages::renew(&mut sim.entries);
         pages::renew(&mut sim.ids);
-        pages::renew(&mut sim.last_collision);
-        pages::renew(&mut sim.streak);
         sim.lists.renew();
         if let Some(t) = sim.tags().find(|t| t.species as usize >= sim.species.len()) {
             return Err(bad(format!("unknown species {}", t.species)));

@@ -25,11 +25,9 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         }
         for e in &mut self.entries {
             e.tag.changed = 1;
+            e.tag.last_collision -= t;
         }
         self.stamp = 1;
-        for l in &mut self.last_collision {
-            *l -= t;
-        }
         for s in &mut self.walls {
             s.x = fold(s.displacement(t), self.size[0]);
             s.since = 0.0;
@@ -117,12 +115,6 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         self.lists.renumber(&order, remap);
         for l in &mut self.loose {
             *l = remap(*l);
-        }
-        if self.law.tracks_history() {
-            pages::permute(&mut self.last_collision, &order);
-        }
-        if self.law.can_collapse() {
-            pages::permute(&mut self.streak, &order);
         }
         pages::permute(&mut self.ids, &order);
         if let Some(s) = self.spins.as_mut() {

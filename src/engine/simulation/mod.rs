@@ -165,6 +165,12 @@ struct Tag {
     species: u32,
     row: u32,
     col: u32,
+    /// Consecutive rapid collisions (kept only by laws that can collapse).
+    streak: u16,
+    /// Time of the last collision, `-∞` before the first (kept only by laws that track
+    /// history). Here rather than in an array of its own: a collision reads both disks'
+    /// entries anyway.
+    last_collision: f64,
 }
 
 /// A disk's pending events and bookkeeping, one cache line: what each of its own events
@@ -175,6 +181,11 @@ struct Entry {
     plan: Plan,
     tag: Tag,
 }
+
+const _: () = assert!(
+    std::mem::size_of::<Entry>() == 64,
+    "an entry is one cache line"
+);
 
 /// A particle's pending events: its best collision candidate and its next cell crossing.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
@@ -249,24 +260,6 @@ impl WallState {
 struct SpeciesData {
     radius: f64,
     inv_mass: f64,
-}
-
-/// Last collision times, allocated only for laws that track them.
-fn history(law: &impl CollisionLaw, n: usize) -> Vec<f64> {
-    if law.tracks_history() {
-        pages::filled(n, f64::NEG_INFINITY)
-    } else {
-        Vec::new()
-    }
-}
-
-/// Rapid-collision streaks, allocated only for laws that can collapse.
-fn collapse_streaks(law: &impl CollisionLaw, n: usize) -> Vec<u16> {
-    if law.can_collapse() {
-        pages::filled(n, 0)
-    } else {
-        Vec::new()
-    }
 }
 
 /// Row speeds of the linear profile between the walls' current speeds.
@@ -367,10 +360,6 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     entries: Vec<Entry>,
     /// Caller's index of each particle (internal order changes when particles are re-sorted).
     ids: Vec<u32>,
-    /// Last collision time per particle (only for laws that track history).
-    last_collision: Vec<f64>,
-    /// Consecutive rapid collisions per particle (only for laws that can collapse).
-    streak: Vec<u16>,
     grid: Grid,
     /// The particles of each cell.
     lists: CellLists,
@@ -426,7 +415,7 @@ fn no_limit() -> u64 {
 }
 
 /// Version of [`Simulation::checkpoint`]'s byte layout (bumped whenever it changes).
-pub const STATE_FORMAT: u32 = 6;
+pub const STATE_FORMAT: u32 = 7;
 
 impl<B: Boundary, L: CollisionLaw> Simulation<B, L> {
     /// Builds a simulation from explicit particles at time 0, with the default event
@@ -606,6 +595,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                     species: p.species,
                     row: 0,
                     col: 0,
+                    streak: 0,
+                    last_collision: f64::NEG_INFINITY,
                 },
             });
         }
@@ -619,7 +610,6 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             .collect();
         let all_images = ncols < 8 || nrows < 8;
         let rebase_interval = ((options.rebase_every * n as f64) as u64).clamp(1000, 1 << 31);
-        let (last_collision, streak) = (history(&law, n), collapse_streaks(&law, n));
         let mut sim = Self {
             shear_velocity: boundary.shear_velocity(),
             boundary,
@@ -631,8 +621,6 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             radius: 0.0,
             entries,
             ids: pages::collected(0..n as u32),
-            last_collision,
-            streak,
             lists: CellLists::new(grid.cell_count(), n),
             grid,
             size,
@@ -748,14 +736,22 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// that tracks what the one before did not (collision histories, collapse streaks) starts
     /// them empty: no collision counts as recent.
     pub fn set_law(&mut self, law: L) {
-        let n = self.flights.len();
-        if law.tracks_history() && self.last_collision.len() != n {
-            self.last_collision = history(&law, n);
-        }
-        if law.can_collapse() && self.streak.len() != n {
-            self.streak = collapse_streaks(&law, n);
-        }
+        let histories = law.tracks_history() && !self.law.tracks_history();
+        let streaks = law.can_collapse() && !self.law.can_collapse();
+        self.clear_histories(histories, streaks);
         self.law = law;
+    }
+
+    /// Forgets every disk's last collision time and/or rapid-collision streak.
+    fn clear_histories(&mut self, histories: bool, streaks: bool) {
+        for tag in self.entries.iter_mut().map(|e| &mut e.tag) {
+            if histories {
+                tag.last_collision = f64::NEG_INFINITY;
+            }
+            if streaks {
+                tag.streak = 0;
+            }
+        }
     }
 
     /// The event calendar.
@@ -779,9 +775,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// The same simulation under another kind of collision law (e.g. an elastic start that
     /// continues inelastic). Histories start empty: no collision counts as recent.
-    pub fn with_law<L2: CollisionLaw>(self, law: L2) -> Simulation<B, L2, C> {
-        let n = self.flights.len();
-        let (last_collision, streak) = (history(&law, n), collapse_streaks(&law, n));
+    pub fn with_law<L2: CollisionLaw>(mut self, law: L2) -> Simulation<B, L2, C> {
+        self.clear_histories(true, true);
         Simulation {
             boundary: self.boundary,
             law,
@@ -792,8 +787,6 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             radius: self.radius,
             entries: self.entries,
             ids: self.ids,
-            last_collision,
-            streak,
             grid: self.grid,
             lists: self.lists,
             size: self.size,
@@ -913,8 +906,6 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             + self.radii.capacity() * 8
             + self.entries.capacity() * size_of::<Entry>()
             + self.ids.capacity() * 4
-            + self.last_collision.capacity() * 8
-            + self.streak.capacity() * 2
             + self.grid.memory_bytes()
             + self.lists.memory_bytes()
             + self.calendar.memory_bytes()
@@ -1359,7 +1350,10 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.species[self.entries[j].tag.species as usize].inv_mass,
         );
         let (since_i, since_j) = if self.law.tracks_history() {
-            (t - self.last_collision[i], t - self.last_collision[j])
+            (
+                t - self.entries[i].tag.last_collision,
+                t - self.entries[j].tag.last_collision,
+            )
         } else {
             (f64::INFINITY, f64::INFINITY)
         };
@@ -1384,8 +1378,8 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             self.watch_collapse(i, j, since_i, since_j)?;
         }
         if self.law.tracks_history() {
-            self.last_collision[i] = t;
-            self.last_collision[j] = t;
+            self.entries[i].tag.last_collision = t;
+            self.entries[j].tag.last_collision = t;
         }
         self.stamp += 1;
         self.mark_changed(i);

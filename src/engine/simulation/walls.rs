@@ -44,7 +44,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let mut e = s.wall.restitution;
         if self.law.tracks_history() || self.law.nominal() < 1.0 {
             let since = if self.law.tracks_history() {
-                t - self.last_collision[i]
+                t - self.entries[i].tag.last_collision
             } else {
                 f64::INFINITY
             };
@@ -53,7 +53,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
                 e = 1.0;
             }
             if self.law.tracks_history() {
-                self.last_collision[i] = t;
+                self.entries[i].tag.last_collision = t;
             }
         }
         let receding = |v: Vec2| (v[0] - s.speed) * n[0] + v[1] * n[1] >= 0.0;

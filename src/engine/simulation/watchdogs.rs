@@ -12,13 +12,14 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     ) -> Result<()> {
         let rapid = COLLAPSE_FRACTION * self.mean_collision_interval;
         for (p, since) in [(i, since_i), (j, since_j)] {
-            self.streak[p] = if since < rapid {
-                self.streak[p].saturating_add(1)
+            let streak = &mut self.entries[p].tag.streak;
+            *streak = if since < rapid {
+                streak.saturating_add(1)
             } else {
                 0
             };
         }
-        let worst = self.streak[i].max(self.streak[j]);
+        let worst = self.entries[i].tag.streak.max(self.entries[j].tag.streak);
         if worst < COLLAPSE_STREAK {
             return Ok(());
         }
@@ -33,7 +34,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         for cell in window.iter().flat_map(|w| w.cells()) {
             for k in self.lists.iter(cell) {
                 let id = self.ids[k as usize];
-                if self.streak[k as usize] > 0 && !particles.contains(&id) {
+                if self.entries[k as usize].tag.streak > 0 && !particles.contains(&id) {
                     particles.push(id);
                 }
             }

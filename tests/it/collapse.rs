@@ -55,3 +55,33 @@ fn the_tc_model_prevents_the_collapse() {
     let t = common::temperature(&sim);
     assert!(t.is_finite() && t > 0.0);
 }
+
+/// A law that tracks collision times, set after one that did not, starts with no history: no
+/// collision before the switch counts as recent. With `tc` far longer than the run, a
+/// history kept from an earlier TC phase would make the first collision after the switch
+/// elastic; a fresh one makes it inelastic, and a collision of a disk that has collided since
+/// the switch elastic again.
+#[test]
+fn a_law_that_tracks_what_the_one_before_did_not_starts_with_no_history() {
+    use granular_edmd::law::AnyLaw;
+    let (b, species, particles) = dense_cooling_gas();
+    let tc = |tc| AnyLaw::Tc(TcModel { e: 0.5, tc });
+    let mut sim: Simulation<_, AnyLaw> =
+        Simulation::new(b, tc(1e-5), &species, &particles, EngineOptions::default()).unwrap();
+    // 10 collisions per particle: every disk has a last collision time.
+    sim.run_collisions(2_000, &mut ()).unwrap();
+    sim.set_law(AnyLaw::Elastic(Elastic));
+    sim.run_collisions(100, &mut ()).unwrap();
+    sim.set_law(tc(1e30));
+    let mut log = CollisionLog::default();
+    sim.run_collisions(400, &mut log).unwrap();
+    let first = &log.0[0];
+    assert_eq!(first.impulse.restitution, 0.5);
+    let mut seen = std::collections::HashSet::new();
+    for r in &log.0 {
+        let recent = seen.contains(&r.i) || seen.contains(&r.j);
+        let expected = if recent { 1.0 } else { 0.5 };
+        assert_eq!(r.impulse.restitution, expected, "collision {r:?}");
+        seen.extend([r.i, r.j]);
+    }
+}

@@ -2,7 +2,7 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use granular_edmd::engine::calendar::{Calendar, IndexedHeap, TournamentTree};
-use granular_edmd::geometry::contact_time;
+use granular_edmd::model::geometry::contact_time;
 use rand::{RngExt, SeedableRng};
 use std::hint::black_box;
 

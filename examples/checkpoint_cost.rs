@@ -45,7 +45,7 @@ fn main() -> granular_edmd::error::Result<()> {
         let _ = std::fs::remove_dir_all(&dir);
         let a = granular_edmd::scenes::periodic::run(&plain, Some(&dir), &mut |_| {})?;
         let _ = std::fs::remove_dir_all(&dir);
-        let ck = dir.join(granular_edmd::checkpoint::FOLDER);
+        let ck = dir.join(granular_edmd::io::checkpoint::FOLDER);
         let mut seen = std::collections::HashSet::new();
         let b = granular_edmd::scenes::periodic::run(&with, Some(&dir), &mut |_| {
             for e in std::fs::read_dir(&ck).into_iter().flatten().flatten() {

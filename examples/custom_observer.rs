@@ -35,7 +35,7 @@ fn main() -> Result<()> {
         diameter: 1.0,
         mass: 1.0,
     }];
-    let particles = granular_edmd::init::particles(&boundary, &species, &[n], 1.0, 3)?;
+    let particles = granular_edmd::model::init::particles(&boundary, &species, &[n], 1.0, 3)?;
     let law = ConstantRestitution { e: 0.95 };
     let options = EngineOptions::default();
     let mut sim: Simulation<_, _> = Simulation::new(boundary, law, &species, &particles, options)?;

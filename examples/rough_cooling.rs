@@ -7,8 +7,8 @@
 //! settle; N disks (default 1000), SEEDS runs (default 8). Small boxes (N = 200: about ten
 //! mean free paths a side) stay below the clustering instability's length for longer.
 
+use granular_edmd::model::spin::Roughness;
 use granular_edmd::prelude::*;
-use granular_edmd::spin::Roughness;
 
 fn main() {
     let (nu, q) = (0.05, 0.5);

@@ -8,8 +8,8 @@
 //! (default 20000) at area fraction 0.05, SEEDS runs per case (default 2), each 40
 //! collisions per particle of transient and 100 sampled.
 
+use granular_edmd::measure::stats::Estimate;
 use granular_edmd::prelude::*;
-use granular_edmd::stats::Estimate;
 use granular_edmd::theory::rough_dilute_shear;
 
 /// Mean and standard error of per-seed estimates (each seed's own error folded in when

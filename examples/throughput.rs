@@ -21,7 +21,7 @@
 use granular_edmd::engine::calendar::{
     AnyCalendar, Calendar, CalendarKind, CalendarQueue, IndexedHeap, TournamentTree,
 };
-use granular_edmd::law::AnyLaw;
+use granular_edmd::model::law::AnyLaw;
 use granular_edmd::prelude::*;
 use granular_edmd::scenes::periodic::PeriodicScene;
 use std::process::Command;
@@ -53,7 +53,7 @@ fn steady_with<C: Calendar>(
     let (species, counts) = scene.species();
     let b = scene.lees_edwards();
     let particles =
-        granular_edmd::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
+        granular_edmd::model::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
             .unwrap();
     let law = ConstantRestitution {
         e: scene.collision.restitution,
@@ -196,7 +196,7 @@ fn overhead(n: usize, blocks: usize) {
     let (species, counts) = scene.species();
     let size = scene.system.box_size;
     let b = scene.lees_edwards();
-    let particles = granular_edmd::init::particles(&b, &species, &counts, 0.11, 1).unwrap();
+    let particles = granular_edmd::model::init::particles(&b, &species, &counts, 0.11, 1).unwrap();
     let law = ConstantRestitution {
         e: scene.collision.restitution,
     };
@@ -245,9 +245,14 @@ fn setup_ab(n: usize, repeat: usize) {
         let threads = [Some(1), None][k % 2];
         let start = Instant::now();
         let b = scene.lees_edwards();
-        let particles =
-            granular_edmd::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
-                .unwrap();
+        let particles = granular_edmd::model::init::particles(
+            &b,
+            &species,
+            &counts,
+            scene.initial.temperature,
+            1,
+        )
+        .unwrap();
         let placed = start.elapsed().as_secs_f64();
         let options = EngineOptions {
             cell_size: scene.engine.cell_size,

@@ -109,7 +109,7 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
-    /// Another run holds the run folder (see [`crate::lock`]).
+    /// Another run holds the run folder (see [`crate::runner::lock`]).
     #[error(
         "{dir} is in use by another run ({holder}): wait for it to end, or give this run \
          another folder (--out)"

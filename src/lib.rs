@@ -40,18 +40,19 @@
 //! (gravity-driven chute flows), each with its scene type, `run(scene, out, progress)`,
 //! `run_probed` and `resume`, and its summary. [`scenes::AnyScene`] holds a scene of any kind
 //! (read from a file by its tables, [`scenes::Kind::of`]); [`scenes::SceneKind`] puts the
-//! kinds behind one trait, on which [`sweep`] runs grids of any kind of scene.
+//! kinds behind one trait, on which [`runner::sweep`] runs grids of any kind of scene.
 //!
 //! # Module map
 //!
 //! | layer | modules |
 //! |---|---|
-//! | plain data, geometry and laws | [`particle`] (disks, species), [`geometry`] (contact time, collision rule), [`boundary`], [`wall`], [`law`] |
+//! | plain data, geometry and laws | [`model`]: [`model::particle`] (disks, species), [`model::geometry`] (contact time, collision rule), [`model::boundary`], [`model::wall`], [`model::law`], [`model::spin`] (rough disks), [`model::init`] (initial conditions) |
 //! | the engine | [`engine`]: [`engine::Simulation`], calendars, cells, observers, watchdogs, [`engine::flight`] (parabolic flights) |
-//! | scenes and runs | [`scenes`] (the three kinds and what they share), [`init`], [`dispatch`], [`drive`] (the one run loop; [`drive::Probe`]), [`sweep`], [`resources`], [`checkpoint`] (the file format), [`schedule`], [`stop`] |
-//! | measurement | [`measure`] (collisional stress, fields, strips), [`stats`] (block averages), [`summary`] (what every summary shares) |
+//! | scenes | [`scenes`]: the three kinds and what they share |
+//! | the run machinery | [`runner`]: [`runner::drive`] (the one run loop; [`runner::drive::Probe`]), [`runner::dispatch`], [`runner::sweep`], [`runner::resources`], [`runner::schedule`], [`runner::stop`], [`runner::lock`], [`runner::summary`] (what every summary shares) |
+//! | measurement | [`measure`]: collisional stress, fields, strips, [`measure::stats`] (block averages) |
 //! | analysis and theory | [`analysis`] (f1 fits), [`theory`] (Jenkins–Richman, Haff, Babic) |
-//! | files | [`npy`], [`io`], [`snapshot`], [`trajectory`] (extended XYZ), [`plot`] (feature `plots`) |
+//! | files | [`io`]: [`io::npy`], [`io::snapshot`], [`io::trajectory`] (extended XYZ), [`io::checkpoint`] (the run checkpoint format), [`io::plot`] (feature `plots`), atomic writes |
 //!
 //! Errors are typed ([`error::Error`]); no user input makes the library panic.
 //!
@@ -96,48 +97,30 @@ mod manual {
 }
 
 pub mod analysis;
-pub mod boundary;
-pub mod checkpoint;
-pub mod dispatch;
-pub mod drive;
 pub mod engine;
 pub mod error;
-pub mod geometry;
-pub mod init;
 pub mod io;
-pub mod law;
-pub mod lock;
 pub mod measure;
-pub mod npy;
-pub mod particle;
-pub mod plot;
-pub mod resources;
+pub mod model;
+pub mod runner;
 pub mod scenes;
-pub mod schedule;
-pub mod snapshot;
-pub mod spin;
-pub mod stats;
-pub mod stop;
-pub mod summary;
-pub mod sweep;
 pub mod theory;
-pub mod trajectory;
-mod validate;
-pub mod wall;
 
 /// What it takes to build and run a scene in code: the engine and its parts, initial
 /// conditions, and the three scene kinds with their runs.
 pub mod prelude {
-    pub use crate::boundary::{Boundary, LeesEdwards, Periodic};
     pub use crate::engine::calendar::{Calendar, CalendarQueue, IndexedHeap, TournamentTree};
     pub use crate::engine::observer::{CollisionLog, CollisionRecord, Observer, Virial};
     pub use crate::engine::{EngineOptions, EventCounts, EventKind, Particle, Simulation, Species};
     pub use crate::error::{Error, Result};
-    pub use crate::init::Gas;
-    pub use crate::law::{CollisionLaw, ConstantRestitution, Elastic, SpeedThreshold, TcModel};
+    pub use crate::model::boundary::{Boundary, LeesEdwards, Periodic};
+    pub use crate::model::init::Gas;
+    pub use crate::model::law::{
+        CollisionLaw, ConstantRestitution, Elastic, SpeedThreshold, TcModel,
+    };
+    pub use crate::model::wall::{Bumps, Chute, Wall, WallRecord, WallSpeed, Walls};
     pub use crate::scenes::chute::{self, ChuteScene};
     pub use crate::scenes::couette::{self, CouetteScene};
     pub use crate::scenes::periodic::{self, PeriodicScene, PeriodicSummary};
     pub use crate::scenes::{AnyScene, Kind, Progress};
-    pub use crate::wall::{Bumps, Chute, Wall, WallRecord, WallSpeed, Walls};
 }

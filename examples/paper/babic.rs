@@ -12,7 +12,7 @@
 mod args;
 use args::arg;
 
-use granular_edmd::plot::{self, Series};
+use granular_edmd::io::plot::{self, Series};
 use granular_edmd::scenes::couette::{self, CouetteRunOutput, CouetteScene, SpeedSpec};
 use granular_edmd::theory::{BABIC_A, BABIC_B, BABIC_STEADY, babic_transient};
 use rayon::prelude::*;
@@ -58,7 +58,9 @@ fn main() {
                 .all(|(a, b)| (a - b).abs() < 5e-4)
         );
         let t = t.map(|v| format!("{v:.4}"));
-        let e = |x: &granular_edmd::stats::Estimate| format!("{:.4} ± {:.4}", x.mean, x.stderr);
+        let e = |x: &granular_edmd::measure::stats::Estimate| {
+            format!("{:.4} ± {:.4}", x.mean, x.stderr)
+        };
         println!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {:.2} | {:.1} |",
             scene.name,
@@ -155,7 +157,7 @@ fn main() {
     let p = &runs[0].1.profile;
     let theory = p.theory.as_ref().expect("case I has a steady theory");
     let inside: Vec<usize> = (0..p.y.len()).filter(|&i| p.y[i].abs() <= 1.0).collect();
-    let measured = |v: &[granular_edmd::stats::Estimate], name: &str| {
+    let measured = |v: &[granular_edmd::measure::stats::Estimate], name: &str| {
         Series::points(
             name,
             inside.iter().map(|&i| (p.y[i], v[i].mean)).collect(),
@@ -316,7 +318,7 @@ fn sweep(root: &std::path::Path, out: &std::path::Path, img: &std::path::Path) {
             );
             continue;
         };
-        let r = |m: &granular_edmd::stats::Estimate, t: f64| {
+        let r = |m: &granular_edmd::measure::stats::Estimate, t: f64| {
             format!(
                 "{:.4} / {t:.4} = {:.3} ± {:.3}",
                 m.mean,

@@ -5,12 +5,12 @@
 //! Writes `error_vs_time.npy` (rows: N, samples, wall seconds, then value and standard error
 //! of each observable), `error_vs_time.png` (log–log) and prints a Markdown table.
 
+use granular_edmd::io::plot::{self, Series};
+use granular_edmd::measure::stats::{block_average, linear_fit};
 use granular_edmd::measure::{CollisionStats, Fields};
-use granular_edmd::plot::{self, Series};
 use granular_edmd::prelude::*;
 use granular_edmd::scenes::periodic::PeriodicScene;
 use granular_edmd::scenes::periodic::{kinetic_stress, temperature_and_flatness};
-use granular_edmd::stats::{block_average, linear_fit};
 use std::time::Instant;
 
 const NAMES: [&str; 5] = ["T_particle", "T_cell", "flatness", "P_xy", "P_xx-P_yy"];
@@ -28,7 +28,7 @@ fn series(n: usize, samples: usize) -> (Vec<[f64; 5]>, Vec<f64>) {
         species[0].diameter,
         b.shear_rate(),
     );
-    let particles = granular_edmd::init::particles(&b, &species, &counts, t0, 3).unwrap();
+    let particles = granular_edmd::model::init::particles(&b, &species, &counts, t0, 3).unwrap();
     let mut sim: Simulation<_, _> = Simulation::new(
         b,
         ConstantRestitution { e },
@@ -131,7 +131,7 @@ fn main() {
         }
     }
     let cols = 3 + 2 * NAMES.len();
-    granular_edmd::npy::write_f64(
+    granular_edmd::io::npy::write_f64(
         &out.join("error_vs_time.npy"),
         &[table.len() / cols, cols],
         &table,

@@ -10,10 +10,10 @@
 mod args;
 use args::arg;
 
-use granular_edmd::plot::{self, Series};
+use granular_edmd::io::plot::{self, Series};
+use granular_edmd::measure::stats::linear_fit;
 use granular_edmd::scenes::periodic::PeriodicScene;
 use granular_edmd::scenes::periodic::{PeriodicSummary, run};
-use granular_edmd::stats::linear_fit;
 use granular_edmd::theory;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -146,7 +146,8 @@ fn main() {
             theory::dilute_shear_temperature(*e, nu, sigma, gamma) / scale,
         ]);
     }
-    granular_edmd::npy::write_f64(&out.join("fig1.npy"), &[restitutions.len(), 7], &table).unwrap();
+    granular_edmd::io::npy::write_f64(&out.join("fig1.npy"), &[restitutions.len(), 7], &table)
+        .unwrap();
 
     let xs: Vec<f64> = (0..=100)
         .map(|i| 1.0 + i as f64 * (x[x.len() - 1] - 1.0) / 100.0)

@@ -13,8 +13,8 @@ use granular_edmd::analysis::f1_likelihood::{self as mle, LikelihoodOptions};
 use granular_edmd::analysis::goldhirsch_tan::{self as gt, FitOptions};
 use granular_edmd::analysis::velocities::{self as vel, Window};
 use granular_edmd::engine::Particle;
-use granular_edmd::plot::{Series, lines};
-use granular_edmd::stats::linear_fit;
+use granular_edmd::io::plot::{Series, lines};
+use granular_edmd::measure::stats::linear_fit;
 use std::path::Path;
 use std::time::Instant;
 
@@ -141,7 +141,7 @@ fn main() {
     let out = Path::new("out/fit_study");
     std::fs::create_dir_all(out).unwrap();
     let si = Path::new("out/system_i");
-    let snaps = granular_edmd::snapshot::read(si)
+    let snaps = granular_edmd::io::snapshot::read(si)
         .expect("run `cargo run --release` first")
         .frames;
     let rel = 0.0075 / 0.11;
@@ -243,7 +243,7 @@ fn main() {
     );
     for &e in &es {
         let dir = Path::new("out/fig1").join(format!("e={e}"));
-        let Ok(snaps) = granular_edmd::snapshot::read(&dir).map(|s| s.frames) else {
+        let Ok(snaps) = granular_edmd::io::snapshot::read(&dir).map(|s| s.frames) else {
             continue;
         };
         let t = summary(&dir)["measured"]["temperature_cell"]["mean"]
@@ -310,7 +310,9 @@ fn main() {
         serde_json::to_string(&s_small).unwrap(),
     )
     .unwrap();
-    let small_snaps = granular_edmd::snapshot::read(&small_dir).unwrap().frames;
+    let small_snaps = granular_edmd::io::snapshot::read(&small_dir)
+        .unwrap()
+        .frames;
     let small_t = s_small
         .measured
         .as_ref()
@@ -384,7 +386,7 @@ fn main() {
         }
     }
     let flat: Vec<f64> = cost.concat();
-    granular_edmd::npy::write_f64(&out.join("fit_cost.npy"), &[cost.len(), 10], &flat).unwrap();
+    granular_edmd::io::npy::write_f64(&out.join("fit_cost.npy"), &[cost.len(), 10], &flat).unwrap();
     let series: Vec<Series> = [200_000.0, 20_000.0]
         .iter()
         .map(|&n| {

@@ -12,7 +12,7 @@ mod args;
 use args::arg;
 
 use granular_edmd::analysis::spectrum::{log_slope, mean_spectrum};
-use granular_edmd::plot::{self, Series};
+use granular_edmd::io::plot::{self, Series};
 use granular_edmd::scenes::couette::{self, CouetteScene};
 use rayon::prelude::*;
 use std::path::PathBuf;

@@ -13,12 +13,12 @@
 mod args;
 
 use args::arg;
+use granular_edmd::io::plot::{self, Series};
+use granular_edmd::measure::stats::block_average;
 use granular_edmd::measure::{CollisionStats, Fields};
-use granular_edmd::plot::{self, Series};
 use granular_edmd::prelude::*;
 use granular_edmd::scenes::periodic::PeriodicScene;
 use granular_edmd::scenes::periodic::{kinetic_stress, temperature_and_flatness};
-use granular_edmd::stats::block_average;
 use std::time::Instant;
 
 const NAMES: [&str; 7] = [
@@ -57,7 +57,7 @@ fn main() {
     let from = arg("--from", "");
     if !from.is_empty() {
         // Tables and plot again from a saved series, without rerunning.
-        let a = granular_edmd::npy::read_f64(std::path::Path::new(&from)).unwrap();
+        let a = granular_edmd::io::npy::read_f64(std::path::Path::new(&from)).unwrap();
         let rows: Vec<[f64; 8]> = a
             .data
             .chunks_exact(8)
@@ -73,9 +73,14 @@ fn main() {
     let area = size[0] * size[1];
     let b = scene.lees_edwards();
     let e = scene.collision.restitution;
-    let particles =
-        granular_edmd::init::particles(&b, &species, &counts, scene.initial.temperature, seed)
-            .unwrap();
+    let particles = granular_edmd::model::init::particles(
+        &b,
+        &species,
+        &counts,
+        scene.initial.temperature,
+        seed,
+    )
+    .unwrap();
     let mut sim: Simulation<_, _> = Simulation::new(
         b,
         ConstantRestitution { e }.elastic_variant(),
@@ -116,7 +121,7 @@ fn main() {
         if snapshots.contains(&k) {
             let name = format!("density_{k:04}");
             let m = fields.grid;
-            granular_edmd::npy::write_f64(
+            granular_edmd::io::npy::write_f64(
                 &out.join(format!("{name}.npy")),
                 &[m, m],
                 &fields.density,
@@ -139,7 +144,7 @@ fn main() {
     }
     let secs = start.elapsed().as_secs_f64();
     let flat: Vec<f64> = rows.iter().flatten().copied().collect();
-    granular_edmd::npy::write_f64(&out.join("series.npy"), &[rows.len(), 8], &flat).unwrap();
+    granular_edmd::io::npy::write_f64(&out.join("series.npy"), &[rows.len(), 8], &flat).unwrap();
     println!(
         "System I, N = {n}, seed {seed}: {cpp} collisions per particle after {elastic} elastic ones in {secs:.0} s ({:.3e} collisions/s with measurements)\n",
         (cpp as u64 * per_cpp) as f64 / secs

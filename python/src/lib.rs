@@ -7,15 +7,15 @@ use granular_edmd::analysis::f1_likelihood::LikelihoodOptions;
 use granular_edmd::analysis::f1_report::{self, Method};
 use granular_edmd::analysis::goldhirsch_tan::FitOptions;
 use granular_edmd::analysis::velocities::Window;
-use granular_edmd::boundary::{LeesEdwards, Periodic};
-use granular_edmd::checkpoint;
-use granular_edmd::dispatch::{Engine, choose_calendar};
 use granular_edmd::engine::{EngineOptions, Simulation as Sim};
 use granular_edmd::error::Error;
-use granular_edmd::law::AnyLaw;
+use granular_edmd::io::checkpoint;
+use granular_edmd::model::boundary::{LeesEdwards, Periodic};
+use granular_edmd::model::law::AnyLaw;
+use granular_edmd::runner::dispatch::{Engine, choose_calendar};
+use granular_edmd::runner::stop::{self, Stop};
 use granular_edmd::scenes::periodic::{BoundaryKind, PeriodicScene};
 use granular_edmd::scenes::{AnyScene, KindWork, Progress, SceneKind};
-use granular_edmd::stop::{self, Stop};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
@@ -374,14 +374,14 @@ struct PySimulation {
     at: Option<f64>,
 }
 
-fn build<B: granular_edmd::boundary::Boundary>(
+fn build<B: granular_edmd::model::boundary::Boundary>(
     scene: &PeriodicScene,
     boundary: B,
 ) -> granular_edmd::error::Result<Engine<B>> {
     let (species, counts) = scene.species();
     let i = &scene.initial;
     let particles =
-        granular_edmd::init::particles(&boundary, &species, &counts, i.temperature, i.seed)?;
+        granular_edmd::model::init::particles(&boundary, &species, &counts, i.temperature, i.seed)?;
     let c = &scene.collision;
     let options = EngineOptions {
         cell_size: scene.engine.cell_size,
@@ -550,7 +550,7 @@ impl PySimulation {
     fn column<'py>(
         &self,
         py: Python<'py>,
-        f: impl Fn(&granular_edmd::particle::Particle) -> [f64; 2],
+        f: impl Fn(&granular_edmd::model::particle::Particle) -> [f64; 2],
     ) -> Bound<'py, PyArray2<f64>> {
         let t = self.time();
         let flat: Vec<f64> =
@@ -717,7 +717,7 @@ fn jenkins_richman_temperature(e: f64, nu: f64, sigma: f64, shear_rate: f64) -> 
 /// `(restitution, area fraction, diameter, shear rate)`, the diameter of its first species.
 #[pyfunction]
 fn shear_state(scene: &PyScene) -> PyResult<(f64, f64, f64, f64)> {
-    use granular_edmd::boundary::Boundary;
+    use granular_edmd::model::boundary::Boundary;
     match &scene.scene {
         AnyScene::Periodic(s) if s.boundary.kind == BoundaryKind::LeesEdwards => {
             let (species, _) = s.species();

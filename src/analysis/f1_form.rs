@@ -3,7 +3,7 @@
 
 use super::quadrature::{angles, speed_moments};
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
+use crate::model::geometry::Vec2;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -105,7 +105,7 @@ impl GtForm {
             .map(|&t| log_ratio_max(t))
             .fold(f64::NEG_INFINITY, f64::max)
             + 0.05;
-        let mut rng = crate::init::rng(seed);
+        let mut rng = crate::model::init::rng(seed);
         let mut out = Vec::with_capacity(m);
         while out.len() < m {
             let t: f64 = rng.random_range(0.0..2.0 * PI);

@@ -5,7 +5,7 @@ use super::f1_likelihood::{self as mle, LikelihoodFit, LikelihoodOptions};
 use super::goldhirsch_tan::{self as gt, Fit, FitOptions, Tables};
 use super::velocities::Window;
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
+use crate::model::geometry::Vec2;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -144,19 +144,19 @@ pub fn write(dir: &Path, report: &Report, tables: Option<&Tables>) -> Result<Vec
     let form = report.mle.as_ref().map(|m| m.coefficients.form());
     if let Some(m) = &form {
         let coef: Vec<f64> = m.b0.iter().chain(&m.b1).chain(&m.b2).copied().collect();
-        crate::npy::write_f64(&dir.join("mle_coefficients.npy"), &[3, 7], &coef)?;
-        crate::npy::write_f64(&dir.join("mle_delta.npy"), &[gt::HARMONICS], &m.delta)?;
+        crate::io::npy::write_f64(&dir.join("mle_coefficients.npy"), &[3, 7], &coef)?;
+        crate::io::npy::write_f64(&dir.join("mle_delta.npy"), &[gt::HARMONICS], &m.delta)?;
     }
     if let (Some(f), Some(t)) = (&report.gt, tables) {
         gt::write(dir, f, t)?;
         return gt::plots(dir, f, t, form.as_ref());
     } else if let Some(m) = &form {
         let n = 128;
-        let series: Vec<crate::plot::Series> = ["b0", "b1", "b2"]
+        let series: Vec<crate::io::plot::Series> = ["b0", "b1", "b2"]
             .iter()
             .enumerate()
             .map(|(i, name)| {
-                crate::plot::Series::line(
+                crate::io::plot::Series::line(
                     name,
                     (0..=n)
                         .map(|k| {
@@ -167,7 +167,7 @@ pub fn write(dir: &Path, report: &Report, tables: Option<&Tables>) -> Result<Vec
                 )
             })
             .collect();
-        let note = crate::plot::lines(
+        let note = crate::io::plot::lines(
             &dir.join("mle_b_theta.png"),
             "b_i(θ), maximum likelihood (input units)",
             "θ",

@@ -69,7 +69,7 @@ pub fn log_slope(spectrum: &[(f64, f64)], f_lo: f64, f_hi: f64) -> (f64, f64) {
     if xs.len() < 3 {
         return (f64::NAN, f64::NAN);
     }
-    let (slope, _, cov, _) = crate::stats::linear_fit(&xs, &ys, None);
+    let (slope, _, cov, _) = crate::measure::stats::linear_fit(&xs, &ys, None);
     (slope, cov[0][0].sqrt())
 }
 

@@ -2,8 +2,8 @@
 //! windows over a run's snapshots.
 
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
-use crate::particle::Particle;
+use crate::model::geometry::Vec2;
+use crate::model::particle::Particle;
 use serde::Serialize;
 
 /// Fewest velocities the Goldhirsch–Tan fit takes.
@@ -181,7 +181,7 @@ fn suggest(cells: &[(f64, f64)]) -> String {
 
 /// Velocities from an NPY array of shape `(M, 2)` (float32 or float64, C or Fortran order).
 pub fn velocities_from_npy(path: &std::path::Path) -> Result<Vec<Vec2>> {
-    crate::npy::read_pairs(path, "fluctuating velocities")
+    crate::io::npy::read_pairs(path, "fluctuating velocities")
 }
 
 /// The fluctuating velocities of the cells of a measured periodic run's snapshots (its folder
@@ -197,7 +197,7 @@ pub fn run_window_velocities(
     let text = std::fs::read_to_string(&path).map_err(|e| crate::error::Error::io(&path, e))?;
     let summary: crate::scenes::periodic::PeriodicSummary = serde_json::from_str(&text)
         .map_err(|e| crate::error::Error::Input(format!("{}: {e}", path.display())))?;
-    let snaps = crate::snapshot::read(run)?;
+    let snaps = crate::io::snapshot::read(run)?;
     window_velocities(
         &snaps.frames,
         &snaps.masses(),

@@ -8,7 +8,7 @@
 //! The relation is symmetric, which one-event-per-particle scheduling needs.
 
 use super::pages;
-use crate::boundary::fold;
+use crate::model::boundary::fold;
 
 /// "No particle" / "no cell" marker in intrusive lists.
 pub(crate) const NONE: u32 = u32::MAX;

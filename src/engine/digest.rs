@@ -2,7 +2,7 @@
 //! changed nothing: the first 10⁵ events of three scenes hashed bit for bit.
 
 use super::observer::{CollisionRecord, Observer};
-use crate::wall::WallRecord;
+use crate::model::wall::WallRecord;
 
 /// FNV-1a over 64-bit words: fixed across platforms and Rust versions (std's hasher is not).
 #[derive(Clone, Copy, Debug)]
@@ -60,14 +60,14 @@ mod tests {
         AnyCalendar, Calendar, CalendarKind, CalendarQueue, TournamentTree,
     };
     use crate::engine::{EngineOptions, Simulation};
-    use crate::law::{CollisionLaw, ConstantRestitution};
+    use crate::model::law::{CollisionLaw, ConstantRestitution};
     use crate::scenes::couette::CouetteScene;
 
     const EVENTS: usize = 100_000;
 
     /// The hash of the first [`EVENTS`] events: kinds, times, and every collision and wall
     /// record (and the final particle state).
-    fn digest<B: crate::boundary::Boundary, L: CollisionLaw, C: Calendar>(
+    fn digest<B: crate::model::boundary::Boundary, L: CollisionLaw, C: Calendar>(
         mut sim: Simulation<B, L, C>,
     ) -> u64 {
         let mut rec = Recorder(Fnv::new());
@@ -131,11 +131,12 @@ mod tests {
     const CHANNEL: u64 = 0x9ab4_25fb_57d2_a988;
     const INTRUDER: u64 = 0xa976_6c22_f110_bdbe;
 
-    fn system_i<C: Calendar>() -> Simulation<crate::boundary::LeesEdwards, ConstantRestitution, C> {
+    fn system_i<C: Calendar>()
+    -> Simulation<crate::model::boundary::LeesEdwards, ConstantRestitution, C> {
         let scene = crate::scenes::periodic::PeriodicScene::system_i(&[]).unwrap();
         let (species, counts) = scene.species();
         let b = scene.lees_edwards();
-        let particles = crate::init::particles(
+        let particles = crate::model::init::particles(
             &b,
             &species,
             &counts,

@@ -2,13 +2,13 @@
 //!
 //! Under gravity a disk's path is `r(τ) = r₀ + v τ + ½ a τ²`. Two disks accelerate alike, so
 //! their relative motion stays straight and pair predictions need no more than the linear
-//! [`crate::geometry::contact_time`]; only motion against fixed things curves: crossings of cell
+//! [`crate::model::geometry::contact_time`]; only motion against fixed things curves: crossings of cell
 //! edges and flat walls (quadratics, solved here in closed form without cancellation) and
 //! contacts with fixed bumps (quartics, whose first root is isolated through the roots of the
 //! derivatives and refined by safeguarded Newton steps: a root is found whenever the
 //! polynomial changes sign, however close two roots are).
 
-use crate::geometry::{Vec2, dot};
+use crate::model::geometry::{Vec2, dot};
 
 /// Time `τ ≥ 0` at which a coordinate that starts `dist` short of a boundary and moves towards
 /// it at `v` with acceleration `a` (both counted towards the boundary) first reaches it
@@ -122,7 +122,7 @@ pub fn first_contact(r: Vec2, u: Vec2, a: Vec2, reach: f64, horizon: f64) -> Opt
     }
     if c.c[4] == 0.0 {
         // No acceleration: the straight-line formula.
-        return crate::geometry::contact_time(r, u, reach).filter(|&t| t <= horizon);
+        return crate::model::geometry::contact_time(r, u, reach).filter(|&t| t <= horizon);
     }
     // Every root lies below Cauchy's bound 1 + max |c_k| / c₄.
     let cauchy = 1.0 + c.c[..4].iter().map(|x| x.abs()).fold(0.0, f64::max) / c.c[4];

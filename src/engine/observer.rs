@@ -1,7 +1,7 @@
 //! Observers: code that sees every collision without touching the event loop.
 
-use crate::geometry::{Impulse, Vec2};
-use crate::wall::WallRecord;
+use crate::model::geometry::{Impulse, Vec2};
+use crate::model::wall::WallRecord;
 
 /// One executed binary collision.
 #[derive(Clone, Copy, Debug)]

@@ -1,9 +1,9 @@
 //! An observer of collisions: collisional stress (global and per cell), dissipation, and
 //! collision rate and free path across the box.
 
-use crate::boundary::fold;
 use crate::engine::observer::{CollisionRecord, Observer};
-use crate::geometry::Vec2;
+use crate::model::boundary::fold;
+use crate::model::geometry::Vec2;
 
 /// Accumulates, over an interval, `Σ r ⊗ J` (the collisional momentum flux: `r = r_j − r_i`,
 /// `J` the impulse on `j`, normal and, for rough disks, tangential), the energy dissipated, and per horizontal strip the number of collisions and the free paths

@@ -1,8 +1,8 @@
 //! Coarse-grained fields on an M×M grid (Goldhirsch–Tan §II B): density, mean velocity,
 //! temperature, kinetic and collisional stress, and the in-cell uniformity measure r.
 
-use crate::geometry::Vec2;
-use crate::particle::Particle;
+use crate::model::geometry::Vec2;
+use crate::model::particle::Particle;
 
 /// Particles at one instant, positions folded into the box.
 #[derive(Clone, Debug)]

@@ -1,8 +1,8 @@
 //! Babic's strip averages across a channel: area-weighted kinetic fields, collisional and wall stresses.
 
 use crate::engine::observer::{CollisionRecord, Observer};
-use crate::particle::{Particle, Species};
-use crate::wall::WallRecord;
+use crate::model::particle::{Particle, Species};
+use crate::model::wall::WallRecord;
 
 /// Area of a disk of radius `a` centred at height 0 that lies below height `y`.
 fn area_below(a: f64, y: f64) -> f64 {

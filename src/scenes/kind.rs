@@ -1,14 +1,14 @@
 //! Scene kinds (periodic/Lees–Edwards, Couette, chute) behind one trait, for code that handles any scene: sweeps, the command line.
 
-use crate::checkpoint::Checkpoint;
 use crate::error::Result;
-use crate::resources::Item;
+use crate::io::checkpoint::Checkpoint;
+use crate::measure::stats::Estimate;
+use crate::runner::resources::Item;
+use crate::runner::summary::SummaryCore;
 use crate::scenes::chute::{self, ChuteScene};
 use crate::scenes::couette::{self, CouetteScene};
 use crate::scenes::periodic::{self, PeriodicScene, PeriodicSummary};
 use crate::scenes::{AnyScene, Cost, Kind, Progress};
-use crate::stats::Estimate;
-use crate::summary::SummaryCore;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use std::path::Path;
@@ -91,7 +91,7 @@ impl Kind {
 
 /// An estimate that was not measured (`NaN ± NaN`).
 fn unmeasured() -> Estimate {
-    crate::stats::block_average(&[])
+    crate::measure::stats::block_average(&[])
 }
 
 impl SceneKind for PeriodicScene {

@@ -11,8 +11,8 @@ pub use bundled::{BUNDLED, bundled};
 pub use kind::{KindWork, SceneKind};
 pub use spec::{Cost, Kind, Progress};
 
-use crate::checkpoint::{Checkpoint, SceneText};
 use crate::error::{Error, Result};
+use crate::io::checkpoint::{Checkpoint, SceneText};
 use chute::ChuteScene;
 use couette::CouetteScene;
 use periodic::PeriodicScene;
@@ -114,7 +114,7 @@ impl AnyScene {
 
     /// The scene a run wrote into its folder `out` (`scene.toml`), if any.
     pub fn of_folder(out: &Path) -> Result<Option<Self>> {
-        let Some((text, path)) = crate::checkpoint::read_scene(out)? else {
+        let Some((text, path)) = crate::io::checkpoint::read_scene(out)? else {
             return Ok(None);
         };
         Self::from_toml(Kind::of(&text), &text)

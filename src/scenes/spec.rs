@@ -1,8 +1,8 @@
 //! What the scenes of every kind share: TOML text with `key=value` overrides, the `[engine]` table, which kind a text holds, and how a run reports progress and cost.
 
-use crate::checkpoint::SceneText;
 use crate::engine::calendar::CalendarKind;
 use crate::error::{Error, Result};
+use crate::io::checkpoint::SceneText;
 use serde::{Deserialize, Serialize};
 
 /// The kinds of scene, told apart by their tables: `[chute]` makes a chute scene,
@@ -113,7 +113,7 @@ pub struct EngineSpec {
     #[serde(default = "yes")]
     pub reorder: bool,
     /// Memory the run may hold, GiB; absent: half the physical memory. Runs estimated to
-    /// need more are refused before they start (see [`crate::resources`]).
+    /// need more are refused before they start (see [`crate::runner::resources`]).
     #[serde(default)]
     pub memory_limit_gib: Option<f64>,
     /// Stop after about this many engine events (all kinds; checked every 20 events per
@@ -139,7 +139,7 @@ impl EngineSpec {
                 "a number from 1 to 100 (units of the largest diameter), or leave it out for automatic",
             ));
         }
-        crate::resources::validate_limit(self.memory_limit_gib)
+        crate::runner::resources::validate_limit(self.memory_limit_gib)
     }
 }
 

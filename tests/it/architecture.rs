@@ -33,7 +33,7 @@ fn sources() -> Vec<Source> {
     }
     files
         .into_iter()
-        .filter(|p| !p.ends_with("main.rs"))
+        .filter(|p| !p.starts_with(root.join("bin")))
         .map(|path| {
             let rel = path.strip_prefix(&root).unwrap().with_extension("");
             let mut module: Module = rel

@@ -63,7 +63,7 @@ fn the_tc_model_prevents_the_collapse() {
 /// the switch elastic again.
 #[test]
 fn a_law_that_tracks_what_the_one_before_did_not_starts_with_no_history() {
-    use granular_edmd::law::AnyLaw;
+    use granular_edmd::model::law::AnyLaw;
     let (b, species, particles) = dense_cooling_gas();
     let tc = |tc| AnyLaw::Tc(TcModel { e: 0.5, tc });
     let mut sim: Simulation<_, AnyLaw> =

@@ -15,7 +15,7 @@ fn strip_averages_integrate_back_to_the_particle_count_and_momentum() {
     let sc = scene(&["run.duration=2.0", "run.profile_window=[1.0, 2.0]"]);
     let walls = sc.boundary();
     let (species, counts) = sc.species();
-    let p = granular_edmd::init::particles(&walls, &species, &counts, 1.0, 4).unwrap();
+    let p = granular_edmd::model::init::particles(&walls, &species, &counts, 1.0, 4).unwrap();
     let mut sim: Simulation<_, _> = Simulation::new(
         walls,
         ConstantRestitution { e: 0.99 },
@@ -97,14 +97,15 @@ fn haff_scaling_with_absorbing_walls_stresses_grow_as_u_squared() {
         couette::run(&sc, None, &mut |_| {}).unwrap().summary
     };
     let (a, b) = (run(1.0), run(3.0));
-    let close =
-        |x: granular_edmd::stats::Estimate, y: granular_edmd::stats::Estimate, what: &str| {
-            let sigma = (x.stderr.powi(2) + y.stderr.powi(2)).sqrt();
-            assert!(
-                (x.mean - y.mean).abs() < 3.0 * sigma,
-                "{what}: {x:?} vs {y:?}"
-            );
-        };
+    let close = |x: granular_edmd::measure::stats::Estimate,
+                 y: granular_edmd::measure::stats::Estimate,
+                 what: &str| {
+        let sigma = (x.stderr.powi(2) + y.stderr.powi(2)).sqrt();
+        assert!(
+            (x.mean - y.mean).abs() < 3.0 * sigma,
+            "{what}: {x:?} vs {y:?}"
+        );
+    };
     close(a.normal_stress, b.normal_stress, "S_yy / (ρ w_s²)");
     close(a.shear_stress, b.shear_stress, "S_yx / (ρ w_s u_s b)");
     close(a.w, b.w, "w / w_s");

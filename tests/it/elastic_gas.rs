@@ -2,8 +2,8 @@
 //! Enskog–Henderson equation of state, and a Maxwellian (flatness 2).
 
 use crate::common;
+use granular_edmd::measure::stats::block_average;
 use granular_edmd::prelude::*;
-use granular_edmd::stats::block_average;
 use std::f64::consts::PI;
 
 #[test]

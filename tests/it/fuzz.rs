@@ -16,7 +16,7 @@ const KEYS: [(&str, Range); 13] = [
         v.fract() == 0.0 && (2.0..=1e8).contains(&v)
     }),
     ("system.area_fraction", |v| {
-        v > 0.0 && v < granular_edmd::init::HEXAGONAL_LIMIT
+        v > 0.0 && v < granular_edmd::model::init::HEXAGONAL_LIMIT
     }),
     ("boundary.shear_velocity", |v| v.abs() <= 1e100),
     ("collision.restitution", |v| (0.0..=1.0).contains(&v)),
@@ -132,8 +132,8 @@ proptest! {
 
     #[test]
     fn npy_reader_never_panics_on_bytes(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
-        let _ = granular_edmd::npy::parse_f64(&bytes, "fuzz");
-        let _ = granular_edmd::npy::parse_u32(&bytes, "fuzz");
+        let _ = granular_edmd::io::npy::parse_f64(&bytes, "fuzz");
+        let _ = granular_edmd::io::npy::parse_u32(&bytes, "fuzz");
     }
 
     #[test]
@@ -142,8 +142,8 @@ proptest! {
         let p = pos % bytes.len();
         bytes[p] = byte;
         bytes.truncate(cut.max(1).min(bytes.len()));
-        let _ = granular_edmd::npy::parse_f64(&bytes, "fuzz");
-        let _ = granular_edmd::npy::parse_u32(&bytes, "fuzz");
+        let _ = granular_edmd::io::npy::parse_f64(&bytes, "fuzz");
+        let _ = granular_edmd::io::npy::parse_u32(&bytes, "fuzz");
     }
 }
 
@@ -152,6 +152,6 @@ fn npy_bytes() -> Vec<u8> {
     let dir = std::env::temp_dir().join(format!("gedmd-fuzz-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("a.npy");
-    granular_edmd::npy::write_f64(&p, &[3, 2], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
+    granular_edmd::io::npy::write_f64(&p, &[3, 2], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
     std::fs::read(&p).unwrap()
 }

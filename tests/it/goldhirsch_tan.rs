@@ -255,7 +255,7 @@ fn bad_inputs_are_errors_that_say_what_was_found() {
     let dir = std::env::temp_dir().join(format!("gedmd-gt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("v.npy");
-    granular_edmd::npy::write_f64(&p, &[4, 3], &[0.0; 12]).unwrap();
+    granular_edmd::io::npy::write_f64(&p, &[4, 3], &[0.0; 12]).unwrap();
     let e = granular_edmd::analysis::velocities::velocities_from_npy(&p)
         .unwrap_err()
         .to_string();

@@ -1,6 +1,6 @@
 //! Gravity in the engine: bouncing on a floor, parabolic flights, first contacts with bumps.
 
-use granular_edmd::init;
+use granular_edmd::model::init;
 use granular_edmd::prelude::*;
 
 const UNIT: [Species; 1] = [Species {

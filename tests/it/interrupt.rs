@@ -53,7 +53,7 @@ fn an_interrupted_run_writes_a_consistent_incomplete_summary() {
     let summary: serde_json::Value = serde_json::from_str(&text).expect("whole JSON");
     assert_eq!(summary["complete"], false);
     assert!(summary["samples"].as_u64().unwrap() < 200_000);
-    let ts = granular_edmd::npy::read_f64(&dir.join("timeseries.npy")).expect("whole NPY");
+    let ts = granular_edmd::io::npy::read_f64(&dir.join("timeseries.npy")).expect("whole NPY");
     assert_eq!(ts.shape[1], 3);
     // No temporary files left behind.
     let leftovers: Vec<_> = walk(&dir)

@@ -2,8 +2,8 @@
 //! of exactly one diameter, and results that do not depend on the cell scheme.
 
 use crate::common;
+use granular_edmd::measure::stats::block_average;
 use granular_edmd::prelude::*;
-use granular_edmd::stats::block_average;
 
 fn sheared(n: usize, nu: f64, u: f64, seed: u64) -> (LeesEdwards, Vec<Species>, Vec<Particle>) {
     common::gas(n, nu, 1.0, seed, |size| LeesEdwards {
@@ -51,7 +51,7 @@ fn every_touching_pair_is_scheduled_with_cells_of_one_diameter() {
         diameter: 1.0,
         mass: 1.0,
     }];
-    let particles = granular_edmd::init::particles(&b, &species, &[n], 1.0, 9).unwrap();
+    let particles = granular_edmd::model::init::particles(&b, &species, &[n], 1.0, 9).unwrap();
     let options = EngineOptions {
         cell_size: Some(1.0),
         ..EngineOptions::default()

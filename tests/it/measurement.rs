@@ -4,8 +4,8 @@
 
 use crate::common;
 use granular_edmd::measure::CollisionStats;
+use granular_edmd::measure::stats::block_average;
 use granular_edmd::prelude::*;
-use granular_edmd::stats::block_average;
 
 #[test]
 fn collisional_stress_of_an_elastic_gas_is_hendersons_and_isotropic() {
@@ -137,18 +137,18 @@ fn a_measured_run_writes_fields_that_add_up() {
     ])
     .unwrap();
     let summary = granular_edmd::scenes::periodic::run(&scene, Some(&dir), &mut |_| {}).unwrap();
-    let density = granular_edmd::npy::read_f64(&dir.join("fields/density.npy")).unwrap();
+    let density = granular_edmd::io::npy::read_f64(&dir.join("fields/density.npy")).unwrap();
     assert_eq!(density.shape, vec![3, 20, 20]);
     let cell_area = 1.0 / 400.0;
     for s in 0..3 {
         let total: f64 = density.data[s * 400..(s + 1) * 400].iter().sum::<f64>() * cell_area;
         assert!((total - 4000.0).abs() < 1e-6, "snapshot {s} holds {total}");
     }
-    let pos = granular_edmd::npy::read_f64(&dir.join("snapshots/002_positions.npy")).unwrap();
+    let pos = granular_edmd::io::npy::read_f64(&dir.join("snapshots/002_positions.npy")).unwrap();
     assert_eq!(pos.shape, vec![4000, 2]);
-    let profiles = granular_edmd::npy::read_f64(&dir.join("profiles.npy")).unwrap();
+    let profiles = granular_edmd::io::npy::read_f64(&dir.join("profiles.npy")).unwrap();
     assert_eq!(profiles.shape[0], 20);
-    let ts = granular_edmd::npy::read_f64(&dir.join("timeseries.npy")).unwrap();
+    let ts = granular_edmd::io::npy::read_f64(&dir.join("timeseries.npy")).unwrap();
     assert_eq!(ts.shape, vec![10, 3]);
     let m = summary.measured.expect("measured");
     assert!(m.temperature_cell.is_some() && m.stress_xy.mean < 0.0);
@@ -177,7 +177,7 @@ fn snapshots_read_back_with_their_species_and_masses() {
     )
     .unwrap();
     let summary = granular_edmd::scenes::periodic::run(&scene, Some(&dir), &mut |_| {}).unwrap();
-    let snaps = granular_edmd::snapshot::read(&dir).unwrap();
+    let snaps = granular_edmd::io::snapshot::read(&dir).unwrap();
     assert_eq!(snaps.frames.len(), 2);
     assert_eq!(snaps.masses(), vec![1.0, 4.0]);
     let d: Vec<f64> = snaps.species.iter().map(|s| s.diameter).collect();

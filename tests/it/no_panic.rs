@@ -13,7 +13,7 @@ fn temp(tag: &str) -> std::path::PathBuf {
 #[cfg(feature = "plots")]
 #[test]
 fn plots_of_non_finite_values_are_drawn_with_a_note() {
-    use granular_edmd::plot::{Series, lines};
+    use granular_edmd::io::plot::{Series, lines};
     let dir = temp("plot");
     std::fs::create_dir_all(&dir).unwrap();
     let nan = Series::points(

@@ -1,7 +1,7 @@
 //! NPY files written by numpy (2.4, `tests/data/npy/`, see `make.py` there) read as numpy
 //! reads them; files we write read back by numpy when it is installed.
 
-use granular_edmd::npy;
+use granular_edmd::io::npy;
 use std::path::PathBuf;
 
 fn fixture(name: &str) -> PathBuf {

@@ -1,8 +1,8 @@
 //! Probes: a measurement of one's own sees every stretch's end and the end of the run, for
 //! every scene kind, and its error ends the run.
 
-use granular_edmd::drive::{Probe, Sample};
 use granular_edmd::error::{Error, Result};
+use granular_edmd::runner::drive::{Probe, Sample};
 use granular_edmd::scenes::periodic::PeriodicScene;
 
 /// Records the progress clock and `Σ |v|²/(2N)` (unit masses) of every sample.

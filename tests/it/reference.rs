@@ -2,7 +2,7 @@
 //! update, every image tried): the same early collisions, pair by pair and time by time.
 
 use crate::common;
-use granular_edmd::geometry::contact_time;
+use granular_edmd::model::geometry::contact_time;
 use granular_edmd::prelude::*;
 
 /// Brute-force event-driven hard disks: all particles advanced together, positions folded

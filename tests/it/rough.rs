@@ -4,8 +4,8 @@
 //! `T_rot = T_tr`; a smooth rule stores nothing and changes no event; spins survive a
 //! checkpoint bit for bit.
 
+use granular_edmd::model::spin::Roughness;
 use granular_edmd::prelude::*;
-use granular_edmd::spin::Roughness;
 
 /// A binary mixture of 2000 disks at area fraction 0.2 (diameters 1 and 1.4, masses 1 and 2)
 /// in a periodic box, melted elastically.

@@ -6,10 +6,10 @@
 //! summaries gain no spin keys.
 
 use granular_edmd::measure::CollisionStats;
+use granular_edmd::measure::stats::Estimate;
+use granular_edmd::model::spin::Roughness;
 use granular_edmd::prelude::*;
 use granular_edmd::scenes::{BUNDLED, bundled};
-use granular_edmd::spin::Roughness;
-use granular_edmd::stats::Estimate;
 
 fn scene(name: &str, overrides: &[&str]) -> Result<AnyScene> {
     let text = bundled(name).expect("bundled scene");
@@ -258,7 +258,7 @@ fn a_stopped_rough_run_resumes_to_the_uninterrupted_summary() {
     let stopped = periodic_scene(&[&keys[..], &["engine.max_events=150000"]].concat());
     let first = periodic::run(&stopped, Some(&dir), &mut |_| {}).unwrap();
     assert!(!first.run.complete);
-    let cp = granular_edmd::checkpoint::latest(&dir).unwrap();
+    let cp = granular_edmd::io::checkpoint::latest(&dir).unwrap();
     let free = periodic_scene(&keys);
     let rest = periodic::resume(&free, &cp, &dir, &mut |_| {}).unwrap();
     assert!(rest.run.complete);

@@ -501,7 +501,7 @@ fn fit_on_generated_velocities_finishes_or_fails_cleanly() {
             let dir = out_dir("f");
             let path = dir.join("v.npy");
             std::fs::create_dir_all(&dir).unwrap();
-            granular_edmd::npy::write_f64(&path, &[v.len() / 2, 2], &v).unwrap();
+            granular_edmd::io::npy::write_f64(&path, &[v.len() / 2, 2], &v).unwrap();
             let d = dir.clone();
             let result = guarded("fit", move || {
                 let c = granular_edmd::analysis::velocities::velocities_from_npy(&path)?;

@@ -174,7 +174,7 @@ fn scene_names_that_would_leave_their_folder_are_refused_naming_the_key() {
 
 #[test]
 fn sweep_task_folders_from_values_with_separators_are_refused() {
-    let spec = |value: &str| granular_edmd::sweep::SweepSpec {
+    let spec = |value: &str| granular_edmd::runner::sweep::SweepSpec {
         scene_text: granular_edmd::scenes::periodic::SYSTEM_I.into(),
         source_name: "system_i".into(),
         overrides: vec![],

@@ -108,7 +108,7 @@ fn small_boxes_pass_the_audit() {
             size,
             shear_velocity: 1.0,
         };
-        let p = granular_edmd::init::particles(&b, &sp, &[k], 1.0, 2).unwrap();
+        let p = granular_edmd::model::init::particles(&b, &sp, &[k], 1.0, 2).unwrap();
         let mut le: Simulation<_, _> = Simulation::new(
             b,
             ConstantRestitution { e: 0.9 },

@@ -45,7 +45,7 @@ fn an_absorbing_wall_stall_names_the_wall() {
         ],
     )
     .unwrap();
-    let height = granular_edmd::boundary::Boundary::size(&scene.boundary())[1];
+    let height = granular_edmd::model::boundary::Boundary::size(&scene.boundary())[1];
     match couette::run(&scene, None, &mut |_| {}) {
         Err(e @ Error::Stall { .. }) => {
             let text = e.to_string();

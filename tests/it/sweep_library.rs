@@ -2,8 +2,8 @@
 //! without it one task after another; either way each task's summary is the one its scene
 //! gives when run alone.
 
+use granular_edmd::runner::sweep::{SweepSpec, sweep};
 use granular_edmd::scenes::periodic::{PeriodicScene, SYSTEM_I};
-use granular_edmd::sweep::{SweepSpec, sweep};
 
 #[test]
 fn each_task_of_a_sweep_gives_the_summary_of_its_scene_run_alone() {

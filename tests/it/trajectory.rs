@@ -167,8 +167,8 @@ fn frames_read_back_as_the_format_defines_them() {
     }
     // The last frame is the state of the last snapshot, bit for bit.
     let last = frames.last().unwrap();
-    let pos = granular_edmd::npy::read_f64(&dir.join("snapshots/000_positions.npy")).unwrap();
-    let vel = granular_edmd::npy::read_f64(&dir.join("snapshots/000_velocities.npy")).unwrap();
+    let pos = granular_edmd::io::npy::read_f64(&dir.join("snapshots/000_positions.npy")).unwrap();
+    let vel = granular_edmd::io::npy::read_f64(&dir.join("snapshots/000_velocities.npy")).unwrap();
     for (i, (p, v)) in last.reals("pos").iter().zip(last.reals("velo")).enumerate() {
         assert_eq!([p[0], p[1]], [pos.data[2 * i], pos.data[2 * i + 1]]);
         assert_eq!([v[0], v[1]], [vel.data[2 * i], vel.data[2 * i + 1]]);

@@ -1,6 +1,6 @@
 //! Walls: the contact rule, confinement, speed programs, energy with elastic walls at rest.
 
-use granular_edmd::init;
+use granular_edmd::model::init;
 use granular_edmd::prelude::*;
 
 #[derive(Default)]

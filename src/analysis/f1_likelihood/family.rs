@@ -3,7 +3,7 @@
 
 use crate::analysis::f1_form::HARMONICS;
 use crate::analysis::quadrature::{angles, speed_moments};
-use crate::geometry::Vec2;
+use crate::model::geometry::Vec2;
 
 /// Largest harmonic index `k` of `e^{2ikθ}` the moments hold (products of two basis terms).
 pub const K: usize = 2 * HARMONICS + 1;

@@ -2,7 +2,7 @@
 
 use super::family::Basis;
 use crate::analysis::quadrature::{gauss_legendre, speed_moments};
-use crate::geometry::Vec2;
+use crate::model::geometry::Vec2;
 use serde::Serialize;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 use std::f64::consts::PI;

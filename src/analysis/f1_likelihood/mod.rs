@@ -18,7 +18,7 @@ pub mod shared_phase;
 
 use crate::analysis::f1_form::{Coefficients, GtForm, HARMONICS};
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
+use crate::model::geometry::Vec2;
 use family::{Basis, Harmonic, K, Moments, normalization};
 use goodness::ChiSquareTest;
 use nalgebra::{DMatrix, DVector};

@@ -1,7 +1,7 @@
 //! Step 9's checks: kinetic stress of the data, `f*` and `f**`; `ln f*` against the
 //! generalized Gaussian and the Maxwellian.
 
-use crate::geometry::Vec2;
+use crate::model::geometry::Vec2;
 use std::f64::consts::PI;
 
 /// `⟨c_a c_b⟩` of velocities, `[xx, xy, yy]`.

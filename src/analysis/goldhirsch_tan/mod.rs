@@ -19,7 +19,7 @@ pub use output::{generalized_gaussian, plots, twice_fitted, write};
 
 use super::f1_form::{Coefficients, GtForm};
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
+use crate::model::geometry::Vec2;
 use cumulative::Cumulative;
 use rand::RngExt;
 use std::f64::consts::PI;
@@ -37,10 +37,10 @@ pub fn fit_velocities(c: &[Vec2], options: FitOptions) -> Result<(Fit, Tables)> 
     let (mut fit0, tables) = fit_once(c)?;
     // One seed per replicate, drawn from the fit's seed: the replicates are the same however
     // many threads fit them (feature `parallel`: all cores).
-    let mut rng = crate::init::rng(options.seed);
+    let mut rng = crate::model::init::rng(options.seed);
     let seeds: Vec<u64> = (0..options.bootstrap).map(|_| rng.random()).collect();
     let replicate = |seed: &u64| {
-        let mut rng = crate::init::rng(*seed);
+        let mut rng = crate::model::init::rng(*seed);
         let sample: Vec<Vec2> = (0..c.len())
             .map(|_| c[rng.random_range(0..c.len())])
             .collect();

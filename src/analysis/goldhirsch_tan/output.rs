@@ -25,7 +25,7 @@ pub fn plots(
     t: &Tables,
     mle: Option<&GtForm>,
 ) -> Result<Vec<String>> {
-    use crate::plot::{Series, lines};
+    use crate::io::plot::{Series, lines};
     let mut notes = Vec::new();
     let vs = fit.velocity_scale;
     let (k, l) = (t.speeds.len(), t.angles.len());
@@ -214,7 +214,7 @@ pub fn plots(
 
 /// Writes the NPY tables into `dir`.
 pub fn write(dir: &std::path::Path, fit: &Fit, t: &Tables) -> Result<()> {
-    use crate::npy::write_f64;
+    use crate::io::npy::write_f64;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let (k, l) = (t.speeds.len(), t.angles.len());
     write_f64(&dir.join("speeds.npy"), &[k], &t.speeds)?;

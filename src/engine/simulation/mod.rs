@@ -6,11 +6,11 @@ use super::observer::{CollisionRecord, Observer};
 use super::pages;
 use super::prefetch::prefetch;
 use super::stall::{StallWatch, Verdict};
-use crate::boundary::{Boundary, fold, fold_centered};
 use crate::error::{Error, Result};
-use crate::geometry::{Vec2, collide, contact_time, contact_time_or_never};
-use crate::law::CollisionLaw;
-use crate::wall::{Wall, WallRecord, reflect};
+use crate::model::boundary::{Boundary, fold, fold_centered};
+use crate::model::geometry::{Vec2, collide, contact_time, contact_time_or_never};
+use crate::model::law::CollisionLaw;
+use crate::model::wall::{Wall, WallRecord, reflect};
 
 mod audit;
 mod checkpoint;
@@ -20,7 +20,7 @@ mod rough;
 mod walls;
 mod watchdogs;
 
-pub use crate::particle::{Particle, Species};
+pub use crate::model::particle::{Particle, Species};
 
 /// Engine settings that change cost, never physics.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -407,7 +407,7 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     #[serde(skip)]
     deadline: Option<std::time::Instant>,
     /// Spins and their rule, for rough disks only (see [`Self::set_roughness`]).
-    spins: Option<crate::spin::Spins>,
+    spins: Option<crate::model::spin::Spins>,
 }
 
 fn no_limit() -> u64 {
@@ -912,7 +912,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             + self
                 .spins
                 .as_ref()
-                .map_or(0, crate::spin::Spins::memory_bytes)
+                .map_or(0, crate::model::spin::Spins::memory_bytes)
     }
 
     /// Runs until `n` more collisions have been executed.

@@ -1,7 +1,7 @@
 //! Rough disks in the engine: spins, stored only once the disks are made rough, the tangential part of their collisions, their rotational temperature.
 
 use super::*;
-use crate::spin::{Pair, Roughness, Spins};
+use crate::model::spin::{Pair, Roughness, Spins};
 
 /// A disk's contact with a wall or bump, as its tangential part sees it.
 #[derive(Clone, Copy, Debug)]
@@ -18,7 +18,7 @@ pub(super) struct WallContact {
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Makes the disks rough: the tangential part of every collision follows `rule` (see
-    /// [`crate::spin`]), species `s` having the reduced moment of inertia `inertia[s]` =
+    /// [`crate::model::spin`]), species `s` having the reduced moment of inertia `inertia[s]` =
     /// `4I/(mσ²)` in `(0, 1]` (½ for a uniform disk); spins start at `spins` (by particle id)
     /// or at 0. A smooth `rule` leaves the disks smooth, with no spin stored. Trajectories
     /// between collisions do not depend on spin, so the event sequence of a smooth run is
@@ -157,7 +157,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let (mut wall_v, mut wall_w) = ([u, 0.0], 0.0);
         let w0 = s.omega[i];
         let mut w = w0;
-        crate::spin::kick(
+        crate::model::spin::kick(
             [-n[0], -n[1]],
             [v, &mut wall_v],
             [&mut w, &mut wall_w],
@@ -178,7 +178,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         i: usize,
         j: usize,
         v: [&mut Vec2; 2],
-        impulse: &mut crate::geometry::Impulse,
+        impulse: &mut crate::model::geometry::Impulse,
     ) {
         let Some(s) = self.spins.as_mut().filter(|s| !s.rule.is_smooth()) else {
             return;
@@ -193,7 +193,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             inertia: [s.inertia[si], s.inertia[sj]],
         };
         let (mut wi, mut wj) = (s.omega[i], s.omega[j]);
-        (impulse.tangential, impulse.tangential_loss) = crate::spin::kick(
+        (impulse.tangential, impulse.tangential_loss) = crate::model::spin::kick(
             impulse.normal,
             v,
             [&mut wi, &mut wj],

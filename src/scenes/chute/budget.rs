@@ -1,8 +1,8 @@
 //! What a chute run's observer adds up: dissipation, the work of gravity (exactly), the base's force, collisional stress by height.
 
 use crate::engine::observer::{CollisionRecord, Observer};
-use crate::geometry::Vec2;
-use crate::wall::WallRecord;
+use crate::model::geometry::Vec2;
+use crate::model::wall::WallRecord;
 
 /// Energy and momentum budget of a chute of unit-mass disks, plus the collisional stress
 /// in height bins while `block` is set.

@@ -1,7 +1,7 @@
 //! Gravity-driven chute flows of disks (seed 001): scenes, runs, profiles against height and the energy budget.
 //!
 //! A chute is periodic along the incline, with a base of fixed bumps (or a flat base), gravity
-//! tilted by the chute's angle and a free surface (see [`crate::wall::Chute`]). Units: the disk
+//! tilted by the chute's angle and a free surface (see [`crate::model::wall::Chute`]). Units: the disk
 //! diameter `D`, its mass, and `g`; times in `√(D/g)`, speeds in `√(gD)`, temperatures in `gD`.
 
 mod budget;

@@ -2,13 +2,13 @@
 
 use super::budget::Budget;
 use super::scene::{BLOCKS, ChuteScene};
-use crate::checkpoint::Checkpoint;
-use crate::dispatch::Engine;
 use crate::engine::{EngineOptions, EventCounts, Simulation};
 use crate::error::{Error, Result};
+use crate::io::checkpoint::Checkpoint;
+use crate::measure::stats::{Estimate, block_average, linear_fit};
+use crate::model::wall::Chute;
+use crate::runner::dispatch::Engine;
 use crate::scenes::Progress;
-use crate::stats::{Estimate, block_average, linear_fit};
-use crate::wall::Chute;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -76,7 +76,7 @@ pub struct HeightProfile {
 pub struct ChuteSummary {
     /// The run itself: scene, completeness, size, time, events, cost, warnings.
     #[serde(flatten)]
-    pub run: crate::summary::SummaryCore,
+    pub run: crate::runner::summary::SummaryCore,
     /// Inclination (rad).
     pub angle: f64,
     /// Disks per unit length.
@@ -158,17 +158,17 @@ pub fn run(
 }
 
 /// [`run()`] with `probe` seeing the state after every sample interval and the end of the
-/// run (see [`crate::drive::Probe`]).
+/// run (see [`crate::runner::drive::Probe`]).
 pub fn run_probed(
     scene: &ChuteScene,
     out: Option<&Path>,
-    probe: &mut dyn crate::drive::Probe,
+    probe: &mut dyn crate::runner::drive::Probe,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<ChuteRunOutput> {
     start(scene, out, None, probe, progress)
 }
 
-/// Continues a chute run from its checkpoint (see [`crate::checkpoint::latest`]) in `out`,
+/// Continues a chute run from its checkpoint (see [`crate::io::checkpoint::latest`]) in `out`,
 /// as [`run()`] would have gone on; the result equals the uninterrupted run's (wall times
 /// aside). `scene` must be the checkpoint's (see [`crate::scenes::spec::check_same`]).
 pub fn resume(
@@ -184,12 +184,12 @@ fn start(
     scene: &ChuteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
-    probe: &mut dyn crate::drive::Probe,
+    probe: &mut dyn crate::runner::drive::Probe,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<ChuteRunOutput> {
     scene.validate()?;
     scene.check_memory()?;
-    let lock = crate::drive::begin(&scene.text()?, out, resume)?;
+    let lock = crate::runner::drive::begin(&scene.text()?, out, resume)?;
     let mut in_time = crate::scenes::spec::in_time(progress);
     let mut result = run_with(scene, out, resume, probe, &mut in_time)
         .map_err(|e| e.naming_keys(&scene.remedy_keys()))?;
@@ -238,14 +238,14 @@ struct Driver {
     rotational: Vec<f64>,
     /// Largest relative energy-budget residual so far.
     residual: f64,
-    book: crate::drive::Bookkeeping,
+    book: crate::runner::drive::Bookkeeping,
 }
 
 fn run_with(
     scene: &ChuteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
-    probe: &mut dyn crate::drive::Probe,
+    probe: &mut dyn crate::runner::drive::Probe,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<ChuteRunOutput> {
     let start = Instant::now();
@@ -258,7 +258,7 @@ fn run_with(
     let [w0, w1] = scene.run.profile_window;
     let build = || {
         let species = scene.species();
-        let mut particles = crate::init::particles(
+        let mut particles = crate::model::init::particles(
             &boundary,
             &species,
             &[n],
@@ -281,7 +281,7 @@ fn run_with(
         let rule = scene.roughness();
         if !rule.is_smooth() {
             let q = [scene.inertia()];
-            let w = crate::init::spins(
+            let w = crate::model::init::spins(
                 &particles,
                 &species,
                 &q,
@@ -313,7 +313,7 @@ fn run_with(
         Ok((sim, st))
     };
     let (mut sim, st, _): (Engine<Chute>, Driver, bool) =
-        crate::drive::restore_or_build(resume, &scene.engine, build)?;
+        crate::runner::drive::restore_or_build(resume, &scene.engine, build)?;
     let mut stages = Stages {
         st,
         plan: Plan {
@@ -329,14 +329,14 @@ fn run_with(
         },
         progress,
     };
-    let outputs = crate::drive::Outputs {
+    let outputs = crate::runner::drive::Outputs {
         dir: out,
         scene: scene.text()?,
         schedule: scene.checkpoint_schedule(),
         output: &scene.output,
         diameters: &[1.0],
     };
-    let ending = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
+    let ending = crate::runner::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let st = stages.st;
     let wall_seconds = st.book.wall_before + start.elapsed().as_secs_f64();
     let mut profile = profiles(
@@ -416,7 +416,7 @@ struct Stages<'a> {
     progress: &'a mut dyn FnMut(f64, f64),
 }
 
-impl crate::drive::Stages<Chute> for Stages<'_> {
+impl crate::runner::drive::Stages<Chute> for Stages<'_> {
     fn clock(&self, _: &Engine<Chute>) -> f64 {
         self.st.sample as f64 * self.plan.dt
     }
@@ -431,13 +431,13 @@ impl crate::drive::Stages<Chute> for Stages<'_> {
         &self.st
     }
 
-    fn bookkeeping(&mut self) -> &mut crate::drive::Bookkeeping {
+    fn bookkeeping(&mut self) -> &mut crate::runner::drive::Bookkeeping {
         &mut self.st.book
     }
 
-    fn frame(&self, sim: &Engine<Chute>) -> crate::drive::Sample {
+    fn frame(&self, sim: &Engine<Chute>) -> crate::runner::drive::Sample {
         let t = self.st.sample as f64 * self.plan.dt;
-        crate::drive::Sample::periodic_in_x(
+        crate::runner::drive::Sample::periodic_in_x(
             sim.particles_at(t),
             sim.spins(),
             self.plan.size,
@@ -446,7 +446,7 @@ impl crate::drive::Stages<Chute> for Stages<'_> {
         )
     }
 
-    fn step(&mut self, sim: &mut Engine<Chute>) -> Result<crate::drive::Step> {
+    fn step(&mut self, sim: &mut Engine<Chute>) -> Result<crate::runner::drive::Step> {
         let (st, plan) = (&mut self.st, &self.plan);
         let (n, bin, bins, dt, first_layer) =
             (plan.n, plan.bin, plan.bins, plan.dt, plan.first_layer);
@@ -461,8 +461,8 @@ impl crate::drive::Stages<Chute> for Stages<'_> {
             budget.dissipated,
             budget.base_impulse[0],
         );
-        if !crate::stop::within_budget(sim.run_until(t, &mut *budget))? {
-            return Ok(crate::drive::Step::Budget);
+        if !crate::runner::stop::within_budget(sim.run_until(t, &mut *budget))? {
+            return Ok(crate::runner::drive::Step::Budget);
         }
         st.sample = k;
         budget.advance_to(t);
@@ -533,11 +533,11 @@ impl crate::drive::Stages<Chute> for Stages<'_> {
             }
         }
         (self.progress)(t, plan.duration);
-        Ok(crate::drive::Step::Stretch)
+        Ok(crate::runner::drive::Step::Stretch)
     }
 }
 
-fn kinetic(parts: &[crate::particle::Particle]) -> f64 {
+fn kinetic(parts: &[crate::model::particle::Particle]) -> f64 {
     parts
         .iter()
         .map(|p| 0.5 * (p.velocity[0] * p.velocity[0] + p.velocity[1] * p.velocity[1]))
@@ -860,7 +860,7 @@ fn summarize(
         })
         .filter(|v| v.iter().all(|x| x.is_finite()));
     ChuteSummary {
-        run: crate::summary::SummaryCore {
+        run: crate::runner::summary::SummaryCore {
             scene: scene.name.clone(),
             n_particles: scene.n_particles(),
             time: 0.0,
@@ -1000,7 +1000,7 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
     crate::io::write_atomic(&dir.join("profile.csv"), s.as_bytes())?;
     let mut notes = Vec::new();
     if plots {
-        use crate::plot::{Series, lines};
+        use crate::io::plot::{Series, lines};
         // Up to a little above the highest bin the disks reach.
         let reach = p
             .solid_fraction
@@ -1071,7 +1071,7 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
     crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     // A complete run needs its checkpoints no more.
     if summary.run.complete {
-        crate::checkpoint::clear_folder(dir)?;
+        crate::io::checkpoint::clear_folder(dir)?;
     }
     Ok(notes)
 }

@@ -1,8 +1,8 @@
 //! Chute scenes: the incline, its base, the hold-up, the run; in units of the disk diameter and gravity.
 
 use crate::error::{Error, Result};
-use crate::particle::Species;
-use crate::wall::{Bumps, Chute, Wall, WallSpeed};
+use crate::model::particle::Species;
+use crate::model::wall::{Bumps, Chute, Wall, WallSpeed};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -35,9 +35,9 @@ pub struct ChuteScene {
     /// Engine tuning (cost only).
     #[serde(default)]
     pub engine: crate::scenes::spec::EngineSpec,
-    /// Trajectories (see [`crate::trajectory`]; `every` in `√(D/g)`).
+    /// Trajectories (see [`crate::io::trajectory`]; `every` in `√(D/g)`).
     #[serde(default)]
-    pub output: Option<crate::trajectory::OutputSpec>,
+    pub output: Option<crate::io::trajectory::OutputSpec>,
 }
 
 /// The incline and the disks on it.
@@ -55,11 +55,11 @@ pub struct ChuteSpec {
     /// Disk–base restitution (default `e`).
     #[serde(default)]
     pub base_restitution: Option<f64>,
-    /// Tangential restitution `β` of disk–disk collisions (see [`crate::spin`]): −1 smooth
+    /// Tangential restitution `β` of disk–disk collisions (see [`crate::model::spin`]): −1 smooth
     /// (the default: no spin) … +1 perfectly rough; with `friction`, Walton's cap `β0`.
     #[serde(
-        default = "crate::spin::smooth_beta",
-        skip_serializing_if = "crate::spin::is_smooth_beta"
+        default = "crate::model::spin::smooth_beta",
+        skip_serializing_if = "crate::model::spin::is_smooth_beta"
     )]
     pub tangential_restitution: f64,
     /// Walton's friction coefficient `μ` of disk–disk collisions; absent: constant `β`.
@@ -123,7 +123,7 @@ pub struct ChuteRun {
     /// Random seed.
     #[serde(default)]
     pub seed: u64,
-    /// Write a checkpoint (see [`crate::checkpoint`]) every this much simulated time (at
+    /// Write a checkpoint (see [`crate::io::checkpoint`]) every this much simulated time (at
     /// the next sample); absent: only by the clock.
     #[serde(default)]
     pub checkpoint_every: Option<f64>,
@@ -163,7 +163,7 @@ fn standard_gravity() -> f64 {
 
 impl ChuteScene {
     /// The scene as checkpoints and its run folder record it.
-    pub(crate) fn text(&self) -> Result<crate::checkpoint::SceneText> {
+    pub(crate) fn text(&self) -> Result<crate::io::checkpoint::SceneText> {
         crate::scenes::spec::text_of(crate::scenes::Kind::Chute, &self.name, self)
     }
 
@@ -222,17 +222,17 @@ impl ChuteScene {
     }
 
     /// The disks' tangential rule.
-    pub fn roughness(&self) -> crate::spin::Roughness {
-        crate::spin::Roughness {
+    pub fn roughness(&self) -> crate::model::spin::Roughness {
+        crate::model::spin::Roughness {
             tangential_restitution: self.chute.tangential_restitution,
             friction: self.chute.friction,
         }
     }
 
     /// The base's tangential rule for rough disks (defaults: the disks' rule).
-    pub fn base_roughness(&self) -> crate::spin::Roughness {
+    pub fn base_roughness(&self) -> crate::model::spin::Roughness {
         let c = &self.chute;
-        crate::spin::Roughness {
+        crate::model::spin::Roughness {
             tangential_restitution: c
                 .base_tangential_restitution
                 .unwrap_or(c.tangential_restitution),
@@ -242,7 +242,9 @@ impl ChuteScene {
 
     /// The disks' reduced moment of inertia (`chute.inertia`, else ½).
     pub fn inertia(&self) -> f64 {
-        self.chute.inertia.unwrap_or(crate::spin::UNIFORM_DISK)
+        self.chute
+            .inertia
+            .unwrap_or(crate::model::spin::UNIFORM_DISK)
     }
 
     /// The engine's boundary: gravity 1 along `(sin θ, −cos θ)`.
@@ -264,8 +266,8 @@ impl ChuteScene {
     }
 
     /// What the run will hold in memory, by the key that sizes it.
-    pub fn memory(&self) -> Vec<crate::resources::Item> {
-        use crate::resources::{Item, cells, engine};
+    pub fn memory(&self) -> Vec<crate::runner::resources::Item> {
+        use crate::runner::resources::{Item, cells, engine};
         let n = self.n_particles();
         let (cells, rows) = cells(
             [self.chute.length, self.grid_height()],
@@ -295,17 +297,21 @@ impl ChuteScene {
 
     /// Refuses the scene if its run would hold more memory than `engine.memory_limit_gib`.
     pub fn check_memory(&self) -> Result<()> {
-        crate::resources::check(
+        crate::runner::resources::check(
             &self.memory(),
-            crate::resources::limit(self.engine.memory_limit_gib),
+            crate::runner::resources::limit(self.engine.memory_limit_gib),
         )
     }
 
     /// Checks every value; errors name the key.
     pub fn validate(&self) -> Result<()> {
-        crate::validate::file_name("name", &self.name, crate::validate::MAX_NAME_BYTES)?;
+        crate::model::validate::file_name(
+            "name",
+            &self.name,
+            crate::model::validate::MAX_NAME_BYTES,
+        )?;
         let c = &self.chute;
-        let pos = crate::validate::positive_finite;
+        let pos = crate::model::validate::positive_finite;
         if !(c.angle.is_finite() && c.angle >= 0.0 && c.angle < 1.5) {
             return Err(Error::scene(
                 "chute.angle",
@@ -340,7 +346,7 @@ impl ChuteScene {
         if let Some(e) = c.base_restitution {
             restitution("chute.base_restitution", e)?;
         }
-        crate::spin::validate_inertia("chute.inertia", self.inertia())?;
+        crate::model::spin::validate_inertia("chute.inertia", self.inertia())?;
         self.roughness()
             .validate(["chute.tangential_restitution", "chute.friction"])?;
         self.base_roughness()
@@ -427,8 +433,8 @@ impl ChuteScene {
             pos("experiment.gravity", x.gravity)?;
         }
         self.engine.validate()?;
-        crate::schedule::validate_schedule("run", self.checkpoint_schedule())?;
-        crate::trajectory::validate(&self.output, "√(D/g)")?;
+        crate::runner::schedule::validate_schedule("run", self.checkpoint_schedule())?;
+        crate::io::trajectory::validate(&self.output, "√(D/g)")?;
         // The disks must fit below the grid's top at a packing a placement can reach.
         let band = self.grid_height() - self.base_reach() - 0.5;
         let fill = self.n_particles() as f64 * std::f64::consts::FRAC_PI_4 / (c.length * band);
@@ -445,8 +451,8 @@ impl ChuteScene {
     }
 
     /// When the run writes checkpoints (`run.checkpoint_every` in `√(D/g)`, `run.checkpoint_minutes`).
-    pub fn checkpoint_schedule(&self) -> crate::schedule::Schedule {
-        crate::schedule::Schedule {
+    pub fn checkpoint_schedule(&self) -> crate::runner::schedule::Schedule {
+        crate::runner::schedule::Schedule {
             every: self.run.checkpoint_every,
             minutes: self.run.checkpoint_minutes,
             max_wall_minutes: self.run.max_wall_minutes,
@@ -461,9 +467,9 @@ impl ChuteScene {
     }
 
     /// The collision law the scene asks for.
-    pub fn law(&self) -> crate::law::AnyLaw {
+    pub fn law(&self) -> crate::model::law::AnyLaw {
         let c = &self.chute;
-        crate::law::AnyLaw::choose(c.restitution, c.tc, c.g_min)
+        crate::model::law::AnyLaw::choose(c.restitution, c.tc, c.g_min)
     }
 
     /// Scene keys for the engine's collapse and stall advice.

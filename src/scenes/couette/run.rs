@@ -1,15 +1,15 @@
 //! Couette runs: sampling at uniform times, strip profiles, width-averaged series, outputs.
 
 use super::scene::{CouetteScene, Scales, SpeedSpec, initial_particles};
-use crate::checkpoint::Checkpoint;
-use crate::dispatch::Engine;
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{Error, RemedyKeys, Result};
-use crate::law::AnyLaw;
+use crate::io::checkpoint::Checkpoint;
+use crate::measure::stats::{Estimate, block_average};
 use crate::measure::{KineticStrips, StripFlux, Strips};
+use crate::model::law::AnyLaw;
+use crate::model::wall::Walls;
+use crate::runner::dispatch::Engine;
 use crate::scenes::Progress;
-use crate::stats::{Estimate, block_average};
-use crate::wall::Walls;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -64,7 +64,7 @@ pub struct Profile {
 pub struct CouetteSummary {
     /// The run itself: scene, completeness, size, time, events, cost, warnings.
     #[serde(flatten)]
-    pub run: crate::summary::SummaryCore,
+    pub run: crate::runner::summary::SummaryCore,
     /// Babic's scales.
     pub scales: Scales,
     /// Binary collisions.
@@ -195,17 +195,17 @@ pub fn run(
 }
 
 /// [`run`] with `probe` seeing the state after every sample interval and the end of the run
-/// (see [`crate::drive::Probe`]).
+/// (see [`crate::runner::drive::Probe`]).
 pub fn run_probed(
     scene: &CouetteScene,
     out: Option<&Path>,
-    probe: &mut dyn crate::drive::Probe,
+    probe: &mut dyn crate::runner::drive::Probe,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<CouetteRunOutput> {
     start(scene, out, None, probe, progress)
 }
 
-/// Continues a Couette run from its checkpoint (see [`crate::checkpoint::latest`]) in `out`,
+/// Continues a Couette run from its checkpoint (see [`crate::io::checkpoint::latest`]) in `out`,
 /// as [`run`] would have gone on; the result equals the uninterrupted run's (wall times
 /// aside). `scene` must be the checkpoint's (see [`crate::scenes::spec::check_same`]).
 pub fn resume(
@@ -221,12 +221,12 @@ fn start(
     scene: &CouetteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
-    probe: &mut dyn crate::drive::Probe,
+    probe: &mut dyn crate::runner::drive::Probe,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<CouetteRunOutput> {
     scene.validate()?;
     scene.check_memory()?;
-    let lock = crate::drive::begin(&scene.text()?, out, resume)?;
+    let lock = crate::runner::drive::begin(&scene.text()?, out, resume)?;
     let mut in_time = crate::scenes::spec::in_time(progress);
     let mut result = run_with(scene, out, resume, probe, &mut in_time)
         .map_err(|e| e.naming_keys(&REMEDY_KEYS))?;
@@ -271,14 +271,14 @@ struct Driver {
     unwrap_shift: Vec<f64>,
     intruder_samples: [Vec<f64>; 3],
     loop_seconds: f64,
-    book: crate::drive::Bookkeeping,
+    book: crate::runner::drive::Bookkeeping,
 }
 
 fn run_with(
     scene: &CouetteScene,
     checkpoints: Option<&Path>,
     resume: Option<&Checkpoint>,
-    probe: &mut dyn crate::drive::Probe,
+    probe: &mut dyn crate::runner::drive::Probe,
     progress: &mut dyn FnMut(f64, f64),
 ) -> Result<CouetteRunOutput> {
     let start = Instant::now();
@@ -318,7 +318,7 @@ fn run_with(
         if !rule.is_smooth() {
             let inertia = scene.inertia();
             let t0 = scene.run.temperature * sc.w_s.powi(2);
-            let w = crate::init::spins(&particles, &species, &inertia, t0, scene.run.seed);
+            let w = crate::model::init::spins(&particles, &species, &inertia, t0, scene.run.seed);
             sim.set_roughness(rule, &inertia, Some(&w))?;
         }
         let st = Driver {
@@ -341,7 +341,7 @@ fn run_with(
         Ok((sim, st))
     };
     let (mut sim, st, _): (Engine<Walls>, Driver, bool) =
-        crate::drive::restore_or_build(resume, &scene.engine, build)?;
+        crate::runner::drive::restore_or_build(resume, &scene.engine, build)?;
     let diameters: Vec<f64> = species.iter().map(|s| s.diameter).collect();
     let moments = (!scene.roughness().is_smooth()).then(|| {
         species
@@ -372,14 +372,14 @@ fn run_with(
         progress,
         loop_start: Instant::now(),
     };
-    let outputs = crate::drive::Outputs {
+    let outputs = crate::runner::drive::Outputs {
         dir: checkpoints,
         scene: scene.text()?,
         schedule: scene.checkpoint_schedule(),
         output: &scene.output,
         diameters: &diameters,
     };
-    let ending = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
+    let ending = crate::runner::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let Stages {
         st,
         plan,
@@ -446,7 +446,7 @@ fn run_with(
     };
     let c = sim.counts();
     out.summary = CouetteSummary {
-        run: crate::summary::SummaryCore {
+        run: crate::runner::summary::SummaryCore {
             complete: ending.complete(),
             stopped: ending.stopped(),
             time: sim.time() / sc.t_r,
@@ -502,7 +502,7 @@ struct Plan {
     in_channel: Vec<usize>,
     intruder_id: Option<u32>,
     tracer_ids: Vec<usize>,
-    species: Vec<crate::particle::Species>,
+    species: Vec<crate::model::particle::Species>,
     /// Rough disks: the moment of inertia per species.
     moments: Option<Vec<f64>>,
     scales: Scales,
@@ -527,7 +527,7 @@ struct Stages<'a> {
     loop_start: Instant,
 }
 
-impl crate::drive::Stages<Walls> for Stages<'_> {
+impl crate::runner::drive::Stages<Walls> for Stages<'_> {
     fn clock(&self, _: &Engine<Walls>) -> f64 {
         self.st.sample as f64 * self.plan.interval
     }
@@ -542,14 +542,14 @@ impl crate::drive::Stages<Walls> for Stages<'_> {
         &self.st
     }
 
-    fn bookkeeping(&mut self) -> &mut crate::drive::Bookkeeping {
+    fn bookkeeping(&mut self) -> &mut crate::runner::drive::Bookkeeping {
         &mut self.st.book
     }
 
-    fn frame(&self, sim: &Engine<Walls>) -> crate::drive::Sample {
+    fn frame(&self, sim: &Engine<Walls>) -> crate::runner::drive::Sample {
         let t = self.st.sample as f64 * self.plan.dt;
         let now = self.st.sample as f64 * self.plan.interval;
-        crate::drive::Sample::periodic_in_x(
+        crate::runner::drive::Sample::periodic_in_x(
             sim.particles_at(t),
             sim.spins(),
             self.plan.size,
@@ -563,7 +563,7 @@ impl crate::drive::Stages<Walls> for Stages<'_> {
         self.loop_start = Instant::now();
     }
 
-    fn step(&mut self, sim: &mut Engine<Walls>) -> Result<crate::drive::Step> {
+    fn step(&mut self, sim: &mut Engine<Walls>) -> Result<crate::runner::drive::Step> {
         let (st, plan) = (&mut self.st, &self.plan);
         let (sc, dt, [lx, _], l) = (&plan.scales, plan.dt, plan.size, plan.half_width);
         let mid = 0.5 * plan.size[1];
@@ -573,8 +573,8 @@ impl crate::drive::Stages<Walls> for Stages<'_> {
         let t = k as f64 * dt;
         let u_top = sim.wall_speeds()[1];
         let x_before = sim.wall_displacements();
-        if !crate::stop::within_budget(sim.run_until(t, &mut self.flux))? {
-            return Ok(crate::drive::Step::Budget);
+        if !crate::runner::stop::within_budget(sim.run_until(t, &mut self.flux))? {
+            return Ok(crate::runner::drive::Step::Budget);
         }
         st.sample = k;
         let x_after = sim.wall_displacements();
@@ -642,7 +642,7 @@ impl crate::drive::Stages<Walls> for Stages<'_> {
                 .iter()
                 .zip(x_after.iter().zip(&x_before))
             {
-                let mean_speed = crate::boundary::fold_centered(xs.0 - xs.1, lx) / dt;
+                let mean_speed = crate::model::boundary::fold_centered(xs.0 - xs.1, lx) / dt;
                 st.work += w[0] * mean_speed;
             }
             st.window_time += dt;
@@ -690,14 +690,14 @@ impl crate::drive::Stages<Walls> for Stages<'_> {
             }
         }
         (self.progress)(now, plan.duration);
-        Ok(crate::drive::Step::Stretch)
+        Ok(crate::runner::drive::Step::Stretch)
     }
 }
 
 fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSummary {
     let nan = block_average(&[]);
     CouetteSummary {
-        run: crate::summary::SummaryCore {
+        run: crate::runner::summary::SummaryCore {
             scene: scene.name.clone(),
             complete: false,
             stopped: None,
@@ -797,23 +797,23 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<Stri
             ]
         })
         .collect();
-    crate::npy::write_f64(&dir.join("series.npy"), &[out.series.len(), 6], &rows)?;
+    crate::io::npy::write_f64(&dir.join("series.npy"), &[out.series.len(), 6], &rows)?;
     if !out.tracers.is_empty() {
         let flat: Vec<f64> = out.tracers.iter().flatten().flatten().copied().collect();
         let shape = [out.tracers.len(), out.tracers[0].len(), 2];
-        crate::npy::write_f64(&dir.join("tracers.npy"), &shape, &flat)?;
+        crate::io::npy::write_f64(&dir.join("tracers.npy"), &shape, &flat)?;
     }
     if !out.intruder.is_empty() {
         let flat: Vec<f64> = out.intruder.iter().flatten().copied().collect();
-        crate::npy::write_f64(&dir.join("intruder.npy"), &[out.intruder.len(), 7], &flat)?;
+        crate::io::npy::write_f64(&dir.join("intruder.npy"), &[out.intruder.len(), 7], &flat)?;
     }
     if !out.cycle.is_empty() {
         let flat: Vec<f64> = out.cycle.iter().flatten().copied().collect();
-        crate::npy::write_f64(&dir.join("cycle.npy"), &[out.cycle.len(), 4], &flat)?;
+        crate::io::npy::write_f64(&dir.join("cycle.npy"), &[out.cycle.len(), 4], &flat)?;
     }
     let mut notes = Vec::new();
     if plots {
-        use crate::plot::{Series, lines};
+        use crate::io::plot::{Series, lines};
         let p = &out.profile;
         let pts = |v: &[Estimate]| p.y.iter().zip(v).map(|(y, e)| (*y, e.mean)).collect();
         let errs = |v: &[Estimate]| v.iter().map(|e| e.stderr).collect();
@@ -867,7 +867,7 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<Stri
     json("summary.json", pretty(&summary))?;
     // A complete run needs its checkpoints no more (see `run_in`).
     if summary.run.complete {
-        crate::checkpoint::clear_folder(dir)?;
+        crate::io::checkpoint::clear_folder(dir)?;
     }
     Ok(notes)
 }

@@ -1,8 +1,8 @@
 //! Couette scenes: the channel, its walls and speed program, an intruder, in Babic's units.
 
 use crate::error::{Error, Result};
-use crate::particle::{Particle, Species};
-use crate::wall::{Bumps, Wall, WallSpeed, Walls};
+use crate::model::particle::{Particle, Species};
+use crate::model::wall::{Bumps, Wall, WallSpeed, Walls};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -30,9 +30,9 @@ pub struct CouetteScene {
     /// Engine tuning (cost only).
     #[serde(default)]
     pub engine: crate::scenes::spec::EngineSpec,
-    /// Trajectories (see [`crate::trajectory`]; `every` in `t_r`).
+    /// Trajectories (see [`crate::io::trajectory`]; `every` in `t_r`).
     #[serde(default)]
-    pub output: Option<crate::trajectory::OutputSpec>,
+    pub output: Option<crate::io::trajectory::OutputSpec>,
 }
 
 /// The channel: half-width, length, packing, restitutions, walls.
@@ -60,11 +60,11 @@ pub struct Channel {
     /// rule without spin). Rough disks take `wall_tangential_restitution` instead.
     #[serde(default = "smooth")]
     pub tangential: f64,
-    /// Tangential restitution `β` of disk–disk collisions (see [`crate::spin`]): −1 smooth
+    /// Tangential restitution `β` of disk–disk collisions (see [`crate::model::spin`]): −1 smooth
     /// (the default: no spin) … +1 perfectly rough; with `friction`, Walton's cap `β0`.
     #[serde(
-        default = "crate::spin::smooth_beta",
-        skip_serializing_if = "crate::spin::is_smooth_beta"
+        default = "crate::model::spin::smooth_beta",
+        skip_serializing_if = "crate::model::spin::is_smooth_beta"
     )]
     pub tangential_restitution: f64,
     /// Walton's friction coefficient `μ` of disk–disk collisions; absent: constant `β`.
@@ -186,7 +186,7 @@ pub struct CouetteRun {
     /// Random seed.
     #[serde(default)]
     pub seed: u64,
-    /// Write a checkpoint (see [`crate::checkpoint`]) every this many `t_r` (at the next
+    /// Write a checkpoint (see [`crate::io::checkpoint`]) every this many `t_r` (at the next
     /// sample); absent: only by the clock.
     #[serde(default)]
     pub checkpoint_every: Option<f64>,
@@ -230,13 +230,13 @@ pub struct Scales {
 
 impl CouetteScene {
     /// The scene as checkpoints and its run folder record it.
-    pub(crate) fn text(&self) -> Result<crate::checkpoint::SceneText> {
+    pub(crate) fn text(&self) -> Result<crate::io::checkpoint::SceneText> {
         crate::scenes::spec::text_of(crate::scenes::Kind::Couette, &self.name, self)
     }
 
     /// When the run writes checkpoints (`run.checkpoint_every` in `t_r`, `run.checkpoint_minutes`).
-    pub fn checkpoint_schedule(&self) -> crate::schedule::Schedule {
-        crate::schedule::Schedule {
+    pub fn checkpoint_schedule(&self) -> crate::runner::schedule::Schedule {
+        crate::runner::schedule::Schedule {
             every: self.run.checkpoint_every,
             minutes: self.run.checkpoint_minutes,
             max_wall_minutes: self.run.max_wall_minutes,
@@ -258,9 +258,13 @@ impl CouetteScene {
 
     /// Checks every value; errors name the key.
     pub fn validate(&self) -> Result<()> {
-        crate::validate::file_name("name", &self.name, crate::validate::MAX_NAME_BYTES)?;
+        crate::model::validate::file_name(
+            "name",
+            &self.name,
+            crate::model::validate::MAX_NAME_BYTES,
+        )?;
         let c = &self.channel;
-        let pos = crate::validate::positive_finite;
+        let pos = crate::model::validate::positive_finite;
         pos("channel.half_width", c.half_width)?;
         pos("channel.length", c.length)?;
         if c.half_width < 1.0 || c.length < 3.0 {
@@ -324,8 +328,8 @@ impl CouetteScene {
                 "at most 1e7 samples per run",
             ));
         }
-        crate::schedule::validate_schedule("run", self.checkpoint_schedule())?;
-        crate::trajectory::validate(&self.output, "t_r")?;
+        crate::runner::schedule::validate_schedule("run", self.checkpoint_schedule())?;
+        crate::io::trajectory::validate(&self.output, "t_r")?;
         if let Some(m) = &self.mixture {
             pos("mixture.diameter_ratio", m.diameter_ratio)?;
             if !(m.area_share > 0.0 && m.area_share < 1.0) {
@@ -405,14 +409,14 @@ impl CouetteScene {
                 ));
             }
         }
-        let q = c.inertia.unwrap_or(crate::spin::UNIFORM_DISK);
-        crate::spin::validate_inertia("channel.inertia", q)?;
+        let q = c.inertia.unwrap_or(crate::model::spin::UNIFORM_DISK);
+        crate::model::spin::validate_inertia("channel.inertia", q)?;
         for (key, own) in [
             ("mixture.inertia", self.mixture.and_then(|m| m.inertia)),
             ("intruder.inertia", self.intruder.and_then(|i| i.inertia)),
         ] {
             if let Some(q) = own {
-                crate::spin::validate_inertia(key, q)?;
+                crate::model::spin::validate_inertia(key, q)?;
             }
         }
         self.roughness()
@@ -447,17 +451,17 @@ impl CouetteScene {
     }
 
     /// The disks' tangential rule.
-    pub fn roughness(&self) -> crate::spin::Roughness {
-        crate::spin::Roughness {
+    pub fn roughness(&self) -> crate::model::spin::Roughness {
+        crate::model::spin::Roughness {
             tangential_restitution: self.channel.tangential_restitution,
             friction: self.channel.friction,
         }
     }
 
     /// The walls' tangential rule for rough disks (defaults: the disks' rule).
-    pub fn wall_roughness(&self) -> crate::spin::Roughness {
+    pub fn wall_roughness(&self) -> crate::model::spin::Roughness {
         let c = &self.channel;
-        crate::spin::Roughness {
+        crate::model::spin::Roughness {
             tangential_restitution: c
                 .wall_tangential_restitution
                 .unwrap_or(c.tangential_restitution),
@@ -469,7 +473,10 @@ impl CouetteScene {
     /// take `channel.inertia` (else ½); the mixture's second species and the intruder their
     /// own `inertia`, else the flow disks'.
     pub fn inertia(&self) -> Vec<f64> {
-        let q = self.channel.inertia.unwrap_or(crate::spin::UNIFORM_DISK);
+        let q = self
+            .channel
+            .inertia
+            .unwrap_or(crate::model::spin::UNIFORM_DISK);
         let mut all = vec![q];
         all.extend(self.mixture.map(|m| m.inertia.unwrap_or(q)));
         all.extend(self.intruder.map(|i| i.inertia.unwrap_or(q)));
@@ -519,8 +526,8 @@ impl CouetteScene {
     }
 
     /// What the run will hold in memory, by the key that sizes it.
-    pub fn memory(&self) -> Vec<crate::resources::Item> {
-        use crate::resources::{Item, cells, engine};
+    pub fn memory(&self) -> Vec<crate::runner::resources::Item> {
+        use crate::runner::resources::{Item, cells, engine};
         let (species, counts) = self.species();
         let n: usize = counts.iter().sum();
         let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
@@ -563,9 +570,9 @@ impl CouetteScene {
 
     /// Refuses the scene if its run would hold more memory than `engine.memory_limit_gib`.
     pub fn check_memory(&self) -> Result<()> {
-        crate::resources::check(
+        crate::runner::resources::check(
             &self.memory(),
-            crate::resources::limit(self.engine.memory_limit_gib),
+            crate::runner::resources::limit(self.engine.memory_limit_gib),
         )
     }
 
@@ -722,15 +729,15 @@ pub(crate) fn initial_particles(scene: &CouetteScene, walls: &Walls) -> Result<V
     let (species, counts) = scene.species();
     let Some(intruder) = &scene.intruder else {
         let t0 = scene.run.temperature * scene.scales().w_s.powi(2);
-        return crate::init::particles(walls, &species, &counts, t0, scene.run.seed);
+        return crate::model::init::particles(walls, &species, &counts, t0, scene.run.seed);
     };
     let d = intruder.diameter_ratio;
     let ly = walls.size[1];
-    let [lo, hi] = crate::boundary::Boundary::placement_band(walls, 0.5 * d);
+    let [lo, hi] = crate::model::boundary::Boundary::placement_band(walls, 0.5 * d);
     let centre = [
         0.5 * walls.size[0],
         (0.5 * ly + intruder.height * scene.channel.half_width).clamp(lo, hi),
     ];
     let t0 = scene.run.temperature * scene.scales().w_s.powi(2);
-    crate::init::particles_around(walls, &species, counts[0], centre, t0, scene.run.seed)
+    crate::model::init::particles_around(walls, &species, counts[0], centre, t0, scene.run.seed)
 }

@@ -1,23 +1,23 @@
 //! Running a scene: initial condition, elastic phase, transient, sampling, summary.
 
-use crate::boundary::{Boundary, Periodic};
-use crate::dispatch::Engine;
 use crate::engine::calendar::Calendar;
 use crate::engine::observer::Virial;
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{RemedyKeys, Result};
-use crate::law::{AnyLaw, CollisionLaw};
+use crate::io::{npy, plot};
+use crate::measure::stats::{Estimate, block_average};
 use crate::measure::{CollisionStats, Fields};
+use crate::model::boundary::{Boundary, Periodic};
+use crate::model::law::{AnyLaw, CollisionLaw};
+use crate::model::spin::Roughness;
+use crate::runner::dispatch::Engine;
 use crate::scenes::periodic::{BoundaryKind, PeriodicScene};
-use crate::spin::Roughness;
-use crate::stats::{Estimate, block_average};
-use crate::{npy, plot};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
+use crate::runner::stop::within_budget;
 use crate::scenes::Progress;
-use crate::stop::within_budget;
 
 /// Wall time spent in each phase, seconds.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
@@ -37,7 +37,7 @@ pub struct PhaseSeconds {
 pub struct PeriodicSummary {
     /// The run itself: scene, completeness, size, time, events, cost, warnings.
     #[serde(flatten)]
-    pub run: crate::summary::SummaryCore,
+    pub run: crate::runner::summary::SummaryCore,
     /// Area fraction.
     pub area_fraction: f64,
     /// Disk diameters per species.
@@ -92,7 +92,7 @@ pub struct PeriodicSummary {
 /// Runs a scene to the end, reporting progress. With `out`, `summary.json` and the
 /// measurements of the scene's `[measure]` table (snapshots, fields, profiles, plots) are
 /// written there, and checkpoints into `out/checkpoints` as `run.checkpoint_every` and
-/// `run.checkpoint_minutes` ask and when a stop is requested ([`crate::stop::request_stop`]); a run that
+/// `run.checkpoint_minutes` ask and when a stop is requested ([`crate::runner::stop::request_stop`]); a run that
 /// completes removes its checkpoints.
 pub fn run(
     scene: &PeriodicScene,
@@ -103,25 +103,25 @@ pub fn run(
 }
 
 /// [`run`] with `probe` seeing the state after every stretch — every sample interval, in the
-/// elastic and transient phases too ([`crate::drive::Sample::progress`] says where) — and the
+/// elastic and transient phases too ([`crate::runner::drive::Sample::progress`] says where) — and the
 /// end of the run.
 pub fn run_probed(
     scene: &PeriodicScene,
     out: Option<&Path>,
-    probe: &mut dyn crate::drive::Probe,
+    probe: &mut dyn crate::runner::drive::Probe,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<PeriodicSummary> {
     start(scene, out, None, probe, progress)
 }
 
-/// Continues the run whose checkpoint is `checkpoint` (see [`crate::checkpoint::latest`])
+/// Continues the run whose checkpoint is `checkpoint` (see [`crate::io::checkpoint::latest`])
 /// in `out`, to the summary and outputs the uninterrupted run would have written (wall
 /// times and `bytes_per_particle` aside). `scene` must be the checkpoint's scene (the keys
 /// [`crate::scenes::spec::check_same`] lets change aside); the error names every key that
 /// differs.
 pub fn resume(
     scene: &PeriodicScene,
-    checkpoint: &crate::checkpoint::Checkpoint,
+    checkpoint: &crate::io::checkpoint::Checkpoint,
     out: &Path,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<PeriodicSummary> {
@@ -131,13 +131,13 @@ pub fn resume(
 fn start(
     scene: &PeriodicScene,
     out: Option<&Path>,
-    resume: Option<&crate::checkpoint::Checkpoint>,
-    probe: &mut dyn crate::drive::Probe,
+    resume: Option<&crate::io::checkpoint::Checkpoint>,
+    probe: &mut dyn crate::runner::drive::Probe,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<PeriodicSummary> {
     scene.validate()?;
     scene.check_memory()?;
-    let lock = crate::drive::begin(&scene.text()?, out, resume)?;
+    let lock = crate::runner::drive::begin(&scene.text()?, out, resume)?;
     let [lx, ly] = scene.system.box_size;
     let ctx = Context {
         scene,
@@ -159,7 +159,7 @@ fn start(
         // A complete run needs its checkpoints no more; an incomplete one keeps them for
         // `--resume`.
         if summary.run.complete {
-            crate::checkpoint::clear_folder(dir)?;
+            crate::io::checkpoint::clear_folder(dir)?;
         }
     }
     Ok(summary)
@@ -176,8 +176,8 @@ const REMEDY_KEYS: RemedyKeys = RemedyKeys {
 struct Context<'a> {
     scene: &'a PeriodicScene,
     out: Option<&'a Path>,
-    resume: Option<&'a crate::checkpoint::Checkpoint>,
-    probe: &'a mut dyn crate::drive::Probe,
+    resume: Option<&'a crate::io::checkpoint::Checkpoint>,
+    probe: &'a mut dyn crate::runner::drive::Probe,
     progress: &'a mut dyn FnMut(Progress),
 }
 
@@ -222,7 +222,7 @@ struct Driver {
     phases: PhaseSeconds,
     /// Simulated time when sampling began.
     t_start: f64,
-    book: crate::drive::Bookkeeping,
+    book: crate::runner::drive::Bookkeeping,
 }
 
 impl PhaseSeconds {
@@ -268,7 +268,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
         .collect();
     let rough = (!rule.is_smooth()).then_some(moments);
     let build = || {
-        let particles = crate::init::particles(
+        let particles = crate::model::init::particles(
             &boundary,
             &species,
             &counts,
@@ -318,7 +318,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
         Ok((sim, st))
     };
     let (mut sim, mut st, restored): (Engine<B>, Driver, bool) =
-        crate::drive::restore_or_build(resume, &scene.engine, build)?;
+        crate::runner::drive::restore_or_build(resume, &scene.engine, build)?;
     if restored {
         if let (Some(rec), Some(dir)) = (st.recorder.as_mut(), out) {
             rec.dir = dir.to_path_buf();
@@ -344,14 +344,14 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
         progress,
         clock: Instant::now(),
     };
-    let outputs = crate::drive::Outputs {
+    let outputs = crate::runner::drive::Outputs {
         dir: out,
         scene: scene.text()?,
         schedule: scene.checkpoint_schedule(),
         output: &scene.output,
         diameters: &diameters,
     };
-    let ending = crate::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
+    let ending = crate::runner::drive::drive(&mut sim, &mut stages, outputs, probe, start)?;
     let Stages { mut st, clock, .. } = stages;
     st.phases.add(st.phase, clock.elapsed().as_secs_f64());
     // A run stopped before sampling began has sampled nothing.
@@ -373,7 +373,7 @@ fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> 
     let loop_seconds = phases.elastic + phases.transient + phases.sampling;
     let series = &st.series;
     let mut summary = PeriodicSummary {
-        run: crate::summary::SummaryCore {
+        run: crate::runner::summary::SummaryCore {
             scene: scene.name.clone(),
             complete: st.taken == samples,
             stopped: ending.stopped(),
@@ -461,7 +461,7 @@ struct Stages<'a> {
     clock: Instant,
 }
 
-impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
+impl<B: Boundary> crate::runner::drive::Stages<B> for Stages<'_> {
     fn clock(&self, sim: &Engine<B>) -> f64 {
         collisions_per_particle(sim, self.plan.n)
     }
@@ -476,14 +476,14 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
         &self.st
     }
 
-    fn bookkeeping(&mut self) -> &mut crate::drive::Bookkeeping {
+    fn bookkeeping(&mut self) -> &mut crate::runner::drive::Bookkeeping {
         &mut self.st.book
     }
 
-    fn frame(&self, sim: &Engine<B>) -> crate::drive::Sample {
-        crate::drive::Sample {
+    fn frame(&self, sim: &Engine<B>) -> crate::runner::drive::Sample {
+        crate::runner::drive::Sample {
             particles: sim.particles(),
-            cell: crate::trajectory::Cell {
+            cell: crate::io::trajectory::Cell {
                 size: self.plan.size,
                 tilt: sim.shift(),
                 periodic: [true, true],
@@ -504,7 +504,7 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
         self.clock = Instant::now();
     }
 
-    fn step(&mut self, sim: &mut Engine<B>) -> Result<crate::drive::Step> {
+    fn step(&mut self, sim: &mut Engine<B>) -> Result<crate::runner::drive::Step> {
         let (st, plan) = (&mut self.st, &self.plan);
         let (n, interval) = (plan.n, plan.interval);
         if st.phase != Phase::Sampling {
@@ -525,11 +525,11 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
                 };
                 sim.set_law(self.law);
                 sim.set_tangential_rule(self.rule)?;
-                return Ok(crate::drive::Step::Phase);
+                return Ok(crate::runner::drive::Step::Phase);
             }
             // Elastic and transient phases: T and flatness every sample interval (Fig. 2).
             if !within_budget(sim.run_collisions(interval.min(target - done), &mut ()))? {
-                return Ok(crate::drive::Step::Budget);
+                return Ok(crate::runner::drive::Step::Budget);
             }
             let (temp, flat) = temperature_and_flatness(sim);
             st.timeseries
@@ -544,7 +544,7 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
                     "transient"
                 },
             });
-            return Ok(crate::drive::Step::Stretch);
+            return Ok(crate::runner::drive::Step::Stretch);
         }
         let k = st.sample;
         st.sample += 1;
@@ -558,7 +558,7 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
             None => sim.run_collisions(interval, &mut virial),
         };
         if !within_budget(stretch)? {
-            return Ok(crate::drive::Step::Budget);
+            return Ok(crate::runner::drive::Step::Budget);
         }
         st.taken += 1;
         let dt = sim.time() - t0;
@@ -618,7 +618,7 @@ impl<B: Boundary> crate::drive::Stages<B> for Stages<'_> {
             total: plan.total as f64,
             phase: "sampling",
         });
-        Ok(crate::drive::Step::Stretch)
+        Ok(crate::runner::drive::Step::Stretch)
     }
 }
 
@@ -769,14 +769,14 @@ impl Recorder {
 
     fn snapshot(
         &mut self,
-        particles: &[crate::particle::Particle],
+        particles: &[crate::model::particle::Particle],
         spins: Option<&[f64]>,
         fields: Fields,
         cpp: f64,
     ) -> Result<()> {
-        crate::snapshot::write(&self.dir, self.fields.len(), particles)?;
+        crate::io::snapshot::write(&self.dir, self.fields.len(), particles)?;
         if let Some(w) = spins {
-            crate::snapshot::write_spins(&self.dir, self.fields.len(), w)?;
+            crate::io::snapshot::write_spins(&self.dir, self.fields.len(), w)?;
         }
         self.fields.push(fields);
         self.snapshot_cpp.push(cpp);
@@ -786,7 +786,7 @@ impl Recorder {
     fn finish(
         mut self,
         summary: &PeriodicSummary,
-        species: &[crate::particle::Species],
+        species: &[crate::model::particle::Species],
         timeseries: &[f64],
         sampled_time: f64,
         n: usize,
@@ -808,7 +808,7 @@ impl Recorder {
         if s == 0 {
             return Ok(Vec::new());
         }
-        crate::snapshot::write_index(d, &self.snapshot_cpp, species)?;
+        crate::io::snapshot::write_index(d, &self.snapshot_cpp, species)?;
         let fd = d.join("fields");
         std::fs::create_dir_all(&fd).map_err(|e| crate::error::Error::io(&fd, e))?;
         let stack = |f: &dyn Fn(&Fields) -> Vec<f64>| -> Vec<f64> {

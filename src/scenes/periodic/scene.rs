@@ -1,8 +1,8 @@
 //! Scenes: what to simulate, read from TOML, overridable key by key, validated before a run.
 
 use crate::error::{Error, Result};
+use crate::model::validate::{finite, positive_finite};
 use crate::scenes::spec::{EngineSpec, parse_toml};
-use crate::validate::{finite, positive_finite};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -36,9 +36,9 @@ pub struct PeriodicScene {
     /// absent: none, and none of their cost.
     #[serde(default)]
     pub measure: Option<MeasureSpec>,
-    /// Files beyond the summary and measurements: trajectories (see [`crate::trajectory`]).
+    /// Files beyond the summary and measurements: trajectories (see [`crate::io::trajectory`]).
     #[serde(default)]
-    pub output: Option<crate::trajectory::OutputSpec>,
+    pub output: Option<crate::io::trajectory::OutputSpec>,
 }
 
 /// Measurements of Goldhirsch & Tan §II B.
@@ -139,11 +139,11 @@ pub struct CollisionSpec {
     /// Normal speed below which collisions are elastic.
     #[serde(default)]
     pub g_min: Option<f64>,
-    /// Tangential restitution `β` of rough disks (see [`crate::spin`]), from −1 (smooth, the
+    /// Tangential restitution `β` of rough disks (see [`crate::model::spin`]), from −1 (smooth, the
     /// default: no spin) to +1 (perfectly rough); with `friction`, Walton's cap `β0`.
     #[serde(
-        default = "crate::spin::smooth_beta",
-        skip_serializing_if = "crate::spin::is_smooth_beta"
+        default = "crate::model::spin::smooth_beta",
+        skip_serializing_if = "crate::model::spin::is_smooth_beta"
     )]
     pub tangential_restitution: f64,
     /// Walton's sliding friction coefficient `μ ≥ 0`; absent: `β` is constant.
@@ -177,7 +177,7 @@ pub struct RunSpec {
     /// Collisions per particle between samples.
     #[serde(default = "one")]
     pub sample_interval: f64,
-    /// Write a checkpoint (see [`crate::checkpoint`]) every this many collisions per
+    /// Write a checkpoint (see [`crate::io::checkpoint`]) every this many collisions per
     /// particle (at the next sample boundary); absent: only by the clock.
     #[serde(default)]
     pub checkpoint_every: Option<f64>,
@@ -195,7 +195,7 @@ pub struct RunSpec {
 
 impl PeriodicScene {
     /// The scene as checkpoints and its run folder record it.
-    pub(crate) fn text(&self) -> Result<crate::checkpoint::SceneText> {
+    pub(crate) fn text(&self) -> Result<crate::io::checkpoint::SceneText> {
         crate::scenes::spec::text_of(crate::scenes::Kind::Periodic, &self.name, self)
     }
 
@@ -214,8 +214,8 @@ impl PeriodicScene {
     }
 
     /// When the run writes checkpoints (`run.checkpoint_every`, `run.checkpoint_minutes`).
-    pub fn checkpoint_schedule(&self) -> crate::schedule::Schedule {
-        crate::schedule::Schedule {
+    pub fn checkpoint_schedule(&self) -> crate::runner::schedule::Schedule {
+        crate::runner::schedule::Schedule {
             every: self.run.checkpoint_every,
             minutes: self.run.checkpoint_minutes,
             max_wall_minutes: self.run.max_wall_minutes,
@@ -228,15 +228,15 @@ impl PeriodicScene {
     }
 
     /// The scene's box as a Lees–Edwards boundary (shear velocity 0 if periodic).
-    pub fn lees_edwards(&self) -> crate::boundary::LeesEdwards {
-        crate::boundary::LeesEdwards {
+    pub fn lees_edwards(&self) -> crate::model::boundary::LeesEdwards {
+        crate::model::boundary::LeesEdwards {
             size: self.system.box_size,
             shear_velocity: self.boundary.shear_velocity,
         }
     }
 
     /// Species counts, diameters and masses, scaled to the area fraction.
-    pub fn species(&self) -> (Vec<crate::particle::Species>, Vec<usize>) {
+    pub fn species(&self) -> (Vec<crate::model::particle::Species>, Vec<usize>) {
         let specs = if self.species.is_empty() {
             vec![SpeciesSpec {
                 count: self.system.n_particles,
@@ -255,7 +255,7 @@ impl PeriodicScene {
         let scale = (4.0 * area * self.system.area_fraction / (std::f64::consts::PI * sum)).sqrt();
         let species = specs
             .iter()
-            .map(|s| crate::particle::Species {
+            .map(|s| crate::model::particle::Species {
                 diameter: scale * s.diameter_ratio,
                 mass: s.mass,
             })
@@ -264,8 +264,8 @@ impl PeriodicScene {
     }
 
     /// The tangential rule of the disks' collisions.
-    pub fn roughness(&self) -> crate::spin::Roughness {
-        crate::spin::Roughness {
+    pub fn roughness(&self) -> crate::model::spin::Roughness {
+        crate::model::spin::Roughness {
             tangential_restitution: self.collision.tangential_restitution,
             friction: self.collision.friction,
         }
@@ -274,7 +274,10 @@ impl PeriodicScene {
     /// Reduced moment of inertia per species (`species[i].inertia`, else `system.inertia`,
     /// else ½).
     pub fn inertia(&self) -> Vec<f64> {
-        let default = self.system.inertia.unwrap_or(crate::spin::UNIFORM_DISK);
+        let default = self
+            .system
+            .inertia
+            .unwrap_or(crate::model::spin::UNIFORM_DISK);
         if self.species.is_empty() {
             return vec![default];
         }
@@ -286,15 +289,15 @@ impl PeriodicScene {
 
     /// Makes `sim`'s disks rough as the scene asks (nothing for smooth disks): the scene's
     /// tangential rule, moments of inertia, and spins at equipartition with
-    /// `initial.temperature` (see [`crate::init::spins`]; `particles` the initial state).
+    /// `initial.temperature` (see [`crate::model::init::spins`]; `particles` the initial state).
     pub fn make_rough<
-        B: crate::boundary::Boundary,
-        L: crate::law::CollisionLaw,
+        B: crate::model::boundary::Boundary,
+        L: crate::model::law::CollisionLaw,
         C: crate::engine::calendar::Calendar,
     >(
         &self,
         sim: &mut crate::engine::Simulation<B, L, C>,
-        particles: &[crate::particle::Particle],
+        particles: &[crate::model::particle::Particle],
     ) -> Result<()> {
         let rule = self.roughness();
         if rule.is_smooth() {
@@ -302,7 +305,7 @@ impl PeriodicScene {
         }
         let (species, _) = self.species();
         let inertia = self.inertia();
-        let w = crate::init::spins(
+        let w = crate::model::init::spins(
             particles,
             &species,
             &inertia,
@@ -314,7 +317,11 @@ impl PeriodicScene {
 
     /// Checks every value against its allowed range.
     pub fn validate(&self) -> Result<()> {
-        crate::validate::file_name("name", &self.name, crate::validate::MAX_NAME_BYTES)?;
+        crate::model::validate::file_name(
+            "name",
+            &self.name,
+            crate::model::validate::MAX_NAME_BYTES,
+        )?;
         let s = &self.system;
         if s.n_particles < 2 || s.n_particles > 100_000_000 {
             return Err(Error::scene(
@@ -324,13 +331,13 @@ impl PeriodicScene {
             ));
         }
         positive_finite("system.area_fraction", s.area_fraction)?;
-        if s.area_fraction >= crate::init::HEXAGONAL_LIMIT {
+        if s.area_fraction >= crate::model::init::HEXAGONAL_LIMIT {
             return Err(Error::scene(
                 "system.area_fraction",
                 s.area_fraction,
                 format!(
                     "below the densest packing of disks, {:.4}",
-                    crate::init::HEXAGONAL_LIMIT
+                    crate::model::init::HEXAGONAL_LIMIT
                 ),
             ));
         }
@@ -353,7 +360,7 @@ impl PeriodicScene {
                 positive_finite(&format!("species[{i}].diameter_ratio"), sp.diameter_ratio)?;
                 positive_finite(&format!("species[{i}].mass"), sp.mass)?;
                 if let Some(q) = sp.inertia {
-                    crate::spin::validate_inertia(&format!("species[{i}].inertia"), q)?;
+                    crate::model::spin::validate_inertia(&format!("species[{i}].inertia"), q)?;
                 }
             }
         }
@@ -388,7 +395,7 @@ impl PeriodicScene {
             ));
         }
         if let Some(q) = s.inertia {
-            crate::spin::validate_inertia("system.inertia", q)?;
+            crate::model::spin::validate_inertia("system.inertia", q)?;
         }
         self.roughness()
             .validate(["collision.tangential_restitution", "collision.friction"])?;
@@ -436,8 +443,8 @@ impl PeriodicScene {
                 "at most 10^7 samples per run (run.sampling_collisions_per_particle / run.sample_interval)",
             ));
         }
-        crate::schedule::validate_schedule("run", self.checkpoint_schedule())?;
-        crate::trajectory::validate(&self.output, "collisions per particle")?;
+        crate::runner::schedule::validate_schedule("run", self.checkpoint_schedule())?;
+        crate::io::trajectory::validate(&self.output, "collisions per particle")?;
         self.engine.validate()?;
         if let Some(m) = &self.measure
             && m.grid == 0
@@ -465,8 +472,8 @@ impl PeriodicScene {
 
 impl PeriodicScene {
     /// What the run will hold in memory, by the key that sizes it.
-    pub fn memory(&self) -> Vec<crate::resources::Item> {
-        use crate::resources::{Item, cells, engine};
+    pub fn memory(&self) -> Vec<crate::runner::resources::Item> {
+        use crate::runner::resources::{Item, cells, engine};
         let n = self.system.n_particles;
         let (species, _) = self.species();
         let dmax = species.iter().map(|s| s.diameter).fold(0.0, f64::max);
@@ -508,9 +515,9 @@ impl PeriodicScene {
 
     /// Refuses the scene if its run would hold more memory than `engine.memory_limit_gib`.
     pub fn check_memory(&self) -> Result<()> {
-        crate::resources::check(
+        crate::runner::resources::check(
             &self.memory(),
-            crate::resources::limit(self.engine.memory_limit_gib),
+            crate::runner::resources::limit(self.engine.memory_limit_gib),
         )
     }
 

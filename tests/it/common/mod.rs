@@ -1,6 +1,6 @@
 //! Helpers shared by the physics tests.
 
-use granular_edmd::init;
+use granular_edmd::model::init;
 use granular_edmd::prelude::*;
 
 /// `n` equal disks of diameter 1 at area fraction `nu` in a square box of the boundary kind

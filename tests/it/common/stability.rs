@@ -80,7 +80,7 @@ pub fn case<B: Boundary, L: CollisionLaw>(
         collision_rate: f64::NAN,
         seconds: 0.0,
     };
-    let particles = match granular_edmd::init::particles(&boundary, species, counts, t0, 1) {
+    let particles = match granular_edmd::model::init::particles(&boundary, species, counts, t0, 1) {
         Ok(p) => p,
         Err(e) => {
             rec.outcome = format!("error: {e}");
@@ -365,7 +365,7 @@ pub fn long_run(events: u64) -> Record {
         shear_velocity: 10.0,
     };
     let sp = unit();
-    let particles = granular_edmd::init::particles(&b, &sp, &[2000], 1.0, 1).unwrap();
+    let particles = granular_edmd::model::init::particles(&b, &sp, &[2000], 1.0, 1).unwrap();
     let mut sim: Simulation<_, _> =
         Simulation::new(b, ConstantRestitution { e: 0.9 }, &sp, &particles, auto()).unwrap();
     let p0 = momentum(&sim);

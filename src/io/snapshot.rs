@@ -6,8 +6,8 @@
 //! snapshot) and `species.json` (`{"diameters": […], "masses": […]}` indexed by species).
 
 use crate::error::{Error, Result};
-use crate::npy;
-use crate::particle::{Particle, Species};
+use crate::io::npy;
+use crate::model::particle::{Particle, Species};
 use std::path::Path;
 
 /// The snapshots' folder inside a run's output folder.

@@ -24,7 +24,7 @@
 //! `μ → ∞` the constant `β0`.
 
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
+use crate::model::geometry::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// The reduced moment of inertia `q = 4I/(mσ²)` of a uniform disk.
@@ -235,7 +235,7 @@ mod tests {
     fn collide(c: &Case, e: f64, rule: &Roughness) -> Option<([Vec2; 2], [f64; 2], f64, f64)> {
         let (mut vi, mut vj) = (c.v[0], c.v[1]);
         let [ai, aj] = c.pair.inv_mass;
-        let imp = crate::geometry::collide(c.rj, &mut vi, &mut vj, ai, aj, |_| e)?;
+        let imp = crate::model::geometry::collide(c.rj, &mut vi, &mut vj, ai, aj, |_| e)?;
         let (mut wi, mut wj) = (c.w[0], c.w[1]);
         let (p, _) = kick(
             imp.normal,

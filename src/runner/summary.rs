@@ -16,7 +16,7 @@ pub struct SummaryCore {
     /// Why a run stopped early (absent from complete runs): a signal (`"SIGTERM"`, …), a
     /// `"stop request"` of the program, the `"wall budget"` or the `"event budget"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub stopped: Option<crate::stop::Stop>,
+    pub stopped: Option<crate::runner::stop::Stop>,
     /// Number of disks (fixed bumps not counted).
     pub n_particles: usize,
     /// Simulated time at the end, in the scene's unit of time.
@@ -52,16 +52,16 @@ impl SummaryCore {
     /// [`SummaryCore::portable`].
     pub(crate) fn close(
         &mut self,
-        resume: Option<&crate::checkpoint::Checkpoint>,
+        resume: Option<&crate::io::checkpoint::Checkpoint>,
         out: Option<&std::path::Path>,
-        lock: Option<&crate::lock::FolderLock>,
+        lock: Option<&crate::runner::lock::FolderLock>,
     ) {
         self.warnings
             .extend(lock.and_then(|l| l.warning()).map(String::from));
         if let Some(ck) = resume {
             self.warnings.extend(ck.skipped_warnings());
         }
-        if self.stopped == Some(crate::stop::Stop::WallBudgetInside) {
+        if self.stopped == Some(crate::runner::stop::Stop::WallBudgetInside) {
             self.warnings.push(
                 "a sample interval outlasted the wall-clock budget left: the run stopped inside \
                  it, without a checkpoint there, and resuming would meet the same interval; \

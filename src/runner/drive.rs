@@ -1,15 +1,15 @@
 //! The one run loop every scene kind goes through — stretches of the engine between samples, with stop requests, the event budget, checkpoints, trajectory frames and probes handled alike — and [`Probe`], a measurement of one's own that sees every sample and the end of a run.
 
-use crate::boundary::Boundary;
-use crate::checkpoint::{Checkpoint, SceneText, Schedule};
-use crate::dispatch::{Engine, choose_calendar};
 use crate::error::Result;
-use crate::lock::FolderLock;
+use crate::io::checkpoint::{Checkpoint, SceneText, Schedule};
+use crate::model::boundary::Boundary;
+use crate::runner::dispatch::{Engine, choose_calendar};
+use crate::runner::lock::FolderLock;
 
-use crate::particle::Particle;
-use crate::stop::{Stop, stop_requested};
-use crate::trajectory::Cell;
-use crate::trajectory::OutputSpec;
+use crate::io::trajectory::Cell;
+use crate::io::trajectory::OutputSpec;
+use crate::model::particle::Particle;
+use crate::runner::stop::{Stop, stop_requested};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -23,7 +23,7 @@ pub(crate) struct Bookkeeping {
     /// Number of the next checkpoint.
     pub next_checkpoint: u64,
     /// Where the trajectory file stands.
-    pub trajectory: crate::trajectory::Mark,
+    pub trajectory: crate::io::trajectory::Mark,
 }
 
 /// The state of a run at the end of a stretch (what a trajectory frame writes and a
@@ -157,7 +157,7 @@ pub(crate) trait Stages<B: Boundary> {
 }
 
 /// What every scene kind does before its run: with an output folder, locks it for this run
-/// (see [`crate::lock`]; the lock is held until the returned guard is dropped), writes the
+/// (see [`crate::runner::lock`]; the lock is held until the returned guard is dropped), writes the
 /// scene into it as `scene.toml`, then, for a fresh run, removes the checkpoints an earlier
 /// run left there. To resume, first checks that `resume` is a checkpoint of this scene (see
 /// [`crate::scenes::spec::check_same`]).
@@ -173,9 +173,9 @@ pub(crate) fn begin(
         return Ok(None);
     };
     let lock = FolderLock::take(dir)?;
-    crate::checkpoint::write_scene(dir, &scene.toml)?;
+    crate::io::checkpoint::write_scene(dir, &scene.toml)?;
     if resume.is_none() {
-        crate::checkpoint::clear_folder(dir)?;
+        crate::io::checkpoint::clear_folder(dir)?;
     }
     Ok(Some(lock))
 }
@@ -214,7 +214,7 @@ pub(crate) fn restore_or_build<B: Boundary, D: serde::de::DeserializeOwned>(
 ) -> Result<(Engine<B>, D, bool)> {
     let (mut sim, state, restored) = match resume {
         Some(ck) => {
-            let (state, bytes): (D, Vec<u8>) = crate::checkpoint::decode_state(ck)?;
+            let (state, bytes): (D, Vec<u8>) = crate::io::checkpoint::decode_state(ck)?;
             (crate::engine::Simulation::restore(&bytes)?, state, true)
         }
         None => {
@@ -287,7 +287,7 @@ fn run_loop<B: Boundary, S: Stages<B>>(
     let book = *stages.bookkeeping();
     let budget = outputs.schedule.max_wall_minutes.map(|m| 60.0 * m);
     let mut writer = outputs.dir.map(|dir| {
-        crate::checkpoint::Writer::new(
+        crate::io::checkpoint::Writer::new(
             dir,
             outputs.scene,
             outputs.schedule,
@@ -295,7 +295,7 @@ fn run_loop<B: Boundary, S: Stages<B>>(
             book.next_checkpoint,
         )
     });
-    let mut trajectory = crate::trajectory::Writer::for_scene(
+    let mut trajectory = crate::io::trajectory::Writer::for_scene(
         outputs.dir,
         outputs.output,
         outputs.diameters,
@@ -327,7 +327,7 @@ fn run_loop<B: Boundary, S: Stages<B>>(
             book.next_checkpoint = w.next + 1;
             let wall = book.wall_before;
             book.wall_before += start.elapsed().as_secs_f64();
-            let state = crate::checkpoint::encode_state(&(stages.state(), sim.checkpoint()));
+            let state = crate::io::checkpoint::encode_state(&(stages.state(), sim.checkpoint()));
             stages.bookkeeping().wall_before = wall;
             w.write(stages.clock(sim), &state)?;
             pace.write = pace.write.max(began.elapsed().as_secs_f64());

@@ -1,7 +1,7 @@
 //! Boundary conditions of the box: periodic, Lees–Edwards shear, walls and chutes.
 
-use crate::geometry::Vec2;
-use crate::wall::{Chute, Wall, Walls};
+use crate::model::geometry::Vec2;
+use crate::model::wall::{Chute, Wall, Walls};
 
 /// A boundary condition of the rectangular box `[0, Lx) × [0, Ly)`, periodic in x.
 ///

@@ -1,4 +1,10 @@
-//! Output files, written atomically (temporary file, then rename).
+//! Files: atomic writes (temporary file, then rename) here; NPY arrays, snapshots, extended-XYZ trajectories, run checkpoints and PNG plots in their modules.
+
+pub mod checkpoint;
+pub mod npy;
+pub mod plot;
+pub mod snapshot;
+pub mod trajectory;
 
 use crate::error::{Error, Result};
 use std::path::Path;

@@ -65,7 +65,7 @@ pub struct Impulse {
     /// Restitution actually applied.
     pub restitution: f64,
     /// Rough disks: the tangential impulse `P` on `i` along `t = ẑ × normal` (`−P t` on
-    /// `j`; see [`crate::spin`]); 0 for smooth disks.
+    /// `j`; see [`crate::model::spin`]); 0 for smooth disks.
     pub tangential: f64,
     /// Rough disks: the energy the tangential part of the collision dissipated
     /// (`½ (1 − β²) g_t²/D_t`); 0 for smooth disks.

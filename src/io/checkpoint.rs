@@ -19,7 +19,7 @@
 //! clear error, never a misread.
 
 use crate::error::{Error, Result};
-pub use crate::schedule::Schedule;
+pub use crate::runner::schedule::Schedule;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -45,7 +45,7 @@ pub fn program_identity() -> String {
 }
 
 /// Version of the run drivers' saved state (bumped whenever it changes; 3: the engine's law
-/// is saved as a [`crate::law::AnyLaw`]).
+/// is saved as a [`crate::model::law::AnyLaw`]).
 pub(crate) const RUN_FORMAT: u32 = 3;
 
 /// A scene as a checkpoint records it: the code of its kind and its TOML text. The
@@ -121,7 +121,7 @@ impl Writer {
         let by_progress = self
             .schedule
             .every
-            .is_some_and(|e| crate::schedule::reached(progress, self.last_progress, e));
+            .is_some_and(|e| crate::runner::schedule::reached(progress, self.last_progress, e));
         let by_clock = self.schedule.minutes > 0.0
             && self.last_time.elapsed().as_secs_f64() >= 60.0 * self.schedule.minutes;
         by_progress || by_clock

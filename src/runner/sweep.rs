@@ -157,7 +157,7 @@ pub struct SweepOutcome<K: SceneKind = PeriodicScene> {
     /// Tasks with no complete run yet (left to other processes, running, or killed).
     pub missing: Vec<Task>,
     /// Tasks this invocation left alone because another run holds their folder (see
-    /// [`crate::lock`]), with the error naming the holder; [`collect`] never fills it.
+    /// [`crate::runner::lock`]), with the error naming the holder; [`collect`] never fills it.
     pub busy: Vec<(Task, String)>,
 }
 
@@ -198,10 +198,10 @@ impl SweepSpec {
         tasks
             .into_iter()
             .map(|t| {
-                crate::validate::file_name(
+                crate::model::validate::file_name(
                     "--param (the task's folder)",
                     &t.name,
-                    crate::validate::MAX_TASK_NAME_BYTES,
+                    crate::model::validate::MAX_TASK_NAME_BYTES,
                 )?;
                 let mut o = self.overrides.clone();
                 o.extend(t.values.iter().map(|(k, v)| format!("{k}={v}")));
@@ -252,14 +252,14 @@ pub fn sweep<K: SceneKind>(
         .collect();
     costs.sort_by(|a, b| b.0.total_cmp(&a.0));
     if let Some((_, worst)) = costs.first() {
-        let concurrent: Vec<crate::resources::Item> = costs
+        let concurrent: Vec<crate::runner::resources::Item> = costs
             .iter()
             .take(jobs)
             .flat_map(|(_, s)| s.memory())
             .collect();
-        crate::resources::check(
+        crate::runner::resources::check(
             &concurrent,
-            crate::resources::limit(worst.memory_limit_gib()),
+            crate::runner::resources::limit(worst.memory_limit_gib()),
         )
         .map_err(|e| match e {
             Error::Scene {
@@ -288,13 +288,13 @@ pub fn sweep<K: SceneKind>(
     let task = |k: usize| -> Result<()> {
         let (t, scene) = &all[k];
         // After a stop request, tasks not yet begun are left for `--resume`.
-        if crate::stop::stop_requested().is_some() {
+        if crate::runner::stop::stop_requested().is_some() {
             return Ok(());
         }
         let dir = out.join(&t.name);
         // The task's folder is this run's before anything is written there (its run takes
         // the same lock again).
-        let _lock = match crate::lock::FolderLock::take(&dir) {
+        let _lock = match crate::runner::lock::FolderLock::take(&dir) {
             Err(e @ Error::Locked { .. }) => {
                 // A poisoned list only means another task panicked; the list is still whole.
                 let mut b = busy.lock().unwrap_or_else(|p| p.into_inner());
@@ -309,8 +309,10 @@ pub fn sweep<K: SceneKind>(
         }
         let mut show = |p| progress(k, p);
         let result = match spec.resume {
-            true if dir.join(crate::checkpoint::FOLDER).is_dir() => crate::checkpoint::latest(&dir)
-                .and_then(|c| scene.run_in(&dir, Some(&c), &mut show)),
+            true if dir.join(crate::io::checkpoint::FOLDER).is_dir() => {
+                crate::io::checkpoint::latest(&dir)
+                    .and_then(|c| scene.run_in(&dir, Some(&c), &mut show))
+            }
             true => match finished(&dir, scene) {
                 Ok(Some(summary)) => Ok(summary),
                 Ok(None) => scene.run_in(&dir, None, &mut show),
@@ -450,8 +452,8 @@ fn scan<K: SceneKind>(out: &Path) -> Result<SweepOutcome<K>> {
             Some(s)
                 if K::core(&s)
                     .stopped
-                    .is_some_and(crate::stop::Stop::resumable)
-                    && crate::checkpoint::any(&dir) =>
+                    .is_some_and(crate::runner::stop::Stop::resumable)
+                    && crate::io::checkpoint::any(&dir) =>
             {
                 outcome.stopped.push(t)
             }

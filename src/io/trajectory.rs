@@ -20,7 +20,7 @@
 //! Rough disks add their angular velocity as a last column (`…:type:I:1:omega:R:1`).
 
 use crate::error::{Error, Result};
-use crate::particle::Particle;
+use crate::model::particle::Particle;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -152,7 +152,7 @@ impl Writer {
     pub(crate) fn due(&self, progress: f64) -> bool {
         self.mark
             .last
-            .is_none_or(|last| crate::schedule::reached(progress, last, self.every))
+            .is_none_or(|last| crate::runner::schedule::reached(progress, last, self.every))
     }
 
     /// Appends a frame of `particles` (id order, with their `spins` if rough) at simulated

@@ -1,6 +1,6 @@
 //! Plain data shared by every layer: disks and their species (no engine needed to use them).
 
-use crate::geometry::Vec2;
+use crate::model::geometry::Vec2;
 
 /// A disk species.
 #[derive(Clone, Copy, Debug, PartialEq)]

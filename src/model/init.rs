@@ -1,9 +1,9 @@
 //! Initial conditions (Goldhirsch–Tan §II A): non-overlapping positions, Gaussian velocities.
 
-use crate::boundary::Boundary;
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
-use crate::particle::{Particle, Species};
+use crate::model::boundary::Boundary;
+use crate::model::geometry::Vec2;
+use crate::model::particle::{Particle, Species};
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
@@ -90,8 +90,8 @@ fn random_sequential(diameters: &[f64], size: Vec2, rng: &mut Pcg64) -> Option<V
                     let mut j = head[cell];
                     while j != NONE {
                         let q = pos[j as usize];
-                        let sx = crate::boundary::fold_centered(q[0] - p[0], size[0]);
-                        let sy = crate::boundary::fold_centered(q[1] - p[1], size[1]);
+                        let sx = crate::model::boundary::fold_centered(q[0] - p[0], size[0]);
+                        let sy = crate::model::boundary::fold_centered(q[1] - p[1], size[1]);
                         let s = 0.5 * (diameters[i] + diameters[j as usize]);
                         if sx * sx + sy * sy < s * s * (1.0 + 1e-9) {
                             free = false;
@@ -367,7 +367,7 @@ pub fn particles_around<B: Boundary>(
         p[1] += band[0];
     }
     pos.retain(|p| {
-        let dx = crate::boundary::fold_centered(p[0] - centre[0], size[0]);
+        let dx = crate::model::boundary::fold_centered(p[0] - centre[0], size[0]);
         (dx * dx + (p[1] - centre[1]).powi(2)).sqrt() >= 0.5 * (d + 1.0) * (1.0 + 1e-9)
     });
     if pos.len() < count {
@@ -396,7 +396,7 @@ pub fn particles_around<B: Boundary>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::boundary::{LeesEdwards, fold_centered};
+    use crate::model::boundary::{LeesEdwards, fold_centered};
 
     fn min_distance(p: &[Vec2], size: Vec2) -> f64 {
         let mut best = f64::INFINITY;

@@ -1,9 +1,9 @@
 //! From a scene's choices to engine types: the collision law and the event calendar, both chosen at run time, so each boundary's engine is compiled once.
 
-use crate::boundary::Boundary;
 use crate::engine::Simulation;
 use crate::engine::calendar::{AnyCalendar, CalendarKind};
-use crate::law::AnyLaw;
+use crate::model::boundary::Boundary;
+use crate::model::law::AnyLaw;
 
 /// The engine as run drivers use it: its law and calendar chosen at run time.
 pub type Engine<B> = Simulation<B, AnyLaw, AnyCalendar>;

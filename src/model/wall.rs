@@ -6,7 +6,7 @@
 //! plane on the same line (which a flow disk can reach only through gaps wider than itself).
 
 use crate::error::{Error, Result};
-use crate::geometry::{Vec2, dot};
+use crate::model::geometry::{Vec2, dot};
 
 /// A row of fixed disks on a wall.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -99,8 +99,9 @@ impl WallSpeed {
     }
 
     fn validate(&self, key: &str) -> Result<()> {
-        let finite = |k: &str, v: f64| crate::validate::finite(&format!("{key}.{k}"), v);
-        let positive = |k: &str, v: f64| crate::validate::positive_finite(&format!("{key}.{k}"), v);
+        let finite = |k: &str, v: f64| crate::model::validate::finite(&format!("{key}.{k}"), v);
+        let positive =
+            |k: &str, v: f64| crate::model::validate::positive_finite(&format!("{key}.{k}"), v);
         match *self {
             WallSpeed::Constant { speed } => finite("speed", speed),
             WallSpeed::Step { before, after, at } => {
@@ -144,9 +145,9 @@ pub struct Wall {
     /// it is for smooth disks; rough disks follow `rough`.
     pub tangential: f64,
     /// How the wall's flat surface and bumps treat the tangential contact velocity of rough
-    /// disks, spin included ([`crate::spin`]; the wall is a partner of infinite mass moving at
+    /// disks, spin included ([`crate::model::spin`]; the wall is a partner of infinite mass moving at
     /// the wall's speed, its bumps without spin). Smooth disks ignore it.
-    pub rough: crate::spin::Roughness,
+    pub rough: crate::model::spin::Roughness,
     /// Bumps, if the wall is bumpy.
     pub bumps: Option<Bumps>,
     /// Speed program.
@@ -159,7 +160,7 @@ impl Wall {
         Self {
             restitution: e,
             tangential: -1.0,
-            rough: crate::spin::Roughness::SMOOTH,
+            rough: crate::model::spin::Roughness::SMOOTH,
             bumps: None,
             speed: WallSpeed::Constant { speed: 0.0 },
         }
@@ -170,7 +171,7 @@ impl Wall {
         Self {
             restitution: e,
             tangential: -1.0,
-            rough: crate::spin::Roughness::SMOOTH,
+            rough: crate::model::spin::Roughness::SMOOTH,
             bumps: Some(Bumps {
                 diameter: d,
                 gap: 0.0,
@@ -235,7 +236,7 @@ impl Wall {
                     "a value that fits a whole number of pitches (diameter + gap) in the box width",
                 ));
             }
-            crate::validate::finite(&format!("{key}.bump_offset"), b.offset)?;
+            crate::model::validate::finite(&format!("{key}.bump_offset"), b.offset)?;
         }
         self.speed.validate(&format!("{key}.speed"))
     }

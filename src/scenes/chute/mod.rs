@@ -5,10 +5,14 @@
 //! diameter `D`, its mass, and `g`; times in `√(D/g)`, speeds in `√(gD)`, temperatures in `gD`.
 
 mod budget;
+mod output;
+mod profiles;
 pub mod run;
 pub mod scene;
+mod summary;
+mod verdict;
 
-pub use run::{
-    ChuteRunOutput, ChuteSample, ChuteSummary, HeightProfile, resume, run, run_probed, write,
-};
+pub use output::write;
+pub use run::{resume, run, run_probed};
 pub use scene::{ChuteRun, ChuteScene, ChuteSpec, Experiment};
+pub use summary::{ChuteRunOutput, ChuteSample, ChuteSummary, HeightProfile};

@@ -2,10 +2,10 @@
 
 use super::budget::Budget;
 use super::scene::{BLOCKS, ChuteScene};
-use crate::engine::{EngineOptions, EventCounts, Simulation};
-use crate::error::{Error, Result};
+use crate::engine::{EngineOptions, Simulation};
+use crate::error::Result;
 use crate::io::checkpoint::Checkpoint;
-use crate::measure::stats::{Estimate, block_average, linear_fit};
+use crate::measure::stats::block_average;
 use crate::model::wall::Chute;
 use crate::runner::dispatch::Engine;
 use crate::scenes::Progress;
@@ -13,136 +13,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
-/// One sample of the whole flow.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ChuteSample {
-    /// Time (`√(D/g)`).
-    pub time: f64,
-    /// Mean velocity along the chute, `P_x / N`.
-    pub flow_velocity: f64,
-    /// Kinetic energy per disk.
-    pub kinetic_energy: f64,
-    /// Work of gravity per disk since the start.
-    pub gravity_work: f64,
-    /// Energy dissipated per disk since the start.
-    pub dissipated: f64,
-    /// Height of the centre of mass.
-    pub centre_height: f64,
-}
-
-/// Profiles against height over the window: pooled means, errors from the spread of
-/// [`BLOCKS`] sub-windows.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct HeightProfile {
-    /// Bin centres (in `D`, above the bumps' centre line).
-    pub y: Vec<f64>,
-    /// Solid fraction: the share of the bin's area covered by disks.
-    pub solid_fraction: Vec<Estimate>,
-    /// Mean velocity along the chute.
-    pub velocity_x: Vec<Estimate>,
-    /// Mean velocity normal to the base (0 in steady flow).
-    pub velocity_y: Vec<Estimate>,
-    /// Second moments of the velocity fluctuations `⟨δv_x²⟩`, `⟨δv_y²⟩`, `⟨δv_x δv_y⟩`.
-    pub m_xx: Vec<Estimate>,
-    /// `⟨δv_y²⟩`.
-    pub m_yy: Vec<Estimate>,
-    /// `⟨δv_x δv_y⟩`.
-    pub m_xy: Vec<Estimate>,
-    /// `M_yy / M_xx`.
-    pub anisotropy: Vec<Estimate>,
-    /// Granular temperature `T = (M_xx + M_yy)/2`.
-    pub temperature: Vec<Estimate>,
-    /// Rough disks: the mean spin `⟨ω⟩` (in `√(g/D)`); empty for smooth disks.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub spin: Vec<Estimate>,
-    /// Rough disks: the rotational temperature `I (⟨ω²⟩ − ⟨ω⟩²)`; empty for smooth disks.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub rotational_temperature: Vec<Estimate>,
-    /// Kinetic stress `ρ M` (`[xx, xy, yy]`; `ρ` = disks per unit area, unit mass).
-    pub kinetic_stress: Vec<[Estimate; 3]>,
-    /// Collisional stress: each collision's `r_a J_b` spread over the bins its line of
-    /// centres crosses (Irving–Kirkwood), per unit area and time (`[xx, xy, yy]`); a base
-    /// contact counts as a collision with a partner at the contact point (the line from there
-    /// to the disk's centre), so above the bumps' tops the stress is the whole of it.
-    pub collisional_stress: Vec<[Estimate; 3]>,
-    /// Disks per unit length whose centre is above height y, averaged over the bin: in
-    /// steady flow the total stress (averaged over the bin likewise) carries their weight,
-    /// `−P_xy = g sin θ · load` and `P_yy = g cos θ · load`.
-    pub load: Vec<f64>,
-}
-
-/// A chute run's results in one place (`summary.json`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ChuteSummary {
-    /// The run itself: scene, completeness, size, time, events, cost, warnings.
-    #[serde(flatten)]
-    pub run: crate::runner::summary::SummaryCore,
-    /// Inclination (rad).
-    pub angle: f64,
-    /// Disks per unit length.
-    pub holdup: f64,
-    /// Disk–disk restitution.
-    pub restitution: f64,
-    /// Profile window.
-    pub window: [f64; 2],
-    /// `"steady"` (`|dU/dt|` within three errors of 0 over the window), `"accelerating"`,
-    /// `"decelerating"`, or `"undetermined"` (too few samples).
-    pub verdict: String,
-    /// Mean flow velocity over the window.
-    pub flow_velocity: Estimate,
-    /// Rough disks: the rotational temperature `T_rot = Σ I (ω − ⟨ω⟩)²/N` of all disks over
-    /// the window (in `gD`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rotational_temperature: Option<Estimate>,
-    /// `dU/dt` over the window (linear fit to the blocks' means), with its error.
-    pub acceleration: Estimate,
-    /// Mean power of gravity per disk over the window.
-    pub gravity_power: Estimate,
-    /// Mean dissipation rate per disk over the window.
-    pub dissipation_rate: Estimate,
-    /// `(power − dissipation)/power` over the window (0 in steady flow), error from the blocks.
-    pub energy_imbalance: Estimate,
-    /// Largest `|K(t) − K(0) − W_g + D|` over the run, relative to `K(0) + W_g` (round-off).
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub energy_residual: f64,
-    /// Share of the dissipation at the base.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub base_dissipation_share: f64,
-    /// Tangential force of the base over the weight's component along the chute, averaged over the
-    /// window (1 in steady flow: the base carries the whole tangential weight).
-    pub base_friction_ratio: Estimate,
-    /// Mean velocity of the disks touching or next to the base (centres within half a
-    /// diameter of contact).
-    pub slip_velocity: Estimate,
-    /// Height where the solid fraction falls through 0.1 (upper layer), `NaN` if it does not.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub height_at_0_1: f64,
-    /// Temperature, velocity and `M_yy/M_xx` at that height (interpolated).
-    pub at_0_1: [Estimate; 3],
-    /// Decay length of the solid fraction above its maximum (fit of ln ν over 0.01–0.2).
-    pub decay_length: Estimate,
-    /// Smallest `M_yy/M_xx` over bins with 0.02 < ν < 0.3 above the maximum (`NaN`: none).
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub anisotropy_min: f64,
-    /// Largest `M_yy/M_xx` over those bins.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub anisotropy_max: f64,
-    /// Results in SI units where the scene names the experiment: `[T (m²/s²), u_x (m/s)]` at
-    /// the height above, and the velocity scale `√(gD)` (m/s); absent where ν never falls
-    /// through 0.1.
-    pub si: Option<[f64; 3]>,
-}
-
-/// A chute run's outputs.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ChuteRunOutput {
-    /// The summary.
-    pub summary: ChuteSummary,
-    /// One row per sample.
-    pub series: Vec<ChuteSample>,
-    /// Profiles against height over the window.
-    pub profile: HeightProfile,
-}
+use super::output::*;
+use super::profiles::*;
+use super::summary::*;
+use super::verdict::*;
 
 /// Runs a chute scene, reporting progress in `√(D/g)`. With a folder `out`, the run writes
 /// checkpoints into `out/checkpoints` as `run.checkpoint_every` and `run.checkpoint_minutes`
@@ -180,7 +54,7 @@ pub fn resume(
     start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
-fn start(
+pub(super) fn start(
     scene: &ChuteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
@@ -205,10 +79,10 @@ fn start(
 /// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y, area covered,
 /// Σ (y − y_bottom)/Δy]` (`n` and the sums over disks whose centre is in the bin; the area
 /// over every disk's part in the bin).
-type Moments = Vec<Vec<[f64; 8]>>;
+pub(super) type Moments = Vec<Vec<[f64; 8]>>;
 
 /// Area of a disk of diameter 1 centred at 0 below height `z`.
-fn area_below(z: f64) -> f64 {
+pub(super) fn area_below(z: f64) -> f64 {
     let z = z.clamp(-0.5, 0.5);
     0.25 * ((2.0 * z).asin() + std::f64::consts::FRAC_PI_2) + z * (0.25 - z * z).sqrt()
 }
@@ -217,7 +91,7 @@ fn area_below(z: f64) -> f64 {
 /// checkpoint saves (with the engine's own checkpoint). The run draws random numbers only
 /// for its initial condition.
 #[derive(Serialize, Deserialize)]
-struct Driver {
+pub(super) struct Driver {
     /// Samples taken.
     sample: usize,
     /// Kinetic energy at the start.
@@ -241,7 +115,7 @@ struct Driver {
     book: crate::runner::drive::Bookkeeping,
 }
 
-fn run_with(
+pub(super) fn run_with(
     scene: &ChuteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
@@ -394,7 +268,7 @@ fn run_with(
 }
 
 /// A chute run's sampling and profile bins.
-struct Plan {
+pub(super) struct Plan {
     n: usize,
     /// Profile bin height and count.
     bin: f64,
@@ -410,7 +284,7 @@ struct Plan {
 }
 
 /// A chute run in the run loop: stretches of one sample interval in time.
-struct Stages<'a> {
+pub(super) struct Stages<'a> {
     st: Driver,
     plan: Plan,
     progress: &'a mut dyn FnMut(f64, f64),
@@ -535,543 +409,4 @@ impl crate::runner::drive::Stages<Chute> for Stages<'_> {
         (self.progress)(t, plan.duration);
         Ok(crate::runner::drive::Step::Stretch)
     }
-}
-
-fn kinetic(parts: &[crate::model::particle::Particle]) -> f64 {
-    parts
-        .iter()
-        .map(|p| 0.5 * (p.velocity[0] * p.velocity[0] + p.velocity[1] * p.velocity[1]))
-        .sum()
-}
-
-/// `mean ± spread/√B` of per-block values around a pooled mean (blocks without data left out).
-fn spread(pooled: f64, blocks: &[f64]) -> Estimate {
-    let v: Vec<f64> = blocks.iter().copied().filter(|x| x.is_finite()).collect();
-    let m = v.len();
-    let stderr = if m >= 2 {
-        let mu = v.iter().sum::<f64>() / m as f64;
-        (v.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / ((m - 1) * m) as f64).sqrt()
-    } else {
-        f64::NAN
-    };
-    Estimate {
-        mean: pooled,
-        stderr,
-        block_size: 1,
-        blocks: m,
-        converged: m == BLOCKS,
-    }
-}
-
-fn profiles(
-    moments: &Moments,
-    collisional: &[Vec<[f64; 3]>],
-    samples: &[usize; BLOCKS],
-    time: &[f64; BLOCKS],
-    bin: f64,
-    lx: f64,
-) -> HeightProfile {
-    let bins = moments.first().map_or(0, |m| m.len());
-    let area = lx * bin;
-    // Per-bin quantities from moment sums `m` over `s` samples and collision sums `c` over `tau`.
-    let values = |m: &[f64; 8], c: &[f64; 3], s: f64, tau: f64| -> [f64; 13] {
-        let nbar = m[0] / s;
-        let (ux, uy) = (m[1] / m[0], m[2] / m[0]);
-        let mxx = m[3] / m[0] - ux * ux;
-        let myy = m[4] / m[0] - uy * uy;
-        let mxy = m[5] / m[0] - ux * uy;
-        let rho = nbar / area;
-        [
-            m[6] / (s * area),
-            ux,
-            uy,
-            mxx,
-            myy,
-            mxy,
-            myy / mxx,
-            0.5 * (mxx + myy),
-            rho * mxx,
-            rho * mxy,
-            rho * myy,
-            c[0] / (area * tau),
-            c[1] / (area * tau),
-        ]
-        .into_iter()
-        .enumerate()
-        // Velocities and moments need disk centres in the bin; the covered area and the
-        // collisional stress do not.
-        .map(|(k, x)| {
-            if m[0] > 0.0 || matches!(k, 0 | 11 | 12) {
-                x
-            } else {
-                f64::NAN
-            }
-        })
-        .collect::<Vec<f64>>()
-        .try_into()
-        .expect("13 values")
-    };
-    let yy = |c: &[f64; 3], tau: f64| c[2] / (area * tau);
-    let mut p = HeightProfile::default();
-    let total_s: f64 = samples.iter().sum::<usize>() as f64;
-    let total_t: f64 = time.iter().sum();
-    for j in 0..bins {
-        let mut pooled_m = [0.0; 8];
-        let mut pooled_c = [0.0; 3];
-        for b in 0..BLOCKS {
-            for k in 0..8 {
-                pooled_m[k] += moments[b][j][k];
-            }
-            for k in 0..3 {
-                pooled_c[k] += collisional[b][j][k];
-            }
-        }
-        let pooled = values(&pooled_m, &pooled_c, total_s, total_t);
-        let per_block: Vec<[f64; 13]> = (0..BLOCKS)
-            .filter(|&b| samples[b] > 0)
-            .map(|b| {
-                values(
-                    &moments[b][j],
-                    &collisional[b][j],
-                    samples[b] as f64,
-                    time[b],
-                )
-            })
-            .collect();
-        let est = |k: usize| {
-            let v: Vec<f64> = per_block.iter().map(|x| x[k]).collect();
-            spread(pooled[k], &v)
-        };
-        let yy_block: Vec<f64> = (0..BLOCKS)
-            .filter(|&b| samples[b] > 0)
-            .map(|b| yy(&collisional[b][j], time[b]))
-            .collect();
-        p.y.push((j as f64 + 0.5) * bin);
-        p.solid_fraction.push(est(0));
-        p.velocity_x.push(est(1));
-        p.velocity_y.push(est(2));
-        p.m_xx.push(est(3));
-        p.m_yy.push(est(4));
-        p.m_xy.push(est(5));
-        p.anisotropy.push(est(6));
-        p.temperature.push(est(7));
-        p.kinetic_stress.push([est(8), est(9), est(10)]);
-        p.collisional_stress
-            .push([est(11), est(12), spread(yy(&pooled_c, total_t), &yy_block)]);
-    }
-    // Pooled centres per unit length, summed from the top; a centre inside the bin at
-    // fraction f of its height is above the fraction f of the bin's planes.
-    let total_s = total_s.max(1.0);
-    let pooled =
-        |j: usize, k: usize| (0..BLOCKS).map(|b| moments[b][j][k]).sum::<f64>() / (total_s * lx);
-    let mut above = 0.0;
-    p.load = vec![0.0; bins];
-    for j in (0..bins).rev() {
-        p.load[j] = above + pooled(j, 7);
-        above += pooled(j, 0);
-    }
-    p
-}
-
-/// Adds the spin profiles of rough disks (moment of inertia `moment`) from per-block,
-/// per-bin sums `[disks, Σ ω, Σ ω²]`, with block errors as the other profiles have.
-fn spin_profiles(p: &mut HeightProfile, spin: &[Vec<[f64; 3]>], moment: f64) {
-    let bins = spin.first().map_or(0, Vec::len);
-    let values = |a: &[f64; 3]| {
-        let w = a[1] / a[0];
-        [w, moment * (a[2] / a[0] - w * w)]
-    };
-    for j in 0..bins {
-        let mut pooled = [0.0; 3];
-        for block in spin {
-            for k in 0..3 {
-                pooled[k] += block[j][k];
-            }
-        }
-        let per_block: Vec<[f64; 2]> = spin
-            .iter()
-            .filter(|b| b[j][0] > 0.0)
-            .map(|b| values(&b[j]))
-            .collect();
-        let whole = values(&pooled);
-        let est = |k: usize| {
-            let v: Vec<f64> = per_block.iter().map(|x| x[k]).collect();
-            spread(whole[k], &v)
-        };
-        p.spin.push(est(0));
-        p.rotational_temperature.push(est(1));
-    }
-}
-
-struct Blocks<'a> {
-    samples: &'a [usize; BLOCKS],
-    time: &'a [f64; BLOCKS],
-    energy: &'a [[f64; 3]; BLOCKS],
-    slip: &'a [[f64; 2]; BLOCKS],
-}
-
-fn summarize(
-    scene: &ChuteScene,
-    series: &[ChuteSample],
-    profile: &HeightProfile,
-    blocks: Blocks,
-) -> ChuteSummary {
-    let n = scene.n_particles() as f64;
-    let [w0, w1] = scene.run.profile_window;
-    let mut warnings = Vec::new();
-    let window: Vec<&ChuteSample> = series
-        .iter()
-        .filter(|s| s.time > w0 && s.time <= w1)
-        .collect();
-    let u: Vec<f64> = window.iter().map(|s| s.flow_velocity).collect();
-    let flow_velocity = if u.is_empty() {
-        nan_estimate()
-    } else {
-        block_average(&u)
-    };
-    // Acceleration: a line through the blocks' mean velocities.
-    let used: Vec<usize> = (0..BLOCKS).filter(|&b| blocks.samples[b] > 0).collect();
-    let mut bt = Vec::new();
-    let mut bu = Vec::new();
-    for &b in &used {
-        let rows: Vec<&&ChuteSample> = window
-            .iter()
-            .filter(|s| block_of(s.time - 0.5 * scene.run.sample_interval, w0, w1) == Some(b))
-            .collect();
-        if !rows.is_empty() {
-            bt.push(rows.iter().map(|s| s.time).sum::<f64>() / rows.len() as f64);
-            bu.push(rows.iter().map(|s| s.flow_velocity).sum::<f64>() / rows.len() as f64);
-        }
-    }
-    let acceleration = if bt.len() >= 3 {
-        let (slope, _, cov, _) = linear_fit(&bt, &bu, None);
-        Estimate {
-            mean: slope,
-            stderr: cov[0][0].sqrt(),
-            block_size: 1,
-            blocks: bt.len(),
-            converged: bt.len() == BLOCKS,
-        }
-    } else {
-        nan_estimate()
-    };
-    let span = w1 - w0;
-    let verdict = if acceleration.mean.is_nan() {
-        "undetermined"
-    } else if acceleration.mean.abs() <= 3.0 * acceleration.stderr {
-        "steady"
-    } else if acceleration.mean > 0.0 {
-        "accelerating"
-    } else {
-        "decelerating"
-    };
-    if verdict == "undetermined" {
-        warnings.push("too few samples in the window to tell whether the flow is steady".into());
-    } else if verdict != "steady" {
-        warnings.push(format!(
-            "the flow is {verdict} over the window: dU/dt = {:.3e} ± {:.1e} (U changes by {:.1}% over it); the profiles are not of a steady state",
-            acceleration.mean,
-            acceleration.stderr,
-            100.0 * acceleration.mean * span / flow_velocity.mean.abs().max(1e-300)
-        ));
-    }
-    let per_block = |k: usize| -> Vec<f64> {
-        used.iter()
-            .map(|&b| blocks.energy[b][k] / (n * blocks.time[b]))
-            .collect()
-    };
-    let total_t: f64 = used.iter().map(|&b| blocks.time[b]).sum();
-    let pooled = |k: usize| used.iter().map(|&b| blocks.energy[b][k]).sum::<f64>() / (n * total_t);
-    let gravity_power = spread(pooled(0), &per_block(0));
-    let dissipation_rate = spread(pooled(1), &per_block(1));
-    let imbalance_blocks: Vec<f64> = used
-        .iter()
-        .map(|&b| (blocks.energy[b][0] - blocks.energy[b][1]) / blocks.energy[b][0])
-        .collect();
-    let energy_imbalance = spread(1.0 - pooled(1) / pooled(0), &imbalance_blocks);
-    let g_x = scene.chute.angle.sin();
-    let friction_blocks: Vec<f64> = per_block(2).iter().map(|f| -f / g_x).collect();
-    let base_friction_ratio = spread(-pooled(2) / g_x, &friction_blocks);
-    let slip_blocks: Vec<f64> = used
-        .iter()
-        .map(|&b| blocks.slip[b][1] / blocks.slip[b][0])
-        .collect();
-    let slip_pooled = used.iter().map(|&b| blocks.slip[b][1]).sum::<f64>()
-        / used.iter().map(|&b| blocks.slip[b][0]).sum::<f64>();
-    let slip_velocity = spread(slip_pooled, &slip_blocks);
-    // The upper layer: above the solid fraction's maximum.
-    let nu: Vec<f64> = profile.solid_fraction.iter().map(|e| e.mean).collect();
-    let top = nu
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.is_finite())
-        .max_by(|a, b| a.1.total_cmp(b.1))
-        .map_or(0, |(j, _)| j);
-    let mut height_at_0_1 = f64::NAN;
-    let mut at_0_1 = [nan_estimate(), nan_estimate(), nan_estimate()];
-    for j in top..nu.len().saturating_sub(1) {
-        if nu[j] >= 0.1 && nu[j + 1] < 0.1 {
-            let f = (nu[j] - 0.1) / (nu[j] - nu[j + 1]);
-            height_at_0_1 = profile.y[j] + f * (profile.y[j + 1] - profile.y[j]);
-            let lerp = |v: &[Estimate]| Estimate {
-                mean: v[j].mean + f * (v[j + 1].mean - v[j].mean),
-                stderr: v[j].stderr.max(v[j + 1].stderr),
-                ..v[j]
-            };
-            at_0_1 = [
-                lerp(&profile.temperature),
-                lerp(&profile.velocity_x),
-                lerp(&profile.anisotropy),
-            ];
-            break;
-        }
-    }
-    let (mut fy, mut fl, mut fs) = (Vec::new(), Vec::new(), Vec::new());
-    let mut range = [f64::INFINITY, f64::NEG_INFINITY];
-    for (j, &v) in nu.iter().enumerate().skip(top) {
-        let e = &profile.solid_fraction[j];
-        if v > 0.01 && v < 0.2 && e.stderr > 0.0 {
-            fy.push(profile.y[j]);
-            fl.push(v.ln());
-            fs.push(e.stderr / v);
-        }
-        let a = profile.anisotropy[j].mean;
-        if v > 0.02 && v < 0.3 && a.is_finite() {
-            range = [range[0].min(a), range[1].max(a)];
-        }
-    }
-    let decay_length = if fy.len() >= 3 {
-        let (slope, _, cov, _) = linear_fit(&fy, &fl, Some(&fs));
-        Estimate {
-            mean: -1.0 / slope,
-            stderr: cov[0][0].sqrt() / (slope * slope),
-            block_size: 1,
-            blocks: fy.len(),
-            converged: true,
-        }
-    } else {
-        nan_estimate()
-    };
-    let si = scene
-        .experiment
-        .map(|x| {
-            let v = (x.gravity * x.diameter_m).sqrt();
-            [at_0_1[0].mean * v * v, at_0_1[1].mean * v, v]
-        })
-        .filter(|v| v.iter().all(|x| x.is_finite()));
-    ChuteSummary {
-        run: crate::runner::summary::SummaryCore {
-            scene: scene.name.clone(),
-            n_particles: scene.n_particles(),
-            time: 0.0,
-            events: EventCounts::default(),
-            collisions_per_second: 0.0,
-            events_per_collision: 0.0,
-            wall_seconds: 0.0,
-            slowest_progress: f64::NAN,
-            complete: true,
-            stopped: None,
-            warnings,
-        },
-        angle: scene.chute.angle,
-        holdup: scene.chute.holdup,
-        restitution: scene.chute.restitution,
-        window: [w0, w1],
-        verdict: verdict.into(),
-        flow_velocity,
-        rotational_temperature: None,
-        acceleration,
-        gravity_power,
-        dissipation_rate,
-        energy_imbalance,
-        energy_residual: 0.0,
-        base_dissipation_share: 0.0,
-        base_friction_ratio,
-        slip_velocity,
-        height_at_0_1,
-        at_0_1,
-        decay_length,
-        anisotropy_min: if range[0].is_finite() {
-            range[0]
-        } else {
-            f64::NAN
-        },
-        anisotropy_max: if range[1].is_finite() {
-            range[1]
-        } else {
-            f64::NAN
-        },
-        si,
-    }
-}
-
-fn block_of(t: f64, w0: f64, w1: f64) -> Option<usize> {
-    (t > w0 && t < w1).then(|| (((t - w0) / (w1 - w0) * BLOCKS as f64) as usize).min(BLOCKS - 1))
-}
-
-fn nan_estimate() -> Estimate {
-    Estimate {
-        mean: f64::NAN,
-        stderr: f64::NAN,
-        block_size: 0,
-        blocks: 0,
-        converged: false,
-    }
-}
-
-/// Writes `summary.json`, `series.csv`, `profile.csv` and (with `plots`) `profile.png` and
-/// `series.png` into `dir`; returns the plot notes.
-pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String>> {
-    use std::fmt::Write as _;
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let mut s =
-        String::from("time,flow_velocity,kinetic_energy,gravity_work,dissipated,centre_height\n");
-    for r in &out.series {
-        // Writing to a String cannot fail.
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{}",
-            r.time,
-            r.flow_velocity,
-            r.kinetic_energy,
-            r.gravity_work,
-            r.dissipated,
-            r.centre_height
-        );
-    }
-    crate::io::write_atomic(&dir.join("series.csv"), s.as_bytes())?;
-    let p = &out.profile;
-    let mut s = String::from("y");
-    let names = [
-        "solid_fraction",
-        "velocity_x",
-        "velocity_y",
-        "m_xx",
-        "m_yy",
-        "m_xy",
-        "anisotropy",
-        "temperature",
-        "kinetic_xx",
-        "kinetic_xy",
-        "kinetic_yy",
-        "collisional_xx",
-        "collisional_xy",
-        "collisional_yy",
-    ];
-    let names_end = ",load";
-    for name in names {
-        let _ = write!(s, ",{name},{name}_err");
-    }
-    s.push_str(names_end);
-    let rough = !p.spin.is_empty();
-    if rough {
-        s.push_str(",spin,spin_err,rotational_temperature,rotational_temperature_err");
-    }
-    s.push('\n');
-    for j in 0..p.y.len() {
-        let cols = [
-            &p.solid_fraction[j],
-            &p.velocity_x[j],
-            &p.velocity_y[j],
-            &p.m_xx[j],
-            &p.m_yy[j],
-            &p.m_xy[j],
-            &p.anisotropy[j],
-            &p.temperature[j],
-            &p.kinetic_stress[j][0],
-            &p.kinetic_stress[j][1],
-            &p.kinetic_stress[j][2],
-            &p.collisional_stress[j][0],
-            &p.collisional_stress[j][1],
-            &p.collisional_stress[j][2],
-        ];
-        let _ = write!(s, "{}", p.y[j]);
-        for c in cols {
-            let _ = write!(s, ",{},{}", c.mean, c.stderr);
-        }
-        let _ = write!(s, ",{}", p.load[j]);
-        if rough {
-            for c in [&p.spin[j], &p.rotational_temperature[j]] {
-                let _ = write!(s, ",{},{}", c.mean, c.stderr);
-            }
-        }
-        s.push('\n');
-    }
-    crate::io::write_atomic(&dir.join("profile.csv"), s.as_bytes())?;
-    let mut notes = Vec::new();
-    if plots {
-        use crate::io::plot::{Series, lines};
-        // Up to a little above the highest bin the disks reach.
-        let reach = p
-            .solid_fraction
-            .iter()
-            .rposition(|e| e.mean > 1e-3)
-            .map_or(p.y.len(), |j| (j + 5).min(p.y.len()));
-        let flip = |v: &[Estimate]| -> Series {
-            Series::points(
-                "",
-                v.iter()
-                    .zip(&p.y)
-                    .take(reach)
-                    .map(|(e, y)| (*y, e.mean))
-                    .collect(),
-                Some(v.iter().take(reach).map(|e| e.stderr).collect()),
-            )
-        };
-        let named = |name: &str, v: &[Estimate]| Series {
-            name: name.into(),
-            ..flip(v)
-        };
-        notes.extend(lines(
-            &dir.join("profile.png"),
-            &format!("{}: profiles against height", out.summary.run.scene),
-            "y / D",
-            "ν, u_x/√(gD), T/(gD), M_yy/M_xx",
-            &[
-                named("solid fraction ν", &p.solid_fraction),
-                named("u_x", &p.velocity_x),
-                named("T", &p.temperature),
-                named("M_yy/M_xx", &p.anisotropy),
-            ],
-        )?);
-        notes.extend(lines(
-            &dir.join("series.png"),
-            &format!("{}: the whole flow", out.summary.run.scene),
-            "t / √(D/g)",
-            "per disk",
-            &[
-                Series::line(
-                    "flow velocity U",
-                    out.series
-                        .iter()
-                        .map(|r| (r.time, r.flow_velocity))
-                        .collect(),
-                ),
-                Series::line(
-                    "kinetic energy",
-                    out.series
-                        .iter()
-                        .map(|r| (r.time, r.kinetic_energy))
-                        .collect(),
-                ),
-                Series::line(
-                    "centre height",
-                    out.series
-                        .iter()
-                        .map(|r| (r.time, r.centre_height))
-                        .collect(),
-                ),
-            ],
-        )?);
-    }
-    let mut summary = out.summary.clone();
-    summary.run.warnings.extend(notes.iter().cloned());
-    summary.run.portable(dir);
-    let json = serde_json::to_string_pretty(&summary).expect("plain data serializes");
-    crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
-    // A complete run needs its checkpoints no more.
-    if summary.run.complete {
-        crate::io::checkpoint::clear_folder(dir)?;
-    }
-    Ok(notes)
 }

@@ -6,13 +6,17 @@
 //! `+u_w(t)`, the bottom one at `−u_w(t)`; the channel coordinate `y` runs from `−L` to `L`
 //! between the walls' contact lines (bump centres at `±[L + (σ + d)/2]`).
 
+mod output;
+mod profiles;
 mod run;
 pub(crate) mod scene;
+mod summary;
 
-pub use run::{
-    CouetteRunOutput, CouetteSummary, Profile, TheoryNumbers, TheoryProfile, WidthAverage, resume,
-    run, run_probed, write,
-};
+pub use output::write;
+pub use run::{resume, run, run_probed};
 pub use scene::{
     CASE_I, Channel, CouetteRun, CouetteScene, IntruderSpec, MixtureSpec, Scales, SpeedSpec,
+};
+pub use summary::{
+    CouetteRunOutput, CouetteSummary, Profile, TheoryNumbers, TheoryProfile, WidthAverage,
 };

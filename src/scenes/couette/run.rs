@@ -2,7 +2,7 @@
 
 use super::scene::{CouetteScene, Scales, SpeedSpec, initial_particles};
 use crate::engine::{EngineOptions, Simulation};
-use crate::error::{Error, RemedyKeys, Result};
+use crate::error::{RemedyKeys, Result};
 use crate::io::checkpoint::Checkpoint;
 use crate::measure::stats::{Estimate, block_average};
 use crate::measure::{KineticStrips, StripFlux, Strips};
@@ -14,173 +14,9 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
-/// Width-averaged values over one sample interval.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct WidthAverage {
-    /// Time in `t_r`.
-    pub time: f64,
-    /// `w̄/w_s`, `w̄ = √T̄` with `T̄` the mass-weighted mean strip temperature.
-    pub w: f64,
-    /// `S_yx* = −P_xy/(ρ_s w_s u_s σ/L)` averaged over the channel (kinetic + collisional).
-    pub shear_stress: f64,
-    /// `S_yy* = P_yy/(ρ_s w_s²)`.
-    pub normal_stress: f64,
-    /// Shear stress from the force on the top wall, same scale.
-    pub wall_shear_stress: f64,
-    /// Top wall speed / `u_s`.
-    pub wall_speed: f64,
-}
-
-/// Strip profile across the channel over the profile window.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct Profile {
-    /// Strip centres `y/L` (channel coordinate).
-    pub y: Vec<f64>,
-    /// Concentration `c`.
-    pub concentration: Vec<Estimate>,
-    /// Mean velocity `u/u_s`.
-    pub velocity: Vec<Estimate>,
-    /// Transverse velocity `v/u_s`.
-    pub transverse: Vec<Estimate>,
-    /// `w/w_s`.
-    pub w: Vec<Estimate>,
-    /// `S_xx*`, `S_yx*`, `S_yy*` (kinetic + collisional, scales and signs as in [`WidthAverage`]).
-    pub stress: [Vec<Estimate>; 3],
-    /// Rough disks: mean spin `ω L/u_s` (about `−½ (du/dy) L/u_s` where the spins follow
-    /// the flow's vorticity); empty for smooth disks.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub spin: Vec<Estimate>,
-    /// Rough disks: `√T_rot / w_s`, the rotational counterpart of `w`; empty for smooth
-    /// disks.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub rotational_w: Vec<Estimate>,
-    /// Babic's steady theory across the channel, where it applies.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub theory: Option<TheoryProfile>,
-}
-
-/// What a Couette run measured and cost.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct CouetteSummary {
-    /// The run itself: scene, completeness, size, time, events, cost, warnings.
-    #[serde(flatten)]
-    pub run: crate::runner::summary::SummaryCore,
-    /// Babic's scales.
-    pub scales: Scales,
-    /// Binary collisions.
-    pub collisions: u64,
-    /// Over the profile window: `w̄/w_s`.
-    pub w: Estimate,
-    /// `S_yx*` (channel average).
-    pub shear_stress: Estimate,
-    /// `S_yy*`.
-    pub normal_stress: Estimate,
-    /// `S_yx*` from the force on the top wall.
-    pub wall_shear_stress: Estimate,
-    /// Rough disks: the channel's rotational temperature `T_rot/w_s²` over the profile
-    /// window (mass-weighted like `w̄²`; `w̄² = T̄/w_s²` is its translational counterpart).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rotational_temperature: Option<Estimate>,
-    /// Concentration at the centre line (strips within one σ) and next to the walls (strips
-    /// within one σ of `±L`).
-    pub concentration_centre: Estimate,
-    /// See [`Self::concentration_centre`].
-    pub concentration_wall: Estimate,
-    /// Energy dissipated in collisions and at the walls over the window, per unit time,
-    /// against the work done by the walls (they balance in a steady state).
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub dissipation_rate: f64,
-    /// Power put in by the walls.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub wall_power: f64,
-    /// Intruder: mean height `y/L`, its rms transverse velocity `/w_s`, rms force `/(m w_s²/σ)`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub intruder: Option<[Estimate; 3]>,
-    /// Babic's steady kinetic theory for this scene's parameters (`theory::babic`), in the
-    /// same scales; `null` where it does not apply (the warnings say why).
-    pub theory: Option<TheoryNumbers>,
-}
-
-/// Babic's table numbers for a scene: steady theory in Babic's scales.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TheoryNumbers {
-    /// Width mean of `w/w_s`.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub w_over_ws: f64,
-    /// `S_yx*`.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub s_yx: f64,
-    /// `S_yy*`.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub s_yy: f64,
-    /// Concentration at the centre line.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub c_centre: f64,
-    /// Concentration at the wall.
-    #[serde(deserialize_with = "crate::io::number_or_null")]
-    pub c_wall: f64,
-}
-
-impl From<&crate::theory::babic::Solution> for TheoryNumbers {
-    fn from(s: &crate::theory::babic::Solution) -> Self {
-        Self {
-            w_over_ws: s.w_over_ws,
-            s_yx: s.s_yx,
-            s_yy: s.s_yy,
-            c_centre: s.c_centre,
-            c_wall: s.c_wall,
-        }
-    }
-}
-
-/// The theory's profiles across the whole channel (mirrored from the half it solves).
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct TheoryProfile {
-    /// `y/L` from −1 to 1.
-    pub y: Vec<f64>,
-    /// Concentration.
-    pub concentration: Vec<f64>,
-    /// `u/u_s`.
-    pub velocity: Vec<f64>,
-    /// `w/w_s`.
-    pub w: Vec<f64>,
-}
-
-impl From<&crate::theory::babic::Solution> for TheoryProfile {
-    fn from(s: &crate::theory::babic::Solution) -> Self {
-        let n = s.y.len();
-        // Bottom half (mirrored, u odd) then the top half without repeating y = 0.
-        let order = (1..n)
-            .rev()
-            .map(|k| (k, -1.0))
-            .chain((0..n).map(|k| (k, 1.0)));
-        let mut p = Self::default();
-        for (k, sign) in order {
-            p.y.push(sign * s.y[k]);
-            p.concentration.push(s.c[k]);
-            p.velocity.push(sign * s.u[k]);
-            p.w.push(s.w[k]);
-        }
-        p
-    }
-}
-
-/// Everything a Couette run produced.
-#[derive(Clone, Debug)]
-pub struct CouetteRunOutput {
-    /// The summary.
-    pub summary: CouetteSummary,
-    /// Width-averaged series, one row per sample.
-    pub series: Vec<WidthAverage>,
-    /// Strip profile over the window.
-    pub profile: Profile,
-    /// Tracer trajectories: per tracer, per sample, `[x (unwrapped), y]` in σ (channel y).
-    pub tracers: Vec<Vec<[f64; 2]>>,
-    /// Intruder per sample: `[t/t_r, x (unwrapped), y, v_x, v_y, F_x, F_y]`.
-    pub intruder: Vec<[f64; 7]>,
-    /// Phase-averaged limit cycle (cyclic flows): `[phase, w/w_s, S_yx*, S_yy*]`.
-    pub cycle: Vec<[f64; 4]>,
-}
+use super::output::*;
+use super::profiles::*;
+use super::summary::*;
 
 /// Runs a Couette scene, reporting progress in `t_r`. With a folder `out`, the run writes
 /// checkpoints into `out/checkpoints` as `run.checkpoint_every` and `run.checkpoint_minutes`
@@ -217,7 +53,7 @@ pub fn resume(
     start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
-fn start(
+pub(super) fn start(
     scene: &CouetteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
@@ -240,7 +76,7 @@ fn start(
 }
 
 /// The keys of a Couette scene that collapse and stall advice names.
-const REMEDY_KEYS: RemedyKeys = RemedyKeys {
+pub(super) const REMEDY_KEYS: RemedyKeys = RemedyKeys {
     tc: "channel.tc",
     speed_threshold: Some("channel.g_min"),
     restitution: "channel.restitution",
@@ -250,7 +86,7 @@ const REMEDY_KEYS: RemedyKeys = RemedyKeys {
 /// What a Couette run carries from one sample to the next besides the engine: what a
 /// checkpoint saves (with the engine's own checkpoint).
 #[derive(Serialize, Deserialize)]
-struct Driver {
+pub(super) struct Driver {
     /// Samples taken.
     sample: usize,
     series: Vec<WidthAverage>,
@@ -274,7 +110,7 @@ struct Driver {
     book: crate::runner::drive::Bookkeeping,
 }
 
-fn run_with(
+pub(super) fn run_with(
     scene: &CouetteScene,
     checkpoints: Option<&Path>,
     resume: Option<&Checkpoint>,
@@ -496,7 +332,7 @@ fn run_with(
 }
 
 /// A Couette run's geometry, sampling and what its measurements need.
-struct Plan {
+pub(super) struct Plan {
     strips: Strips,
     /// The strips inside the channel.
     in_channel: Vec<usize>,
@@ -518,7 +354,7 @@ struct Plan {
 }
 
 /// A Couette run in the run loop: stretches of one sample interval in time.
-struct Stages<'a> {
+pub(super) struct Stages<'a> {
     st: Driver,
     flux: StripFlux,
     plan: Plan,
@@ -691,195 +527,5 @@ impl crate::runner::drive::Stages<Walls> for Stages<'_> {
         }
         (self.progress)(now, plan.duration);
         Ok(crate::runner::drive::Step::Stretch)
-    }
-}
-
-fn empty_summary(scene: &CouetteScene, n: usize, scales: Scales) -> CouetteSummary {
-    let nan = block_average(&[]);
-    CouetteSummary {
-        run: crate::runner::summary::SummaryCore {
-            scene: scene.name.clone(),
-            complete: false,
-            stopped: None,
-            n_particles: n,
-            time: 0.0,
-            events: Default::default(),
-            events_per_collision: 0.0,
-            collisions_per_second: 0.0,
-            wall_seconds: 0.0,
-            slowest_progress: f64::INFINITY,
-            warnings: Vec::new(),
-        },
-        scales,
-        collisions: 0,
-        w: nan,
-        shear_stress: nan,
-        normal_stress: nan,
-        wall_shear_stress: nan,
-        rotational_temperature: None,
-        concentration_centre: nan,
-        concentration_wall: nan,
-        dissipation_rate: 0.0,
-        wall_power: 0.0,
-        intruder: None,
-        theory: None,
-    }
-}
-
-fn profile(strips: &Strips, mid: f64, l: f64, samples: &[[Vec<f64>; 9]]) -> Profile {
-    let mut p = Profile::default();
-    for (j, s) in samples.iter().enumerate() {
-        if s[0].is_empty() {
-            continue;
-        }
-        p.y.push((strips.centre(j) - mid) / l);
-        let e: Vec<Estimate> = s.iter().map(|x| block_average(x)).collect();
-        p.concentration.push(e[0]);
-        p.velocity.push(e[1]);
-        p.transverse.push(e[2]);
-        p.w.push(e[3]);
-        for a in 0..3 {
-            p.stress[a].push(e[4 + a]);
-        }
-        if !s[7].is_empty() {
-            p.spin.push(e[7]);
-            p.rotational_w.push(e[8]);
-        }
-    }
-    p
-}
-
-/// Bins window samples by the wall's phase `Ω t mod 2π` (`omega` per `t_r`).
-fn phase_average(window: &[WidthAverage], omega: f64, bins: usize) -> Vec<[f64; 4]> {
-    let mut acc = vec![[0.0; 4]; bins];
-    let tau = 2.0 * std::f64::consts::PI;
-    for r in window {
-        let phase = (omega * r.time).rem_euclid(tau);
-        let b = ((phase / tau * bins as f64) as usize).min(bins - 1);
-        acc[b][0] += 1.0;
-        acc[b][1] += r.w;
-        acc[b][2] += r.shear_stress;
-        acc[b][3] += r.normal_stress;
-    }
-    acc.iter()
-        .enumerate()
-        .filter(|(_, a)| a[0] > 0.0)
-        .map(|(b, a)| {
-            [
-                (b as f64 + 0.5) / bins as f64 * tau,
-                a[1] / a[0],
-                a[2] / a[0],
-                a[3] / a[0],
-            ]
-        })
-        .collect()
-}
-
-/// Writes `summary.json`, `series.npy` (`[t/t_r, w/w_s, S_yx*, S_yy*, wall S_yx*, u_w/u_s]`),
-/// `profile.json`, `tracers.npy`, `intruder.npy`, `cycle.npy` and PNG plots into `dir`;
-/// then, if the run is complete, removes the checkpoints [`run`] wrote in `dir`.
-pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String>> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let json = |name: &str, v: String| crate::io::write_atomic(&dir.join(name), v.as_bytes());
-    let pretty = |v: &dyn ErasedJson| v.pretty();
-    json("profile.json", pretty(&out.profile))?;
-    let rows: Vec<f64> = out
-        .series
-        .iter()
-        .flat_map(|r| {
-            [
-                r.time,
-                r.w,
-                r.shear_stress,
-                r.normal_stress,
-                r.wall_shear_stress,
-                r.wall_speed,
-            ]
-        })
-        .collect();
-    crate::io::npy::write_f64(&dir.join("series.npy"), &[out.series.len(), 6], &rows)?;
-    if !out.tracers.is_empty() {
-        let flat: Vec<f64> = out.tracers.iter().flatten().flatten().copied().collect();
-        let shape = [out.tracers.len(), out.tracers[0].len(), 2];
-        crate::io::npy::write_f64(&dir.join("tracers.npy"), &shape, &flat)?;
-    }
-    if !out.intruder.is_empty() {
-        let flat: Vec<f64> = out.intruder.iter().flatten().copied().collect();
-        crate::io::npy::write_f64(&dir.join("intruder.npy"), &[out.intruder.len(), 7], &flat)?;
-    }
-    if !out.cycle.is_empty() {
-        let flat: Vec<f64> = out.cycle.iter().flatten().copied().collect();
-        crate::io::npy::write_f64(&dir.join("cycle.npy"), &[out.cycle.len(), 4], &flat)?;
-    }
-    let mut notes = Vec::new();
-    if plots {
-        use crate::io::plot::{Series, lines};
-        let p = &out.profile;
-        let pts = |v: &[Estimate]| p.y.iter().zip(v).map(|(y, e)| (*y, e.mean)).collect();
-        let errs = |v: &[Estimate]| v.iter().map(|e| e.stderr).collect();
-        let theory = |f: fn(&TheoryProfile) -> &Vec<f64>, name: &str| {
-            p.theory.as_ref().map(|t| {
-                Series::line(
-                    name,
-                    t.y.iter().copied().zip(f(t).iter().copied()).collect(),
-                )
-            })
-        };
-        let mut w = vec![Series::points("w/w_s", pts(&p.w), Some(errs(&p.w)))];
-        w.extend(theory(|t| &t.w, "w/w_s, Babic's theory"));
-        notes.extend(lines(
-            &dir.join("profile_w.png"),
-            "steady strip profile",
-            "y / L",
-            "w / w_s",
-            &w,
-        )?);
-        notes.extend(lines(
-            &dir.join("profile_c_u.png"),
-            "steady strip profile",
-            "y / L",
-            "c, u/u_s",
-            &[
-                Series::points("c", pts(&p.concentration), Some(errs(&p.concentration))),
-                Series::points("u/u_s", pts(&p.velocity), Some(errs(&p.velocity))),
-            ]
-            .into_iter()
-            .chain(theory(|t| &t.concentration, "c, theory"))
-            .chain(theory(|t| &t.velocity, "u/u_s, theory"))
-            .collect::<Vec<_>>(),
-        )?);
-        let s = |f: fn(&WidthAverage) -> f64| out.series.iter().map(|r| (r.time, f(r))).collect();
-        notes.extend(lines(
-            &dir.join("series.png"),
-            "width averages",
-            "t / t_r",
-            "scaled",
-            &[
-                Series::line("w/w_s", s(|r| r.w)),
-                Series::line("S_yx*", s(|r| r.shear_stress)),
-                Series::line("S_yy*", s(|r| r.normal_stress)),
-            ],
-        )?);
-    }
-    let mut summary = out.summary.clone();
-    summary.run.warnings.extend(notes.iter().cloned());
-    summary.run.portable(dir);
-    json("summary.json", pretty(&summary))?;
-    // A complete run needs its checkpoints no more (see `run_in`).
-    if summary.run.complete {
-        crate::io::checkpoint::clear_folder(dir)?;
-    }
-    Ok(notes)
-}
-
-/// Pretty JSON of plain data (object-safe, so one closure serves every type).
-trait ErasedJson {
-    fn pretty(&self) -> String;
-}
-
-impl<T: Serialize> ErasedJson for T {
-    fn pretty(&self) -> String {
-        // Only called on plain structs with string keys (NaN becomes null): cannot fail.
-        serde_json::to_string_pretty(self).expect("plain data serializes")
     }
 }

@@ -1,0 +1,163 @@
+//! A chute run's outputs: summary.json, series, profiles and plots.
+
+use super::summary::*;
+use crate::error::{Error, Result};
+use crate::measure::stats::Estimate;
+use std::path::Path;
+
+/// Writes `summary.json`, `series.csv`, `profile.csv` and (with `plots`) `profile.png` and
+/// `series.png` into `dir`; returns the plot notes.
+pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String>> {
+    use std::fmt::Write as _;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut s =
+        String::from("time,flow_velocity,kinetic_energy,gravity_work,dissipated,centre_height\n");
+    for r in &out.series {
+        // Writing to a String cannot fail.
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            r.time,
+            r.flow_velocity,
+            r.kinetic_energy,
+            r.gravity_work,
+            r.dissipated,
+            r.centre_height
+        );
+    }
+    crate::io::write_atomic(&dir.join("series.csv"), s.as_bytes())?;
+    let p = &out.profile;
+    let mut s = String::from("y");
+    let names = [
+        "solid_fraction",
+        "velocity_x",
+        "velocity_y",
+        "m_xx",
+        "m_yy",
+        "m_xy",
+        "anisotropy",
+        "temperature",
+        "kinetic_xx",
+        "kinetic_xy",
+        "kinetic_yy",
+        "collisional_xx",
+        "collisional_xy",
+        "collisional_yy",
+    ];
+    let names_end = ",load";
+    for name in names {
+        let _ = write!(s, ",{name},{name}_err");
+    }
+    s.push_str(names_end);
+    let rough = !p.spin.is_empty();
+    if rough {
+        s.push_str(",spin,spin_err,rotational_temperature,rotational_temperature_err");
+    }
+    s.push('\n');
+    for j in 0..p.y.len() {
+        let cols = [
+            &p.solid_fraction[j],
+            &p.velocity_x[j],
+            &p.velocity_y[j],
+            &p.m_xx[j],
+            &p.m_yy[j],
+            &p.m_xy[j],
+            &p.anisotropy[j],
+            &p.temperature[j],
+            &p.kinetic_stress[j][0],
+            &p.kinetic_stress[j][1],
+            &p.kinetic_stress[j][2],
+            &p.collisional_stress[j][0],
+            &p.collisional_stress[j][1],
+            &p.collisional_stress[j][2],
+        ];
+        let _ = write!(s, "{}", p.y[j]);
+        for c in cols {
+            let _ = write!(s, ",{},{}", c.mean, c.stderr);
+        }
+        let _ = write!(s, ",{}", p.load[j]);
+        if rough {
+            for c in [&p.spin[j], &p.rotational_temperature[j]] {
+                let _ = write!(s, ",{},{}", c.mean, c.stderr);
+            }
+        }
+        s.push('\n');
+    }
+    crate::io::write_atomic(&dir.join("profile.csv"), s.as_bytes())?;
+    let mut notes = Vec::new();
+    if plots {
+        use crate::io::plot::{Series, lines};
+        // Up to a little above the highest bin the disks reach.
+        let reach = p
+            .solid_fraction
+            .iter()
+            .rposition(|e| e.mean > 1e-3)
+            .map_or(p.y.len(), |j| (j + 5).min(p.y.len()));
+        let flip = |v: &[Estimate]| -> Series {
+            Series::points(
+                "",
+                v.iter()
+                    .zip(&p.y)
+                    .take(reach)
+                    .map(|(e, y)| (*y, e.mean))
+                    .collect(),
+                Some(v.iter().take(reach).map(|e| e.stderr).collect()),
+            )
+        };
+        let named = |name: &str, v: &[Estimate]| Series {
+            name: name.into(),
+            ..flip(v)
+        };
+        notes.extend(lines(
+            &dir.join("profile.png"),
+            &format!("{}: profiles against height", out.summary.run.scene),
+            "y / D",
+            "ν, u_x/√(gD), T/(gD), M_yy/M_xx",
+            &[
+                named("solid fraction ν", &p.solid_fraction),
+                named("u_x", &p.velocity_x),
+                named("T", &p.temperature),
+                named("M_yy/M_xx", &p.anisotropy),
+            ],
+        )?);
+        notes.extend(lines(
+            &dir.join("series.png"),
+            &format!("{}: the whole flow", out.summary.run.scene),
+            "t / √(D/g)",
+            "per disk",
+            &[
+                Series::line(
+                    "flow velocity U",
+                    out.series
+                        .iter()
+                        .map(|r| (r.time, r.flow_velocity))
+                        .collect(),
+                ),
+                Series::line(
+                    "kinetic energy",
+                    out.series
+                        .iter()
+                        .map(|r| (r.time, r.kinetic_energy))
+                        .collect(),
+                ),
+                Series::line(
+                    "centre height",
+                    out.series
+                        .iter()
+                        .map(|r| (r.time, r.centre_height))
+                        .collect(),
+                ),
+            ],
+        )?);
+    }
+    let mut summary = out.summary.clone();
+    summary.run.warnings.extend(notes.iter().cloned());
+    summary.run.portable(dir);
+    let json = serde_json::to_string_pretty(&summary).expect("plain data serializes");
+    crate::io::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    // A complete run needs its checkpoints no more.
+    if summary.run.complete {
+        crate::io::checkpoint::clear_folder(dir)?;
+    }
+    Ok(notes)
+}

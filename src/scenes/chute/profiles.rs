@@ -1,0 +1,172 @@
+//! Height profiles of a chute run: densities, velocities, temperatures, stresses and spins in horizontal layers.
+
+use super::run::*;
+use super::scene::BLOCKS;
+use super::summary::*;
+use crate::measure::stats::Estimate;
+
+pub(super) fn kinetic(parts: &[crate::model::particle::Particle]) -> f64 {
+    parts
+        .iter()
+        .map(|p| 0.5 * (p.velocity[0] * p.velocity[0] + p.velocity[1] * p.velocity[1]))
+        .sum()
+}
+
+/// `mean ± spread/√B` of per-block values around a pooled mean (blocks without data left out).
+pub(super) fn spread(pooled: f64, blocks: &[f64]) -> Estimate {
+    let v: Vec<f64> = blocks.iter().copied().filter(|x| x.is_finite()).collect();
+    let m = v.len();
+    let stderr = if m >= 2 {
+        let mu = v.iter().sum::<f64>() / m as f64;
+        (v.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / ((m - 1) * m) as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    Estimate {
+        mean: pooled,
+        stderr,
+        block_size: 1,
+        blocks: m,
+        converged: m == BLOCKS,
+    }
+}
+
+pub(super) fn profiles(
+    moments: &Moments,
+    collisional: &[Vec<[f64; 3]>],
+    samples: &[usize; BLOCKS],
+    time: &[f64; BLOCKS],
+    bin: f64,
+    lx: f64,
+) -> HeightProfile {
+    let bins = moments.first().map_or(0, |m| m.len());
+    let area = lx * bin;
+    // Per-bin quantities from moment sums `m` over `s` samples and collision sums `c` over `tau`.
+    let values = |m: &[f64; 8], c: &[f64; 3], s: f64, tau: f64| -> [f64; 13] {
+        let nbar = m[0] / s;
+        let (ux, uy) = (m[1] / m[0], m[2] / m[0]);
+        let mxx = m[3] / m[0] - ux * ux;
+        let myy = m[4] / m[0] - uy * uy;
+        let mxy = m[5] / m[0] - ux * uy;
+        let rho = nbar / area;
+        [
+            m[6] / (s * area),
+            ux,
+            uy,
+            mxx,
+            myy,
+            mxy,
+            myy / mxx,
+            0.5 * (mxx + myy),
+            rho * mxx,
+            rho * mxy,
+            rho * myy,
+            c[0] / (area * tau),
+            c[1] / (area * tau),
+        ]
+        .into_iter()
+        .enumerate()
+        // Velocities and moments need disk centres in the bin; the covered area and the
+        // collisional stress do not.
+        .map(|(k, x)| {
+            if m[0] > 0.0 || matches!(k, 0 | 11 | 12) {
+                x
+            } else {
+                f64::NAN
+            }
+        })
+        .collect::<Vec<f64>>()
+        .try_into()
+        .expect("13 values")
+    };
+    let yy = |c: &[f64; 3], tau: f64| c[2] / (area * tau);
+    let mut p = HeightProfile::default();
+    let total_s: f64 = samples.iter().sum::<usize>() as f64;
+    let total_t: f64 = time.iter().sum();
+    for j in 0..bins {
+        let mut pooled_m = [0.0; 8];
+        let mut pooled_c = [0.0; 3];
+        for b in 0..BLOCKS {
+            for k in 0..8 {
+                pooled_m[k] += moments[b][j][k];
+            }
+            for k in 0..3 {
+                pooled_c[k] += collisional[b][j][k];
+            }
+        }
+        let pooled = values(&pooled_m, &pooled_c, total_s, total_t);
+        let per_block: Vec<[f64; 13]> = (0..BLOCKS)
+            .filter(|&b| samples[b] > 0)
+            .map(|b| {
+                values(
+                    &moments[b][j],
+                    &collisional[b][j],
+                    samples[b] as f64,
+                    time[b],
+                )
+            })
+            .collect();
+        let est = |k: usize| {
+            let v: Vec<f64> = per_block.iter().map(|x| x[k]).collect();
+            spread(pooled[k], &v)
+        };
+        let yy_block: Vec<f64> = (0..BLOCKS)
+            .filter(|&b| samples[b] > 0)
+            .map(|b| yy(&collisional[b][j], time[b]))
+            .collect();
+        p.y.push((j as f64 + 0.5) * bin);
+        p.solid_fraction.push(est(0));
+        p.velocity_x.push(est(1));
+        p.velocity_y.push(est(2));
+        p.m_xx.push(est(3));
+        p.m_yy.push(est(4));
+        p.m_xy.push(est(5));
+        p.anisotropy.push(est(6));
+        p.temperature.push(est(7));
+        p.kinetic_stress.push([est(8), est(9), est(10)]);
+        p.collisional_stress
+            .push([est(11), est(12), spread(yy(&pooled_c, total_t), &yy_block)]);
+    }
+    // Pooled centres per unit length, summed from the top; a centre inside the bin at
+    // fraction f of its height is above the fraction f of the bin's planes.
+    let total_s = total_s.max(1.0);
+    let pooled =
+        |j: usize, k: usize| (0..BLOCKS).map(|b| moments[b][j][k]).sum::<f64>() / (total_s * lx);
+    let mut above = 0.0;
+    p.load = vec![0.0; bins];
+    for j in (0..bins).rev() {
+        p.load[j] = above + pooled(j, 7);
+        above += pooled(j, 0);
+    }
+    p
+}
+
+/// Adds the spin profiles of rough disks (moment of inertia `moment`) from per-block,
+/// per-bin sums `[disks, Σ ω, Σ ω²]`, with block errors as the other profiles have.
+pub(super) fn spin_profiles(p: &mut HeightProfile, spin: &[Vec<[f64; 3]>], moment: f64) {
+    let bins = spin.first().map_or(0, Vec::len);
+    let values = |a: &[f64; 3]| {
+        let w = a[1] / a[0];
+        [w, moment * (a[2] / a[0] - w * w)]
+    };
+    for j in 0..bins {
+        let mut pooled = [0.0; 3];
+        for block in spin {
+            for k in 0..3 {
+                pooled[k] += block[j][k];
+            }
+        }
+        let per_block: Vec<[f64; 2]> = spin
+            .iter()
+            .filter(|b| b[j][0] > 0.0)
+            .map(|b| values(&b[j]))
+            .collect();
+        let whole = values(&pooled);
+        let est = |k: usize| {
+            let v: Vec<f64> = per_block.iter().map(|x| x[k]).collect();
+            spread(whole[k], &v)
+        };
+        p.spin.push(est(0));
+        p.rotational_temperature.push(est(1));
+    }
+}

@@ -1,0 +1,135 @@
+//! What a chute run reports: its samples, height profiles and summary.
+
+use crate::measure::stats::Estimate;
+use serde::{Deserialize, Serialize};
+
+/// One sample of the whole flow.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChuteSample {
+    /// Time (`√(D/g)`).
+    pub time: f64,
+    /// Mean velocity along the chute, `P_x / N`.
+    pub flow_velocity: f64,
+    /// Kinetic energy per disk.
+    pub kinetic_energy: f64,
+    /// Work of gravity per disk since the start.
+    pub gravity_work: f64,
+    /// Energy dissipated per disk since the start.
+    pub dissipated: f64,
+    /// Height of the centre of mass.
+    pub centre_height: f64,
+}
+
+/// Profiles against height over the window: pooled means, errors from the spread of
+/// [`BLOCKS`] sub-windows.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct HeightProfile {
+    /// Bin centres (in `D`, above the bumps' centre line).
+    pub y: Vec<f64>,
+    /// Solid fraction: the share of the bin's area covered by disks.
+    pub solid_fraction: Vec<Estimate>,
+    /// Mean velocity along the chute.
+    pub velocity_x: Vec<Estimate>,
+    /// Mean velocity normal to the base (0 in steady flow).
+    pub velocity_y: Vec<Estimate>,
+    /// Second moments of the velocity fluctuations `⟨δv_x²⟩`, `⟨δv_y²⟩`, `⟨δv_x δv_y⟩`.
+    pub m_xx: Vec<Estimate>,
+    /// `⟨δv_y²⟩`.
+    pub m_yy: Vec<Estimate>,
+    /// `⟨δv_x δv_y⟩`.
+    pub m_xy: Vec<Estimate>,
+    /// `M_yy / M_xx`.
+    pub anisotropy: Vec<Estimate>,
+    /// Granular temperature `T = (M_xx + M_yy)/2`.
+    pub temperature: Vec<Estimate>,
+    /// Rough disks: the mean spin `⟨ω⟩` (in `√(g/D)`); empty for smooth disks.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub spin: Vec<Estimate>,
+    /// Rough disks: the rotational temperature `I (⟨ω²⟩ − ⟨ω⟩²)`; empty for smooth disks.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rotational_temperature: Vec<Estimate>,
+    /// Kinetic stress `ρ M` (`[xx, xy, yy]`; `ρ` = disks per unit area, unit mass).
+    pub kinetic_stress: Vec<[Estimate; 3]>,
+    /// Collisional stress: each collision's `r_a J_b` spread over the bins its line of
+    /// centres crosses (Irving–Kirkwood), per unit area and time (`[xx, xy, yy]`); a base
+    /// contact counts as a collision with a partner at the contact point (the line from there
+    /// to the disk's centre), so above the bumps' tops the stress is the whole of it.
+    pub collisional_stress: Vec<[Estimate; 3]>,
+    /// Disks per unit length whose centre is above height y, averaged over the bin: in
+    /// steady flow the total stress (averaged over the bin likewise) carries their weight,
+    /// `−P_xy = g sin θ · load` and `P_yy = g cos θ · load`.
+    pub load: Vec<f64>,
+}
+
+/// A chute run's results in one place (`summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChuteSummary {
+    /// The run itself: scene, completeness, size, time, events, cost, warnings.
+    #[serde(flatten)]
+    pub run: crate::runner::summary::SummaryCore,
+    /// Inclination (rad).
+    pub angle: f64,
+    /// Disks per unit length.
+    pub holdup: f64,
+    /// Disk–disk restitution.
+    pub restitution: f64,
+    /// Profile window.
+    pub window: [f64; 2],
+    /// `"steady"` (`|dU/dt|` within three errors of 0 over the window), `"accelerating"`,
+    /// `"decelerating"`, or `"undetermined"` (too few samples).
+    pub verdict: String,
+    /// Mean flow velocity over the window.
+    pub flow_velocity: Estimate,
+    /// Rough disks: the rotational temperature `T_rot = Σ I (ω − ⟨ω⟩)²/N` of all disks over
+    /// the window (in `gD`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotational_temperature: Option<Estimate>,
+    /// `dU/dt` over the window (linear fit to the blocks' means), with its error.
+    pub acceleration: Estimate,
+    /// Mean power of gravity per disk over the window.
+    pub gravity_power: Estimate,
+    /// Mean dissipation rate per disk over the window.
+    pub dissipation_rate: Estimate,
+    /// `(power − dissipation)/power` over the window (0 in steady flow), error from the blocks.
+    pub energy_imbalance: Estimate,
+    /// Largest `|K(t) − K(0) − W_g + D|` over the run, relative to `K(0) + W_g` (round-off).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub energy_residual: f64,
+    /// Share of the dissipation at the base.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub base_dissipation_share: f64,
+    /// Tangential force of the base over the weight's component along the chute, averaged over the
+    /// window (1 in steady flow: the base carries the whole tangential weight).
+    pub base_friction_ratio: Estimate,
+    /// Mean velocity of the disks touching or next to the base (centres within half a
+    /// diameter of contact).
+    pub slip_velocity: Estimate,
+    /// Height where the solid fraction falls through 0.1 (upper layer), `NaN` if it does not.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub height_at_0_1: f64,
+    /// Temperature, velocity and `M_yy/M_xx` at that height (interpolated).
+    pub at_0_1: [Estimate; 3],
+    /// Decay length of the solid fraction above its maximum (fit of ln ν over 0.01–0.2).
+    pub decay_length: Estimate,
+    /// Smallest `M_yy/M_xx` over bins with 0.02 < ν < 0.3 above the maximum (`NaN`: none).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub anisotropy_min: f64,
+    /// Largest `M_yy/M_xx` over those bins.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub anisotropy_max: f64,
+    /// Results in SI units where the scene names the experiment: `[T (m²/s²), u_x (m/s)]` at
+    /// the height above, and the velocity scale `√(gD)` (m/s); absent where ν never falls
+    /// through 0.1.
+    pub si: Option<[f64; 3]>,
+}
+
+/// A chute run's outputs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChuteRunOutput {
+    /// The summary.
+    pub summary: ChuteSummary,
+    /// One row per sample.
+    pub series: Vec<ChuteSample>,
+    /// Profiles against height over the window.
+    pub profile: HeightProfile,
+}

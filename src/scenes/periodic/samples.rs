@@ -1,0 +1,412 @@
+//! A periodic run's measurement: kinetic stress, time samples, snapshots and the fields recorded from them.
+
+use crate::engine::Simulation;
+use crate::engine::calendar::Calendar;
+use crate::error::Result;
+use crate::io::{npy, plot};
+use crate::measure::stats::{Estimate, block_average};
+use crate::measure::{CollisionStats, Fields};
+use crate::model::boundary::Boundary;
+use crate::model::law::CollisionLaw;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use super::summary::*;
+
+/// Kinetic part of `P A`: `Σ m c ⊗ c` with `c = v − u(y)`, as `[xx, xy, yy]`.
+pub fn kinetic_stress<B: Boundary, L: CollisionLaw, C: Calendar>(
+    sim: &Simulation<B, L, C>,
+) -> [f64; 3] {
+    let mut k = [0.0; 3];
+    for (c, m) in sim.peculiar_velocities() {
+        k[0] += m * c[0] * c[0];
+        k[1] += m * c[0] * c[1];
+        k[2] += m * c[1] * c[1];
+    }
+    k
+}
+
+/// Per-sample series of the sampling phase.
+#[derive(Default, Serialize, Deserialize)]
+pub(super) struct Samples {
+    pub(super) temperature: Vec<f64>,
+    pub(super) flatness: Vec<f64>,
+    pub(super) pressure: Vec<f64>,
+    pub(super) compressibility: Vec<f64>,
+    pub(super) frequency: Vec<f64>,
+    stress: [Vec<f64>; 3],
+    normal_difference_ratio: Vec<f64>,
+    shear_ratio: Vec<f64>,
+    dissipation: Vec<f64>,
+    shear_work: Vec<f64>,
+    pub(super) cell_temperature: Vec<f64>,
+    pub(super) rotational_temperature: Vec<f64>,
+    pub(super) spin: Vec<f64>,
+    antisymmetric: Vec<f64>,
+}
+
+impl Samples {
+    pub(super) fn push(&mut self, t: f64, flat: f64, p: f64, z: f64) {
+        self.temperature.push(t);
+        self.flatness.push(flat);
+        self.pressure.push(p);
+        self.compressibility.push(z);
+    }
+
+    /// `s` the symmetric stress `[xx, xy, yy]`, `anti` its antisymmetric part
+    /// `(P_xy − P_yx)/2` (0 for smooth disks).
+    pub(super) fn push_stress(
+        &mut self,
+        s: [f64; 3],
+        anti: f64,
+        dissipation: f64,
+        shear_rate: f64,
+    ) {
+        for (series, v) in self.stress.iter_mut().zip(s) {
+            series.push(v);
+        }
+        let p = 0.5 * (s[0] + s[2]);
+        self.normal_difference_ratio.push((s[0] - s[2]) / p);
+        self.shear_ratio.push(s[1] / p);
+        self.dissipation.push(dissipation);
+        // The shear works through the flux of x momentum along y, P_yx = P_xy(sym) − anti.
+        self.shear_work.push(-(s[1] - anti) * shear_rate);
+        self.antisymmetric.push(anti);
+    }
+
+    pub(super) fn measured(&self) -> Measured {
+        Measured {
+            temperature_cell: (!self.cell_temperature.is_empty())
+                .then(|| block_average(&self.cell_temperature)),
+            stress_xx: block_average(&self.stress[0]),
+            stress_xy: block_average(&self.stress[1]),
+            stress_yy: block_average(&self.stress[2]),
+            normal_stress_difference_ratio: block_average(&self.normal_difference_ratio),
+            shear_stress_ratio: block_average(&self.shear_ratio),
+            dissipation_rate: block_average(&self.dissipation),
+            shear_work_rate: block_average(&self.shear_work),
+            stress_antisymmetric: (!self.rotational_temperature.is_empty())
+                .then(|| block_average(&self.antisymmetric)),
+        }
+    }
+}
+
+/// Measurements of the `[measure]` table, in `summary.json` under `measured`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Measured {
+    /// `T_cell`: mean over coarse-graining cells of `½⟨|v − V_cell|²⟩`, over the snapshots
+    /// (only when snapshots are written).
+    pub temperature_cell: Option<Estimate>,
+    /// Stress tensor `P_ab = (Σ m c_a c_b + Σ r_a J_b / Δt) / A`, kinetic plus collisional
+    /// (`r = r_j − r_i`, `J` the impulse on `j`: `a` is the direction the `b` momentum
+    /// flows in), symmetric part; see `stress_antisymmetric` for rough disks.
+    pub stress_xx: Estimate,
+    /// `P_xy` (symmetric part; negative for a positive shear rate: momentum flows down the
+    /// gradient).
+    pub stress_xy: Estimate,
+    /// `P_yy`.
+    pub stress_yy: Estimate,
+    /// `(P_xx − P_yy)/p`, `p = (P_xx + P_yy)/2`.
+    pub normal_stress_difference_ratio: Estimate,
+    /// `P_xy / p`.
+    pub shear_stress_ratio: Estimate,
+    /// Energy dissipated by collisions per unit area and time.
+    pub dissipation_rate: Estimate,
+    /// Work of the shear per unit area and time, `−P_yx γ` (equals the dissipation in steady
+    /// state).
+    pub shear_work_rate: Estimate,
+    /// Rough disks: the antisymmetric part of the stress, `(P_xy − P_yx)/2`, from the
+    /// tangential impulses (the couple the collisions exert on the spins).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stress_antisymmetric: Option<Estimate>,
+}
+
+/// Writes snapshots, fields, profiles and plots as a run goes.
+#[derive(Serialize, Deserialize)]
+pub(super) struct Recorder {
+    /// The output folder (not saved: a resumed run writes where it is told).
+    #[serde(skip)]
+    pub(super) dir: std::path::PathBuf,
+    pub(super) grid: usize,
+    pub(super) snapshots: usize,
+    plots: bool,
+    size: [f64; 2],
+    fields: Vec<Fields>,
+    snapshot_cpp: Vec<f64>,
+    strip_collisions: Vec<u64>,
+    strip_free_path: Vec<f64>,
+    strip_free_paths: Vec<u64>,
+}
+
+impl Recorder {
+    /// Creates `dir` up front, so that a bad output folder fails before the run, not after.
+    pub(super) fn new(
+        dir: &Path,
+        m: &crate::scenes::periodic::MeasureSpec,
+        samples: usize,
+    ) -> Result<Self> {
+        std::fs::create_dir_all(dir).map_err(|e| crate::error::Error::io(dir, e))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            grid: m.grid,
+            snapshots: m.snapshots.min(samples),
+            plots: m.plots,
+            size: [0.0; 2],
+            fields: Vec::new(),
+            snapshot_cpp: Vec::new(),
+            strip_collisions: vec![0; m.grid],
+            strip_free_path: vec![0.0; m.grid],
+            strip_free_paths: vec![0; m.grid],
+        })
+    }
+
+    pub(super) fn strips(&mut self, st: &CollisionStats) {
+        for r in 0..self.grid {
+            self.strip_collisions[r] += st.strip_collisions[r];
+            self.strip_free_path[r] += st.strip_free_path[r];
+            self.strip_free_paths[r] += st.strip_free_paths[r];
+        }
+    }
+
+    pub(super) fn snapshot(
+        &mut self,
+        particles: &[crate::model::particle::Particle],
+        spins: Option<&[f64]>,
+        fields: Fields,
+        cpp: f64,
+    ) -> Result<()> {
+        crate::io::snapshot::write(&self.dir, self.fields.len(), particles)?;
+        if let Some(w) = spins {
+            crate::io::snapshot::write_spins(&self.dir, self.fields.len(), w)?;
+        }
+        self.fields.push(fields);
+        self.snapshot_cpp.push(cpp);
+        Ok(())
+    }
+
+    pub(super) fn finish(
+        mut self,
+        summary: &PeriodicSummary,
+        species: &[crate::model::particle::Species],
+        timeseries: &[f64],
+        sampled_time: f64,
+        n: usize,
+        rough: bool,
+    ) -> Result<Vec<String>> {
+        self.size = summary.box_size;
+        let d = &self.dir;
+        let mut series_names = vec!["collisions_per_particle", "temperature", "flatness"];
+        if rough {
+            series_names.push("rotational_temperature");
+        }
+        let width = series_names.len();
+        npy::write_f64(
+            &d.join("timeseries.npy"),
+            &[timeseries.len() / width, width],
+            timeseries,
+        )?;
+        let (s, g) = (self.fields.len(), self.grid);
+        if s == 0 {
+            return Ok(Vec::new());
+        }
+        crate::io::snapshot::write_index(d, &self.snapshot_cpp, species)?;
+        let fd = d.join("fields");
+        std::fs::create_dir_all(&fd).map_err(|e| crate::error::Error::io(&fd, e))?;
+        let stack = |f: &dyn Fn(&Fields) -> Vec<f64>| -> Vec<f64> {
+            self.fields.iter().flat_map(f).collect()
+        };
+        npy::write_f64(
+            &fd.join("density.npy"),
+            &[s, g, g],
+            &stack(&|f| f.density.clone()),
+        )?;
+        npy::write_f64(
+            &fd.join("velocity.npy"),
+            &[s, g, g, 2],
+            &stack(&|f| f.velocity.iter().flatten().copied().collect()),
+        )?;
+        npy::write_f64(
+            &fd.join("temperature.npy"),
+            &[s, g, g],
+            &stack(&|f| f.temperature.clone()),
+        )?;
+        npy::write_f64(
+            &fd.join("kinetic_stress.npy"),
+            &[s, g, g, 3],
+            &stack(&|f| f.kinetic_stress.iter().flatten().copied().collect()),
+        )?;
+        npy::write_f64(
+            &fd.join("collisional_stress.npy"),
+            &[s, g, g, 3],
+            &stack(&|f| f.collisional_stress.iter().flatten().copied().collect()),
+        )?;
+        npy::write_f64(
+            &fd.join("x_deviation.npy"),
+            &[s, g, g],
+            &stack(&|f| f.x_deviation.clone()),
+        )?;
+        if rough {
+            npy::write_f64(
+                &fd.join("spin.npy"),
+                &[s, g, g],
+                &stack(&|f| f.spin.clone()),
+            )?;
+            npy::write_f64(
+                &fd.join("rotational_temperature.npy"),
+                &[s, g, g],
+                &stack(&|f| f.rotational_temperature.clone()),
+            )?;
+        }
+        npy::write_u32(
+            &fd.join("count.npy"),
+            &[s, g, g],
+            &self
+                .fields
+                .iter()
+                .flat_map(|f| f.count.clone())
+                .collect::<Vec<u32>>(),
+        )?;
+
+        // Profiles: time averages over snapshots of the streamwise averages.
+        let profiles: Vec<_> = self.fields.iter().map(Fields::profiles).collect();
+        let avg = |f: &dyn Fn(&crate::measure::fields::Profiles) -> &Vec<f64>| -> Vec<f64> {
+            (0..g)
+                .map(|r| crate::measure::fields::mean(profiles.iter().map(|p| f(p)[r])))
+                .collect()
+        };
+        let strip_area = self.size[0] * self.size[1] / g as f64;
+        let density = avg(&|p| &p.density);
+        let mut cols: Vec<(&str, Vec<f64>)> = vec![
+            (
+                "y",
+                (0..g)
+                    .map(|r| (r as f64 + 0.5) * self.size[1] / g as f64)
+                    .collect(),
+            ),
+            ("velocity_x", avg(&|p| &p.velocity_x)),
+            ("velocity_y", avg(&|p| &p.velocity_y)),
+            ("density", density.clone()),
+            ("temperature", avg(&|p| &p.temperature)),
+            ("kinetic_pressure", avg(&|p| &p.kinetic_pressure)),
+            ("collisional_pressure", avg(&|p| &p.collisional_pressure)),
+            ("x_deviation", avg(&|p| &p.x_deviation)),
+            (
+                "x_deviation_column0",
+                (0..g)
+                    .map(|r| self.fields[s - 1].x_deviation[r * g])
+                    .collect(),
+            ),
+            (
+                "count_column0",
+                (0..g)
+                    .map(|r| self.fields[s - 1].count[r * g] as f64)
+                    .collect(),
+            ),
+            (
+                "collision_rate",
+                (0..g)
+                    .map(|r| {
+                        2.0 * self.strip_collisions[r] as f64
+                            / (density[r] * strip_area * sampled_time)
+                    })
+                    .collect(),
+            ),
+            (
+                "mean_free_path",
+                (0..g)
+                    .map(|r| self.strip_free_path[r] / self.strip_free_paths[r].max(1) as f64)
+                    .collect(),
+            ),
+        ];
+        if rough {
+            cols.push(("spin", avg(&|p| &p.spin)));
+            cols.push((
+                "rotational_temperature",
+                avg(&|p| &p.rotational_temperature),
+            ));
+        }
+        let table: Vec<f64> = (0..g)
+            .flat_map(|r| cols.iter().map(move |c| c.1[r]))
+            .collect();
+        npy::write_f64(&d.join("profiles.npy"), &[g, cols.len()], &table)?;
+        let names: Vec<&str> = cols.iter().map(|c| c.0).collect();
+        let meta = serde_json::json!({ "profiles.npy columns": names, "timeseries.npy columns": series_names, "particles": n });
+        crate::io::write_atomic(
+            &d.join("columns.json"),
+            // A literal of strings and numbers: serialization cannot fail.
+            serde_json::to_string_pretty(&meta)
+                .expect("columns.json is plain data")
+                .as_bytes(),
+        )?;
+        if self.plots {
+            return self.plot(&cols, timeseries, width);
+        }
+        Ok(Vec::new())
+    }
+
+    /// Field, profile and series plots from the last snapshot; returns the plots' notes.
+    pub(super) fn plot(
+        &self,
+        cols: &[(&str, Vec<f64>)],
+        ts: &[f64],
+        width: usize,
+    ) -> Result<Vec<String>> {
+        let d = &self.dir;
+        let mut notes = Vec::new();
+        // `finish` calls this only with at least one snapshot.
+        let Some(last) = self.fields.last() else {
+            return Ok(notes);
+        };
+        notes.extend(plot::field(
+            &d.join("density.png"),
+            "number density (Fig. 3)",
+            self.grid,
+            &last.density,
+        )?);
+        let pc: Vec<f64> = last
+            .collisional_stress
+            .iter()
+            .map(|s| 0.5 * (s[0] + s[2]))
+            .collect();
+        notes.extend(plot::field(
+            &d.join("collisional_pressure.png"),
+            "collisional pressure (Fig. 5)",
+            self.grid,
+            &pc,
+        )?);
+        let pk: Vec<f64> = last
+            .kinetic_stress
+            .iter()
+            .map(|s| 0.5 * (s[0] + s[2]))
+            .collect();
+        notes.extend(plot::field(
+            &d.join("kinetic_pressure.png"),
+            "kinetic pressure (Fig. 6)",
+            self.grid,
+            &pk,
+        )?);
+        let y = &cols[0].1;
+        for (name, values) in &cols[1..] {
+            let pts = values.iter().zip(y).map(|(&v, &y)| (y, v)).collect();
+            notes.extend(plot::lines(
+                &d.join(format!("profile_{name}.png")),
+                &format!("{name} across the box (Fig. 4)"),
+                "y",
+                name,
+                &[plot::Series::line(name, pts)],
+            )?);
+        }
+        let rows: Vec<&[f64]> = ts.chunks_exact(width).collect();
+        for (k, name) in [(1, "temperature"), (2, "flatness")] {
+            let pts = rows.iter().map(|r| (r[0], r[k])).collect();
+            notes.extend(plot::lines(
+                &d.join(format!("{name}.png")),
+                &format!("{name} against collisions per particle (Fig. 2)"),
+                "collisions per particle",
+                name,
+                &[plot::Series::line(name, pts)],
+            )?);
+        }
+        Ok(notes)
+    }
+}

@@ -75,12 +75,13 @@ fn open<'a>(bytes: &'a [u8], name: &str) -> Result<Opened<'a>> {
     let mut data = bytes;
     let header = NpyHeader::from_reader(&mut data)
         .map_err(|e| bad(format!("not a readable NPY file ({e})")))?;
-    let descr = header.dtype().descr();
     let DType::Plain(ty) = header.dtype() else {
         return Err(bad(format!(
-            "structured dtypes ({descr}) are not supported: save one plain array per file"
+            "structured dtypes ({}) are not supported: save one plain array per file",
+            header.dtype().descr()
         )));
     };
+    let descr = ty.to_string();
     let shape = header
         .shape()
         .iter()

@@ -41,3 +41,23 @@ def haff_rate(restitution: float) -> float:
     ``d ln T / d(C/N) = −(1−e²)(1 + 3a₂/16)/(1 − a₂/16)`` (2D, with the Sonine correction
     ``a₂``), independent of density."""
     return _core.haff_rate(float(restitution))
+
+
+def moment_source(dim, restitution, density, diameter, M, mass=1.0, g0=1.0):
+    """The method of moments' collisional source χ(m C_i C_j) (Strumendo & Canu, Phys. Rev. E
+    66, 041304 (2002), Eq. 19) of a homogeneous state, as a ``dim × dim`` numpy array.
+
+    ``dim`` is 2 (disks) or 3 (spheres); ``density`` the number density n (per unit area in
+    2D, per unit volume in 3D); ``M`` the ``dim × dim`` array of second moments ⟨C_i C_j⟩ of
+    the fluctuation velocity (symmetric, positive definite); ``g0`` the pair correlation at
+    contact, a factor. The result is the collisional rate of change of ρ⟨C_i C_j⟩ per unit
+    volume (area): mass × velocity² / (volume × time), in the units of the arguments. The
+    distribution is the second-order Hermite series about the Maxwellian with these moments,
+    with the terms quadratic in b kept (the paper's choice).
+    """
+    import numpy as np
+
+    m = np.ascontiguousarray(M, dtype=np.float64)
+    return _core.moment_source(
+        int(dim), float(restitution), float(density), float(diameter), m, float(mass), float(g0)
+    )

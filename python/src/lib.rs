@@ -98,6 +98,7 @@ pub(crate) fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(jenkins_richman_temperature, m)?)?;
     m.add_function(wrap_pyfunction!(haff_rate, m)?)?;
     m.add_function(wrap_pyfunction!(shear_state, m)?)?;
+    m.add_function(wrap_pyfunction!(moment_source, m)?)?;
     let py = m.py();
     m.add("SceneError", py.get_type::<SceneError>())?;
     m.add("CheckpointError", py.get_type::<CheckpointError>())?;

@@ -56,3 +56,52 @@ pub(crate) fn shear_state(scene: &PyScene) -> PyResult<(f64, f64, f64, f64)> {
 pub(crate) fn haff_rate(e: f64) -> f64 {
     granular_edmd::theory::haff_slope_per_collision(e)
 }
+
+/// The collisional source `χ(m C_i C_j)` of the method of moments (Strumendo & Canu Eq. 19)
+/// for a homogeneous state, as a `dim × dim` numpy array: the closed form of
+/// `granular_edmd::theory::moments`, with the terms quadratic in b.
+#[pyfunction]
+#[pyo3(signature = (dim, restitution, density, diameter, moments, mass=1.0, g0=1.0))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn moment_source<'py>(
+    py: Python<'py>,
+    dim: usize,
+    restitution: f64,
+    density: f64,
+    diameter: f64,
+    moments: numpy::PyReadonlyArray2<'py, f64>,
+    mass: f64,
+    g0: f64,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    use granular_edmd::theory::moments::{Grains, State, closed_form};
+    use numpy::{PyUntypedArrayMethods, ToPyArray};
+    let shape = moments.shape();
+    if shape != [dim, dim] {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "M has shape {shape:?}; expected ({dim}, {dim}) for dim = {dim}"
+        )));
+    }
+    let view = moments.as_array();
+    let mut m = [[0.0; 3]; 3];
+    for i in 0..dim.min(3) {
+        for j in 0..dim.min(3) {
+            m[i][j] = view[[i, j]];
+        }
+    }
+    let state = State {
+        dim,
+        density,
+        velocity: [0.0; 3],
+        moments: m,
+    };
+    let grains = Grains {
+        diameter,
+        mass,
+        restitution,
+        g0,
+    };
+    let chi = closed_form(&state, &grains, true)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    let out = numpy::ndarray::Array2::from_shape_fn((dim, dim), |(i, j)| chi.second[i][j]);
+    Ok(out.to_pyarray(py))
+}

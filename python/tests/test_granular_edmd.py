@@ -329,3 +329,23 @@ def test_the_example_runs(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     assert "likelihood fit of" in done.stdout
+
+
+def test_moment_source_of_a_maxwellian_is_the_dissipation_and_bad_moments_are_errors():
+    # A Maxwellian gas of spheres dissipates ½ tr χ = 2√π (1 − e²) g0 n² m D² T^{3/2} (the
+    # Jenkins–Richman collisional dissipation); isotropic, so χ is diagonal.
+    e, n, d, t, m, g0 = 0.8, 0.3, 1.5, 0.7, 2.0, 1.2
+    chi = ge.theory.moment_source(3, e, n, d, t * np.eye(3), mass=m, g0=g0)
+    assert chi.shape == (3, 3)
+    expected = -4.0 * np.sqrt(np.pi) * (1 - e * e) * g0 * n * n * m * d * d * t**1.5
+    assert abs(np.trace(chi) / expected - 1) < 1e-12
+    assert np.allclose(chi, np.diag(np.diag(chi)), atol=1e-14 * abs(expected))
+    # Disks, anisotropic: symmetric, and elastic collisions keep the energy.
+    moments = np.array([[1.1, -0.3], [-0.3, 0.9]])
+    chi = ge.theory.moment_source(2, 1.0, n, d, moments)
+    assert chi.shape == (2, 2) and abs(chi[0, 1] - chi[1, 0]) < 1e-14 * abs(chi).max()
+    assert abs(np.trace(chi)) < 1e-12 * abs(chi).max()
+    with pytest.raises(ValueError, match="not positive definite"):
+        ge.theory.moment_source(2, 0.9, n, d, np.array([[1.0, 2.0], [2.0, 1.0]]))
+    with pytest.raises(ValueError, match="expected"):
+        ge.theory.moment_source(3, 0.9, n, d, np.eye(2))

@@ -1,6 +1,7 @@
 //! Closed-form kinetic theory used by checks, examples and plots (`docs/physics.md` §4).
 
 pub mod babic;
+pub mod moments;
 
 use std::f64::consts::PI;
 

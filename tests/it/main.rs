@@ -18,6 +18,7 @@ mod gravity;
 mod interrupt;
 mod lees_edwards;
 mod measurement;
+mod moments;
 mod no_panic;
 mod npy;
 mod probe;

@@ -1,6 +1,6 @@
 //! A chute run's outputs: summary.json, series, profiles and plots.
 
-use super::summary::*;
+use super::summary::ChuteRunOutput;
 use crate::error::{Error, Result};
 use crate::measure::stats::Estimate;
 use std::path::Path;

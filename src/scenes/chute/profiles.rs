@@ -1,8 +1,7 @@
 //! Height profiles of a chute run: densities, velocities, temperatures, stresses and spins in horizontal layers.
 
-use super::run::*;
 use super::scene::BLOCKS;
-use super::summary::*;
+use super::summary::HeightProfile;
 use crate::measure::stats::Estimate;
 
 pub(super) fn kinetic(parts: &[crate::model::particle::Particle]) -> f64 {
@@ -170,3 +169,8 @@ pub(super) fn spin_profiles(p: &mut HeightProfile, spin: &[Vec<[f64; 3]>], momen
         p.rotational_temperature.push(est(1));
     }
 }
+
+/// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y, area covered,
+/// Σ (y − y_bottom)/Δy]` (`n` and the sums over disks whose centre is in the bin; the area
+/// over every disk's part in the bin).
+pub(super) type Moments = Vec<Vec<[f64; 8]>>;

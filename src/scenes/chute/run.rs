@@ -1,7 +1,12 @@
 //! Chute runs: the flow from its start to the end of the profile window, its series, profiles against height and verdict.
 
 use super::budget::Budget;
+use super::output::write;
+use super::profiles::Moments;
+use super::profiles::{kinetic, profiles, spin_profiles};
 use super::scene::{BLOCKS, ChuteScene};
+use super::summary::{ChuteRunOutput, ChuteSample};
+use super::verdict::{Blocks, block_of, summarize};
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::Result;
 use crate::io::checkpoint::Checkpoint;
@@ -12,11 +17,6 @@ use crate::scenes::Progress;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
-
-use super::output::*;
-use super::profiles::*;
-use super::summary::*;
-use super::verdict::*;
 
 /// Runs a chute scene, reporting progress in `√(D/g)`. With a folder `out`, the run writes
 /// checkpoints into `out/checkpoints` as `run.checkpoint_every` and `run.checkpoint_minutes`
@@ -75,11 +75,6 @@ pub(super) fn start(
     }
     Ok(result)
 }
-
-/// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y, area covered,
-/// Σ (y − y_bottom)/Δy]` (`n` and the sums over disks whose centre is in the bin; the area
-/// over every disk's part in the bin).
-pub(super) type Moments = Vec<Vec<[f64; 8]>>;
 
 /// Area of a disk of diameter 1 centred at 0 below height `z`.
 pub(super) fn area_below(z: f64) -> f64 {

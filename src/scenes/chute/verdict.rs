@@ -1,8 +1,8 @@
 //! A chute run's summary from its samples: block averages, the steady-flow verdict, the balances.
 
-use super::profiles::*;
+use super::profiles::spread;
 use super::scene::{BLOCKS, ChuteScene};
-use super::summary::*;
+use super::summary::{ChuteSample, ChuteSummary, HeightProfile};
 use crate::engine::EventCounts;
 use crate::measure::stats::{Estimate, block_average, linear_fit};
 

@@ -1,6 +1,6 @@
 //! A Couette run's outputs: summary.json, profiles, series and plots.
 
-use super::summary::*;
+use super::summary::{CouetteRunOutput, TheoryProfile, WidthAverage};
 use crate::error::{Error, Result};
 use crate::measure::stats::Estimate;
 use serde::Serialize;

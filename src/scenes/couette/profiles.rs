@@ -1,7 +1,7 @@
 //! Strip profiles of a Couette run and their phase averages over a cycle.
 
 use super::scene::{CouetteScene, Scales};
-use super::summary::*;
+use super::summary::{CouetteSummary, Profile, WidthAverage};
 use crate::measure::Strips;
 use crate::measure::stats::{Estimate, block_average};
 

@@ -1,6 +1,11 @@
 //! Couette runs: sampling at uniform times, strip profiles, width-averaged series, outputs.
 
+use super::output::write;
+use super::profiles::{empty_summary, phase_average, profile};
 use super::scene::{CouetteScene, Scales, SpeedSpec, initial_particles};
+use super::summary::{
+    CouetteRunOutput, CouetteSummary, Profile, TheoryNumbers, TheoryProfile, WidthAverage,
+};
 use crate::engine::{EngineOptions, Simulation};
 use crate::error::{RemedyKeys, Result};
 use crate::io::checkpoint::Checkpoint;
@@ -13,10 +18,6 @@ use crate::scenes::Progress;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
-
-use super::output::*;
-use super::profiles::*;
-use super::summary::*;
 
 /// Runs a Couette scene, reporting progress in `t_r`. With a folder `out`, the run writes
 /// checkpoints into `out/checkpoints` as `run.checkpoint_every` and `run.checkpoint_minutes`

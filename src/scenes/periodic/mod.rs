@@ -6,9 +6,9 @@ mod scene;
 mod summary;
 
 pub use run::{resume, run, run_probed, temperature_and_flatness};
-pub use samples::{Measured, kinetic_stress};
+pub use samples::kinetic_stress;
 pub use scene::{
     BoundaryKind, BoundarySpec, CollisionSpec, InitialSpec, MeasureSpec, PeriodicScene, RunSpec,
     SYSTEM_I, SpeciesSpec, System,
 };
-pub use summary::{PeriodicSummary, PhaseSeconds};
+pub use summary::{Measured, PeriodicSummary, PhaseSeconds};

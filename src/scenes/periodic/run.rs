@@ -1,5 +1,8 @@
 //! Running a scene: initial condition, elastic phase, transient, sampling, summary.
 
+use super::samples::{Recorder, Samples, kinetic_stress};
+use super::summary::Phase;
+use super::summary::{PeriodicSummary, PhaseSeconds};
 use crate::engine::calendar::Calendar;
 use crate::engine::observer::Virial;
 use crate::engine::{EngineOptions, Simulation};
@@ -17,9 +20,6 @@ use std::time::Instant;
 
 use crate::runner::stop::within_budget;
 use crate::scenes::Progress;
-
-use super::samples::*;
-use super::summary::*;
 
 /// Runs a scene to the end, reporting progress. With `out`, `summary.json` and the
 /// measurements of the scene's `[measure]` table (snapshots, fields, profiles, plots) are
@@ -127,14 +127,6 @@ pub fn temperature_and_flatness<B: Boundary, L: CollisionLaw, C: Calendar>(
     }
     let n = pec.len() as f64;
     (ke / n, (c4 / n) / (c2 / n).powi(2))
-}
-
-/// The phases of a periodic run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub(super) enum Phase {
-    Elastic,
-    Transient,
-    Sampling,
 }
 
 /// Everything a periodic run carries from one stretch to the next besides the engine: what a

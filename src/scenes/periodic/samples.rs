@@ -1,17 +1,17 @@
 //! A periodic run's measurement: kinetic stress, time samples, snapshots and the fields recorded from them.
 
+use super::summary::Measured;
+use super::summary::PeriodicSummary;
 use crate::engine::Simulation;
 use crate::engine::calendar::Calendar;
 use crate::error::Result;
 use crate::io::{npy, plot};
-use crate::measure::stats::{Estimate, block_average};
+use crate::measure::stats::block_average;
 use crate::measure::{CollisionStats, Fields};
 use crate::model::boundary::Boundary;
 use crate::model::law::CollisionLaw;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-
-use super::summary::*;
 
 /// Kinetic part of `P A`: `Σ m c ⊗ c` with `c = v − u(y)`, as `[xx, xy, yy]`.
 pub fn kinetic_stress<B: Boundary, L: CollisionLaw, C: Calendar>(
@@ -89,36 +89,6 @@ impl Samples {
                 .then(|| block_average(&self.antisymmetric)),
         }
     }
-}
-
-/// Measurements of the `[measure]` table, in `summary.json` under `measured`.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Measured {
-    /// `T_cell`: mean over coarse-graining cells of `½⟨|v − V_cell|²⟩`, over the snapshots
-    /// (only when snapshots are written).
-    pub temperature_cell: Option<Estimate>,
-    /// Stress tensor `P_ab = (Σ m c_a c_b + Σ r_a J_b / Δt) / A`, kinetic plus collisional
-    /// (`r = r_j − r_i`, `J` the impulse on `j`: `a` is the direction the `b` momentum
-    /// flows in), symmetric part; see `stress_antisymmetric` for rough disks.
-    pub stress_xx: Estimate,
-    /// `P_xy` (symmetric part; negative for a positive shear rate: momentum flows down the
-    /// gradient).
-    pub stress_xy: Estimate,
-    /// `P_yy`.
-    pub stress_yy: Estimate,
-    /// `(P_xx − P_yy)/p`, `p = (P_xx + P_yy)/2`.
-    pub normal_stress_difference_ratio: Estimate,
-    /// `P_xy / p`.
-    pub shear_stress_ratio: Estimate,
-    /// Energy dissipated by collisions per unit area and time.
-    pub dissipation_rate: Estimate,
-    /// Work of the shear per unit area and time, `−P_yx γ` (equals the dissipation in steady
-    /// state).
-    pub shear_work_rate: Estimate,
-    /// Rough disks: the antisymmetric part of the stress, `(P_xy − P_yx)/2`, from the
-    /// tangential impulses (the couple the collisions exert on the spins).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub stress_antisymmetric: Option<Estimate>,
 }
 
 /// Writes snapshots, fields, profiles and plots as a run goes.

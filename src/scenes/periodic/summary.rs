@@ -3,9 +3,6 @@
 use crate::measure::stats::Estimate;
 use serde::{Deserialize, Serialize};
 
-use super::run::*;
-use super::samples::*;
-
 /// Wall time spent in each phase, seconds.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 pub struct PhaseSeconds {
@@ -84,4 +81,42 @@ impl PhaseSeconds {
             Phase::Sampling => &mut self.sampling,
         } += seconds;
     }
+}
+
+/// The phases of a periodic run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub(super) enum Phase {
+    Elastic,
+    Transient,
+    Sampling,
+}
+
+/// Measurements of the `[measure]` table, in `summary.json` under `measured`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Measured {
+    /// `T_cell`: mean over coarse-graining cells of `½⟨|v − V_cell|²⟩`, over the snapshots
+    /// (only when snapshots are written).
+    pub temperature_cell: Option<Estimate>,
+    /// Stress tensor `P_ab = (Σ m c_a c_b + Σ r_a J_b / Δt) / A`, kinetic plus collisional
+    /// (`r = r_j − r_i`, `J` the impulse on `j`: `a` is the direction the `b` momentum
+    /// flows in), symmetric part; see `stress_antisymmetric` for rough disks.
+    pub stress_xx: Estimate,
+    /// `P_xy` (symmetric part; negative for a positive shear rate: momentum flows down the
+    /// gradient).
+    pub stress_xy: Estimate,
+    /// `P_yy`.
+    pub stress_yy: Estimate,
+    /// `(P_xx − P_yy)/p`, `p = (P_xx + P_yy)/2`.
+    pub normal_stress_difference_ratio: Estimate,
+    /// `P_xy / p`.
+    pub shear_stress_ratio: Estimate,
+    /// Energy dissipated by collisions per unit area and time.
+    pub dissipation_rate: Estimate,
+    /// Work of the shear per unit area and time, `−P_yx γ` (equals the dissipation in steady
+    /// state).
+    pub shear_work_rate: Estimate,
+    /// Rough disks: the antisymmetric part of the stress, `(P_xy − P_yx)/2`, from the
+    /// tangential impulses (the couple the collisions exert on the spins).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stress_antisymmetric: Option<Estimate>,
 }

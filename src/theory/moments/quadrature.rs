@@ -1,0 +1,313 @@
+//! The collisional source by quadrature from its definition: Gauss rules in velocity (full- and half-range Hermite) and in the contact direction, one code for 2 and 3 dimensions.
+//!
+//! The velocities of the pair are written `c₁ = u + V + G/2`, `c₂ = u + V − G/2` (Jacobian 1),
+//! so that the Maxwellian factors become the weights `φ_{T/2}(V) φ_{2T}(G)` of Gauss–Hermite
+//! rules. For each contact direction `k`, `G` is taken in a frame `(k, t…)`: its normal part
+//! `G·k ≥ 0` (the step `Θ(g·k)`) on a half-range Hermite rule (weight `e^{−x²}` on `[0, ∞)`),
+//! its tangential parts on full-range ones. Everything else in the integrand is a polynomial,
+//! which these rules integrate exactly once they have enough nodes.
+
+use super::{Checked, Grains, Options, Source, State, check};
+use crate::error::Result;
+use nalgebra::DMatrix;
+use std::f64::consts::PI;
+
+/// The source of `state`, integrated from the definition (the module's doc).
+pub fn source(state: &State, grains: &Grains, options: &Options) -> Result<Source> {
+    let Checked {
+        dim: d,
+        temperature: t,
+        a,
+    } = check(state, grains)?;
+    let n = options.nodes.clamp(2, 40);
+    let full = gauss_hermite(n);
+    let half = half_range_hermite(n);
+    let alpha = 0.5 * (1.0 + grains.restitution);
+    let (st, g_scale) = (t.sqrt(), 2.0 * t.sqrt());
+    let norm = PI.powi(-(d as i32)); // π^{−d/2} for V and for G
+    let pref = grains.g0 * state.density.powi(2) * grains.diameter.powi(d as i32 - 1) / 2.0;
+    let factor = |c: &[f64; 3]| {
+        let mut h = 0.0;
+        for i in 0..d {
+            for j in 0..d {
+                h += c[i] * a[i][j] * c[j];
+            }
+        }
+        0.5 * h
+    };
+    let u = state.velocity;
+    let velocity_nodes = product(&full, d);
+    let tangential_nodes = product(&full, d - 1);
+    // Sums of sums (each velocity node's terms, then each direction's), so that the millions
+    // of terms of a 3D integral lose no more than a few digits to round-off.
+    let mut total = Sums::default();
+    for (k, wk) in directions(d, 2 * n + 4) {
+        let mut direction = Sums::default();
+        let frame = tangents(d, &k);
+        for &(xn, wn) in &half {
+            for (xt, wt) in &tangential_nodes {
+                let mut g = [0.0; 3];
+                for i in 0..d {
+                    g[i] = g_scale
+                        * (xn * k[i] + (0..d - 1).map(|s| xt[s] * frame[s][i]).sum::<f64>());
+                }
+                let gk = g_scale * xn;
+                let w_g = wn * wt * gk;
+                let mut node = Sums::default();
+                for (y, wy) in &velocity_nodes {
+                    // The pair's velocities in the lab, and their fluctuations C = c − u.
+                    let mut c1 = [0.0; 3];
+                    let mut c2 = [0.0; 3];
+                    for i in 0..d {
+                        c1[i] = u[i] + st * y[i] + 0.5 * g[i];
+                        c2[i] = u[i] + st * y[i] - 0.5 * g[i];
+                    }
+                    let fluct = |c: &[f64; 3]| {
+                        let mut out = [0.0; 3];
+                        for i in 0..d {
+                            out[i] = c[i] - u[i];
+                        }
+                        out
+                    };
+                    let (h1, h2) = (factor(&fluct(&c1)), factor(&fluct(&c2)));
+                    let f = if options.quadratic {
+                        (1.0 + h1) * (1.0 + h2)
+                    } else {
+                        1.0 + h1 + h2
+                    };
+                    let w = w_g * wy * f;
+                    node.rate += w;
+                    // The collision rule on the lab velocities, then ψ of the fluctuations.
+                    let gk: f64 = (0..d).map(|i| (c1[i] - c2[i]) * k[i]).sum();
+                    let mut c1p = c1;
+                    let mut c2p = c2;
+                    for i in 0..d {
+                        c1p[i] -= alpha * gk * k[i];
+                        c2p[i] += alpha * gk * k[i];
+                    }
+                    let (c1, c2, c1p, c2p) = (fluct(&c1), fluct(&c2), fluct(&c1p), fluct(&c2p));
+                    for i in 0..d {
+                        node.momentum[i] += w * (c1p[i] + c2p[i] - c1[i] - c2[i]);
+                        for j in 0..d {
+                            node.second[i][j] += w
+                                * (c1p[i] * c1p[j] + c2p[i] * c2p[j]
+                                    - c1[i] * c1[j]
+                                    - c2[i] * c2[j]);
+                        }
+                    }
+                }
+                direction.add(&node, 1.0);
+            }
+        }
+        total.add(&direction, wk);
+    }
+    let (rate_scale, scale) = (norm * pref, norm * pref * grains.mass);
+    let mut source = Source {
+        second: total.second,
+        momentum: total.momentum,
+        collision_rate: total.rate * rate_scale,
+    };
+    source.second.iter_mut().flatten().for_each(|v| *v *= scale);
+    source.momentum.iter_mut().for_each(|v| *v *= scale);
+    Ok(source)
+}
+
+/// Partial sums of the integrals: the collision rate, `Δ(C_i)` and `Δ(C_i C_j)`.
+#[derive(Default)]
+struct Sums {
+    rate: f64,
+    momentum: [f64; 3],
+    second: [[f64; 3]; 3],
+}
+
+impl Sums {
+    fn add(&mut self, other: &Sums, weight: f64) {
+        self.rate += weight * other.rate;
+        for i in 0..3 {
+            self.momentum[i] += weight * other.momentum[i];
+            for j in 0..3 {
+                self.second[i][j] += weight * other.second[i][j];
+            }
+        }
+    }
+}
+
+/// Contact directions on the unit circle (uniform angles: exact for trigonometric
+/// polynomials of degree below `m`) or sphere (Gauss–Legendre in `cos θ` × uniform in φ), with
+/// weights summing to the surface `2π` or `4π`.
+fn directions(dim: usize, m: usize) -> Vec<([f64; 3], f64)> {
+    let uniform = |j: usize| 2.0 * PI * (j as f64 + 0.5) / m as f64;
+    if dim == 2 {
+        return (0..m)
+            .map(|j| {
+                (
+                    [uniform(j).cos(), uniform(j).sin(), 0.0],
+                    2.0 * PI / m as f64,
+                )
+            })
+            .collect();
+    }
+    let mut out = Vec::new();
+    for (mu, w) in gauss_legendre(m / 2 + 1) {
+        let s = (1.0 - mu * mu).sqrt();
+        for j in 0..m {
+            let p = uniform(j);
+            out.push(([s * p.cos(), s * p.sin(), mu], w * 2.0 * PI / m as f64));
+        }
+    }
+    out
+}
+
+/// Unit vectors completing `k` to an orthonormal frame (one in 2D, two in 3D).
+fn tangents(dim: usize, k: &[f64; 3]) -> [[f64; 3]; 2] {
+    if dim == 2 {
+        return [[-k[1], k[0], 0.0], [0.0; 3]];
+    }
+    let helper = if k[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let dot: f64 = (0..3).map(|i| helper[i] * k[i]).sum();
+    let mut t1 = [0.0; 3];
+    for i in 0..3 {
+        t1[i] = helper[i] - dot * k[i];
+    }
+    let len = t1.iter().map(|x| x * x).sum::<f64>().sqrt();
+    t1.iter_mut().for_each(|x| *x /= len);
+    let t2 = [
+        k[1] * t1[2] - k[2] * t1[1],
+        k[2] * t1[0] - k[0] * t1[2],
+        k[0] * t1[1] - k[1] * t1[0],
+    ];
+    [t1, t2]
+}
+
+/// The tensor product of a one-dimensional rule with itself, `dim` times (a 0-dimensional
+/// product is the single node of weight 1).
+fn product(rule: &[(f64, f64)], dim: usize) -> Vec<([f64; 3], f64)> {
+    let mut out = vec![([0.0; 3], 1.0)];
+    for axis in 0..dim {
+        out = out
+            .into_iter()
+            .flat_map(|(x, w)| {
+                rule.iter().map(move |&(xi, wi)| {
+                    let mut y = x;
+                    y[axis] = xi;
+                    (y, w * wi)
+                })
+            })
+            .collect();
+    }
+    out
+}
+
+/// The Gauss rule of the three-term recurrence `p_{k+1} = (x − a_k) p_k − b_k p_{k−1}` whose
+/// weight has total mass `mu0` (Golub & Welsch 1969).
+fn golub_welsch(a: &[f64], b: &[f64], mu0: f64) -> Vec<(f64, f64)> {
+    let n = a.len();
+    let mut jacobi = DMatrix::zeros(n, n);
+    for k in 0..n {
+        jacobi[(k, k)] = a[k];
+        if k + 1 < n {
+            let s = b[k + 1].sqrt();
+            jacobi[(k, k + 1)] = s;
+            jacobi[(k + 1, k)] = s;
+        }
+    }
+    let eig = jacobi.symmetric_eigen();
+    let mut rule: Vec<(f64, f64)> = (0..n)
+        .map(|k| (eig.eigenvalues[k], mu0 * eig.eigenvectors[(0, k)].powi(2)))
+        .collect();
+    rule.sort_by(|x, y| x.0.total_cmp(&y.0));
+    rule
+}
+
+/// Gauss–Hermite: weight `e^{−x²}` on the real line.
+fn gauss_hermite(n: usize) -> Vec<(f64, f64)> {
+    let b: Vec<f64> = (0..n).map(|k| k as f64 / 2.0).collect();
+    golub_welsch(&vec![0.0; n], &b, PI.sqrt())
+}
+
+/// Gauss–Legendre on `[−1, 1]`.
+fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    let b: Vec<f64> = (0..n)
+        .map(|k| {
+            let k = k as f64;
+            k * k / (4.0 * k * k - 1.0)
+        })
+        .collect();
+    golub_welsch(&vec![0.0; n], &b, 2.0)
+}
+
+/// Half-range Gauss–Hermite: weight `e^{−x²}` on `[0, ∞)`. Its recurrence has no closed form;
+/// it comes from the Stieltjes procedure on a fine discretization of the weight (composite
+/// Gauss–Legendre on `[0, 12]`, beyond which `e^{−x²}` is below 10⁻⁶²).
+fn half_range_hermite(n: usize) -> Vec<(f64, f64)> {
+    let (panels, per) = (48, 16);
+    let local = gauss_legendre(per);
+    let h = 12.0 / panels as f64;
+    let fine: Vec<(f64, f64)> = (0..panels)
+        .flat_map(|p| {
+            let mid = (p as f64 + 0.5) * h;
+            local
+                .iter()
+                .map(move |&(x, w)| {
+                    let x = mid + 0.5 * h * x;
+                    (x, 0.5 * h * w * (-x * x).exp())
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+    let mut prev = vec![0.0; fine.len()];
+    let mut cur = vec![1.0; fine.len()];
+    let mut norm_prev = 1.0;
+    for k in 0..n {
+        let norm: f64 = fine.iter().zip(&cur).map(|(&(_, w), p)| w * p * p).sum();
+        a[k] = fine
+            .iter()
+            .zip(&cur)
+            .map(|(&(x, w), p)| w * x * p * p)
+            .sum::<f64>()
+            / norm;
+        b[k] = if k == 0 { 0.0 } else { norm / norm_prev };
+        let next: Vec<f64> = fine
+            .iter()
+            .zip(cur.iter().zip(&prev))
+            .map(|(&(x, _), (p, q))| (x - a[k]) * p - b[k] * q)
+            .collect();
+        (prev, cur, norm_prev) = (cur, next, norm);
+    }
+    golub_welsch(&a, &b, PI.sqrt() / 2.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// ∫_0^∞ x^p e^{−x²} dx = Γ((p+1)/2)/2.
+    #[test]
+    fn the_rules_integrate_polynomials_exactly() {
+        let hr = half_range_hermite(6);
+        for p in 0..12 {
+            let exact = statrs::function::gamma::gamma((p as f64 + 1.0) / 2.0) / 2.0;
+            let got: f64 = hr.iter().map(|&(x, w)| w * x.powi(p)).sum();
+            assert!(
+                (got - exact).abs() < 1e-13 * exact,
+                "x^{p}: {got} vs {exact}"
+            );
+        }
+        let gh = gauss_hermite(6);
+        for p in (0..12).step_by(2) {
+            let exact = statrs::function::gamma::gamma((p as f64 + 1.0) / 2.0);
+            let got: f64 = gh.iter().map(|&(x, w)| w * x.powi(p)).sum();
+            assert!(
+                (got - exact).abs() < 1e-13 * exact,
+                "x^{p}: {got} vs {exact}"
+            );
+        }
+        let surface: f64 = directions(3, 16).iter().map(|(_, w)| w).sum();
+        assert!((surface - 4.0 * PI).abs() < 1e-12);
+    }
+}

@@ -246,3 +246,31 @@ fn states_that_no_distribution_has_are_named_errors() {
     .to_string();
     assert!(e.contains("restitution = 1.5"), "{e}");
 }
+
+/// Strumendo & Canu's Eq. 40: without gradients and without the terms quadratic in b, the
+/// balance χ_yy = 0 (and χ_zz = 0) of a layer whose temperature does not vary gives
+/// `b_yy = b_zz = −5(e − 1)/(6(e − 3))`, `b_xx = −2 b_yy`.
+#[test]
+fn the_papers_eq_40_is_the_linear_homogeneous_balance() {
+    for e in [0.5, 0.84, 0.95] {
+        let byy = -5.0 * (e - 1.0) / (6.0 * (e - 3.0));
+        // M_ii = T(1 + 2 b_ii).
+        let s = state(3, 0.2, -4.0 * byy, 2.0 * byy, 0.0, [0.0; 3]);
+        let g = grains(e);
+        let chi = closed_form(&s, &g, false).unwrap().second;
+        let scale = scale(&s, &g);
+        assert!(
+            chi[1][1].abs() < 1e-13 * scale,
+            "e = {e}: χ_yy = {}",
+            chi[1][1]
+        );
+        assert!(
+            chi[2][2].abs() < 1e-13 * scale,
+            "e = {e}: χ_zz = {}",
+            chi[2][2]
+        );
+        // The quadratic terms move it: the balance is then at another b_yy.
+        let quadratic = closed_form(&s, &g, true).unwrap().second;
+        assert!(quadratic[1][1].abs() > 1e-6 * scale);
+    }
+}

@@ -75,7 +75,7 @@ impl Budget {
 
     /// Adds the virial `v` (`[xx, xy, yy]`) of a contact to block `b`'s bins, each bin
     /// taking the share of the segment from height `y0` to `y1` that lies in it.
-    fn spread(&mut self, b: usize, y0: f64, y1: f64, v: [f64; 3]) {
+    pub(super) fn spread(&mut self, b: usize, y0: f64, y1: f64, v: [f64; 3]) {
         let (lo, hi) = (y0.min(y1), y0.max(y1));
         let first = (lo / self.bin).floor().max(0.0) as usize;
         let last = ((hi / self.bin).floor().max(0.0) as usize).min(self.bins.saturating_sub(1));

@@ -54,7 +54,7 @@ pub fn resume(
     start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
-pub(super) fn start(
+fn start(
     scene: &ChuteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
@@ -77,7 +77,7 @@ pub(super) fn start(
 }
 
 /// Area of a disk of diameter 1 centred at 0 below height `z`.
-pub(super) fn area_below(z: f64) -> f64 {
+fn area_below(z: f64) -> f64 {
     let z = z.clamp(-0.5, 0.5);
     0.25 * ((2.0 * z).asin() + std::f64::consts::FRAC_PI_2) + z * (0.25 - z * z).sqrt()
 }
@@ -86,7 +86,7 @@ pub(super) fn area_below(z: f64) -> f64 {
 /// checkpoint saves (with the engine's own checkpoint). The run draws random numbers only
 /// for its initial condition.
 #[derive(Serialize, Deserialize)]
-pub(super) struct Driver {
+struct Driver {
     /// Samples taken.
     sample: usize,
     /// Kinetic energy at the start.
@@ -110,7 +110,7 @@ pub(super) struct Driver {
     book: crate::runner::drive::Bookkeeping,
 }
 
-pub(super) fn run_with(
+fn run_with(
     scene: &ChuteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
@@ -263,7 +263,7 @@ pub(super) fn run_with(
 }
 
 /// A chute run's sampling and profile bins.
-pub(super) struct Plan {
+struct Plan {
     n: usize,
     /// Profile bin height and count.
     bin: f64,
@@ -279,7 +279,7 @@ pub(super) struct Plan {
 }
 
 /// A chute run in the run loop: stretches of one sample interval in time.
-pub(super) struct Stages<'a> {
+struct Stages<'a> {
     st: Driver,
     plan: Plan,
     progress: &'a mut dyn FnMut(f64, f64),

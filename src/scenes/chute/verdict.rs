@@ -212,7 +212,7 @@ pub(super) fn block_of(t: f64, w0: f64, w1: f64) -> Option<usize> {
     (t > w0 && t < w1).then(|| (((t - w0) / (w1 - w0) * BLOCKS as f64) as usize).min(BLOCKS - 1))
 }
 
-pub(super) fn nan_estimate() -> Estimate {
+fn nan_estimate() -> Estimate {
     Estimate {
         mean: f64::NAN,
         stderr: f64::NAN,

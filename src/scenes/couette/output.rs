@@ -104,7 +104,7 @@ pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<Stri
 }
 
 /// Pretty JSON of plain data (object-safe, so one closure serves every type).
-pub(super) trait ErasedJson {
+trait ErasedJson {
     fn pretty(&self) -> String;
 }
 

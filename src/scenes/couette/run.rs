@@ -54,7 +54,7 @@ pub fn resume(
     start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
-pub(super) fn start(
+fn start(
     scene: &CouetteScene,
     out: Option<&Path>,
     resume: Option<&Checkpoint>,
@@ -77,7 +77,7 @@ pub(super) fn start(
 }
 
 /// The keys of a Couette scene that collapse and stall advice names.
-pub(super) const REMEDY_KEYS: RemedyKeys = RemedyKeys {
+const REMEDY_KEYS: RemedyKeys = RemedyKeys {
     tc: "channel.tc",
     speed_threshold: Some("channel.g_min"),
     restitution: "channel.restitution",
@@ -87,7 +87,7 @@ pub(super) const REMEDY_KEYS: RemedyKeys = RemedyKeys {
 /// What a Couette run carries from one sample to the next besides the engine: what a
 /// checkpoint saves (with the engine's own checkpoint).
 #[derive(Serialize, Deserialize)]
-pub(super) struct Driver {
+struct Driver {
     /// Samples taken.
     sample: usize,
     series: Vec<WidthAverage>,
@@ -111,7 +111,7 @@ pub(super) struct Driver {
     book: crate::runner::drive::Bookkeeping,
 }
 
-pub(super) fn run_with(
+fn run_with(
     scene: &CouetteScene,
     checkpoints: Option<&Path>,
     resume: Option<&Checkpoint>,
@@ -333,7 +333,7 @@ pub(super) fn run_with(
 }
 
 /// A Couette run's geometry, sampling and what its measurements need.
-pub(super) struct Plan {
+struct Plan {
     strips: Strips,
     /// The strips inside the channel.
     in_channel: Vec<usize>,
@@ -355,7 +355,7 @@ pub(super) struct Plan {
 }
 
 /// A Couette run in the run loop: stretches of one sample interval in time.
-pub(super) struct Stages<'a> {
+struct Stages<'a> {
     st: Driver,
     flux: StripFlux,
     plan: Plan,

@@ -60,7 +60,7 @@ pub fn resume(
     start(scene, Some(out), Some(checkpoint), &mut (), progress)
 }
 
-pub(super) fn start(
+fn start(
     scene: &PeriodicScene,
     out: Option<&Path>,
     resume: Option<&crate::io::checkpoint::Checkpoint>,
@@ -98,14 +98,14 @@ pub(super) fn start(
 }
 
 /// The keys of a periodic or Lees–Edwards scene that collapse and stall advice names.
-pub(super) const REMEDY_KEYS: RemedyKeys = RemedyKeys {
+const REMEDY_KEYS: RemedyKeys = RemedyKeys {
     tc: "collision.tc",
     speed_threshold: Some("collision.g_min"),
     restitution: "collision.restitution",
     wall_restitution: None,
 };
 
-pub(super) struct Context<'a> {
+struct Context<'a> {
     scene: &'a PeriodicScene,
     out: Option<&'a Path>,
     resume: Option<&'a crate::io::checkpoint::Checkpoint>,
@@ -132,7 +132,7 @@ pub fn temperature_and_flatness<B: Boundary, L: CollisionLaw, C: Calendar>(
 /// Everything a periodic run carries from one stretch to the next besides the engine: what a
 /// checkpoint saves (with the engine's own checkpoint).
 #[derive(Serialize, Deserialize)]
-pub(super) struct Driver {
+struct Driver {
     phase: Phase,
     /// Sample intervals run in the sampling phase.
     sample: usize,
@@ -149,7 +149,7 @@ pub(super) struct Driver {
     book: crate::runner::drive::Bookkeeping,
 }
 
-pub(super) fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> {
+fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<PeriodicSummary> {
     let Context {
         scene,
         out,
@@ -334,14 +334,12 @@ pub(super) fn run_typed<B: Boundary>(ctx: Context, boundary: B) -> Result<Period
 }
 
 /// Whether `sim`'s disks are rough (hold spins).
-pub(super) fn is_rough<B: Boundary, L: CollisionLaw, C: Calendar>(
-    sim: &Simulation<B, L, C>,
-) -> bool {
+fn is_rough<B: Boundary, L: CollisionLaw, C: Calendar>(sim: &Simulation<B, L, C>) -> bool {
     sim.rotational_temperature().is_some()
 }
 
 /// `2 × collisions / n` of `sim`'s `n` disks: the periodic runs' clock.
-pub(super) fn collisions_per_particle<B: Boundary, L: CollisionLaw, C: Calendar>(
+fn collisions_per_particle<B: Boundary, L: CollisionLaw, C: Calendar>(
     sim: &Simulation<B, L, C>,
     n: usize,
 ) -> f64 {
@@ -349,7 +347,7 @@ pub(super) fn collisions_per_particle<B: Boundary, L: CollisionLaw, C: Calendar>
 }
 
 /// A periodic run's lengths, in collisions, and what its measurements need.
-pub(super) struct Plan {
+struct Plan {
     n: usize,
     /// Collisions per sample interval.
     interval: u64,
@@ -366,7 +364,7 @@ pub(super) struct Plan {
 }
 
 /// A periodic run in the run loop: elastic phase, transient, then sampling stretches.
-pub(super) struct Stages<'a> {
+struct Stages<'a> {
     st: Driver,
     law: AnyLaw,
     /// The scene's tangential rule (the elastic phase runs smooth).

@@ -315,12 +315,7 @@ impl Recorder {
     }
 
     /// Field, profile and series plots from the last snapshot; returns the plots' notes.
-    pub(super) fn plot(
-        &self,
-        cols: &[(&str, Vec<f64>)],
-        ts: &[f64],
-        width: usize,
-    ) -> Result<Vec<String>> {
+    fn plot(&self, cols: &[(&str, Vec<f64>)], ts: &[f64], width: usize) -> Result<Vec<String>> {
         let d = &self.dir;
         let mut notes = Vec::new();
         // `finish` calls this only with at least one snapshot.

@@ -21,7 +21,7 @@ pub struct ChuteSample {
 }
 
 /// Profiles against height over the window: pooled means, errors from the spread of
-/// [`BLOCKS`] sub-windows.
+/// [`BLOCKS`](super::scene::BLOCKS) sub-windows.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct HeightProfile {
     /// Bin centres (in `D`, above the bumps' centre line).

@@ -8,7 +8,7 @@ use std::path::Path;
 
 /// Writes `summary.json`, `series.npy` (`[t/t_r, w/w_s, S_yx*, S_yy*, wall S_yx*, u_w/u_s]`),
 /// `profile.json`, `tracers.npy`, `intruder.npy`, `cycle.npy` and PNG plots into `dir`;
-/// then, if the run is complete, removes the checkpoints [`run`] wrote in `dir`.
+/// then, if the run is complete, removes the checkpoints [`run`](super::run()) wrote in `dir`.
 pub fn write(out: &CouetteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let json = |name: &str, v: String| crate::io::write_atomic(&dir.join(name), v.as_bytes());

@@ -10,17 +10,23 @@
 //!
 //! with `g = c₁ − c₂`, `k` the unit vector from disk 1 to disk 2 at contact, and
 //! `c₁′ = c₁ − ½(1+e)(g·k)k`, `c₂′ = c₂ + ½(1+e)(g·k)k`. For `ψ = m C_i C_j` it is the
-//! collisional rate of change of `ρ⟨C_i C_j⟩` per unit volume (area in 2D). Here the state is
-//! homogeneous (no gradients of `n`, `u`, `T` or `b`): [`source`] integrates the definition
-//! numerically, [`closed_form`] evaluates the closed form derived in the manual's physics
-//! chapter; the tests hold one against the other.
+//! collisional rate of change of `ρ⟨C_i C_j⟩` per unit volume (area in 2D). For a homogeneous
+//! state [`source`] integrates the definition numerically and [`closed_form`] evaluates the
+//! closed form derived in the manual's physics chapter; the tests hold one against the other.
+//! [`source_at`] adds the terms linear in the gradients of `n`, `u` and `M` (the paper's
+//! Eq. 22 and, each particle's fluctuation measured from the mean velocity at its own centre,
+//! Eq. A7). [`chute`] solves the paper's steady chute flow (Eqs. 34–39) with the closure of
+//! its third moments (Eqs. 25–33).
 
+pub mod chute;
 mod closed;
+pub mod experiments;
 mod quadrature;
 mod shear;
+mod table;
 
 pub use closed::closed_form;
-pub use quadrature::source;
+pub use quadrature::{source, source_at};
 pub use shear::{Shear, simple_shear};
 
 use crate::error::{Error, Result};
@@ -58,8 +64,14 @@ pub struct Options {
     /// Keep the terms quadratic in `b` of the product `f(c₁) f(c₂)` (the paper keeps them).
     pub quadratic: bool,
     /// Nodes of each one-dimensional rule of the quadrature (velocities and angles); the
-    /// default integrates a homogeneous state's source exactly, up to round-off.
+    /// default integrates the source exactly, up to round-off, with or without gradients.
     pub nodes: usize,
+    /// Keep the terms linear in the gradients (the product of the two particles'
+    /// distributions linearised about the contact point, the paper's Eq. 22).
+    pub gradients: bool,
+    /// With gradients: measure each particle's fluctuation from the mean velocity at its own
+    /// centre (the paper's Eq. A7), not at the contact point.
+    pub own_centre: bool,
 }
 
 impl Default for Options {
@@ -67,8 +79,49 @@ impl Default for Options {
         Options {
             quadratic: true,
             nodes: 5,
+            gradients: true,
+            own_centre: true,
         }
     }
+}
+
+/// Gradients of the local fields at the contact point: `∂/∂r_l` along axis `l` (the leading
+/// `dim` entries are used).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Gradients {
+    /// `∂n/∂r_l`.
+    pub density: [f64; 3],
+    /// `∂u_i/∂r_l` as `velocity[i][l]`.
+    pub velocity: [[f64; 3]; 3],
+    /// `∂M_ij/∂r_l` as `moments[i][j][l]` (symmetric in `i, j`).
+    pub moments: [[[f64; 3]; 3]; 3],
+}
+
+/// Checks that the gradients are finite and those of `M` symmetric.
+pub(crate) fn check_gradients(g: &Gradients, d: usize) -> Result<()> {
+    let bad = |m: String| Err(Error::Input(format!("moment source: {m}")));
+    for l in 0..d {
+        if !g.density[l].is_finite() {
+            return bad(format!("∂n/∂r_{l} = {} is not finite", g.density[l]));
+        }
+        for i in 0..d {
+            if !g.velocity[i][l].is_finite() {
+                return bad(format!(
+                    "∂u_{i}/∂r_{l} = {} is not finite",
+                    g.velocity[i][l]
+                ));
+            }
+            for j in 0..d {
+                let (a, b) = (g.moments[i][j][l], g.moments[j][i][l]);
+                if !a.is_finite() || (a - b).abs() > 1e-12 * (a.abs() + b.abs()) {
+                    return bad(format!(
+                        "∂M_{i}{j}/∂r_{l} = {a} (∂M_{j}{i}/∂r_{l} = {b}): finite and symmetric"
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The collisional sources of a state.

@@ -7,18 +7,92 @@
 //! its tangential parts on full-range ones. Everything else in the integrand is a polynomial,
 //! which these rules integrate exactly once they have enough nodes.
 
-use super::{Checked, Grains, Options, Source, State, check};
+use super::{Checked, Gradients, Grains, Options, Source, State, check};
 use crate::error::Result;
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
 
-/// The source of `state`, integrated from the definition (the module's doc).
+/// The source of `state`, integrated from the definition (the module's doc), without
+/// gradients.
 pub fn source(state: &State, grains: &Grains, options: &Options) -> Result<Source> {
+    Ok(integrate(state, grains, options, &[])?.0)
+}
+
+/// The source of `state` with the gradients of its fields at the contact point: the
+/// homogeneous part of [`source`] plus the terms linear in the gradients (the product
+/// `f(c₁, r − Dk/2) f(c₂, r + Dk/2)` linearised in space and, with
+/// [`Options::own_centre`], each particle's fluctuation measured from the mean velocity at
+/// its own centre). With [`Options::gradients`] off, the gradients are left out.
+pub fn source_at(
+    state: &State,
+    gradients: &Gradients,
+    grains: &Grains,
+    options: &Options,
+) -> Result<Source> {
+    if !options.gradients {
+        return source(state, grains, options);
+    }
+    let (mut whole, linear) = integrate(state, grains, options, std::slice::from_ref(gradients))?;
+    for i in 0..3 {
+        for j in 0..3 {
+            whole.second[i][j] += linear[0][i][j];
+        }
+    }
+    Ok(whole)
+}
+
+/// One gradient set seen along a contact direction `k`: the directional derivatives
+/// `(k·∇)` of `n`, `u`, `T` and `A`.
+struct Along {
+    density: f64,
+    velocity: [f64; 3],
+    temperature: f64,
+    a: [[f64; 3]; 3],
+}
+
+fn along(g: &Gradients, k: &[f64; 3], d: usize, t: f64, a: &[[f64; 3]; 3]) -> Along {
+    let dot = |v: &[f64; 3]| (0..d).map(|l| k[l] * v[l]).sum::<f64>();
+    let mut m = [[0.0; 3]; 3];
+    let mut velocity = [0.0; 3];
+    for i in 0..d {
+        velocity[i] = dot(&g.velocity[i]);
+        for j in 0..d {
+            m[i][j] = dot(&g.moments[i][j]);
+        }
+    }
+    let temperature = (0..d).map(|i| m[i][i]).sum::<f64>() / d as f64;
+    // A = (M − T I)/T²: its derivative is (M' − T' I)/T² − 2 T' A / T.
+    let mut da = [[0.0; 3]; 3];
+    for i in 0..d {
+        for j in 0..d {
+            let delta = if i == j { temperature } else { 0.0 };
+            da[i][j] = (m[i][j] - delta) / (t * t) - 2.0 * temperature * a[i][j] / t;
+        }
+    }
+    Along {
+        density: dot(&g.density),
+        velocity,
+        temperature,
+        a: da,
+    }
+}
+
+/// The homogeneous source of `state` and, for each of `gradients`, the part of `χ(m C_i C_j)`
+/// linear in it, in one pass over the nodes (they share the collision rule and the weights).
+pub(crate) fn integrate(
+    state: &State,
+    grains: &Grains,
+    options: &Options,
+    gradients: &[Gradients],
+) -> Result<(Source, Vec<[[f64; 3]; 3]>)> {
     let Checked {
         dim: d,
         temperature: t,
         a,
     } = check(state, grains)?;
+    for g in gradients {
+        super::check_gradients(g, d)?;
+    }
     let n = options.nodes.clamp(2, 40);
     let full = gauss_hermite(n);
     let half = half_range_hermite(n);
@@ -26,24 +100,26 @@ pub fn source(state: &State, grains: &Grains, options: &Options) -> Result<Sourc
     let (st, g_scale) = (t.sqrt(), 2.0 * t.sqrt());
     let norm = PI.powi(-(d as i32)); // π^{−d/2} for V and for G
     let pref = grains.g0 * state.density.powi(2) * grains.diameter.powi(d as i32 - 1) / 2.0;
-    let factor = |c: &[f64; 3]| {
+    let half_d = 0.5 * grains.diameter;
+    let quad = |c: &[f64; 3], m: &[[f64; 3]; 3]| {
         let mut h = 0.0;
         for i in 0..d {
             for j in 0..d {
-                h += c[i] * a[i][j] * c[j];
+                h += c[i] * m[i][j] * c[j];
             }
         }
-        0.5 * h
+        h
     };
     let u = state.velocity;
     let velocity_nodes = product(&full, d);
     let tangential_nodes = product(&full, d - 1);
     // Sums of sums (each velocity node's terms, then each direction's), so that the millions
     // of terms of a 3D integral lose no more than a few digits to round-off.
-    let mut total = Sums::default();
+    let mut total = Sums::new(gradients.len());
     for (k, wk) in directions(d, 2 * n + 4) {
-        let mut direction = Sums::default();
+        let mut direction = Sums::new(gradients.len());
         let frame = tangents(d, &k);
+        let alongs: Vec<Along> = gradients.iter().map(|g| along(g, &k, d, t, &a)).collect();
         for &(xn, wn) in &half {
             for (xt, wt) in &tangential_nodes {
                 let mut g = [0.0; 3];
@@ -53,46 +129,92 @@ pub fn source(state: &State, grains: &Grains, options: &Options) -> Result<Sourc
                 }
                 let gk = g_scale * xn;
                 let w_g = wn * wt * gk;
-                let mut node = Sums::default();
+                let mut node = Sums::new(gradients.len());
                 for (y, wy) in &velocity_nodes {
-                    // The pair's velocities in the lab, and their fluctuations C = c − u.
+                    // The pair's velocities in the lab, the collision rule on them, and the
+                    // fluctuations C = c − u about the mean velocity at the contact point.
                     let mut c1 = [0.0; 3];
                     let mut c2 = [0.0; 3];
                     for i in 0..d {
                         c1[i] = u[i] + st * y[i] + 0.5 * g[i];
                         c2[i] = u[i] + st * y[i] - 0.5 * g[i];
                     }
-                    let fluct = |c: &[f64; 3]| {
-                        let mut out = [0.0; 3];
-                        for i in 0..d {
-                            out[i] = c[i] - u[i];
-                        }
-                        out
-                    };
-                    let (h1, h2) = (factor(&fluct(&c1)), factor(&fluct(&c2)));
+                    let gk: f64 = (0..d).map(|i| (c1[i] - c2[i]) * k[i]).sum();
+                    let mut c1p = [0.0; 3];
+                    let mut c2p = [0.0; 3];
+                    for i in 0..d {
+                        c1p[i] = c1[i] - alpha * gk * k[i] - u[i];
+                        c2p[i] = c2[i] + alpha * gk * k[i] - u[i];
+                        c1[i] -= u[i];
+                        c2[i] -= u[i];
+                    }
+                    let (h1, h2) = (0.5 * quad(&c1, &a), 0.5 * quad(&c2, &a));
                     let f = if options.quadratic {
                         (1.0 + h1) * (1.0 + h2)
                     } else {
                         1.0 + h1 + h2
                     };
-                    let w = w_g * wy * f;
-                    node.rate += w;
-                    // The collision rule on the lab velocities, then ψ of the fluctuations.
-                    let gk: f64 = (0..d).map(|i| (c1[i] - c2[i]) * k[i]).sum();
-                    let mut c1p = c1;
-                    let mut c2p = c2;
+                    let w = w_g * wy;
+                    node.rate += w * f;
+                    let mut delta = [[0.0; 3]; 3];
                     for i in 0..d {
-                        c1p[i] -= alpha * gk * k[i];
-                        c2p[i] += alpha * gk * k[i];
-                    }
-                    let (c1, c2, c1p, c2p) = (fluct(&c1), fluct(&c2), fluct(&c1p), fluct(&c2p));
-                    for i in 0..d {
-                        node.momentum[i] += w * (c1p[i] + c2p[i] - c1[i] - c2[i]);
+                        node.momentum[i] += w * f * (c1p[i] + c2p[i] - c1[i] - c2[i]);
                         for j in 0..d {
-                            node.second[i][j] += w
-                                * (c1p[i] * c1p[j] + c2p[i] * c2p[j]
-                                    - c1[i] * c1[j]
-                                    - c2[i] * c2[j]);
+                            delta[i][j] =
+                                c1p[i] * c1p[j] + c2p[i] * c2p[j] - c1[i] * c1[j] - c2[i] * c2[j];
+                        }
+                    }
+                    for i in 0..d {
+                        for j in 0..d {
+                            node.second[i][j] += w * f * delta[i][j];
+                        }
+                    }
+                    for (s, g) in alongs.iter().enumerate() {
+                        // (k·∇) ln(n φ_T) and (k·∇) h of each particle: particle 1 sits at
+                        // r − Dk/2, particle 2 at r + Dk/2.
+                        let log = |c: &[f64; 3]| {
+                            let c2: f64 = (0..d).map(|i| c[i] * c[i]).sum();
+                            let cu: f64 = (0..d).map(|i| c[i] * g.velocity[i]).sum();
+                            g.density / state.density - d as f64 * g.temperature / (2.0 * t)
+                                + c2 * g.temperature / (2.0 * t * t)
+                                + cu / t
+                        };
+                        let hermite = |c: &[f64; 3]| {
+                            let mut cau = 0.0;
+                            for i in 0..d {
+                                for j in 0..d {
+                                    cau += c[i] * a[i][j] * g.velocity[j];
+                                }
+                            }
+                            0.5 * quad(c, &g.a) - cau
+                        };
+                        let (e1, e2) = (log(&c1), log(&c2));
+                        let (k1, k2) = (hermite(&c1), hermite(&c2));
+                        let shape = if options.quadratic {
+                            (1.0 + h1) * (1.0 + h2) * (e2 - e1) + (1.0 + h1) * k2 - (1.0 + h2) * k1
+                        } else {
+                            (1.0 + h1 + h2) * (e2 - e1) + k2 - k1
+                        };
+                        let out = &mut node.linear[s];
+                        for i in 0..d {
+                            for j in 0..d {
+                                out[i][j] += w * half_d * shape * delta[i][j];
+                            }
+                        }
+                        if options.own_centre {
+                            // C₁ = c₁ − u(r − Dk/2) = C₁ + δ, C₂ = C₂ − δ, δ = (D/2)(k·∇)u:
+                            // Δ(C_iC_j) gains −2α(g·k)(δ_i k_j + k_i δ_j), exactly.
+                            for i in 0..d {
+                                for j in 0..d {
+                                    out[i][j] -= w
+                                        * f
+                                        * 2.0
+                                        * alpha
+                                        * gk
+                                        * half_d
+                                        * (g.velocity[i] * k[j] + k[i] * g.velocity[j]);
+                                }
+                            }
                         }
                     }
                 }
@@ -109,24 +231,43 @@ pub fn source(state: &State, grains: &Grains, options: &Options) -> Result<Sourc
     };
     source.second.iter_mut().flatten().for_each(|v| *v *= scale);
     source.momentum.iter_mut().for_each(|v| *v *= scale);
-    Ok(source)
+    let mut linear = total.linear;
+    linear
+        .iter_mut()
+        .flatten()
+        .flatten()
+        .for_each(|v| *v *= scale);
+    Ok((source, linear))
 }
 
-/// Partial sums of the integrals: the collision rate, `Δ(C_i)` and `Δ(C_i C_j)`.
-#[derive(Default)]
+/// Partial sums of the integrals: the collision rate, `Δ(C_i C_j)` and its parts linear in
+/// each gradient set.
 struct Sums {
     rate: f64,
     momentum: [f64; 3],
     second: [[f64; 3]; 3],
+    linear: Vec<[[f64; 3]; 3]>,
 }
 
 impl Sums {
+    fn new(gradients: usize) -> Self {
+        Sums {
+            rate: 0.0,
+            momentum: [0.0; 3],
+            second: [[0.0; 3]; 3],
+            linear: vec![[[0.0; 3]; 3]; gradients],
+        }
+    }
+
     fn add(&mut self, other: &Sums, weight: f64) {
         self.rate += weight * other.rate;
         for i in 0..3 {
             self.momentum[i] += weight * other.momentum[i];
             for j in 0..3 {
                 self.second[i][j] += weight * other.second[i][j];
+                for (mine, theirs) in self.linear.iter_mut().zip(&other.linear) {
+                    mine[i][j] += weight * theirs[i][j];
+                }
             }
         }
     }

@@ -427,6 +427,157 @@ fn half_range_hermite(n: usize) -> Vec<(f64, f64)> {
 mod tests {
     use super::*;
 
+    /// The source of the pair product taken whole, not linearised: particle 1's distribution
+    /// is the state at `r − εDk/2`, particle 2's at `r + εDk/2` (fields extrapolated linearly
+    /// with `gradients`), each fluctuation about its own centre's mean velocity (or, without
+    /// `own_centre`, the contact point's). 2D, fine rules about the contact point's
+    /// Maxwellian: the Gaussian ratios make the integrand smooth but not polynomial.
+    fn two_centres(
+        state: &State,
+        gradients: &Gradients,
+        grains: &Grains,
+        own_centre: bool,
+        eps: f64,
+    ) -> [[f64; 3]; 3] {
+        let d = 2;
+        let n_nodes = 14;
+        let full = gauss_hermite(n_nodes);
+        let half = half_range_hermite(n_nodes);
+        let t = (state.moments[0][0] + state.moments[1][1]) / 2.0;
+        let (st, g_scale) = (t.sqrt(), 2.0 * t.sqrt());
+        let alpha = 0.5 * (1.0 + grains.restitution);
+        let dia = grains.diameter;
+        let mut out = [[0.0; 3]; 3];
+        for (k, wk) in directions(d, 40) {
+            let t1 = [-k[1], k[0], 0.0];
+            // The two centres' states: fields at ∓ εD k/2.
+            let at = |sign: f64| {
+                let s = sign * eps * 0.5 * dia;
+                let dot = |v: &[f64; 3]| k[0] * v[0] + k[1] * v[1];
+                let n = state.density + s * dot(&gradients.density);
+                let u = [
+                    state.velocity[0] + s * dot(&gradients.velocity[0]),
+                    state.velocity[1] + s * dot(&gradients.velocity[1]),
+                ];
+                let mut m = [[0.0; 2]; 2];
+                for i in 0..2 {
+                    for j in 0..2 {
+                        m[i][j] = state.moments[i][j] + s * dot(&gradients.moments[i][j]);
+                    }
+                }
+                (n, u, m)
+            };
+            let (one, two) = (at(-1.0), at(1.0));
+            // f(c)/(n φ_T(c − u_contact)) for a centre's state.
+            let ratio = |(n, u, m): &(f64, [f64; 2], [[f64; 2]; 2]), c: &[f64; 2]| {
+                let ta = (m[0][0] + m[1][1]) / 2.0;
+                let cc = [c[0] - u[0], c[1] - u[1]];
+                let c0 = [c[0] - state.velocity[0], c[1] - state.velocity[1]];
+                let mut h = 0.0;
+                for i in 0..2 {
+                    for j in 0..2 {
+                        let delta = if i == j { ta } else { 0.0 };
+                        h += cc[i] * (m[i][j] - delta) / (ta * ta) * cc[j];
+                    }
+                }
+                let r2 = cc[0] * cc[0] + cc[1] * cc[1];
+                let r0 = c0[0] * c0[0] + c0[1] * c0[1];
+                n / state.density
+                    * (t / ta)
+                    * (-r2 / (2.0 * ta) + r0 / (2.0 * t)).exp()
+                    * (1.0 + 0.5 * h)
+            };
+            for &(xn, wn) in &half {
+                for &(xt, wt) in &full {
+                    let g = [
+                        g_scale * (xn * k[0] + xt * t1[0]),
+                        g_scale * (xn * k[1] + xt * t1[1]),
+                    ];
+                    let gk = g_scale * xn;
+                    for &(y0, w0) in &full {
+                        for &(y1, w1) in &full {
+                            let v = [state.velocity[0] + st * y0, state.velocity[1] + st * y1];
+                            let c1 = [v[0] + 0.5 * g[0], v[1] + 0.5 * g[1]];
+                            let c2 = [v[0] - 0.5 * g[0], v[1] - 0.5 * g[1]];
+                            let w =
+                                wk * wn * wt * w0 * w1 * gk * ratio(&one, &c1) * ratio(&two, &c2);
+                            let (u1, u2) = if own_centre {
+                                (one.1, two.1)
+                            } else {
+                                let u = [state.velocity[0], state.velocity[1]];
+                                (u, u)
+                            };
+                            for i in 0..2 {
+                                for j in 0..2 {
+                                    let p = |c: &[f64; 2], u: &[f64; 2], s: f64| {
+                                        (c[i] - u[i] + s * alpha * gk * k[i])
+                                            * (c[j] - u[j] + s * alpha * gk * k[j])
+                                    };
+                                    out[i][j] += w
+                                        * (p(&c1, &u1, -1.0) + p(&c2, &u2, 1.0)
+                                            - p(&c1, &u1, 0.0)
+                                            - p(&c2, &u2, 0.0));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let scale = grains.mass * grains.g0 * state.density.powi(2) * dia / 2.0 / PI.powi(2);
+        out.iter_mut().flatten().for_each(|v| *v *= scale);
+        out
+    }
+
+    /// The gradient terms are the derivative of the two-centre source at zero separation: an
+    /// independent check of the linearisation (the log-derivatives of `n φ_T`, the derivative
+    /// of `A` and the own-centre shift). Central differences at ε = 10⁻³ err by ~ε².
+    #[test]
+    fn the_gradient_terms_are_the_derivative_of_the_two_centre_source() {
+        let state = State {
+            dim: 2,
+            density: 0.4,
+            velocity: [0.3, -0.1, 0.0],
+            moments: [[1.3, -0.25, 0.0], [-0.25, 0.8, 0.0], [0.0; 3]],
+        };
+        let mut g = Gradients::default();
+        g.density = [-0.2, 0.15, 0.0];
+        g.velocity[0] = [0.1, 0.7, 0.0];
+        g.velocity[1] = [-0.2, 0.05, 0.0];
+        g.moments[0][0] = [0.1, -0.3, 0.0];
+        g.moments[1][1] = [0.2, 0.1, 0.0];
+        g.moments[0][1] = [-0.05, 0.12, 0.0];
+        g.moments[1][0] = g.moments[0][1];
+        let grains = Grains {
+            diameter: 1.2,
+            mass: 1.0,
+            restitution: 0.7,
+            g0: 1.0,
+        };
+        let scale = state.density.powi(2) * grains.diameter;
+        for own_centre in [true, false] {
+            let options = Options {
+                own_centre,
+                ..Options::default()
+            };
+            let (_, linear) =
+                integrate(&state, &grains, &options, std::slice::from_ref(&g)).unwrap();
+            let eps = 1e-3;
+            let plus = two_centres(&state, &g, &grains, own_centre, eps);
+            let minus = two_centres(&state, &g, &grains, own_centre, -eps);
+            for i in 0..2 {
+                for j in 0..2 {
+                    let derivative = (plus[i][j] - minus[i][j]) / (2.0 * eps);
+                    assert!(
+                        (derivative - linear[0][i][j]).abs() < 1e-6 * scale,
+                        "own centre {own_centre}, χ_{i}{j}: linear part {} vs two-centre derivative {derivative}",
+                        linear[0][i][j]
+                    );
+                }
+            }
+        }
+    }
+
     /// ∫_0^∞ x^p e^{−x²} dx = Γ((p+1)/2)/2.
     #[test]
     fn the_rules_integrate_polynomials_exactly() {

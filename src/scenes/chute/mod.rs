@@ -5,6 +5,7 @@
 //! diameter `D`, its mass, and `g`; times in `√(D/g)`, speeds in `√(gD)`, temperatures in `gD`.
 
 mod budget;
+pub mod moments;
 mod output;
 mod profiles;
 pub mod run;

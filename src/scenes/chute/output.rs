@@ -3,6 +3,7 @@
 use super::summary::ChuteRunOutput;
 use crate::error::{Error, Result};
 use crate::measure::stats::Estimate;
+use crate::theory::moments::chute::ChuteProfile;
 use std::path::Path;
 
 /// Writes `summary.json`, `series.csv`, `profile.csv` and (with `plots`) `profile.png` and
@@ -53,6 +54,35 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
     if rough {
         s.push_str(",spin,spin_err,rotational_temperature,rotational_temperature_err");
     }
+    // The method of moments' prediction at the bin centres (empty outside its heights).
+    let base = out
+        .summary
+        .moments
+        .as_ref()
+        .map_or(f64::NAN, |m| m.base_height);
+    let theory = |j: usize, v: &dyn Fn(&ChuteProfile) -> &Vec<f64>| -> f64 {
+        out.theory.as_ref().map_or(f64::NAN, |t| {
+            let h = p.y[j] - base;
+            match t.y.windows(2).position(|w| w[0] <= h && h <= w[1]) {
+                Some(i) => {
+                    let (a, b) = (v(t)[i], v(t)[i + 1]);
+                    a + (h - t.y[i]) / (t.y[i + 1] - t.y[i]) * (b - a)
+                }
+                None => f64::NAN,
+            }
+        })
+    };
+    type Column = fn(&ChuteProfile) -> &Vec<f64>;
+    let predicted: [(&str, Column); 5] = [
+        ("moments_solid_fraction", |t| &t.solid_fraction),
+        ("moments_velocity_x", |t| &t.velocity),
+        ("moments_temperature", |t| &t.temperature),
+        ("moments_anisotropy", |t| &t.anisotropy),
+        ("moments_b_xy", |t| &t.b_xy),
+    ];
+    for (name, _) in &predicted {
+        let _ = write!(s, ",{name}");
+    }
     s.push('\n');
     for j in 0..p.y.len() {
         let cols = [
@@ -79,6 +109,14 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
         if rough {
             for c in [&p.spin[j], &p.rotational_temperature[j]] {
                 let _ = write!(s, ",{},{}", c.mean, c.stderr);
+            }
+        }
+        for (_, column) in &predicted {
+            let v = theory(j, column);
+            if v.is_finite() {
+                let _ = write!(s, ",{v}");
+            } else {
+                s.push(',');
             }
         }
         s.push('\n');
@@ -108,17 +146,32 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
             name: name.into(),
             ..flip(v)
         };
+        let mut drawn = vec![
+            named("solid fraction ν", &p.solid_fraction),
+            named("u_x", &p.velocity_x),
+            named("T", &p.temperature),
+            named("M_yy/M_xx", &p.anisotropy),
+        ];
+        if let Some(t) = &out.theory {
+            let line = |name: &str, v: &[f64]| {
+                Series::line(
+                    name,
+                    t.y.iter().zip(v).map(|(y, v)| (y + base, *v)).collect(),
+                )
+            };
+            drawn.extend([
+                line("moments: ν", &t.solid_fraction),
+                line("moments: u_x", &t.velocity),
+                line("moments: T", &t.temperature),
+                line("moments: M_yy/M_xx", &t.anisotropy),
+            ]);
+        }
         notes.extend(lines(
             &dir.join("profile.png"),
             &format!("{}: profiles against height", out.summary.run.scene),
             "y / D",
             "ν, u_x/√(gD), T/(gD), M_yy/M_xx",
-            &[
-                named("solid fraction ν", &p.solid_fraction),
-                named("u_x", &p.velocity_x),
-                named("T", &p.temperature),
-                named("M_yy/M_xx", &p.anisotropy),
-            ],
+            &drawn,
         )?);
         notes.extend(lines(
             &dir.join("series.png"),

@@ -255,10 +255,18 @@ fn run_with(
             .warnings
             .push("stopped early: the summary covers the samples taken".into());
     }
+    let (block, theory) = super::moments::beside(
+        &profile,
+        scene.chute.angle,
+        scene.chute.restitution,
+        summary.height_at_0_1,
+    );
+    summary.moments = Some(block);
     Ok(ChuteRunOutput {
         summary,
         series: st.series,
         profile,
+        theory,
     })
 }
 

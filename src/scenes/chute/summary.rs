@@ -121,6 +121,10 @@ pub struct ChuteSummary {
     /// the height above, and the velocity scale `√(gD)` (m/s); absent where ν never falls
     /// through 0.1.
     pub si: Option<[f64; 3]>,
+    /// The method of moments (2D) from the run's state where the solid fraction falls
+    /// through 0.1, beside the run's profiles above it.
+    #[serde(default)]
+    pub moments: Option<super::moments::MomentsBlock>,
 }
 
 /// A chute run's outputs.
@@ -132,4 +136,7 @@ pub struct ChuteRunOutput {
     pub series: Vec<ChuteSample>,
     /// Profiles against height over the window.
     pub profile: HeightProfile,
+    /// The method of moments' profiles above the boundary height (heights from there), if
+    /// the run has a layer that dilute.
+    pub theory: Option<crate::theory::moments::chute::ChuteProfile>,
 }

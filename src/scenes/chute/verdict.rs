@@ -205,6 +205,7 @@ pub(super) fn summarize(
             f64::NAN
         },
         si,
+        moments: None,
     }
 }
 

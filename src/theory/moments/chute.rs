@@ -18,7 +18,7 @@
 use super::Options;
 use super::table::Table;
 use crate::error::{Error, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// How the collision interval `τ` of the closure is computed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -65,7 +65,7 @@ impl Default for ChuteOptions {
 }
 
 /// The state at the boundary height `y_b`, where the integration starts.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Base {
     /// Solid fraction: area fraction of disks in 2D, volume fraction of spheres in 3D.
     pub solid_fraction: f64,
@@ -98,7 +98,7 @@ pub struct ChuteProblem {
 }
 
 /// Where and why the integration stopped.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Stop {
     /// `b_xy` reached 0 (the shear stress vanishes: the velocity's maximum, the paper's top of
@@ -384,18 +384,48 @@ impl ChuteProblem {
     /// the height is reached. Errors name the condition and the height where the profile
     /// leaves the realizable states.
     pub fn solve(&self, options: &ChuteOptions) -> Result<ChuteProfile> {
-        self.validate(options)?;
-        let d = self.dim;
-        let model = Model {
-            problem: self,
-            options,
-            table: Table::new(d, self.restitution, &options.source)?,
+        match self.integrate(options) {
+            (Some(profile), None) => Ok(profile),
+            (_, Some(e)) => Err(e),
+            (None, None) => unreachable!("an integration ends with a profile or an error"),
+        }
+    }
+
+    /// [`ChuteProblem::solve`], keeping the profile up to where it failed: the profile (if
+    /// it has a step) and the error (if any).
+    pub fn integrate(&self, options: &ChuteOptions) -> (Option<ChuteProfile>, Option<Error>) {
+        let model = match self.validate(options).and_then(|()| {
+            Ok(Model {
+                problem: self,
+                options,
+                table: Table::new(self.dim, self.restitution, &options.source)?,
+            })
+        }) {
+            Ok(m) => m,
+            Err(e) => return (None, Some(e)),
         };
+        let b_xy = self.base.b_xy.unwrap_or_else(|| self.zero_load_b_xy());
+        let mut profile = ChuteProfile {
+            base_b_xy: b_xy,
+            ..ChuteProfile::default()
+        };
+        let failure = self.steps(&model, options, &mut profile).err();
+        let profile = (profile.y.len() >= 2).then_some(profile);
+        (profile, failure)
+    }
+
+    fn steps(
+        &self,
+        model: &Model,
+        options: &ChuteOptions,
+        profile: &mut ChuteProfile,
+    ) -> Result<()> {
+        let d = self.dim;
         let b = &self.base;
         let t = b.temperature;
         let diag = [b.b_xx, b.b_yy, -b.b_xx - b.b_yy];
         let m: Vec<f64> = (0..d).map(|i| t * (1.0 + 2.0 * diag[i])).collect();
-        let b_xy = b.b_xy.unwrap_or_else(|| self.zero_load_b_xy());
+        let b_xy = profile.base_b_xy;
         let pi = std::f64::consts::PI;
         let n = b.solid_fraction / if d == 2 { pi / 4.0 } else { pi / 6.0 };
         let mut x: Y = vec![0.0; 4 + 2 * d];
@@ -405,10 +435,6 @@ impl ChuteProblem {
         x[2 + 2 * d] = b.velocity;
         let h = options.step;
         let steps = (self.height / h).ceil() as usize;
-        let mut profile = ChuteProfile {
-            base_b_xy: b_xy,
-            ..ChuteProfile::default()
-        };
         let (s, c) = self.angle.sin_cos();
         let record = |p: &mut ChuteProfile, y: f64, x: &Y, local: &Local| {
             let m = &x[2 + d..2 + 2 * d];
@@ -431,7 +457,7 @@ impl ChuteProblem {
             p.mass = x[3 + 2 * d];
         };
         let (_, local) = model.rate(0.0, &x)?;
-        record(&mut profile, 0.0, &x, &local);
+        record(profile, 0.0, &x, &local);
         let n0 = local.n;
         let axpy =
             |x: &Y, k: &Y, a: f64| -> Y { x.iter().zip(k).map(|(p, q)| p + a * q).collect() };
@@ -448,23 +474,23 @@ impl ChuteProblem {
                 // The shear stress vanishes inside this step: end on the crossing, found by
                 // linear interpolation of P_xy (a shorter last step).
                 let f = x[1] / (x[1] - next[1]);
-                let end = axpy(&x, &next.iter().zip(&x).map(|(a, b)| a - b).collect(), f);
+                let end: Y = x.iter().zip(&next).map(|(a, b)| a + f * (b - a)).collect();
                 let end_y = y + f * h;
                 if let Ok((_, local)) = model.rate(end_y, &end) {
-                    record(&mut profile, end_y, &end, &local);
+                    record(profile, end_y, &end, &local);
                 }
                 profile.stop = Some(Stop::ShearFree);
-                return Ok(profile);
+                return Ok(());
             }
             x = next;
             let (_, local) = model.rate(y + h, &x)?;
-            record(&mut profile, y + h, &x, &local);
+            record(profile, y + h, &x, &local);
             if local.n < 1e-6 * n0 {
                 profile.stop = Some(Stop::Empty);
-                return Ok(profile);
+                return Ok(());
             }
         }
         profile.stop = Some(Stop::Height);
-        Ok(profile)
+        Ok(())
     }
 }

@@ -1,0 +1,195 @@
+//! The method of moments beside a chute run: the 2D theory integrated up from the run's own state where its solid fraction falls to 0.1, and the prediction against the run's profiles.
+
+use super::summary::HeightProfile;
+use crate::measure::stats::Estimate;
+use crate::theory::moments::chute::{Base, ChuteOptions, ChuteProblem, ChuteProfile, Stop};
+use serde::{Deserialize, Serialize};
+
+/// Heights above the boundary height where the prediction is set beside the run (in `D`).
+const HEIGHTS: [f64; 5] = [0.5, 1.0, 2.0, 4.0, 8.0];
+
+/// The prediction and the run at one height.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MomentsPoint {
+    /// Height (in `D`, the run's).
+    pub y: f64,
+    /// The theory's solid fraction, `u_x`, `T` and `M_yy/M_xx`.
+    pub predicted: [f64; 4],
+    /// The run's (interpolated between bin centres, with the larger of the two bins' errors).
+    pub measured: [Estimate; 4],
+}
+
+/// The `moments` block of a chute summary (see [`crate::theory::moments::chute`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MomentsBlock {
+    /// `"solved"`, or why there is no prediction (no layer as dilute as 0.1, or the profile left
+    /// the realizable states: the height and the condition).
+    pub status: String,
+    /// The boundary height `y_b`, where the run's solid fraction falls through 0.1.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub base_height: f64,
+    /// The boundary state taken from the run there: its solid fraction, `T`, `u_x` and
+    /// `b_yy` (from `M_yy/M_xx`, `b_xx = −b_yy`); gradients of `T` and `b` zero (as the paper
+    /// takes them), and `b_xy` with no load on the layer's top (the run has none).
+    pub base: Option<Base>,
+    /// `b_xy` used at `y_b`, `−tan θ (1 + 2b_yy)`.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub base_b_xy: f64,
+    /// The run's kinetic `b_xy = M_xy/T` at `y_b` (its collisional stress carries the rest of
+    /// the weight above).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub measured_b_xy: f64,
+    /// Where the integration ended (2 `D` above the run's top, the highest bin with solid
+    /// fraction above 10⁻³, unless the layer empties or leaves the realizable states first).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub top: f64,
+    /// Why the integration stopped there.
+    pub stop: Option<Stop>,
+    /// Disks per unit length above `y_b`: the theory's `P_yy(y_b)/(g cos θ)` and the run's.
+    pub load: [f64; 2],
+    /// The prediction beside the run at 0.5, 1, 2, 4 and 8 `D` above `y_b` (where the run has
+    /// disks).
+    pub points: Vec<MomentsPoint>,
+    /// Wall seconds the theory took.
+    pub seconds: f64,
+}
+
+impl MomentsBlock {
+    fn without(status: String) -> Self {
+        MomentsBlock {
+            status,
+            base_height: f64::NAN,
+            base: None,
+            base_b_xy: f64::NAN,
+            measured_b_xy: f64::NAN,
+            top: f64::NAN,
+            stop: None,
+            load: [f64::NAN; 2],
+            points: Vec::new(),
+            seconds: 0.0,
+        }
+    }
+}
+
+/// Linear interpolation of `v` (on the bin centres `y`) at height `at`, errors the larger of
+/// the two neighbours'; `None` outside the bins or next to a bin without data.
+fn lerp(y: &[f64], v: &[Estimate], at: f64) -> Option<Estimate> {
+    let j = y.windows(2).position(|w| w[0] <= at && at <= w[1])?;
+    let f = (at - y[j]) / (y[j + 1] - y[j]);
+    let (a, b) = (&v[j], &v[j + 1]);
+    let mean = a.mean + f * (b.mean - a.mean);
+    mean.is_finite().then(|| Estimate {
+        mean,
+        stderr: a.stderr.max(b.stderr),
+        ..*a
+    })
+}
+
+fn lerp_plain(y: &[f64], v: &[f64], at: f64) -> f64 {
+    match y.windows(2).position(|w| w[0] <= at && at <= w[1]) {
+        Some(j) => v[j] + (at - y[j]) / (y[j + 1] - y[j]) * (v[j + 1] - v[j]),
+        None => f64::NAN,
+    }
+}
+
+/// The prediction for a run of slope `angle` and restitution `restitution`: the block, and
+/// the predicted profile (heights above `y_b`) if there is one.
+pub(super) fn beside(
+    profile: &HeightProfile,
+    angle: f64,
+    restitution: f64,
+    base_height: f64,
+) -> (MomentsBlock, Option<ChuteProfile>) {
+    let start = std::time::Instant::now();
+    if !base_height.is_finite() {
+        return (
+            MomentsBlock::without(
+                "no prediction: the run has no layer where the solid fraction falls through 0.1"
+                    .into(),
+            ),
+            None,
+        );
+    }
+    let y = &profile.y;
+    let at = |v: &[Estimate]| lerp(y, v, base_height).map(|e| e.mean);
+    let (Some(t), Some(u), Some(a), Some(mxy)) = (
+        at(&profile.temperature),
+        at(&profile.velocity_x),
+        at(&profile.anisotropy),
+        at(&profile.m_xy),
+    ) else {
+        return (
+            MomentsBlock::without(
+                "no prediction: the profile has gaps at the boundary height".into(),
+            ),
+            None,
+        );
+    };
+    let b_yy = (a - 1.0) / (2.0 * (1.0 + a));
+    let reach = profile
+        .solid_fraction
+        .iter()
+        .rposition(|e| e.mean > 1e-3)
+        .map_or(base_height, |j| y[j]);
+    let problem = ChuteProblem {
+        dim: 2,
+        angle,
+        restitution,
+        base: Base {
+            solid_fraction: 0.1,
+            temperature: t,
+            velocity: u,
+            b_xx: -b_yy,
+            b_yy,
+            b_xy: None,
+        },
+        height: (reach - base_height).max(0.0) + 2.0,
+    };
+    let options = ChuteOptions {
+        step: 0.02,
+        ..ChuteOptions::default()
+    };
+    let mut block = MomentsBlock::without(String::new());
+    block.base_height = base_height;
+    block.base = Some(problem.base);
+    block.base_b_xy = problem.zero_load_b_xy();
+    block.measured_b_xy = mxy / t;
+    block.load[1] = lerp_plain(y, &profile.load, base_height);
+    let (solution, failure) = problem.integrate(&options);
+    block.status = match &failure {
+        None => "solved".into(),
+        Some(e) => format!("solved up to the height where {e}"),
+    };
+    let Some(solution) = solution else {
+        block.seconds = start.elapsed().as_secs_f64();
+        return (block, None);
+    };
+    block.top = base_height + solution.top;
+    block.stop = solution.stop;
+    block.load[0] = solution.normal_integral[0] / angle.cos();
+    for dy in HEIGHTS {
+        let h = base_height + dy;
+        let theory = |v: &[f64]| lerp_plain(&solution.y, v, dy);
+        let predicted = [
+            theory(&solution.solid_fraction),
+            theory(&solution.velocity),
+            theory(&solution.temperature),
+            theory(&solution.anisotropy),
+        ];
+        let measured = [
+            lerp(y, &profile.solid_fraction, h),
+            lerp(y, &profile.velocity_x, h),
+            lerp(y, &profile.temperature, h),
+            lerp(y, &profile.anisotropy, h),
+        ];
+        if predicted.iter().all(|v| v.is_finite()) && measured.iter().all(Option::is_some) {
+            block.points.push(MomentsPoint {
+                y: h,
+                predicted,
+                measured: measured.map(|m| m.expect("checked above")),
+            });
+        }
+    }
+    block.seconds = start.elapsed().as_secs_f64();
+    (block, Some(solution))
+}

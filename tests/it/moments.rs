@@ -274,3 +274,155 @@ fn the_papers_eq_40_is_the_linear_homogeneous_balance() {
         assert!(quadratic[1][1].abs() > 1e-6 * scale);
     }
 }
+
+mod chute {
+    //! The steady chute of the method of moments: its first integrals, its convergence in
+    //! step and quadrature, the paper's statements about its 3D profiles, and bad input.
+    use granular_edmd::theory::moments::Options;
+    use granular_edmd::theory::moments::chute::{ChuteOptions, ChuteProfile, Stop};
+    use granular_edmd::theory::moments::experiments::Experiment;
+
+    fn options(step: f64, nodes: usize) -> ChuteOptions {
+        ChuteOptions {
+            step,
+            source: Options {
+                nodes,
+                ..Options::default()
+            },
+            ..ChuteOptions::default()
+        }
+    }
+
+    /// The value of a profile's column at height `y` (a multiple of every step used).
+    fn at(p: &ChuteProfile, column: &[f64], y: f64) -> f64 {
+        let j =
+            p.y.iter()
+                .position(|v| (v - y).abs() < 1e-9)
+                .expect("a step lands there");
+        column[j]
+    }
+
+    /// `P_yy + g cos θ ∫ρ` and `P_xy − g sin θ ∫ρ` are linear invariants of the system, which
+    /// Runge–Kutta keeps to round-off; with no load on the top, `P_xy = −tan θ P_yy` at every
+    /// height.
+    #[test]
+    fn the_momentum_balances_first_integrals_hold_at_every_height() {
+        for ex in Experiment::ALL {
+            let mut problem = ex.setup(2).problem;
+            for b_xy in [problem.base.b_xy, None] {
+                problem.base.b_xy = b_xy;
+                // In 2D without a load on the top the disks' anisotropy reverses upward until
+                // M_xy² = tan²θ M_yy² exceeds M_xx M_yy: the profile up to there.
+                let (p, failure) = problem.integrate(&ChuteOptions::default());
+                let p = p.unwrap();
+                if let Some(e) = failure {
+                    assert!(
+                        b_xy.is_none() && e.to_string().contains("not positive definite"),
+                        "{e}"
+                    );
+                }
+                assert!(p.y.len() > 50, "{ex:?}: {} steps", p.y.len());
+                for (name, v) in [("normal", &p.normal_integral), ("shear", &p.shear_integral)] {
+                    let scale = p.normal_integral[0];
+                    let drift = v.iter().map(|x| (x - v[0]).abs()).fold(0.0, f64::max);
+                    assert!(drift < 1e-12 * scale, "{ex:?} {name}: drift {drift:e}");
+                }
+                if b_xy.is_none() {
+                    let tan = problem.angle.tan();
+                    for (j, &s) in p.shear_integral.iter().enumerate() {
+                        let ratio = (s + tan * p.normal_integral[j]).abs();
+                        assert!(ratio < 1e-12 * p.normal_integral[0]);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Fourth-order Runge–Kutta: halving the step divides the error by ~16; the quadrature's
+    /// rules are exact at 5 nodes, so 7 change nothing beyond round-off.
+    #[test]
+    fn the_profiles_converge_in_step_and_do_not_depend_on_the_quadrature() {
+        let problem = Experiment::Drake.setup(2).problem;
+        let solve = |step: f64, nodes: usize| problem.solve(&options(step, nodes)).unwrap();
+        let (coarse, mid, fine) = (solve(0.2, 5), solve(0.1, 5), solve(0.05, 5));
+        for y in [1.0, 2.0, 4.0] {
+            for (name, get) in [
+                (
+                    "u",
+                    (|p: &ChuteProfile| p.velocity.clone()) as fn(&ChuteProfile) -> Vec<f64>,
+                ),
+                ("T", |p| p.temperature.clone()),
+                ("M_yy/M_xx", |p| p.anisotropy.clone()),
+            ] {
+                let (a, b, c) = (
+                    at(&coarse, &get(&coarse), y),
+                    at(&mid, &get(&mid), y),
+                    at(&fine, &get(&fine), y),
+                );
+                let ratio = (a - b) / (b - c);
+                assert!(
+                    (8.0..32.0).contains(&ratio),
+                    "{name} at y = {y}: error ratio {ratio} ({a}, {b}, {c})"
+                );
+            }
+        }
+        let more = solve(0.1, 7);
+        for (a, b) in mid.temperature.iter().zip(&more.temperature) {
+            assert!((a - b).abs() < 1e-10 * a, "nodes 5 vs 7: {a} vs {b}");
+        }
+    }
+
+    /// Strumendo & Canu's statements about their Fig. 9–14 (spheres, Azanza's Table I):
+    /// solid fraction falling, velocity rising to a maximum where `b_xy` reaches zero, `T`
+    /// nearly constant, `M_yy < T < M_xx`, and `b_xy` near the elementary `b_xy*` (Eq. 45).
+    #[test]
+    fn the_papers_3d_chute_has_the_profiles_it_describes() {
+        let setup = Experiment::Azanza.setup(3);
+        let p = setup.problem.solve(&ChuteOptions::default()).unwrap();
+        assert_eq!(p.stop, Some(Stop::ShearFree));
+        let k = p.y.len();
+        for j in 1..k {
+            assert!(p.solid_fraction[j] < p.solid_fraction[j - 1]);
+            assert!(p.velocity[j] >= p.velocity[j - 1]);
+            assert!(p.b_xy[j] > p.b_xy[j - 1]);
+            assert!(p.m_yy[j] < p.temperature[j] && p.temperature[j] < p.m_xx[j]);
+        }
+        let t0 = p.temperature[0];
+        for t in &p.temperature {
+            assert!((t / t0 - 1.0).abs() < 0.1, "T {t} against {t0} at the base");
+        }
+        for j in 0..k - 1 {
+            let ratio = p.b_xy_star[j] / p.b_xy[j];
+            assert!(
+                (0.8..1.2).contains(&ratio),
+                "b_xy*/b_xy = {ratio} at {}",
+                p.y[j]
+            );
+        }
+    }
+
+    #[test]
+    fn unrealizable_boundaries_and_bad_values_are_named_errors() {
+        let base = Experiment::Azanza.setup(2).problem;
+        let cases: Vec<(
+            Box<dyn Fn(&mut granular_edmd::theory::moments::chute::ChuteProblem)>,
+            &str,
+        )> = vec![
+            (
+                Box::new(|p| p.base.b_xy = Some(-2.0)),
+                "not positive definite",
+            ),
+            (Box::new(|p| p.base.solid_fraction = 0.95), "solid fraction"),
+            (Box::new(|p| p.base.b_xx = 0.3), "b_xx + b_yy = 0"),
+            (Box::new(|p| p.base.temperature = f64::NAN), "temperature"),
+            (Box::new(|p| p.angle = 0.0), "angle"),
+            (Box::new(|p| p.dim = 4), "dimension"),
+        ];
+        for (change, needle) in cases {
+            let mut p = base;
+            change(&mut p);
+            let e = p.solve(&ChuteOptions::default()).unwrap_err().to_string();
+            assert!(e.contains(needle), "{needle}: {e}");
+        }
+    }
+}

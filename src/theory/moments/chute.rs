@@ -459,24 +459,27 @@ impl ChuteProblem {
         let (_, local) = model.rate(0.0, &x)?;
         record(profile, 0.0, &x, &local);
         let n0 = local.n;
-        let axpy =
-            |x: &Y, k: &Y, a: f64| -> Y { x.iter().zip(k).map(|(p, q)| p + a * q).collect() };
+        let rk4 = |x: &Y, y: f64, h: f64| -> Result<Y> {
+            let axpy = |k: &Y, a: f64| -> Y { x.iter().zip(k).map(|(p, q)| p + a * q).collect() };
+            let (k1, _) = model.rate(y, x)?;
+            let (k2, _) = model.rate(y + 0.5 * h, &axpy(&k1, 0.5 * h))?;
+            let (k3, _) = model.rate(y + 0.5 * h, &axpy(&k2, 0.5 * h))?;
+            let (k4, _) = model.rate(y + h, &axpy(&k3, h))?;
+            Ok((0..x.len())
+                .map(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+                .collect())
+        };
         for step in 0..steps {
             let y = step as f64 * h;
-            let (k1, _) = model.rate(y, &x)?;
-            let (k2, _) = model.rate(y + 0.5 * h, &axpy(&x, &k1, 0.5 * h))?;
-            let (k3, _) = model.rate(y + 0.5 * h, &axpy(&x, &k2, 0.5 * h))?;
-            let (k4, _) = model.rate(y + h, &axpy(&x, &k3, h))?;
-            let next: Y = (0..x.len())
-                .map(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
-                .collect();
+            let next = rk4(&x, y, h)?;
             if b_xy < 0.0 && next[1] >= 0.0 {
-                // The shear stress vanishes inside this step: end on the crossing, found by
-                // linear interpolation of P_xy (a shorter last step).
+                // The shear stress vanishes inside this step: end on the crossing, a shorter
+                // last step to where P_xy, interpolated linearly, is 0.
                 let f = x[1] / (x[1] - next[1]);
-                let end: Y = x.iter().zip(&next).map(|(a, b)| a + f * (b - a)).collect();
                 let end_y = y + f * h;
-                if let Ok((_, local)) = model.rate(end_y, &end) {
+                if let Ok(end) = rk4(&x, y, f * h)
+                    && let Ok((_, local)) = model.rate(end_y, &end)
+                {
                     record(profile, end_y, &end, &local);
                 }
                 profile.stop = Some(Stop::ShearFree);

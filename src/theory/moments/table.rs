@@ -125,10 +125,7 @@ impl Table {
             out
         };
         let parts = 4 + p;
-        let mut values = vec![[const { Vec::new() }; OUTPUTS]; parts];
-        let mut rates = Vec::new();
-        let mut rows = Vec::new();
-        for z in &design {
+        let evaluate = |z: &Vec<f64>| {
             let b = b_matrix(dim, z);
             let mut m = [[0.0; 3]; 3];
             for i in 0..dim {
@@ -142,8 +139,22 @@ impl Table {
                 velocity: [0.0; 3],
                 moments: m,
             };
-            let (whole, linear) = integrate(&state, &grains, options, &gradients(&m))?;
-            let pick = |s: &[[f64; 3]; 3]| [s[0][0], s[1][1], s[2][2], s[0][1]];
+            integrate(&state, &grains, options, &gradients(&m))
+        };
+        // The design's points are independent integrals (3D: ~10⁶ nodes each).
+        #[cfg(feature = "parallel")]
+        let sources: Vec<_> = {
+            use rayon::prelude::*;
+            design.par_iter().map(evaluate).collect()
+        };
+        #[cfg(not(feature = "parallel"))]
+        let sources: Vec<_> = design.iter().map(evaluate).collect();
+        let mut values = vec![[const { Vec::new() }; OUTPUTS]; parts];
+        let mut rates = Vec::new();
+        let rows: Vec<Vec<f64>> = design.iter().map(|z| monomials(z)).collect();
+        let pick = |s: &[[f64; 3]; 3]| [s[0][0], s[1][1], s[2][2], s[0][1]];
+        for result in sources {
+            let (whole, linear) = result?;
             for (o, v) in pick(&whole.second).into_iter().enumerate() {
                 values[0][o].push(v);
             }
@@ -153,7 +164,6 @@ impl Table {
                 }
             }
             rates.push(whole.collision_rate);
-            rows.push(monomials(z));
         }
         let k = rows.len();
         let vandermonde = DMatrix::from_fn(k, k, |r, c| rows[r][c]);

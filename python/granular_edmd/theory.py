@@ -61,3 +61,33 @@ def moment_source(dim, restitution, density, diameter, M, mass=1.0, g0=1.0):
     return _core.moment_source(
         int(dim), float(restitution), float(density), float(diameter), m, float(mass), float(g0)
     )
+
+
+def chute_moments(experiment=None, dim=3, **kwargs):
+    """Strumendo & Canu's method of moments for the steady, fully developed dilute chute
+    (Phys. Rev. E 66, 041304 (2002), Eqs. 34–39), integrated upward from a boundary height
+    ``y_b``: a dict of numpy arrays (one entry per Runge–Kutta step) and the scalars of the
+    solution.
+
+    Units: the grain diameter D, gravity g and the grain mass; heights ``y`` from ``y_b``.
+    ``experiment`` ("azanza" or "drake") takes the boundary values, slope and restitution of
+    the paper's Tables I–II (and adds ``diameter_m``, ``gravity`` and ``base_height`` = y_b/D
+    to turn them into SI); keyword arguments override them or, without an experiment, give
+    them all: ``angle`` (rad), ``restitution``, ``solid_fraction`` (volume fraction in 3D,
+    area fraction in 2D), ``temperature`` (gD), ``velocity`` (√(gD)), ``b_xx``, ``b_yy``
+    (``b_xx = −b_yy`` in 2D), ``b_xy`` (or ``zero_load=True``: ``−tan θ (1 + 2 b_yy)``, no load
+    on the top). Options: ``height`` (30 D), ``step`` (0.02 D), ``k_bar`` (1), ``interval``
+    ("truncated", "maxwellian" or "enskog"), ``gradients``, ``own_centre`` and ``quadratic``
+    (all True, the paper's choices).
+
+    Arrays: ``y``, ``solid_fraction``, ``velocity``, ``temperature``, ``m_xx``, ``m_yy``,
+    ``m_zz``, ``m_xy``, ``b_xy``, ``b_xy_star`` (Eq. 45), ``anisotropy`` (M_yy/M_xx),
+    ``heat_flux``, ``normal_integral`` and ``shear_integral`` (the momentum balances' first
+    integrals). Scalars: ``stop`` ("shear_free": b_xy reached 0; "empty"; "height"), ``top``,
+    ``base_b_xy``, ``mass`` (grains per unit area above y_b). A profile that leaves the
+    realizable states raises ``ValueError`` naming the height and the condition.
+    """
+    import numpy as np
+
+    raw = json.loads(_core.chute_moments(experiment, int(dim), **kwargs))
+    return {k: (np.asarray(v, dtype=np.float64) if isinstance(v, list) else v) for k, v in raw.items()}

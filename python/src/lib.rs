@@ -99,6 +99,7 @@ pub(crate) fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(haff_rate, m)?)?;
     m.add_function(wrap_pyfunction!(shear_state, m)?)?;
     m.add_function(wrap_pyfunction!(moment_source, m)?)?;
+    m.add_function(wrap_pyfunction!(chute_moments, m)?)?;
     let py = m.py();
     m.add("SceneError", py.get_type::<SceneError>())?;
     m.add("CheckpointError", py.get_type::<CheckpointError>())?;

@@ -105,3 +105,104 @@ pub(crate) fn moment_source<'py>(
     let out = numpy::ndarray::Array2::from_shape_fn((dim, dim), |(i, j)| chi.second[i][j]);
     Ok(out.to_pyarray(py))
 }
+
+/// The method of moments' steady dilute chute (Strumendo & Canu Eqs. 34–39) as JSON: the
+/// profiles of `granular_edmd::theory::moments::chute`, in units of the grain diameter and
+/// gravity. With `experiment` ("azanza" or "drake") the boundary values, slope and
+/// restitution are the paper's Tables I–II, and the given ones override them.
+#[pyfunction]
+#[pyo3(signature = (experiment=None, dim=3, angle=None, restitution=None, solid_fraction=None, temperature=None, velocity=None, b_xx=None, b_yy=None, b_xy=None, zero_load=false, height=30.0, step=0.02, k_bar=1.0, interval="truncated", gradients=true, own_centre=true, quadratic=true))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn chute_moments(
+    experiment: Option<&str>,
+    dim: usize,
+    angle: Option<f64>,
+    restitution: Option<f64>,
+    solid_fraction: Option<f64>,
+    temperature: Option<f64>,
+    velocity: Option<f64>,
+    b_xx: Option<f64>,
+    b_yy: Option<f64>,
+    b_xy: Option<f64>,
+    zero_load: bool,
+    height: f64,
+    step: f64,
+    k_bar: f64,
+    interval: &str,
+    gradients: bool,
+    own_centre: bool,
+    quadratic: bool,
+) -> PyResult<String> {
+    use granular_edmd::theory::moments::chute::{Base, ChuteOptions, ChuteProblem, Interval};
+    use granular_edmd::theory::moments::experiments::Experiment;
+    let value = |e: String| pyo3::exceptions::PyValueError::new_err(e);
+    let setup = experiment
+        .map(Experiment::parse)
+        .transpose()
+        .map_err(|e| value(e.to_string()))?
+        .map(|e| e.setup(dim));
+    let need = |given: Option<f64>, from: Option<f64>, name: &str| {
+        given
+            .or(from)
+            .ok_or_else(|| value(format!("chute_moments: give {name} (or an experiment)")))
+    };
+    let p = setup.map(|s| s.problem);
+    let b = p.map(|p| p.base);
+    let mut problem = ChuteProblem {
+        dim,
+        angle: need(angle, p.map(|p| p.angle), "angle")?,
+        restitution: need(restitution, p.map(|p| p.restitution), "restitution")?,
+        base: Base {
+            solid_fraction: need(
+                solid_fraction,
+                b.map(|b| b.solid_fraction),
+                "solid_fraction",
+            )?,
+            temperature: need(temperature, b.map(|b| b.temperature), "temperature")?,
+            velocity: need(velocity, b.map(|b| b.velocity), "velocity")?,
+            b_yy: need(b_yy, b.map(|b| b.b_yy), "b_yy")?,
+            b_xx: 0.0,
+            b_xy: b_xy.or(b.and_then(|b| b.b_xy)),
+        },
+        height,
+    };
+    problem.base.b_xx = b_xx.or(b.map(|b| b.b_xx)).unwrap_or(if dim == 2 {
+        -problem.base.b_yy
+    } else {
+        f64::NAN
+    });
+    if !problem.base.b_xx.is_finite() {
+        return Err(value(
+            "chute_moments: give b_xx (or an experiment) in 3D".into(),
+        ));
+    }
+    if zero_load {
+        problem.base.b_xy = None;
+    }
+    let mut options = ChuteOptions {
+        interval: match interval {
+            "truncated" => Interval::Truncated,
+            "maxwellian" => Interval::Maxwellian,
+            "enskog" => Interval::Enskog,
+            v => {
+                return Err(value(format!(
+                    "interval '{v}': truncated, maxwellian or enskog"
+                )));
+            }
+        },
+        k_bar,
+        step,
+        ..ChuteOptions::default()
+    };
+    options.source.gradients = gradients;
+    options.source.own_centre = own_centre;
+    options.source.quadratic = quadratic;
+    let profile = problem.solve(&options).map_err(|e| value(e.to_string()))?;
+    let mut json = serde_json::to_value(&profile).expect("plain data");
+    if let Some(s) = setup {
+        json["diameter_m"] = s.diameter.into();
+        json["gravity"] = s.gravity.into();
+        json["base_height"] = s.base_height.into();
+    }
+    Ok(json.to_string())
+}

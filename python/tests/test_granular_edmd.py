@@ -349,3 +349,21 @@ def test_moment_source_of_a_maxwellian_is_the_dissipation_and_bad_moments_are_er
         ge.theory.moment_source(2, 0.9, n, d, np.array([[1.0, 2.0], [2.0, 1.0]]))
     with pytest.raises(ValueError, match="expected"):
         ge.theory.moment_source(3, 0.9, n, d, np.eye(2))
+
+
+def test_chute_moments_reproduces_the_papers_azanza_profile_and_names_bad_input():
+    p = ge.theory.chute_moments("azanza", dim=3)
+    assert p["stop"] == "shear_free"
+    y, nu, u = p["y"], p["solid_fraction"], p["velocity"]
+    assert y.shape == nu.shape == u.shape and y[0] == 0.0
+    # Table I's boundary values (in D and g: T = 0.145 m²/s² / (g · 3 mm)).
+    assert abs(nu[0] - 0.027) < 1e-12 and abs(p["temperature"][0] * 9.81 * 3e-3 - 0.145) < 1e-12
+    assert np.all(np.diff(nu) < 0) and np.all(np.diff(u) >= 0)
+    # The first integrals of the momentum balances hold to round-off.
+    for k in ("normal_integral", "shear_integral"):
+        assert np.ptp(p[k]) < 1e-12 * p["normal_integral"][0]
+    assert abs(p["b_xy"][-1]) < 1e-6
+    with pytest.raises(ValueError, match="not positive definite"):
+        ge.theory.chute_moments("azanza", dim=2, b_xy=-2.0)
+    with pytest.raises(ValueError, match="give angle"):
+        ge.theory.chute_moments(dim=2)

@@ -35,6 +35,12 @@ pub(crate) struct Budget {
     /// Per block, per bin: `Σ r_a J n_b` for `[xx, xy, yy]`, spread along the line of centres
     /// (for base contacts: from the contact point to the disk's centre).
     pub(crate) collisional: Vec<Vec<[f64; 3]>>,
+    /// Per block, per bin of the contact point: the disk–disk collisions' changes of the
+    /// pair's `v_x², v_y², v_x v_y` (lab frame) and their virials `c_y J_x`, `c_y J_y` (which
+    /// turn the lab changes into those of the fluctuations about each disk's own mean
+    /// velocity; see [`super::profiles`]).
+    #[serde(default)]
+    pub(crate) sources: Vec<Vec<[f64; 5]>>,
 }
 
 impl Budget {
@@ -59,6 +65,7 @@ impl Budget {
             bins,
             block: None,
             collisional: vec![vec![[0.0; 3]; bins]; blocks],
+            sources: vec![vec![[0.0; 5]; bins]; blocks],
         }
     }
 
@@ -123,6 +130,19 @@ impl Observer for Budget {
             let v = [c[0] * j[0], c[1] * j[0], c[1] * j[1]];
             let y0 = r.position_i[1];
             self.spread(b, y0, y0 + c[1], v);
+            // The pair's change of v v: v_j' = v_j + J, v_i' = v_i − J (unit masses).
+            let yc = y0 + 0.5 * c[1];
+            let k = (yc / self.bin).floor();
+            if k >= 0.0 && (k as usize) < self.bins {
+                let [vi, vj] = r.velocities_before;
+                let g = [vj[0] - vi[0], vj[1] - vi[1]];
+                let s = &mut self.sources[b][k as usize];
+                s[0] += 2.0 * g[0] * j[0] + 2.0 * j[0] * j[0];
+                s[1] += 2.0 * g[1] * j[1] + 2.0 * j[1] * j[1];
+                s[2] += g[0] * j[1] + g[1] * j[0] + 2.0 * j[0] * j[1];
+                s[3] += c[1] * j[0];
+                s[4] += c[1] * j[1];
+            }
         }
     }
 

@@ -50,7 +50,11 @@ pub struct MomentsBlock {
     /// The prediction beside the run at 0.5, 1, 2, 4 and 8 `D` above `y_b` (where the run has
     /// disks).
     pub points: Vec<MomentsPoint>,
-    /// Wall seconds the theory took.
+    /// The closure against the run's own collisions and third moments, in the upper layer at
+    /// the bins nearest to solid fractions 0.3, 0.2, 0.1, 0.05 and 0.02.
+    #[serde(default)]
+    pub closure: Vec<ClosurePoint>,
+    /// Wall seconds the theory took (the profile and the closure).
     pub seconds: f64,
 }
 
@@ -66,6 +70,7 @@ impl MomentsBlock {
             stop: None,
             load: [f64::NAN; 2],
             points: Vec::new(),
+            closure: Vec::new(),
             seconds: 0.0,
         }
     }
@@ -192,4 +197,134 @@ pub(super) fn beside(
     }
     block.seconds = start.elapsed().as_secs_f64();
     (block, Some(solution))
+}
+
+/// The closure at one bin: what the run measured beside what the method of moments gives at
+/// the run's own local state there.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClosurePoint {
+    /// Bin centre (in `D`).
+    pub y: f64,
+    /// The run's solid fraction there.
+    pub solid_fraction: f64,
+    /// The measured collisional source `χ(m C_i C_j)`, `[xx, yy, xy]` (per unit area and time).
+    pub source: [Estimate; 3],
+    /// The source of the truncated Hermite distribution with the bin's `n`, `M`, `g₀` and
+    /// gradients (quadrature, gradient terms and own-centre fluctuations on).
+    pub source_model: [f64; 3],
+    /// The measured third moments `[M_yxx, M_yyy]`.
+    pub third_moments: [Estimate; 2],
+    /// The elementary closure's `−K̄ τ M_yy ∂M_ii/∂y` (`K̄` = 1, `τ` of the truncated
+    /// distribution, dilute) with the bin's measured gradients.
+    pub third_moments_model: [f64; 2],
+}
+
+/// The model's source `[xx, yy, xy]` and third moments `[M_yxx, M_yyy]` at every bin of the
+/// profile (restitution `e`, unit diameter and mass), from the bin's measured state and
+/// central differences of its neighbours; `NaN` where a neighbour has no data or the state is
+/// not realizable.
+pub(super) fn closure_model(profile: &HeightProfile, e: f64) -> Vec<[f64; 5]> {
+    use crate::theory::moments::{Gradients, Grains, Options, State, source, source_at};
+    let bins = profile.y.len();
+    let density = |j: usize| profile.kinetic_stress[j][2].mean / profile.m_yy[j].mean;
+    let field = |j: usize| -> [f64; 6] {
+        [
+            density(j),
+            profile.velocity_x[j].mean,
+            profile.velocity_y[j].mean,
+            profile.m_xx[j].mean,
+            profile.m_yy[j].mean,
+            profile.m_xy[j].mean,
+        ]
+    };
+    (0..bins)
+        .map(|j| {
+            let nan = [f64::NAN; 5];
+            if j == 0 || j + 1 >= bins {
+                return nan;
+            }
+            let (a, c, b) = (field(j - 1), field(j), field(j + 1));
+            if a.iter().chain(&b).chain(&c).any(|v| !v.is_finite()) {
+                return nan;
+            }
+            let h = profile.y[j + 1] - profile.y[j - 1];
+            let d: Vec<f64> = (0..6).map(|k| (b[k] - a[k]) / h).collect();
+            let state = State {
+                dim: 2,
+                density: c[0],
+                velocity: [c[1], c[2], 0.0],
+                moments: [[c[3], c[5], 0.0], [c[5], c[4], 0.0], [0.0; 3]],
+            };
+            let mut g = Gradients::default();
+            g.density[1] = d[0];
+            g.velocity[0][1] = d[1];
+            g.velocity[1][1] = d[2];
+            g.moments[0][0][1] = d[3];
+            g.moments[1][1][1] = d[4];
+            g.moments[0][1][1] = d[5];
+            g.moments[1][0][1] = d[5];
+            let nu = profile.solid_fraction[j].mean;
+            let grains = Grains {
+                diameter: 1.0,
+                mass: 1.0,
+                restitution: e,
+                g0: crate::theory::chi(nu),
+            };
+            let options = Options::default();
+            let (Ok(chi), Ok(dilute)) = (
+                source_at(&state, &g, &grains, &options),
+                source(&state, &Grains { g0: 1.0, ..grains }, &options),
+            ) else {
+                return nan;
+            };
+            let tau = dilute.collision_interval(c[0]);
+            [
+                chi.second[0][0],
+                chi.second[1][1],
+                chi.second[0][1],
+                -tau * c[4] * d[3],
+                -tau * c[4] * d[4],
+            ]
+        })
+        .collect()
+}
+
+/// Solid fractions of the upper layer where the closure is shown in the summary.
+const CLOSURE_AT: [f64; 5] = [0.3, 0.2, 0.1, 0.05, 0.02];
+
+/// The bins nearest to [`CLOSURE_AT`] above the solid fraction's maximum, with the model.
+pub(super) fn closure_points(profile: &HeightProfile, model: &[[f64; 5]]) -> Vec<ClosurePoint> {
+    let nu: Vec<f64> = profile.solid_fraction.iter().map(|e| e.mean).collect();
+    let Some(top) = nu
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(j, _)| j)
+    else {
+        return Vec::new();
+    };
+    let mut out: Vec<ClosurePoint> = Vec::new();
+    for target in CLOSURE_AT {
+        let Some(j) = (top..nu.len())
+            .filter(|&j| model[j][0].is_finite())
+            .min_by(|&a, &b| (nu[a] - target).abs().total_cmp(&(nu[b] - target).abs()))
+        else {
+            continue;
+        };
+        // Only a bin within a factor 1.5 of the target, and each bin once.
+        if !(nu[j] / target < 1.5 && target / nu[j] < 1.5) || out.iter().any(|p| p.y == profile.y[j]) {
+            continue;
+        }
+        let m = model[j];
+        out.push(ClosurePoint {
+            y: profile.y[j],
+            solid_fraction: nu[j],
+            source: profile.collisional_source[j].clone(),
+            source_model: [m[0], m[1], m[2]],
+            third_moments: profile.third_moments[j].clone(),
+            third_moments_model: [m[3], m[4]],
+        });
+    }
+    out
 }

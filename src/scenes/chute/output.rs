@@ -44,6 +44,11 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
         "collisional_xx",
         "collisional_xy",
         "collisional_yy",
+        "m_yxx",
+        "m_yyy",
+        "chi_xx",
+        "chi_yy",
+        "chi_xy",
     ];
     let names_end = ",load";
     for name in names {
@@ -83,6 +88,16 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
     for (name, _) in &predicted {
         let _ = write!(s, ",{name}");
     }
+    let closure = [
+        "model_chi_xx",
+        "model_chi_yy",
+        "model_chi_xy",
+        "model_m_yxx",
+        "model_m_yyy",
+    ];
+    for name in closure {
+        let _ = write!(s, ",{name}");
+    }
     s.push('\n');
     for j in 0..p.y.len() {
         let cols = [
@@ -100,6 +115,11 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
             &p.collisional_stress[j][0],
             &p.collisional_stress[j][1],
             &p.collisional_stress[j][2],
+            &p.third_moments[j][0],
+            &p.third_moments[j][1],
+            &p.collisional_source[j][0],
+            &p.collisional_source[j][1],
+            &p.collisional_source[j][2],
         ];
         let _ = write!(s, "{}", p.y[j]);
         for c in cols {
@@ -111,8 +131,12 @@ pub fn write(out: &ChuteRunOutput, dir: &Path, plots: bool) -> Result<Vec<String
                 let _ = write!(s, ",{},{}", c.mean, c.stderr);
             }
         }
-        for (_, column) in &predicted {
-            let v = theory(j, column);
+        let model = out.closure.get(j).copied().unwrap_or([f64::NAN; 5]);
+        for v in predicted
+            .iter()
+            .map(|(_, column)| theory(j, column))
+            .chain(model)
+        {
             if v.is_finite() {
                 let _ = write!(s, ",{v}");
             } else {

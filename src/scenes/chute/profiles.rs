@@ -33,6 +33,7 @@ pub(super) fn spread(pooled: f64, blocks: &[f64]) -> Estimate {
 pub(super) fn profiles(
     moments: &Moments,
     collisional: &[Vec<[f64; 3]>],
+    sources: &[Vec<[f64; 5]>],
     samples: &[usize; BLOCKS],
     time: &[f64; BLOCKS],
     bin: f64,
@@ -41,13 +42,17 @@ pub(super) fn profiles(
     let bins = moments.first().map_or(0, |m| m.len());
     let area = lx * bin;
     // Per-bin quantities from moment sums `m` over `s` samples and collision sums `c` over `tau`.
-    let values = |m: &[f64; 8], c: &[f64; 3], s: f64, tau: f64| -> [f64; 13] {
+    let values = |m: &[f64; 10], c: &[f64; 3], s: f64, tau: f64| -> [f64; 15] {
         let nbar = m[0] / s;
         let (ux, uy) = (m[1] / m[0], m[2] / m[0]);
         let mxx = m[3] / m[0] - ux * ux;
         let myy = m[4] / m[0] - uy * uy;
         let mxy = m[5] / m[0] - ux * uy;
         let rho = nbar / area;
+        // Central third moments: E[(Y−a)(X−b)²] = E[YX²] − 2b E[XY] − a E[X²] + 2ab².
+        let (exy, exx, eyy) = (m[5] / m[0], m[3] / m[0], m[4] / m[0]);
+        let m_yxx = m[8] / m[0] - 2.0 * ux * exy - uy * exx + 2.0 * uy * ux * ux;
+        let m_yyy = m[9] / m[0] - 3.0 * uy * eyy + 2.0 * uy * uy * uy;
         [
             m[6] / (s * area),
             ux,
@@ -62,6 +67,8 @@ pub(super) fn profiles(
             rho * myy,
             c[0] / (area * tau),
             c[1] / (area * tau),
+            m_yxx,
+            m_yyy,
         ]
         .into_iter()
         .enumerate()
@@ -76,17 +83,17 @@ pub(super) fn profiles(
         })
         .collect::<Vec<f64>>()
         .try_into()
-        .expect("13 values")
+        .expect("15 values")
     };
     let yy = |c: &[f64; 3], tau: f64| c[2] / (area * tau);
     let mut p = HeightProfile::default();
     let total_s: f64 = samples.iter().sum::<usize>() as f64;
     let total_t: f64 = time.iter().sum();
     for j in 0..bins {
-        let mut pooled_m = [0.0; 8];
+        let mut pooled_m = [0.0; 10];
         let mut pooled_c = [0.0; 3];
         for b in 0..BLOCKS {
-            for k in 0..8 {
+            for k in 0..10 {
                 pooled_m[k] += moments[b][j][k];
             }
             for k in 0..3 {
@@ -94,7 +101,7 @@ pub(super) fn profiles(
             }
         }
         let pooled = values(&pooled_m, &pooled_c, total_s, total_t);
-        let per_block: Vec<[f64; 13]> = (0..BLOCKS)
+        let per_block: Vec<[f64; 15]> = (0..BLOCKS)
             .filter(|&b| samples[b] > 0)
             .map(|b| {
                 values(
@@ -125,6 +132,46 @@ pub(super) fn profiles(
         p.kinetic_stress.push([est(8), est(9), est(10)]);
         p.collisional_stress
             .push([est(11), est(12), spread(yy(&pooled_c, total_t), &yy_block)]);
+        p.third_moments.push([est(13), est(14)]);
+    }
+    // The collisional source of the second moments: the pair changes of v v at the contact
+    // point's bin, turned into changes of the fluctuations about each disk's own mean
+    // velocity, u(y_a) = u(y_c) + (y_a − y_c) u′: a pair's Σ_a Δv_a (y_a − y_c) is its
+    // virial c_y J, so Δ(C_i C_j) = Δ(v_i v_j) − u′_i c_y J_j − c_y J_i u′_j.
+    let slope = |v: &[Estimate], j: usize| -> f64 {
+        let (a, b) = (j.saturating_sub(1), (j + 1).min(bins.saturating_sub(1)));
+        if b > a {
+            (v[b].mean - v[a].mean) / ((b - a) as f64 * bin)
+        } else {
+            f64::NAN
+        }
+    };
+    for j in 0..bins {
+        let (ux, uy) = (slope(&p.velocity_x, j), slope(&p.velocity_y, j));
+        let chi = |s: &[f64; 5], tau: f64| -> [f64; 3] {
+            let per = area * tau;
+            [
+                (s[0] - 2.0 * ux * s[3]) / per,
+                (s[1] - 2.0 * uy * s[4]) / per,
+                (s[2] - ux * s[4] - uy * s[3]) / per,
+            ]
+        };
+        let mut pooled = [0.0; 5];
+        for block in sources {
+            for k in 0..5 {
+                pooled[k] += block[j][k];
+            }
+        }
+        let whole = chi(&pooled, total_t);
+        let per_block: Vec<[f64; 3]> = (0..BLOCKS)
+            .filter(|&b| samples[b] > 0 && b < sources.len())
+            .map(|b| chi(&sources[b][j], time[b]))
+            .collect();
+        let est = |k: usize| {
+            let v: Vec<f64> = per_block.iter().map(|x| x[k]).collect();
+            spread(whole[k], &v)
+        };
+        p.collisional_source.push([est(0), est(1), est(2)]);
     }
     // Pooled centres per unit length, summed from the top; a centre inside the bin at
     // fraction f of its height is above the fraction f of the bin's planes.
@@ -171,6 +218,6 @@ pub(super) fn spin_profiles(p: &mut HeightProfile, spin: &[Vec<[f64; 3]>], momen
 }
 
 /// Per block, per bin: samples' `[n, Σv_x, Σv_y, Σv_x², Σv_y², Σv_x v_y, area covered,
-/// Σ (y − y_bottom)/Δy]` (`n` and the sums over disks whose centre is in the bin; the area
-/// over every disk's part in the bin).
-pub(super) type Moments = Vec<Vec<[f64; 8]>>;
+/// Σ (y − y_bottom)/Δy, Σv_y v_x², Σv_y³]` (`n` and the sums over disks whose centre is in
+/// the bin; the area over every disk's part in the bin).
+pub(super) type Moments = Vec<Vec<[f64; 10]>>;

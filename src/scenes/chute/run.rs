@@ -164,7 +164,7 @@ fn run_with(
             // Translational and rotational.
             k0: kinetic(&particles) + sim.rotational_energy(),
             budget: Budget::new(boundary.gravity, momentum, n, bin, bins, BLOCKS),
-            moments: vec![vec![[0.0; 8]; bins]; BLOCKS],
+            moments: vec![vec![[0.0; 10]; bins]; BLOCKS],
             slip: [[0.0; 2]; BLOCKS],
             block_samples: [0; BLOCKS],
             block_time: [0.0; BLOCKS],
@@ -211,6 +211,7 @@ fn run_with(
     let mut profile = profiles(
         &st.moments,
         &st.budget.collisional,
+        &st.budget.sources,
         &st.block_samples,
         &st.block_time,
         bin,
@@ -261,12 +262,18 @@ fn run_with(
         scene.chute.restitution,
         summary.height_at_0_1,
     );
+    let clock = Instant::now();
+    let closure = super::moments::closure_model(&profile, scene.chute.restitution);
+    let mut block = block;
+    block.closure = super::moments::closure_points(&profile, &closure);
+    block.seconds += clock.elapsed().as_secs_f64();
     summary.moments = Some(block);
     Ok(ChuteRunOutput {
         summary,
         series: st.series,
         profile,
         theory,
+        closure,
     })
 }
 
@@ -399,6 +406,8 @@ impl crate::runner::drive::Stages<Chute> for Stages<'_> {
                     m[4] += vy * vy;
                     m[5] += vx * vy;
                     m[7] += y / bin - j;
+                    m[8] += vy * vx * vx;
+                    m[9] += vy * vy * vy;
                 }
                 // The disk's area, bin by bin.
                 let lo = ((y - 0.5) / bin).floor().max(0.0) as usize;

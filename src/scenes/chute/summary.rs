@@ -55,6 +55,15 @@ pub struct HeightProfile {
     /// contact counts as a collision with a partner at the contact point (the line from there
     /// to the disk's centre), so above the bumps' tops the stress is the whole of it.
     pub collisional_stress: Vec<[Estimate; 3]>,
+    /// The third moments of the fluctuations `M_yxx = ⟨C_y C_x²⟩` and `M_yyy = ⟨C_y³⟩` (disks
+    /// whose centre is in the bin): the fluxes of the second moments, `ρ M_yii`.
+    #[serde(default)]
+    pub third_moments: Vec<[Estimate; 2]>,
+    /// The collisional source of the second moments `χ(m C_i C_j)` (`[xx, yy, xy]`): the
+    /// change of `C_i C_j` at the disk–disk collisions whose contact point is in the bin, each
+    /// disk's fluctuation about the mean velocity at its own centre, per unit area and time.
+    #[serde(default)]
+    pub collisional_source: Vec<[Estimate; 3]>,
     /// Disks per unit length whose centre is above height y, averaged over the bin: in
     /// steady flow the total stress (averaged over the bin likewise) carries their weight,
     /// `−P_xy = g sin θ · load` and `P_yy = g cos θ · load`.
@@ -139,4 +148,7 @@ pub struct ChuteRunOutput {
     /// The method of moments' profiles above the boundary height (heights from there), if
     /// the run has a layer that dilute.
     pub theory: Option<crate::theory::moments::chute::ChuteProfile>,
+    /// Per profile bin, the method of moments at the run's local state: the source
+    /// `[χ_xx, χ_yy, χ_xy]` and the closure's `[M_yxx, M_yyy]` (`NaN` where not computed).
+    pub closure: Vec<[f64; 5]>,
 }

@@ -165,6 +165,35 @@ fn in_steady_flow_gravity_power_equals_dissipation_and_the_base_carries_the_weig
             );
         }
     }
+    // The method of moments from the state where ν falls through 0.1: its boundary values are
+    // the run's there, its profile falls from 0.1, and without a load on the top its P_yy at
+    // y_b is the weight above it (the theory's own, beside the run's load); the closure is
+    // evaluated at bins of the upper layer.
+    let m = s.moments.as_ref().expect("a moments block");
+    assert_eq!(m.status, "solved", "{m:#?}");
+    let base = m.base.expect("boundary values");
+    assert_eq!(base.solid_fraction, 0.1);
+    assert!((base.temperature - s.at_0_1[0].mean).abs() < 1e-12);
+    assert!((m.base_height - s.height_at_0_1).abs() < 1e-12);
+    let theory = out.theory.as_ref().expect("a predicted profile");
+    assert!(theory.solid_fraction.windows(2).all(|w| w[1] < w[0]));
+    assert!((m.load[0] - theory.normal_integral[0] / theta.cos()).abs() < 1e-12);
+    assert!(
+        m.load.iter().all(|l| l.is_finite() && *l > 0.0),
+        "{:?}",
+        m.load
+    );
+    assert!(!m.closure.is_empty());
+    for c in &m.closure {
+        assert!(
+            c.source_model
+                .iter()
+                .chain(&c.third_moments_model)
+                .all(|v| v.is_finite()),
+            "{c:?}"
+        );
+        assert!(c.source.iter().all(|e| e.mean.is_finite()), "{c:?}");
+    }
 }
 
 /// A chute that flows steadily (see the angle scan in `docs/chute.md`): Azanza's base and hold-up at

@@ -279,7 +279,7 @@ mod chute {
     //! The steady chute of the method of moments: its first integrals, its convergence in
     //! step and quadrature, the paper's statements about its 3D profiles, and bad input.
     use granular_edmd::theory::moments::Options;
-    use granular_edmd::theory::moments::chute::{ChuteOptions, ChuteProfile, Stop};
+    use granular_edmd::theory::moments::chute::{ChuteOptions, ChuteProblem, ChuteProfile, Stop};
     use granular_edmd::theory::moments::experiments::Experiment;
 
     fn options(step: f64, nodes: usize) -> ChuteOptions {
@@ -404,10 +404,8 @@ mod chute {
     #[test]
     fn unrealizable_boundaries_and_bad_values_are_named_errors() {
         let base = Experiment::Azanza.setup(2).problem;
-        let cases: Vec<(
-            Box<dyn Fn(&mut granular_edmd::theory::moments::chute::ChuteProblem)>,
-            &str,
-        )> = vec![
+        type Change = Box<dyn Fn(&mut ChuteProblem)>;
+        let cases: Vec<(Change, &str)> = vec![
             (
                 Box::new(|p| p.base.b_xy = Some(-2.0)),
                 "not positive definite",

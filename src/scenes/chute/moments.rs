@@ -313,16 +313,18 @@ pub(super) fn closure_points(profile: &HeightProfile, model: &[[f64; 5]]) -> Vec
             continue;
         };
         // Only a bin within a factor 1.5 of the target, and each bin once.
-        if !(nu[j] / target < 1.5 && target / nu[j] < 1.5) || out.iter().any(|p| p.y == profile.y[j]) {
+        if !(nu[j] / target < 1.5 && target / nu[j] < 1.5)
+            || out.iter().any(|p| p.y == profile.y[j])
+        {
             continue;
         }
         let m = model[j];
         out.push(ClosurePoint {
             y: profile.y[j],
             solid_fraction: nu[j],
-            source: profile.collisional_source[j].clone(),
+            source: profile.collisional_source[j],
             source_model: [m[0], m[1], m[2]],
-            third_moments: profile.third_moments[j].clone(),
+            third_moments: profile.third_moments[j],
             third_moments_model: [m[3], m[4]],
         });
     }

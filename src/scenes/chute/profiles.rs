@@ -221,3 +221,78 @@ pub(super) fn spin_profiles(p: &mut HeightProfile, spin: &[Vec<[f64; 3]>], momen
 /// Σ (y − y_bottom)/Δy, Σv_y v_x², Σv_y³]` (`n` and the sums over disks whose centre is in
 /// the bin; the area over every disk's part in the bin).
 pub(super) type Moments = Vec<Vec<[f64; 10]>>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::observer::{CollisionRecord, Observer};
+    use crate::model::geometry::Impulse;
+
+    /// Two disks moving exactly with a shear flow `u_x = γ y` (no fluctuation about the mean
+    /// velocity at either centre) exchange an impulse `J`: after it their fluctuations are
+    /// `+J` and `−J`, so the source is `Δ(C_i C_j) = 2 J_i J_j`, which the lab-frame sums
+    /// give only once each disk's own mean velocity is taken out.
+    #[test]
+    fn the_source_counts_fluctuations_about_each_disks_own_mean_velocity() {
+        let (gamma, bins) = (0.8, 3);
+        let mut budget =
+            super::super::budget::Budget::new([0.0, -1.0], [0.0; 2], 2, 1.0, bins, BLOCKS);
+        budget.block = Some(0);
+        let (yi, yj) = (1.2, 1.8);
+        let k = [0.8, 0.6];
+        let (magnitude, p) = (0.3, 0.1);
+        budget.collision(&CollisionRecord {
+            time: 0.0,
+            i: 0,
+            j: 1,
+            position_i: [0.0, yi],
+            contact: [k[0], yj - yi],
+            velocities_before: [[gamma * yi, 0.0], [gamma * yj, 0.0]],
+            impulse: Impulse {
+                normal: k,
+                normal_speed: 1.0,
+                magnitude,
+                restitution: 1.0,
+                tangential: p,
+                tangential_loss: 0.0,
+            },
+        });
+        // One sampled disk per bin at its centre, moving with the flow: u_x′ = γ.
+        let moments: Moments = (0..BLOCKS)
+            .map(|_| {
+                (0..bins)
+                    .map(|j| {
+                        let (y, v) = (j as f64 + 0.5, gamma * (j as f64 + 0.5));
+                        [1.0, v, 0.0, v * v, 0.0, 0.0, 0.5, y - j as f64, 0.0, 0.0]
+                    })
+                    .collect()
+            })
+            .collect();
+        let collisional = vec![vec![[0.0; 3]; bins]; BLOCKS];
+        let p_out = profiles(
+            &moments,
+            &collisional,
+            &budget.sources,
+            &[1; BLOCKS],
+            &[1.0; BLOCKS],
+            1.0,
+            1.0,
+        );
+        let j = [magnitude * k[0] + p * k[1], magnitude * k[1] - p * k[0]];
+        let total = BLOCKS as f64;
+        let chi = &p_out.collisional_source[1];
+        for (got, want) in [
+            (chi[0].mean, 2.0 * j[0] * j[0]),
+            (chi[1].mean, 2.0 * j[1] * j[1]),
+            (chi[2].mean, 2.0 * j[0] * j[1]),
+        ] {
+            assert!(
+                (got - want / total).abs() < 1e-14,
+                "{got} vs {}",
+                want / total
+            );
+        }
+        // The bins without the contact point see nothing.
+        assert_eq!(p_out.collisional_source[0][0].mean, 0.0);
+    }
+}

@@ -7,6 +7,9 @@
 //! its tangential parts on full-range ones. Everything else in the integrand is a polynomial,
 //! which these rules integrate exactly once they have enough nodes.
 
+// Tensor components in index notation, as the equations write them.
+#![allow(clippy::needless_range_loop)]
+
 use super::{Checked, Gradients, Grains, Options, Source, State, check};
 use crate::error::Result;
 use nalgebra::DMatrix;
@@ -540,8 +543,10 @@ mod tests {
             velocity: [0.3, -0.1, 0.0],
             moments: [[1.3, -0.25, 0.0], [-0.25, 0.8, 0.0], [0.0; 3]],
         };
-        let mut g = Gradients::default();
-        g.density = [-0.2, 0.15, 0.0];
+        let mut g = Gradients {
+            density: [-0.2, 0.15, 0.0],
+            ..Gradients::default()
+        };
         g.velocity[0] = [0.1, 0.7, 0.0];
         g.velocity[1] = [-0.2, 0.05, 0.0];
         g.moments[0][0] = [0.1, -0.3, 0.0];

@@ -10,6 +10,9 @@
 //! design on which a quadratic is determined (0, `±h e_a`, `h (e_a + e_b)`), so that a chute
 //! profile evaluates polynomials instead of integrals.
 
+// Tensor components in index notation, as the equations write them.
+#![allow(clippy::needless_range_loop)]
+
 use super::quadrature::integrate;
 use super::{Gradients, Grains, Options, State};
 use crate::error::{Error, Result};

@@ -220,9 +220,9 @@ pub struct ClosurePoint {
 }
 
 /// The model's source `[xx, yy, xy]` and third moments `[M_yxx, M_yyy]` at every bin of the
-/// profile (restitution `e`, unit diameter and mass), from the bin's measured state and
-/// central differences of its neighbours; `NaN` where a neighbour has no data or the state is
-/// not realizable.
+/// profile (restitution `e`, unit diameter and mass), from the bin's measured state and the
+/// least-squares slopes over it and its neighbours; `NaN` where a neighbour has no data or
+/// the state is not realizable.
 pub(super) fn closure_model(profile: &HeightProfile, e: f64) -> Vec<[f64; 5]> {
     use crate::theory::moments::{Gradients, Grains, Options, State, source, source_at};
     let bins = profile.y.len();
@@ -237,18 +237,30 @@ pub(super) fn closure_model(profile: &HeightProfile, e: f64) -> Vec<[f64; 5]> {
             profile.m_xy[j].mean,
         ]
     };
+    // Gradients: the least-squares slope over the bin and two neighbours on each side (the
+    // measured moments are noisy bin to bin, and the gradient terms and the closure
+    // amplify it), one on each side at the ends of the data.
+    let slope = |j: usize, k: usize| -> Option<f64> {
+        let reach = [2usize, 1].into_iter().find(|&w| j >= w && j + w < bins)?;
+        let (mut sx, mut sy, mut sxx, mut sxy, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in j - reach..=j + reach {
+            let v = field(i)[k];
+            if !v.is_finite() {
+                return None;
+            }
+            let y = profile.y[i];
+            (sx, sy, sxx, sxy, n) = (sx + y, sy + v, sxx + y * y, sxy + y * v, n + 1.0);
+        }
+        Some((n * sxy - sx * sy) / (n * sxx - sx * sx))
+    };
     (0..bins)
         .map(|j| {
             let nan = [f64::NAN; 5];
-            if j == 0 || j + 1 >= bins {
+            let c = field(j);
+            let d: Option<Vec<f64>> = (0..6).map(|k| slope(j, k)).collect();
+            let Some(d) = d.filter(|_| c.iter().all(|v| v.is_finite())) else {
                 return nan;
-            }
-            let (a, c, b) = (field(j - 1), field(j), field(j + 1));
-            if a.iter().chain(&b).chain(&c).any(|v| !v.is_finite()) {
-                return nan;
-            }
-            let h = profile.y[j + 1] - profile.y[j - 1];
-            let d: Vec<f64> = (0..6).map(|k| (b[k] - a[k]) / h).collect();
+            };
             let state = State {
                 dim: 2,
                 density: c[0],

@@ -224,7 +224,7 @@ pub struct ClosurePoint {
 /// least-squares slopes over it and its neighbours; `NaN` where a neighbour has no data or
 /// the state is not realizable.
 pub(super) fn closure_model(profile: &HeightProfile, e: f64) -> Vec<[f64; 5]> {
-    use crate::theory::moments::{Gradients, Grains, Options, State, source, source_at};
+    use crate::theory::moments::{Gradients, Grains, Options, State, closed_form, source_at};
     let bins = profile.y.len();
     let density = |j: usize| profile.kinetic_stress[j][2].mean / profile.m_yy[j].mean;
     let field = |j: usize| -> [f64; 6] {
@@ -285,7 +285,7 @@ pub(super) fn closure_model(profile: &HeightProfile, e: f64) -> Vec<[f64; 5]> {
             let options = Options::default();
             let (Ok(chi), Ok(dilute)) = (
                 source_at(&state, &g, &grains, &options),
-                source(&state, &Grains { g0: 1.0, ..grains }, &options),
+                closed_form(&state, &Grains { g0: 1.0, ..grains }, true),
             ) else {
                 return nan;
             };

@@ -266,7 +266,7 @@ fn run_with(
     let closure = super::moments::closure_model(&profile, scene.chute.restitution);
     let mut block = block;
     block.closure = super::moments::closure_points(&profile, &closure);
-    block.seconds += clock.elapsed().as_secs_f64();
+    block.wall_seconds += clock.elapsed().as_secs_f64();
     summary.moments = Some(block);
     Ok(ChuteRunOutput {
         summary,

@@ -1,6 +1,7 @@
 //! What a chute run reports: its samples, height profiles and summary.
 
 use crate::measure::stats::Estimate;
+use crate::theory::moments::chute::{Base, Stop};
 use serde::{Deserialize, Serialize};
 
 /// One sample of the whole flow.
@@ -133,7 +134,7 @@ pub struct ChuteSummary {
     /// The method of moments (2D) from the run's state where the solid fraction falls
     /// through 0.1, beside the run's profiles above it.
     #[serde(default)]
-    pub moments: Option<super::moments::MomentsBlock>,
+    pub moments: Option<MomentsBlock>,
 }
 
 /// A chute run's outputs.
@@ -151,4 +152,74 @@ pub struct ChuteRunOutput {
     /// Per profile bin, the method of moments at the run's local state: the source
     /// `[χ_xx, χ_yy, χ_xy]` and the closure's `[M_yxx, M_yyy]` (`NaN` where not computed).
     pub closure: Vec<[f64; 5]>,
+}
+
+/// The prediction and the run at one height.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MomentsPoint {
+    /// Height (in `D`, the run's).
+    pub y: f64,
+    /// The theory's solid fraction, `u_x`, `T` and `M_yy/M_xx`.
+    pub predicted: [f64; 4],
+    /// The run's (interpolated between bin centres, with the larger of the two bins' errors).
+    pub measured: [Estimate; 4],
+}
+
+/// The `moments` block of a chute summary (see [`crate::theory::moments::chute`] and `super::moments`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MomentsBlock {
+    /// `"solved"`, or why there is no prediction (no layer as dilute as 0.1, or the profile left
+    /// the realizable states: the height and the condition).
+    pub status: String,
+    /// The boundary height `y_b`, where the run's solid fraction falls through 0.1.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub base_height: f64,
+    /// The boundary state taken from the run there: its solid fraction, `T`, `u_x` and
+    /// `b_yy` (from `M_yy/M_xx`, `b_xx = −b_yy`); gradients of `T` and `b` zero (as the paper
+    /// takes them), and `b_xy` with no load on the layer's top (the run has none).
+    pub base: Option<Base>,
+    /// `b_xy` used at `y_b`, `−tan θ (1 + 2b_yy)`.
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub base_b_xy: f64,
+    /// The run's kinetic `b_xy = M_xy/T` at `y_b` (its collisional stress carries the rest of
+    /// the weight above).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub measured_b_xy: f64,
+    /// Where the integration ended (2 `D` above the run's top, the highest bin with solid
+    /// fraction above 10⁻³, unless the layer empties or leaves the realizable states first).
+    #[serde(deserialize_with = "crate::io::number_or_null")]
+    pub top: f64,
+    /// Why the integration stopped there.
+    pub stop: Option<Stop>,
+    /// Disks per unit length above `y_b`: the theory's `P_yy(y_b)/(g cos θ)` and the run's.
+    pub load: [f64; 2],
+    /// The prediction beside the run at 0.5, 1, 2, 4 and 8 `D` above `y_b` (where the run has
+    /// disks).
+    pub points: Vec<MomentsPoint>,
+    /// The closure against the run's own collisions and third moments, in the upper layer at
+    /// the bins nearest to solid fractions 0.3, 0.2, 0.1, 0.05 and 0.02.
+    #[serde(default)]
+    pub closure: Vec<ClosurePoint>,
+    /// Wall seconds the theory took (the profile and the closure).
+    pub wall_seconds: f64,
+}
+
+/// The closure at one bin: what the run measured beside what the method of moments gives at
+/// the run's own local state there.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClosurePoint {
+    /// Bin centre (in `D`).
+    pub y: f64,
+    /// The run's solid fraction there.
+    pub solid_fraction: f64,
+    /// The measured collisional source `χ(m C_i C_j)`, `[xx, yy, xy]` (per unit area and time).
+    pub source: [Estimate; 3],
+    /// The source of the truncated Hermite distribution with the bin's `n`, `M`, `g₀` and
+    /// gradients (quadrature, gradient terms and own-centre fluctuations on).
+    pub source_model: [f64; 3],
+    /// The measured third moments `[M_yxx, M_yyy]`.
+    pub third_moments: [Estimate; 2],
+    /// The elementary closure's `−K̄ τ M_yy ∂M_ii/∂y` (`K̄` = 1, `τ` of the truncated
+    /// distribution, dilute) with the bin's measured gradients.
+    pub third_moments_model: [f64; 2],
 }

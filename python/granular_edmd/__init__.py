@@ -260,6 +260,7 @@ def fit_f1(
     harmonics: Optional[int] = None,
     speed_window: Optional[Tuple[float, float]] = None,
     bootstrap: int = 16,
+    outliers: str = "auto",
 ) -> Dict[str, Any]:
     """Fits f1 = exp(−b0 − b1 v − b2 v²) to fluctuating velocities, an ``(M, 2)`` float32 or
     float64 array, as ``granular-edmd fit --velocities`` does.
@@ -269,7 +270,12 @@ def fit_f1(
     (``fit.json["mle"]``), ``"gt"`` the Goldhirsch–Tan coefficients (``fit.json``'s top
     level), ``"both"`` the whole of ``fit.json``. ``harmonics``: the likelihood fit's
     Fourier harmonics (default: chosen by BIC); ``speed_window``: ``(vmin, vmax)`` of a
-    truncated likelihood; ``bootstrap``: Goldhirsch–Tan's replicates for its errors.
+    truncated likelihood; ``bootstrap``: Goldhirsch–Tan's replicates for its errors;
+    ``outliers``: velocities farther than 10 robust standard deviations from the median,
+    ``"auto"`` (drop up to 0.1% of them with a warning, refuse more), ``"refuse"``,
+    ``"drop"`` or ``"keep"``. The whole ``fit.json`` (``method="both"``) has the screen's
+    findings under ``"screening"``; velocities on a lattice too coarse for a continuum fit
+    raise ``ValueError`` naming its step.
     """
     if not isinstance(velocities, np.ndarray):
         velocities = np.asarray(velocities, dtype=np.float64)
@@ -277,7 +283,7 @@ def fit_f1(
         raise ValueError(f"velocities of shape {velocities.shape}: expected (M, 2)")
     if velocities.dtype not in (np.float32, np.float64):
         raise TypeError(f"velocities of dtype {velocities.dtype}: float32 or float64")
-    text = _core.fit_f1(velocities, method, harmonics, speed_window, bootstrap)
+    text = _core.fit_f1(velocities, method, harmonics, speed_window, bootstrap, outliers)
     return _block(json.loads(text), method)
 
 
@@ -290,11 +296,13 @@ def fit_run(
     harmonics: Optional[int] = None,
     speed_window: Optional[Tuple[float, float]] = None,
     bootstrap: int = 16,
+    outliers: str = "auto",
 ) -> Dict[str, Any]:
     """Fits f1 to the cells of a measured periodic run (its folder ``out``) inside the
     density and temperature windows, each ``(centre, half_width)``, on a ``grid`` × ``grid``
     coarse-graining, as ``granular-edmd fit --run`` does; returns what ``fit_f1`` does."""
     text = _core.fit_run(
-        os.fspath(out), density, temperature, grid, method, harmonics, speed_window, bootstrap
+        os.fspath(out), density, temperature, grid, method, harmonics, speed_window, bootstrap,
+        outliers,
     )
     return _block(json.loads(text), method)

@@ -5,6 +5,7 @@ use crate::simulation::*;
 use granular_edmd::analysis::f1_likelihood::LikelihoodOptions;
 use granular_edmd::analysis::f1_report::{self, Method};
 use granular_edmd::analysis::goldhirsch_tan::FitOptions;
+use granular_edmd::analysis::screen::Outliers;
 use granular_edmd::analysis::velocities::Window;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -13,7 +14,7 @@ use std::path::PathBuf;
 /// Fits f1 to fluctuating velocities as `granular-edmd fit` does; returns `fit.json`'s text
 /// (the Goldhirsch–Tan block at its top level, the likelihood fit under `"mle"`).
 #[pyfunction]
-#[pyo3(signature = (velocities, method="mle", harmonics=None, speed_window=None, bootstrap=16))]
+#[pyo3(signature = (velocities, method="mle", harmonics=None, speed_window=None, bootstrap=16, outliers="auto"))]
 pub(crate) fn fit_f1(
     py: Python<'_>,
     velocities: &Bound<'_, PyAny>,
@@ -21,22 +22,38 @@ pub(crate) fn fit_f1(
     harmonics: Option<usize>,
     speed_window: Option<(f64, f64)>,
     bootstrap: usize,
+    outliers: &str,
 ) -> PyResult<String> {
     let c = pairs(velocities)?;
-    fit_pairs(py, &c, method, harmonics, speed_window, bootstrap, None)
+    let fit = Fit {
+        method,
+        harmonics,
+        speed_window,
+        bootstrap,
+        outliers,
+    };
+    fit_pairs(py, &c, &fit, None)
+}
+
+/// The fit's keyword arguments, as Python gave them.
+pub(crate) struct Fit<'a> {
+    pub(crate) method: &'a str,
+    pub(crate) harmonics: Option<usize>,
+    pub(crate) speed_window: Option<(f64, f64)>,
+    pub(crate) bootstrap: usize,
+    pub(crate) outliers: &'a str,
 }
 
 pub(crate) fn fit_pairs(
     py: Python<'_>,
     c: &[[f64; 2]],
-    method: &str,
-    harmonics: Option<usize>,
-    speed_window: Option<(f64, f64)>,
-    bootstrap: usize,
+    fit: &Fit<'_>,
     window: Option<[Window; 2]>,
 ) -> PyResult<String> {
-    let method: Method = method.parse().map_err(PyValueError::new_err)?;
-    let speed_window = match speed_window {
+    let method: Method = fit.method.parse().map_err(PyValueError::new_err)?;
+    let outliers: Outliers = fit.outliers.parse().map_err(PyValueError::new_err)?;
+    let (harmonics, bootstrap) = (fit.harmonics, fit.bootstrap);
+    let speed_window = match fit.speed_window {
         None => [0.0, f64::INFINITY],
         Some((a, b)) if a >= 0.0 && b > a => [a, b],
         Some((a, b)) => {
@@ -50,7 +67,15 @@ pub(crate) fn fit_pairs(
         speed_window,
     };
     let (mut report, _) = py
-        .detach(|| f1_report::fit(c, method, FitOptions { bootstrap, seed: 1 }, &options))
+        .detach(|| {
+            f1_report::fit(
+                c,
+                method,
+                FitOptions { bootstrap, seed: 1 },
+                &options,
+                outliers,
+            )
+        })
         .map_err(py_err)?;
     report.window = window;
     // Plain data with string keys (NaN becomes null): cannot fail.
@@ -61,7 +86,7 @@ pub(crate) fn fit_pairs(
 /// (`(centre, half_width)` each), as `granular-edmd fit --run OUT` does; returns `fit.json`'s
 /// text.
 #[pyfunction]
-#[pyo3(signature = (out, density, temperature, grid=100, method="mle", harmonics=None, speed_window=None, bootstrap=16))]
+#[pyo3(signature = (out, density, temperature, grid=100, method="mle", harmonics=None, speed_window=None, bootstrap=16, outliers="auto"))]
 #[allow(clippy::too_many_arguments)] // the keyword arguments of the Python function
 pub(crate) fn fit_run(
     py: Python<'_>,
@@ -73,6 +98,7 @@ pub(crate) fn fit_run(
     harmonics: Option<usize>,
     speed_window: Option<(f64, f64)>,
     bootstrap: usize,
+    outliers: &str,
 ) -> PyResult<String> {
     let window = |(centre, half_width): (f64, f64), what: &str| {
         if centre.is_finite() && half_width.is_finite() && half_width > 0.0 {
@@ -90,13 +116,12 @@ pub(crate) fn fit_run(
     let c = py
         .detach(|| granular_edmd::analysis::velocities::run_window_velocities(&out, grid, d, t))
         .map_err(py_err)?;
-    fit_pairs(
-        py,
-        &c,
+    let fit = Fit {
         method,
         harmonics,
         speed_window,
         bootstrap,
-        Some([d, t]),
-    )
+        outliers,
+    };
+    fit_pairs(py, &c, &fit, Some([d, t]))
 }

@@ -3,6 +3,7 @@
 
 use super::f1_likelihood::{self as mle, LikelihoodFit, LikelihoodOptions};
 use super::goldhirsch_tan::{self as gt, Fit, FitOptions, Tables};
+use super::screen::{Outliers, Screening, screen};
 use super::velocities::Window;
 use crate::error::{Error, Result};
 use crate::model::geometry::Vec2;
@@ -55,6 +56,9 @@ pub struct Report {
     pub gt: Option<Fit>,
     /// The likelihood fit.
     pub mle: Option<LikelihoodFit>,
+    /// What the screen of the velocities found and did: the robust scale, the outliers, a
+    /// lattice ([`super::screen`]).
+    pub screening: Screening,
     /// Wall times.
     pub seconds: Seconds,
     /// With `both`: the estimator that failed and why (the other one's result stands).
@@ -62,12 +66,15 @@ pub struct Report {
     pub warnings: Vec<String>,
 }
 
-/// Runs the chosen estimators on fluctuating velocities `c`.
+/// Runs the chosen estimators on fluctuating velocities `c`, screened first
+/// ([`super::screen`]: outliers as `outliers` says, a coarse lattice refused); a fit whose f1
+/// cannot be normalised is that estimator's failure.
 pub fn fit(
     c: &[Vec2],
     method: Method,
     gt_options: FitOptions,
     mle_options: &LikelihoodOptions,
+    outliers: Outliers,
 ) -> Result<(Report, Option<Tables>)> {
     // Options are checked before any fitting: a bad option is the user's error, not a
     // failure of one estimator to fall back from.
@@ -87,22 +94,64 @@ pub fn fit(
             super::f1_form::HARMONICS
         )));
     }
+    super::velocities::check(c, 1)?;
+    let (used, screening) = screen(c, outliers)?;
+    let c = &used[..];
+    let mut warnings = Vec::new();
+    if screening.action == "dropped" {
+        warnings.push(format!(
+            "dropped {} outlier(s) of {} velocities, farther than {:.3e} from the median (the \
+             farthest at {:.3e}; indices {:?}); --outliers keep fits them too",
+            screening.outliers,
+            screening.velocities,
+            screening.threshold,
+            screening.largest,
+            screening.outlier_indices
+        ));
+    }
+    if let Some(l) = &screening.lattice {
+        warnings.push(format!(
+            "the velocities sit on a lattice of step {:.3e}: its bias on the temperature, \
+             {:.1e}, is below {} of the statistical error, so the fits treat them as continuous",
+            l.step,
+            l.bias,
+            super::screen::LATTICE_TOLERANCE
+        ));
+    }
     let mut seconds = Seconds::default();
     let gt_result = (method != Method::Mle).then(|| {
         let t = Instant::now();
-        let r = gt::fit_velocities(c, gt_options);
+        let r = gt::fit_velocities(c, gt_options).and_then(|(f, t)| {
+            normalizable(&f.coefficients.form(), f64::INFINITY).map(|()| (f, t))
+        });
         seconds.gt = Some(t.elapsed().as_secs_f64());
         r
     });
     let mle_result = (method != Method::Gt).then(|| {
         let t = Instant::now();
-        let r = mle::fit(c, mle_options);
+        let r = mle::fit(c, mle_options).and_then(|f| {
+            normalizable(&f.coefficients.form(), mle_options.speed_window[1]).map(|()| f)
+        });
         seconds.mle = Some(t.elapsed().as_secs_f64());
         r
     });
+    // An estimator that fails on data with outliers kept says so: they, not the data's
+    // shape, are the likely cause.
+    let kept = (screening.action == "kept").then(|| {
+        format!(
+            " — the data keep {} outlier(s) farther than {:.3e} from the median (the farthest at \
+             {:.3e}): drop them with --outliers drop (Python outliers=\"drop\")",
+            screening.outliers, screening.threshold, screening.largest
+        )
+    });
+    let blame = |e: Error| match (&kept, e) {
+        (Some(k), Error::Input(m)) => Error::Input(format!("{m}{k}")),
+        (_, e) => e,
+    };
+    let gt_result = gt_result.map(|r| r.map_err(blame));
+    let mle_result = mle_result.map(|r| r.map_err(blame));
     // With both, one estimator failing leaves the other's result, with a warning; an
     // estimator asked for alone, or both failing, is an error.
-    let mut warnings = Vec::new();
     let (gt_fit, tables, mle_fit) = match (gt_result, mle_result) {
         (Some(Err(g)), Some(Err(m))) => {
             return Err(Error::Input(format!(
@@ -127,10 +176,32 @@ pub fn fit(
         window: None,
         gt: gt_fit,
         mle: mle_fit,
+        screening,
         seconds,
         warnings,
     };
     Ok((report, tables))
+}
+
+/// An f1 `exp(−b0 − b1 v − b2 v²)` over speeds up to `v_max` has a finite normalisation when
+/// `v_max` is finite or `b2(θ) > 0` at every angle; checked on 720 angles.
+fn normalizable(f: &super::f1_form::GtForm, v_max: f64) -> Result<()> {
+    if v_max.is_finite() {
+        return Ok(());
+    }
+    let n = 720;
+    let (worst, at) = (0..n)
+        .map(|k| {
+            let t = std::f64::consts::PI * k as f64 / n as f64;
+            (f.b(2, t), t)
+        })
+        .fold((f64::INFINITY, 0.0), |a, b| if b.0 < a.0 { b } else { a });
+    if worst > 0.0 {
+        return Ok(());
+    }
+    Err(Error::Input(format!(
+        "the fitted f1 cannot be normalised: b2(θ) = {worst:.4} at θ = {at:.3} (it must be          positive at every angle for speeds without bound); the data are not of the form          exp(−b0 − b1 v − b2 v²): check them for a lattice, a tail or a second population"
+    )))
 }
 
 /// Writes `fit.json`, the NPY tables and the plots into `dir`. Everything is computed before

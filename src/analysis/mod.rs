@@ -7,5 +7,6 @@ pub mod f1_report;
 pub mod goldhirsch_tan;
 pub mod least_squares;
 pub(crate) mod quadrature;
+pub mod screen;
 pub mod spectrum;
 pub mod velocities;

@@ -33,9 +33,19 @@ pub fn check(c: &[Vec2], min: usize) -> Result<()> {
     Ok(())
 }
 
-/// The velocity scale `√⟨|c|²⟩`, computed without overflow or underflow for any finite
-/// magnitudes.
+/// The velocity scale: `√2 σ̂` with `σ̂` the robust standard deviation of a component
+/// ([`super::screen::robust`]), which is `√⟨|c|²⟩` for a Gaussian and which no share of
+/// outliers below one half can move far; `√⟨|c|²⟩` itself (without overflow or underflow for
+/// any finite magnitudes) when more than half of the components are equal.
 pub fn scale(c: &[Vec2]) -> f64 {
+    let (_, sigma) = super::screen::robust(c);
+    if sigma > 0.0 && sigma.is_finite() {
+        return std::f64::consts::SQRT_2 * sigma;
+    }
+    rms(c)
+}
+
+fn rms(c: &[Vec2]) -> f64 {
     let top = c
         .iter()
         .map(|v| v[0].abs().max(v[1].abs()))

@@ -216,8 +216,7 @@ pub fn fit(c: &[Vec2], options: &LikelihoodOptions) -> Result<LikelihoodFit> {
             "{j} harmonics: at most {HARMONICS} (Goldhirsch–Tan's b_i,0 … b_i,6)"
         )));
     }
-    let m_all = c.len() as f64;
-    let vs = (c.iter().map(|v| v[0] * v[0] + v[1] * v[1]).sum::<f64>() / m_all).sqrt();
+    let vs = crate::analysis::velocities::scale(c);
     let (lo, hi) = (v_lo / vs, v_hi / vs);
     let (data, m) = Moments::of_data(c, vs, lo, hi, K - 1);
     let inside: Vec<Vec2> = c

@@ -38,6 +38,10 @@ pub(crate) struct FitArgs {
     /// Speed window of the likelihood fit, VMIN:VMAX (truncated likelihood), e.g. 0.05:0.6.
     #[arg(long, value_parser = speed_window)]
     pub(crate) speed_window: Option<[f64; 2]>,
+    /// Velocities farther than 10 robust standard deviations from the median: auto (drop up
+    /// to 0.1% of the data, refuse more), refuse, drop or keep.
+    #[arg(long, default_value = "auto")]
+    pub(crate) outliers: granular_edmd::analysis::screen::Outliers,
 }
 
 /// `granular-edmd fit`.
@@ -53,6 +57,7 @@ pub(crate) fn fit_command(
         method,
         harmonics,
         speed_window,
+        outliers,
     }: FitArgs,
 ) -> Result<()> {
     use granular_edmd::analysis::goldhirsch_tan as gt;
@@ -78,6 +83,7 @@ pub(crate) fn fit_command(
         method,
         gt::FitOptions { bootstrap, seed: 1 },
         &mle_options,
+        outliers,
     )?;
     rep.window = window;
     warn(&rep.warnings);

@@ -289,3 +289,29 @@ pub fn summary_line(report: &Report) -> String {
     }
     parts.join("\n")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::f1_form::GtForm;
+
+    /// `b2(θ) = 0.5 + 0.7 sin 2θ` is negative near θ = 3π/4: no normalisation over all speeds,
+    /// a finite one below a speed bound.
+    #[test]
+    fn an_f1_whose_b2_is_negative_somewhere_is_refused_without_a_speed_bound() {
+        let mut f = GtForm {
+            b0: [0.0; 7],
+            b1: [0.0; 7],
+            b2: [0.5, 0.7, 0.0, 0.0, 0.0, 0.0, 0.0],
+            delta: [0.0; 6],
+        };
+        let e = normalizable(&f, f64::INFINITY).unwrap_err().to_string();
+        assert!(
+            e.contains("cannot be normalised") && e.contains("b2(θ) = -0.2"),
+            "{e}"
+        );
+        assert!(normalizable(&f, 3.0).is_ok());
+        f.b2[1] = 0.4;
+        assert!(normalizable(&f, f64::INFINITY).is_ok());
+    }
+}

@@ -151,7 +151,13 @@ pub fn screen(c: &[Vec2], outliers: Outliers) -> Result<(Vec<Vec2>, Screening)> 
     // Distance in units of σ̂ first: no square of a huge component overflows.
     let distance = |v: &Vec2| ((v[0] - centre[0]) / sigma).hypot((v[1] - centre[1]) / sigma);
     let far: Vec<usize> = (0..c.len())
-        .filter(|&i| !(distance(&c[i]) <= OUTLIER_SCALES))
+        // Beyond the threshold, or not a number.
+        .filter(|&i| {
+            !matches!(
+                distance(&c[i]).partial_cmp(&OUTLIER_SCALES),
+                Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+            )
+        })
         .collect();
     let largest = far
         .iter()

@@ -317,7 +317,8 @@ fn the_report_refuses_bad_options_and_keeps_the_estimator_that_works() {
     let c = gt_like().sample(20_000, 64).unwrap();
     let gt = |bootstrap| FitOptions { bootstrap, seed: 1 };
     let o = LikelihoodOptions::default();
-    let bad = |m, g, l: &LikelihoodOptions| report(&c, m, g, l).unwrap_err().to_string();
+    let auto = granular_edmd::analysis::screen::Outliers::Auto;
+    let bad = |m, g, l: &LikelihoodOptions| report(&c, m, g, l, auto).unwrap_err().to_string();
     // An option one estimator cannot take is the user's error, even under `both`.
     assert!(bad(Method::Both, gt(1), &o).contains("--bootstrap 1"));
     let j7 = LikelihoodOptions {
@@ -326,13 +327,13 @@ fn the_report_refuses_bad_options_and_keeps_the_estimator_that_works() {
     };
     assert!(bad(Method::Both, gt(4), &j7).contains("--harmonics 7"));
     // The likelihood fit alone ignores the bootstrap option.
-    assert!(report(&c, Method::Mle, gt(0), &o).is_ok());
+    assert!(report(&c, Method::Mle, gt(0), &o, auto).is_ok());
     // A speed window no velocity falls in: the likelihood fit fails, GT's result stands.
     let empty = LikelihoodOptions {
         speed_window: [100.0, 200.0],
         ..o
     };
-    let (r, _) = report(&c, Method::Both, gt(4), &empty).unwrap();
+    let (r, _) = report(&c, Method::Both, gt(4), &empty, auto).unwrap();
     assert!(r.gt.is_some() && r.mle.is_none());
     assert!(
         r.warnings[0].contains("likelihood fit failed"),

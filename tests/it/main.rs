@@ -11,6 +11,7 @@ mod cooling;
 mod couette;
 mod elastic_gas;
 mod f1_likelihood;
+mod fit_screen;
 mod fuzz;
 mod goldhirsch_tan;
 mod gravity;

@@ -513,6 +513,7 @@ fn fit_on_generated_velocities_finishes_or_fails_cleanly() {
                         seed: 1,
                     },
                     &LikelihoodOptions::default(),
+                    granular_edmd::analysis::screen::Outliers::Auto,
                 )?;
                 f1_report::write(&d, &report, tables.as_ref())
             })?;

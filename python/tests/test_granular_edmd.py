@@ -367,3 +367,20 @@ def test_chute_moments_reproduces_the_papers_azanza_profile_and_names_bad_input(
         ge.theory.chute_moments("azanza", dim=2, b_xy=-2.0)
     with pytest.raises(ValueError, match="give angle"):
         ge.theory.chute_moments(dim=2)
+
+
+def test_fit_f1_screens_stray_velocities_and_coarse_lattices():
+    rng = np.random.default_rng(11)
+    c = rng.standard_normal((20000, 2))
+    dirty = c.copy()
+    dirty[42] = (1e5, -1e5)
+    r = ge.fit_f1(dirty, method="both", bootstrap=4)
+    s = r["screening"]
+    assert (s["outliers"], s["used"], s["action"], s["outlier_indices"]) == (1, 19999, "dropped", [42])
+    assert abs(r["mle"]["b2"][0] - 0.5) < 4 * r["mle"]["b2_err"][0]
+    with pytest.raises(ValueError, match="robust standard deviations"):
+        ge.fit_f1(dirty, outliers="refuse")
+    with pytest.raises(ValueError, match="outliers"):
+        ge.fit_f1(c, outliers="sometimes")
+    with pytest.raises(ValueError, match="lattice of step"):
+        ge.fit_f1(np.round(c * 2) / 2)

@@ -200,7 +200,9 @@ fn normalizable(f: &super::f1_form::GtForm, v_max: f64) -> Result<()> {
         return Ok(());
     }
     Err(Error::Input(format!(
-        "the fitted f1 cannot be normalised: b2(θ) = {worst:.4} at θ = {at:.3} (it must be          positive at every angle for speeds without bound); the data are not of the form          exp(−b0 − b1 v − b2 v²): check them for a lattice, a tail or a second population"
+        "the fitted f1 cannot be normalised: b2(θ) = {worst:.4} at θ = {at:.3} (it must be \
+         positive at every angle for speeds without bound); the data are not of the form \
+         exp(−b0 − b1 v − b2 v²): check them for a lattice, a tail or a second population"
     )))
 }
 

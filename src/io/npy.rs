@@ -72,6 +72,24 @@ struct Opened<'a> {
 /// The file's header, checked against the data that follows it.
 fn open<'a>(bytes: &'a [u8], name: &str) -> Result<Opened<'a>> {
     let bad = |m: String| Error::Input(format!("{name}: {m}"));
+    // The header's length field, checked against the bytes there are before the header is
+    // read: a version 2 or 3 file may announce up to 4 GiB of header, which the reader
+    // would allocate whatever the file's size.
+    if let Some(&[major, ..]) = bytes.get(6..8).filter(|_| bytes.starts_with(b"\x93NUMPY")) {
+        let (field, start) = if major == 1 { (2, 10) } else { (4, 12) };
+        let len = bytes
+            .get(8..8 + field)
+            .map(|b| b.iter().rev().fold(0usize, |n, &x| (n << 8) | x as usize));
+        if let Some(len) = len
+            && start + len > bytes.len()
+        {
+            return Err(bad(format!(
+                "truncated: its header announces {len} bytes, the file has {} after the \
+                 preamble",
+                bytes.len().saturating_sub(start)
+            )));
+        }
+    }
     let mut data = bytes;
     let header = NpyHeader::from_reader(&mut data)
         .map_err(|e| bad(format!("not a readable NPY file ({e})")))?;

@@ -8,6 +8,7 @@ mod cluster;
 mod collapse;
 mod common;
 mod cooling;
+mod corpus;
 mod couette;
 mod elastic_gas;
 mod f1_likelihood;

@@ -104,3 +104,19 @@ fn numpy_reads_our_files() {
         "float64 (3, 2) [[0.5, -1.0], [2.0, 1e+300], [-0.0, 7.25]] uint32 (4,) [0, 1, 4000000000, 7]"
     );
 }
+
+/// A version 2 header may announce up to 4 GiB; the reader checks the announcement against
+/// the file before reading it (the fuzzer found a 16-byte file that made it allocate 632 MiB).
+#[test]
+fn a_header_longer_than_the_file_is_refused_before_it_is_read() {
+    let mut bytes = b"\x93NUMPY\x02\x00".to_vec();
+    bytes.extend_from_slice(&u32::MAX.to_le_bytes());
+    bytes.extend_from_slice(b"{'descr'");
+    let e = granular_edmd::io::npy::parse_f64(&bytes, "f.npy")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("truncated: its header announces 4294967295 bytes"),
+        "{e}"
+    );
+}

@@ -142,13 +142,16 @@ fn newton(basis: Basis, data: &Moments, mut beta: Vec<f64>, lo: f64, hi: f64) ->
         let b2_mean = basis.index(2, Harmonic::Cos(0)).map_or(1.0, |x| beta[x]);
         if hi.is_infinite() && b2_min < 1e-3 * b2_mean.abs() {
             return Error::Input(format!(
-                "the likelihood of the f1 form with J = {} has its maximum on the boundary                  b2(θ) → 0: the velocities' tail is heavier than exp(−b2 v²) allows; fit a                  speed window (e.g. --speed-window 0:V below the tail)",
+                "the likelihood of the f1 form with J = {} has its maximum on the boundary \
+                 b2(θ) → 0: the velocities' tail is heavier than exp(−b2 v²) allows; fit a \
+                 speed window (e.g. --speed-window 0:V below the tail)",
                 basis.j
             ));
         }
         Error::Input(format!(
-            "the likelihood of the f1 form with J = {} has no maximum for these velocities \
-             (degenerate data: a line, a few distinct values, or a speed window they hardly fill)",
+            "the likelihood of the f1 form with J = {} has no maximum for these velocities: \
+             they may be degenerate (on a line, or a few distinct values), hold far outliers, \
+             or hardly fill the speed window",
             basis.j
         ))
     };

@@ -41,4 +41,5 @@ pub fn cells(cell_size: f64) -> EngineOptions {
         ..EngineOptions::default()
     }
 }
+pub mod readers;
 pub mod stability;

@@ -225,42 +225,34 @@ fn seeds(work: &Path) -> BTreeMap<&'static str, Vec<Vec<u8>>> {
             format!("{SYSTEM_I}\n\0\nsystem.n_particles=300\nrun.seed=2").into_bytes(),
         ],
     );
-    // A small measured run stopped by its event budget: its checkpoint and its snapshots.
+    // A small run stopped by its event budget, for its checkpoint; then a run to its end
+    // with a snapshot (the snapshot target reads the last one's velocities as snapshot 0).
     let run = work.join("run");
-    let _ = std::fs::remove_dir_all(&run);
-    let scene = PeriodicScene::parse(
-        SYSTEM_I,
-        "system_i.toml",
-        &[
-            "system.n_particles=200".into(),
-            "run.checkpoint_every=1".into(),
-            "engine.max_events=30000".into(),
-            "measure.snapshots=1".into(),
-            "measure.grid=4".into(),
-        ],
-    )
-    .expect("a valid scene");
-    periodic::run(&scene, Some(&run), &mut |_| {}).expect("runs");
+    let run_with = |overrides: &[&str]| {
+        let _ = std::fs::remove_dir_all(&run);
+        let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        let scene =
+            PeriodicScene::parse(SYSTEM_I, "system_i.toml", &overrides).expect("a valid scene");
+        periodic::run(&scene, Some(&run), &mut |_| {}).expect("runs");
+    };
+    run_with(&[
+        "system.n_particles=200",
+        "run.checkpoint_every=1",
+        "engine.max_events=30000",
+        "measure.snapshots=1",
+        "measure.grid=4",
+    ]);
     let newest = std::fs::read_dir(run.join("checkpoints"))
         .expect("checkpoints")
         .filter_map(|e| e.ok().map(|e| e.path()))
         .max()
         .expect("a checkpoint");
     out.insert("checkpoint", vec![std::fs::read(newest).unwrap()]);
-    // The same run to its end, with snapshots; the snapshot target reads the last one's
-    // velocities as snapshot 0 of a run with one snapshot.
-    let _ = std::fs::remove_dir_all(&run);
-    let scene = PeriodicScene::parse(
-        SYSTEM_I,
-        "system_i.toml",
-        &[
-            "system.n_particles=2000".into(),
-            "measure.snapshots=1".into(),
-            "measure.grid=4".into(),
-        ],
-    )
-    .expect("a valid scene");
-    periodic::run(&scene, Some(&run), &mut |_| {}).expect("runs");
+    run_with(&[
+        "system.n_particles=2000",
+        "measure.snapshots=1",
+        "measure.grid=4",
+    ]);
     let snaps = run.join("snapshots");
     let last = std::fs::read_dir(&snaps)
         .unwrap()

@@ -142,7 +142,7 @@ struct Tally {
     readable: Vec<Vec<u8>>,
 }
 
-fn run(
+fn fuzz(
     name: &str,
     seeds: &[Vec<u8>],
     inputs: usize,
@@ -304,7 +304,14 @@ fn main() {
             _ => Box::new(|b: &[u8]| readers::snapshot(b, &run)),
         };
         let clock = Instant::now();
-        let t = run_target(name, &seeds[name], inputs, &mut rng, reader.as_ref());
+        let t = fuzz(
+            name,
+            &seeds[name],
+            inputs,
+            &mut rng,
+            reader.as_ref(),
+            name == "checkpoint",
+        );
         panics += t.panics;
         println!(
             "| {name} | {} | {} | {} | {} | {} | {:.1} | {:.1} KiB | ({:.0} s)",
@@ -346,14 +353,4 @@ fn main() {
         eprintln!("{panics} inputs panicked (kept in the corpus with --corpus)");
         std::process::exit(1);
     }
-}
-
-fn run_target(
-    name: &str,
-    seeds: &[Vec<u8>],
-    inputs: usize,
-    rng: &mut rand_pcg::Pcg64Mcg,
-    reader: &dyn Fn(&[u8]) -> readers::Outcome,
-) -> Tally {
-    run(name, seeds, inputs, rng, reader, name == "checkpoint")
 }

@@ -347,16 +347,15 @@ impl ChuteProblem {
                 b.solid_fraction
             ));
         }
-        for (name, v) in [
-            ("base temperature", b.temperature),
-            ("height", self.height),
-            ("step", options.step),
-            ("k_bar", options.k_bar),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return bad(format!("{name} = {v}: a finite number above 0"));
-            }
-        }
+        super::positive(
+            "moment chute",
+            &[
+                ("base temperature", b.temperature),
+                ("height", self.height),
+                ("step", options.step),
+                ("k_bar", options.k_bar),
+            ],
+        )?;
         if !b.velocity.is_finite() {
             return bad(format!("base velocity = {}: finite", b.velocity));
         }

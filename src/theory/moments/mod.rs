@@ -97,6 +97,16 @@ pub struct Gradients {
     pub moments: [[[f64; 3]; 3]; 3],
 }
 
+/// Checks that every named value is a finite number above 0; the error starts with `what`.
+pub(crate) fn positive(what: &str, values: &[(&str, f64)]) -> Result<()> {
+    match values.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+        Some((name, v)) => Err(Error::Input(format!(
+            "{what}: {name} = {v}: a finite number above 0"
+        ))),
+        None => Ok(()),
+    }
+}
+
 /// Checks that the gradients are finite and those of `M` symmetric.
 pub(crate) fn check_gradients(g: &Gradients, d: usize) -> Result<()> {
     let bad = |m: String| Err(Error::Input(format!("moment source: {m}")));
@@ -158,16 +168,15 @@ pub(crate) fn check(state: &State, grains: &Grains) -> Result<Checked> {
     if d != 2 && d != 3 {
         return bad(format!("dimension {d}: 2 (disks) or 3 (spheres)"));
     }
-    for (name, v) in [
-        ("density", state.density),
-        ("diameter", grains.diameter),
-        ("mass", grains.mass),
-        ("g0", grains.g0),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return bad(format!("{name} = {v}: a finite number above 0"));
-        }
-    }
+    positive(
+        "moment source",
+        &[
+            ("density", state.density),
+            ("diameter", grains.diameter),
+            ("mass", grains.mass),
+            ("g0", grains.g0),
+        ],
+    )?;
     let e = grains.restitution;
     if !(0.0..=1.0).contains(&e) {
         return bad(format!("restitution = {e}: a number from 0 to 1"));

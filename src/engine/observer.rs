@@ -27,6 +27,24 @@ pub struct CollisionRecord {
     pub plate_loss: f64,
 }
 
+/// One plate contact of a disk (sidewalls at random times, see
+/// [`crate::model::plates::PlateKicks`]).
+#[derive(Clone, Copy, Debug)]
+pub struct PlateRecord {
+    /// Absolute simulation time.
+    pub time: f64,
+    /// Particle id.
+    pub particle: u32,
+    /// Position, folded into the box.
+    pub position: Vec2,
+    /// Velocity before the kick.
+    pub velocity_before: Vec2,
+    /// The momentum the plates gave the disk.
+    pub impulse: Vec2,
+    /// The kinetic energy they took.
+    pub energy_lost: f64,
+}
+
 /// Sees events as the engine executes them. Every method has an empty default, and the
 /// engine is generic over the observer, so `()` costs nothing.
 pub trait Observer {
@@ -34,6 +52,8 @@ pub trait Observer {
     fn collision(&mut self, _record: &CollisionRecord) {}
     /// Called after every disk–wall contact.
     fn wall(&mut self, _record: &WallRecord) {}
+    /// Called after every plate contact (sidewalls at random times only).
+    fn plate(&mut self, _record: &PlateRecord) {}
 }
 
 impl Observer for () {}
@@ -50,6 +70,11 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.wall(record);
         self.1.wall(record);
     }
+    #[inline]
+    fn plate(&mut self, record: &PlateRecord) {
+        self.0.plate(record);
+        self.1.plate(record);
+    }
 }
 
 impl<O: Observer> Observer for &mut O {
@@ -60,6 +85,10 @@ impl<O: Observer> Observer for &mut O {
     #[inline]
     fn wall(&mut self, record: &WallRecord) {
         (**self).wall(record);
+    }
+    #[inline]
+    fn plate(&mut self, record: &PlateRecord) {
+        (**self).plate(record);
     }
 }
 

@@ -189,6 +189,8 @@ const CHUTE: &[(&str, &str, &str)] = &[
     ),
     ("chute.restitution", "1", "[0, 1]"),
     ("chute.sidewalls.friction", "1", "[0, ∞)"),
+    ("chute.sidewalls.rate", "per √(D/g)", "(0, ∞)"),
+    ("chute.sidewalls.retardation", "g", "[0, ∞)"),
     ("chute.tangential_restitution", "1", "[-1, 1]"),
     ("chute.tc", "√(D/g)", "(0, 1e100]"),
     ("experiment.diameter_m", "m", "(0, 1e100]"),

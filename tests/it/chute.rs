@@ -34,6 +34,19 @@ fn the_bundled_chutes_parse_and_bad_keys_are_errors_naming_them() {
         (&["experiment.diameter_m=0"], "experiment.diameter_m"),
         (&["chute.slope=0.3"], "slope"),
         (&["engine.cell_size=0.5"], "engine.cell_size"),
+        (
+            &["chute.sidewalls={model=\"collision_friction\",friction=-0.1}"],
+            "chute.sidewalls.friction",
+        ),
+        (
+            &["chute.sidewalls={model=\"random_contacts\",rate=0,retardation=0.1}"],
+            "chute.sidewalls.rate",
+        ),
+        (
+            &["chute.sidewalls={model=\"random_contacts\",rate=1,retardation=-0.1}"],
+            "chute.sidewalls.retardation",
+        ),
+        (&["chute.sidewalls={model=\"glue\"}"], "glue"),
     ];
     for (set, key) in cases {
         let err = azanza(set)
@@ -257,52 +270,152 @@ fn the_command_line_runs_a_chute_and_writes_its_outputs() {
 
 #[test]
 fn sidewalls_without_friction_change_nothing() {
+    // μ_w′ = 0 and a_w = 0 give exactly the run without sidewalls: every sample and the
+    // event counts (a_w = 0 draws no plate contacts at all).
     let plain = small(0.35, 40.0);
-    let mut walls = plain.clone();
-    walls.chute.sidewalls = Some(chute::Sidewalls::CollisionFriction { friction: 0.0 });
-    let (a, b) = (
-        chute::run(&plain, None, &mut |_| {}).unwrap(),
-        chute::run(&walls, None, &mut |_| {}).unwrap(),
-    );
-    assert_eq!(a.summary.run.events, b.summary.run.events);
-    for (x, y) in a.series.iter().zip(&b.series) {
-        assert_eq!(format!("{x:?}"), format!("{y:?}"));
-    }
-    assert_eq!(b.summary.plate_dissipation_share, Some(0.0));
+    let a = chute::run(&plain, None, &mut |_| {}).unwrap();
     assert!(a.summary.plate_friction_ratio.is_none());
+    for model in [
+        chute::Sidewalls::CollisionFriction { friction: 0.0 },
+        chute::Sidewalls::RandomContacts {
+            rate: 2.0,
+            retardation: 0.0,
+        },
+    ] {
+        let mut walls = plain.clone();
+        walls.chute.sidewalls = Some(model);
+        let b = chute::run(&walls, None, &mut |_| {}).unwrap();
+        assert_eq!(a.summary.run.events, b.summary.run.events);
+        for (x, y) in a.series.iter().zip(&b.series) {
+            assert_eq!(format!("{x:?}"), format!("{y:?}"));
+        }
+        assert_eq!(b.summary.plate_dissipation_share, Some(0.0));
+    }
 }
 
 #[test]
 fn the_plates_take_momentum_and_energy_and_the_budgets_close() {
     // Azanza's chute at the experiment's 0.401 rad accelerates without sidewalls (the base
-    // carries half the weight's component along the chute); with plate friction
-    // μ_w′ = 0.02 it comes near a steady flow. The energy budget, now with the plates' losses
-    // and their momentum in the gravity work, closes to round-off as without them; and the
-    // momentum along the chute balances over the window: base + plates + (dU/dt)/(g sin θ) = 1
-    // (the acceleration from the window's linear fit; four standard errors of the three).
-    let mut scene = azanza(&[
-        "chute.length=20",
-        "run.duration=300",
-        "run.profile_window=[150.0, 300.0]",
-    ])
-    .unwrap();
-    scene.chute.sidewalls = Some(chute::Sidewalls::CollisionFriction { friction: 0.02 });
-    let s = chute::run(&scene, None, &mut |_| {}).unwrap().summary;
-    assert!(s.energy_residual < 1e-9, "residual {:e}", s.energy_residual);
-    let plates = s.plate_friction_ratio.expect("plates' ratio");
-    let share = s.plate_dissipation_share.expect("plates' share");
-    assert!(
-        plates.mean > 0.1 && (0.05..0.95).contains(&share),
-        "{plates:?} {share}"
-    );
-    let g_x = s.angle.sin();
-    let (base, a) = (&s.base_friction_ratio, &s.acceleration);
-    let sum = base.mean + plates.mean + a.mean / g_x;
-    let err = (base.stderr.powi(2) + plates.stderr.powi(2) + (a.stderr / g_x).powi(2)).sqrt();
-    assert!(
-        (sum - 1.0).abs() < 4.0 * err,
-        "{sum} ± {err}: {base:?} {plates:?} {a:?}"
-    );
-    // With them the flow's acceleration is under 1% of g sin θ (without: about half of it).
-    assert!(a.mean < 0.01 * g_x, "{a:?}");
+    // carries half the weight's component along the chute); with either model of the plates
+    // it comes near a steady flow: plate friction μ_w′ = 0.02 at collisions (dU/dt under 1%
+    // of g sin θ) or random contacts at λ = 2 taking a_w = 0.22 g (under 3%: 0.225 already
+    // decelerates, 0.23 stops). The energy budget, now with the plates'
+    // losses and their momentum in the gravity work, closes to round-off as without them; and
+    // the momentum along the chute balances over the window: base + plates + (dU/dt)/(g sin θ)
+    // = 1 (the acceleration from the window's linear fit; four standard errors of the three).
+    for (model, steadiness) in [
+        (chute::Sidewalls::CollisionFriction { friction: 0.02 }, 0.01),
+        (
+            chute::Sidewalls::RandomContacts {
+                rate: 2.0,
+                retardation: 0.22,
+            },
+            0.03,
+        ),
+    ] {
+        let mut scene = azanza(&[
+            "chute.length=20",
+            "run.duration=300",
+            "run.profile_window=[150.0, 300.0]",
+        ])
+        .unwrap();
+        scene.chute.sidewalls = Some(model);
+        let s = chute::run(&scene, None, &mut |_| {}).unwrap().summary;
+        assert!(s.energy_residual < 1e-9, "residual {:e}", s.energy_residual);
+        let plates = s.plate_friction_ratio.expect("plates' ratio");
+        let share = s.plate_dissipation_share.expect("plates' share");
+        assert!(
+            plates.mean > 0.1 && (0.05..0.95).contains(&share),
+            "{model:?}: {plates:?} {share}"
+        );
+        let g_x = s.angle.sin();
+        let (base, a) = (&s.base_friction_ratio, &s.acceleration);
+        let sum = base.mean + plates.mean + a.mean / g_x;
+        let err = (base.stderr.powi(2) + plates.stderr.powi(2) + (a.stderr / g_x).powi(2)).sqrt();
+        assert!(
+            (sum - 1.0).abs() < 4.0 * err,
+            "{model:?}: {sum} ± {err}: {base:?} {plates:?} {a:?}"
+        );
+        // Without them the acceleration is about half of g sin θ.
+        assert!(a.mean.abs() < steadiness * g_x, "{model:?}: {a:?}");
+    }
+}
+
+#[test]
+fn a_fast_dilute_flow_with_coulomb_plates_is_the_flow_on_a_gentler_slope() {
+    // Plate contacts at a high rate (λ = 50 per √(D/g)) act as a Coulomb retardation a_w
+    // against each disk's velocity. In a fast dilute flow (U = 5 √(gD), T ≈ 1 gD) velocities
+    // point nearly down the chute, so the plates take a_w from the pull g sin θ: the flow is
+    // the one without plates at tan θ_eff = tan θ − a_w/(g cos θ) with the same g cos θ, that
+    // is on the slope θ_eff under g′ = g cos θ / cos θ_eff (in g′'s units: speeds × √g′,
+    // times / √g′). Compared at the end of 20 √(D/g), averaged over seeds.
+    let (theta, a_w, u0, t0, duration) = (0.401_f64, 0.1, 5.0, 1.0, 20.0);
+    let theta_eff = (theta.tan() - a_w / theta.cos()).atan();
+    let g = theta.cos() / theta_eff.cos();
+    let run = |angle: f64, scale: f64, plates: bool, seed: u64| {
+        // `scale` = √g′: the run in units of g′ holds speeds / scale, times × scale.
+        let set = |k: &str, v: f64| format!("{k}={v}");
+        let mut scene = azanza(&[
+            &set("chute.angle", angle),
+            "chute.length=20",
+            "chute.holdup=2",
+            &set("chute.tc", 1e-3 * scale),
+            &set("run.initial_flow", u0 / scale),
+            &set("run.temperature", t0 / (scale * scale)),
+            &set("run.duration", duration * scale),
+            &set("run.sample_interval", 0.5 * scale),
+            &format!(
+                "run.profile_window=[{}, {}]",
+                0.5 * duration * scale,
+                duration * scale
+            ),
+            &set("run.seed", seed as f64),
+        ])
+        .unwrap();
+        if plates {
+            scene.chute.sidewalls = Some(chute::Sidewalls::RandomContacts {
+                rate: 50.0 / scale,
+                retardation: a_w,
+            });
+        }
+        let out = chute::run(&scene, None, &mut |_| {}).unwrap();
+        let last = out.series.last().unwrap();
+        let u = last.flow_velocity * scale;
+        // Fluctuation energy per disk, K − U²/2 = T (2D), in g D.
+        let t = (last.kinetic_energy - 0.5 * last.flow_velocity.powi(2)) * scale * scale;
+        (u, t)
+    };
+    let seeds = 1..=24u64;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let sem = |v: &[f64]| {
+        let m = mean(v);
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / ((v.len() - 1) * v.len()) as f64).sqrt()
+    };
+    let mut cases = Vec::new();
+    for (angle, scale, plates) in [
+        (theta, 1.0, true),
+        (theta_eff, g.sqrt(), false),
+        (theta, 1.0, false),
+    ] {
+        let (u, t): (Vec<f64>, Vec<f64>) =
+            seeds.clone().map(|s| run(angle, scale, plates, s)).unzip();
+        eprintln!(
+            "θ = {angle:.4}, plates {plates}: U = {:.3} ± {:.3}, T = {:.3} ± {:.3}",
+            mean(&u),
+            sem(&u),
+            mean(&t),
+            sem(&t)
+        );
+        cases.push([mean(&u), sem(&u), mean(&t), sem(&t)]);
+    }
+    let [plates, gentler, steep] = [cases[0], cases[1], cases[2]];
+    let apart = |a: [f64; 4], b: [f64; 4], k: usize| (a[k] - b[k]) / a[k + 1].hypot(b[k + 1]);
+    // The flow velocity agrees within 4σ, and the test can fail: without plates, on the same
+    // slope, the flow is faster by many σ.
+    assert!(apart(plates, gentler, 0).abs() < 4.0, "{cases:?}");
+    assert!(apart(steep, plates, 0) > 4.0, "{cases:?}");
+    // Not exactly the same flow: the retardation acts along each disk's own velocity, so it
+    // also takes fluctuation energy, which the gentler slope does not: T is lower with plates
+    // (by about 10% here), never higher.
+    assert!(apart(plates, gentler, 2) < 4.0, "{cases:?}");
 }

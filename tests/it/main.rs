@@ -25,6 +25,7 @@ mod moments;
 mod movie;
 mod no_panic;
 mod npy;
+mod plates;
 mod probe;
 mod reference;
 #[cfg(feature = "cli")]

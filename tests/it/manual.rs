@@ -59,7 +59,7 @@ fn interval(range: &str) -> ((f64, bool), (f64, bool)) {
 }
 
 /// Scenes beyond the bundled ones that set the keys those leave out: a Couette mixture, a
-/// chute with a speed threshold, its own grid height and sidewalls.
+/// chute with a speed threshold, its own grid height and either model of sidewalls.
 fn fixtures() -> Vec<String> {
     let case_i = granular_edmd::scenes::bundled("babic_case_i").unwrap();
     let azanza = granular_edmd::scenes::bundled("chute_azanza").unwrap();
@@ -78,6 +78,9 @@ fn fixtures() -> Vec<String> {
     vec![
         format!("{case_i}\n[mixture]\ndiameter_ratio = 1.4\narea_share = 0.5\n"),
         format!("{chute}\n[chute.sidewalls]\nmodel = \"collision_friction\"\nfriction = 0.1\n"),
+        format!(
+            "{chute}\n[chute.sidewalls]\nmodel = \"random_contacts\"\nrate = 2.0\nretardation = 0.2\n"
+        ),
     ]
 }
 

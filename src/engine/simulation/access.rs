@@ -113,6 +113,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             event_limit: self.event_limit,
             deadline: self.deadline,
             spins: self.spins,
+            plate_stream: self.plate_stream,
             plates: self.plates,
         }
     }

@@ -233,6 +233,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             deadline: None,
             spins: None,
             plates: None,
+            plate_stream: None,
         };
         sim.set_radii();
         sim.grid.init_offsets(0.0, 0.0);

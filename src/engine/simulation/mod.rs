@@ -98,6 +98,9 @@ pub struct EventCounts {
     /// Changes of a wall's speed (steps and the harmonic program's updates).
     #[serde(default)]
     pub wall_update: u64,
+    /// Plate contacts (sidewalls at random times only).
+    #[serde(default)]
+    pub plate: u64,
 }
 
 impl EventCounts {
@@ -111,6 +114,7 @@ impl EventCounts {
             + self.wall
             + self.wall_recheck
             + self.wall_update
+            + self.plate
     }
 }
 
@@ -133,6 +137,8 @@ pub enum EventKind {
     WallRecheck,
     /// A wall changed speed.
     WallUpdate,
+    /// A disk touched a sidewall (plate contacts at random times).
+    PlateContact,
 }
 
 /// A particle's pending event other than a collision.
@@ -427,6 +433,9 @@ pub struct Simulation<B: Boundary, L: CollisionLaw, C: Calendar = CalendarQueue>
     /// scene setting, not state: its driver sets it again after a restore.
     #[serde(skip)]
     plates: Option<crate::model::plates::PlateFriction>,
+    /// Sidewall contacts at random times, if any (see [`Self::set_plate_kicks`]); its next
+    /// contact is the calendar's last slot.
+    plate_stream: Option<crate::model::plates::PlateStream>,
 }
 
 fn no_limit() -> u64 {
@@ -434,7 +443,7 @@ fn no_limit() -> u64 {
 }
 
 /// Version of [`Simulation::checkpoint`]'s byte layout (bumped whenever it changes).
-pub const STATE_FORMAT: u32 = 7;
+pub const STATE_FORMAT: u32 = 8;
 
 impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     /// Every particle's bookkeeping, in the internal order.
@@ -496,6 +505,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
             prefetch(&self.flights[next]);
         }
         if slot >= n + self.grid.nrows {
+            if slot == self.plate_slot() {
+                self.plate_contact(observer);
+                self.counts.plate += 1;
+                return Ok(EventKind::PlateContact);
+            }
             self.update_walls();
             self.counts.wall_update += 1;
             return Ok(EventKind::WallUpdate);

@@ -201,7 +201,7 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
 
     /// Calendar slots after the particles': one per row interface, one for the walls.
     pub(super) fn global_slots(&self) -> usize {
-        self.grid.nrows + usize::from(B::WALLS)
+        self.grid.nrows + usize::from(B::WALLS) + usize::from(self.plate_stream.is_some())
     }
 
     pub(super) fn next_slide(&self, ifc: usize, shift: f64) -> f64 {

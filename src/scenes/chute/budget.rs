@@ -1,6 +1,6 @@
 //! What a chute run's observer adds up: dissipation, the work of gravity (exactly), the base's force, collisional stress by height.
 
-use crate::engine::observer::{CollisionRecord, Observer};
+use crate::engine::observer::{CollisionRecord, Observer, PlateRecord};
 use crate::model::geometry::Vec2;
 use crate::model::wall::WallRecord;
 
@@ -189,5 +189,10 @@ impl Observer for Budget {
             let y0 = r.position[1];
             self.spread(b, y0, y0 + c[1], v);
         }
+    }
+
+    #[inline]
+    fn plate(&mut self, r: &PlateRecord) {
+        self.plates(r.time, r.impulse, r.energy_lost);
     }
 }

@@ -110,6 +110,9 @@ struct Driver {
     book: crate::runner::drive::Bookkeeping,
 }
 
+/// Mixed into the run's seed for the sidewalls' random contacts.
+const PLATE_STREAM: u64 = 0x706c_6174_6573;
+
 fn run_with(
     scene: &ChuteScene,
     out: Option<&Path>,
@@ -147,6 +150,8 @@ fn run_with(
         });
         let mut sim =
             Simulation::with_calendar(boundary, scene.law(), &species, &particles, options)?;
+        // The plates' own stream, apart from the one that placed the disks.
+        sim.set_plate_kicks(scene.plate_kicks(), scene.run.seed ^ PLATE_STREAM)?;
         let rule = scene.roughness();
         if !rule.is_smooth() {
             let q = [scene.inertia()];

@@ -113,6 +113,16 @@ pub enum Sidewalls {
         /// The effective plate friction `μ_w′` (0: no loss).
         friction: f64,
     },
+    /// Plate contacts at random times: every disk touches a plate at the times of a Poisson
+    /// process of rate `λ`, each contact a Coulomb kick `Δv = −min(a_w/λ, |v|) v̂`; as
+    /// `λ → ∞`, a constant Coulomb retardation `a_w` against each disk's velocity. The
+    /// contacts are events of their own (exact flights between them).
+    RandomContacts {
+        /// `λ`, plate contacts per disk per `√(D/g)`.
+        rate: f64,
+        /// `a_w`, the mean deceleration of a moving disk, in `g` (0: no loss).
+        retardation: f64,
+    },
 }
 
 /// Duration and sampling, in `√(D/g)`.
@@ -325,7 +335,17 @@ impl ChuteScene {
     pub fn plate_friction(&self) -> f64 {
         match self.chute.sidewalls {
             Some(Sidewalls::CollisionFriction { friction }) => friction,
-            None => 0.0,
+            _ => 0.0,
+        }
+    }
+
+    /// The plate contacts at random times, if any (none when `a_w` = 0).
+    pub fn plate_kicks(&self) -> Option<crate::model::plates::PlateKicks> {
+        match self.chute.sidewalls {
+            Some(Sidewalls::RandomContacts { rate, retardation }) if retardation > 0.0 => {
+                Some(crate::model::plates::PlateKicks { rate, retardation })
+            }
+            _ => None,
         }
     }
 
@@ -377,14 +397,33 @@ impl ChuteScene {
             .validate(["chute.tangential_restitution", "chute.friction"])?;
         self.base_roughness()
             .validate(["chute.base_tangential_restitution", "chute.base_friction"])?;
-        if let Some(Sidewalls::CollisionFriction { friction }) = c.sidewalls
-            && !(friction.is_finite() && friction >= 0.0)
-        {
-            return Err(Error::scene(
-                "chute.sidewalls.friction",
-                friction,
-                "an effective plate friction μ_w′ ≥ 0 (0: no loss)",
-            ));
+        match c.sidewalls {
+            Some(Sidewalls::CollisionFriction { friction })
+                if !(friction.is_finite() && friction >= 0.0) =>
+            {
+                return Err(Error::scene(
+                    "chute.sidewalls.friction",
+                    friction,
+                    "an effective plate friction μ_w′ ≥ 0 (0: no loss)",
+                ));
+            }
+            Some(Sidewalls::RandomContacts { rate, .. }) if !(rate.is_finite() && rate > 0.0) => {
+                return Err(Error::scene(
+                    "chute.sidewalls.rate",
+                    rate,
+                    "a rate λ > 0 of plate contacts per disk per √(D/g)",
+                ));
+            }
+            Some(Sidewalls::RandomContacts { retardation, .. })
+                if !(retardation.is_finite() && retardation >= 0.0) =>
+            {
+                return Err(Error::scene(
+                    "chute.sidewalls.retardation",
+                    retardation,
+                    "a retardation a_w ≥ 0 in g (0: no loss)",
+                ));
+            }
+            _ => {}
         }
         if !(c.bump_diameter.is_finite() && c.bump_diameter >= 0.0) {
             return Err(Error::scene(

@@ -50,6 +50,14 @@ pub const BUNDLED: [(&str, &str); 17] = [
     ("chute_steady", STEADY),
     ("chute_azanza", AZANZA),
     ("chute_drake", DRAKE),
+    (
+        "chute_azanza_sidewalls",
+        include_str!("../../data/scenes/chute_azanza_sidewalls.toml"),
+    ),
+    (
+        "chute_drake_sidewalls",
+        include_str!("../../data/scenes/chute_drake_sidewalls.toml"),
+    ),
 ];
 
 /// The TOML text of the bundled scene `name` (`system_i`, `babic_case_i`, …), if there is one.

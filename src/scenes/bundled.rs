@@ -5,7 +5,7 @@ use super::couette::CASE_I;
 use super::periodic::SYSTEM_I;
 
 /// Every bundled scene: its name (the file's stem) and its TOML text.
-pub const BUNDLED: [(&str, &str); 17] = [
+pub const BUNDLED: [(&str, &str); 19] = [
     ("system_i", SYSTEM_I),
     ("babic_case_i", CASE_I),
     (

@@ -78,7 +78,9 @@ def chute_moments(experiment=None, dim=3, **kwargs):
     (``b_xx = −b_yy`` in 2D), ``b_xy`` (or ``zero_load=True``: ``−tan θ (1 + 2 b_yy)``, no load
     on the top). Options: ``height`` (30 D), ``step`` (0.02 D), ``k_bar`` (1), ``interval``
     ("truncated", "maxwellian" or "enskog"), ``gradients``, ``own_centre`` and ``quadratic``
-    (all True, the paper's choices).
+    (all True, the paper's choices). ``plate_friction`` (2D only, 0 by default): the sidewalls'
+    effective friction μ_w′ of a chute run's collision-triggered plate friction; it needs a
+    given ``b_xy``.
 
     Arrays: ``y``, ``solid_fraction``, ``velocity``, ``temperature``, ``m_xx``, ``m_yy``,
     ``m_zz``, ``m_xy``, ``b_xy``, ``b_xy_star`` (Eq. 45), ``anisotropy`` (M_yy/M_xx),

@@ -111,7 +111,7 @@ pub(crate) fn moment_source<'py>(
 /// gravity. With `experiment` ("azanza" or "drake") the boundary values, slope and
 /// restitution are the paper's Tables I–II, and the given ones override them.
 #[pyfunction]
-#[pyo3(signature = (experiment=None, dim=3, angle=None, restitution=None, solid_fraction=None, temperature=None, velocity=None, b_xx=None, b_yy=None, b_xy=None, zero_load=false, height=30.0, step=0.02, k_bar=1.0, interval="truncated", gradients=true, own_centre=true, quadratic=true))]
+#[pyo3(signature = (experiment=None, dim=3, angle=None, restitution=None, solid_fraction=None, temperature=None, velocity=None, b_xx=None, b_yy=None, b_xy=None, zero_load=false, height=30.0, step=0.02, k_bar=1.0, interval="truncated", gradients=true, own_centre=true, quadratic=true, plate_friction=0.0))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn chute_moments(
     experiment: Option<&str>,
@@ -132,6 +132,7 @@ pub(crate) fn chute_moments(
     gradients: bool,
     own_centre: bool,
     quadratic: bool,
+    plate_friction: f64,
 ) -> PyResult<String> {
     use granular_edmd::theory::moments::chute::{Base, ChuteOptions, ChuteProblem, Interval};
     use granular_edmd::theory::moments::experiments::Experiment;
@@ -165,6 +166,8 @@ pub(crate) fn chute_moments(
             b_xy: b_xy.or(b.and_then(|b| b.b_xy)),
         },
         height,
+        plate_friction,
+        plate_retardation: 0.0,
     };
     problem.base.b_xx = b_xx.or(b.map(|b| b.b_xx)).unwrap_or(if dim == 2 {
         -problem.base.b_yy

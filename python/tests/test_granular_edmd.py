@@ -406,6 +406,15 @@ def test_chute_moments_reproduces_the_papers_azanza_profile_and_names_bad_input(
         ge.theory.chute_moments("azanza", dim=2, b_xy=-2.0)
     with pytest.raises(ValueError, match="give angle"):
         ge.theory.chute_moments(dim=2)
+    # Sidewalls (2D): the plates carry part of the pull, and the invariant with their force holds.
+    plain = ge.theory.chute_moments("drake", dim=2, height=4.0)
+    walls = ge.theory.chute_moments("drake", dim=2, height=4.0, plate_friction=0.0375)
+    assert np.ptp(walls["shear_integral"]) < 1e-12 * walls["normal_integral"][0]
+    assert walls["m_xy"][-1] * walls["solid_fraction"][-1] < plain["m_xy"][-1] * plain["solid_fraction"][-1]
+    with pytest.raises(ValueError, match="give the base b_xy"):
+        ge.theory.chute_moments("drake", dim=2, zero_load=True, plate_friction=0.0375)
+    with pytest.raises(ValueError, match="2D channel"):
+        ge.theory.chute_moments("drake", dim=3, plate_friction=0.0375)
 
 
 def test_fit_f1_screens_stray_velocities_and_coarse_lattices():

@@ -302,30 +302,42 @@ mod chute {
         column[j]
     }
 
-    /// `P_yy + g cos θ ∫ρ` and `P_xy − g sin θ ∫ρ` are linear invariants of the system, which
-    /// Runge–Kutta keeps to round-off; with no load on the top, `P_xy = −tan θ P_yy` at every
-    /// height.
+    /// `P_yy + g cos θ ∫ρ` and `P_xy − g sin θ ∫ρ` (with sidewalls `+ ∫f`, the plates' force)
+    /// are linear invariants of the system, which Runge–Kutta keeps to round-off; with no load
+    /// on the top, `P_xy = −tan θ P_yy` at every height.
     #[test]
     fn the_momentum_balances_first_integrals_hold_at_every_height() {
         for ex in Experiment::ALL {
             let mut problem = ex.setup(2).problem;
-            for b_xy in [problem.base.b_xy, None] {
+            let given = problem.base.b_xy;
+            for (b_xy, plates) in [
+                (given, [0.0, 0.0]),
+                (None, [0.0, 0.0]),
+                (given, [0.0375, 0.0]),
+                (given, [0.0, 0.2]),
+            ] {
                 problem.base.b_xy = b_xy;
+                [problem.plate_friction, problem.plate_retardation] = plates;
                 // In 2D without a load on the top the disks' anisotropy reverses upward until
-                // M_xy² = tan²θ M_yy² exceeds M_xx M_yy: the profile up to there.
+                // M_xy² = tan²θ M_yy² exceeds M_xx M_yy; with plates, which damp M_yy, the
+                // same happens higher up: the profile up to there.
                 let (p, failure) = problem.integrate(&ChuteOptions::default());
                 let p = p.unwrap();
                 if let Some(e) = failure {
                     assert!(
-                        b_xy.is_none() && e.to_string().contains("not positive definite"),
+                        (b_xy.is_none() || plates != [0.0; 2])
+                            && e.to_string().contains("not positive definite"),
                         "{e}"
                     );
                 }
-                assert!(p.y.len() > 50, "{ex:?}: {} steps", p.y.len());
+                assert!(p.y.len() > 50, "{ex:?} {plates:?}: {} steps", p.y.len());
                 for (name, v) in [("normal", &p.normal_integral), ("shear", &p.shear_integral)] {
                     let scale = p.normal_integral[0];
                     let drift = v.iter().map(|x| (x - v[0]).abs()).fold(0.0, f64::max);
-                    assert!(drift < 1e-12 * scale, "{ex:?} {name}: drift {drift:e}");
+                    assert!(
+                        drift < 1e-12 * scale,
+                        "{ex:?} {plates:?} {name}: drift {drift:e}"
+                    );
                 }
                 if b_xy.is_none() {
                     let tan = problem.angle.tan();
@@ -415,6 +427,25 @@ mod chute {
             (Box::new(|p| p.base.temperature = f64::NAN), "temperature"),
             (Box::new(|p| p.angle = 0.0), "angle"),
             (Box::new(|p| p.dim = 4), "dimension"),
+            (Box::new(|p| p.plate_friction = -0.1), "plate friction"),
+            (
+                Box::new(|p| p.plate_retardation = f64::NAN),
+                "plate retardation",
+            ),
+            (
+                Box::new(|p| {
+                    p.dim = 3;
+                    p.plate_friction = 0.02;
+                }),
+                "2D channel",
+            ),
+            (
+                Box::new(|p| {
+                    p.base.b_xy = None;
+                    p.plate_friction = 0.02;
+                }),
+                "give the base b_xy",
+            ),
         ];
         for (change, needle) in cases {
             let mut p = base;
@@ -422,5 +453,45 @@ mod chute {
             let e = p.solve(&ChuteOptions::default()).unwrap_err().to_string();
             assert!(e.contains(needle), "{needle}: {e}");
         }
+    }
+
+    /// The plates carry part of the weight's pull along the slope: from the same boundary
+    /// state the shear stress rises upward by less than gravity's pull on the disks in
+    /// between (exactly that much without plates), and near the boundary by the share
+    /// `f/(ρ g sin θ) = 4 μ_w′ T (1 + e) ν g₀ / sin θ` of the boundary state (the module doc's
+    /// force; it changes by a few per cent over the first 0.1 D).
+    #[test]
+    fn sidewalls_carry_part_of_the_pull() {
+        use granular_edmd::theory::moments::chute::contact_g0;
+        let plain = Experiment::Drake.setup(2).problem;
+        let mu = 0.0375;
+        let walls = ChuteProblem {
+            plate_friction: mu,
+            ..plain
+        };
+        // (With plates the profile leaves the realizable states at 5.4 D: see above.)
+        let (a, b) = (
+            plain.integrate(&ChuteOptions::default()).0.unwrap(),
+            walls.integrate(&ChuteOptions::default()).0.unwrap(),
+        );
+        let (s, c) = plain.angle.sin_cos();
+        let n = |p: &ChuteProfile, y: f64| at(p, &p.solid_fraction, y) * 4.0 / std::f64::consts::PI;
+        // P_xy(y) − P_xy(0) against g sin θ ∫ρ dy = tan θ (P_yy(0) − P_yy(y)).
+        let share = |p: &ChuteProfile, y: f64| {
+            let rise = n(p, y) * at(p, &p.m_xy, y) - n(p, 0.0) * p.m_xy[0];
+            let pull = s / c * (n(p, 0.0) * p.m_yy[0] - n(p, y) * at(p, &p.m_yy, y));
+            rise / pull
+        };
+        for y in [0.1, 1.0, 2.0] {
+            assert!((share(&a, y) - 1.0).abs() < 1e-9, "{}", share(&a, y));
+            assert!(share(&b, y) < 0.9, "y = {y}: {}", share(&b, y));
+        }
+        let (nu, t) = (b.solid_fraction[0], b.temperature[0]);
+        let expected = 4.0 * mu * t * (1.0 + plain.restitution) * nu * contact_g0(2, nu) / s;
+        let plates = 1.0 - share(&b, 0.1);
+        assert!(
+            (plates / expected - 1.0).abs() < 0.05,
+            "plates' share {plates}, {expected} expected"
+        );
     }
 }

@@ -66,6 +66,10 @@ pub(crate) struct ChuteArgs {
     /// Largest height above the boundary height (in D).
     #[arg(long, default_value_t = 30.0)]
     height: f64,
+    /// Sidewalls in 2D: the effective friction μ_w′ of collision-triggered plate friction
+    /// (0: none, the paper's equations); needs a given `--b-xy`, not `zero-load`.
+    #[arg(long, default_value_t = 0.0)]
+    plate_friction: f64,
     /// Folder for profile.csv, profile.npy, theory.json and profile.png.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -151,6 +155,7 @@ fn chute(a: ChuteArgs) -> Result<()> {
     }
     let mut setup = experiment.setup(a.dim);
     setup.problem.height = a.height;
+    setup.problem.plate_friction = a.plate_friction;
     setup.problem.base.b_xy = match a.b_xy.as_str() {
         "table" => Some(setup.table_b_xy),
         "zero-load" => None,

@@ -46,12 +46,15 @@ fn lerp_plain(y: &[f64], v: &[f64], at: f64) -> f64 {
     }
 }
 
-/// The prediction for a run of slope `angle` and restitution `restitution`: the block, and
-/// the predicted profile (heights above `y_b`) if there is one.
+/// The prediction for a run of slope `angle`, restitution `restitution` and sidewalls
+/// `plates` (`[μ_w′, a_w]`, zeros without): the block, and the predicted profile (heights
+/// above `y_b`) if there is one. With sidewalls the theory starts from the run's own `b_xy`
+/// (the no-load value assumes that the base alone carries the layer).
 pub(super) fn beside(
     profile: &HeightProfile,
     angle: f64,
     restitution: f64,
+    plates: [f64; 2],
     base_height: f64,
 ) -> (MomentsBlock, Option<ChuteProfile>) {
     let start = std::time::Instant::now();
@@ -95,9 +98,11 @@ pub(super) fn beside(
             velocity: u,
             b_xx: -b_yy,
             b_yy,
-            b_xy: None,
+            b_xy: (plates != [0.0; 2]).then_some(mxy / t),
         },
         height: (reach - base_height).max(0.0) + 2.0,
+        plate_friction: plates[0],
+        plate_retardation: plates[1],
     };
     let options = ChuteOptions {
         step: 0.02,
@@ -106,7 +111,10 @@ pub(super) fn beside(
     let mut block = MomentsBlock::without(String::new());
     block.base_height = base_height;
     block.base = Some(problem.base);
-    block.base_b_xy = problem.zero_load_b_xy();
+    block.base_b_xy = problem
+        .base
+        .b_xy
+        .unwrap_or_else(|| problem.zero_load_b_xy());
     block.measured_b_xy = mxy / t;
     block.load[1] = lerp_plain(y, &profile.load, base_height);
     let (solution, failure) = problem.integrate(&options);

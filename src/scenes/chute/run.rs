@@ -272,6 +272,10 @@ fn run_with(
         &profile,
         scene.chute.angle,
         scene.chute.restitution,
+        [
+            scene.plate_friction(),
+            scene.plate_kicks().map_or(0.0, |k| k.retardation),
+        ],
         summary.height_at_0_1,
     );
     let clock = Instant::now();

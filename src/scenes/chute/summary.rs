@@ -183,9 +183,11 @@ pub struct MomentsBlock {
     pub base_height: f64,
     /// The boundary state taken from the run there: its solid fraction, `T`, `u_x` and
     /// `b_yy` (from `M_yy/M_xx`, `b_xx = −b_yy`); gradients of `T` and `b` zero (as the paper
-    /// takes them), and `b_xy` with no load on the layer's top (the run has none).
+    /// takes them), and `b_xy` with no load on the layer's top (the run has none); with
+    /// sidewalls the run's `measured_b_xy` (the plates carry part of the layer, so the
+    /// no-load value does not hold), and the plates' loss terms in the equations.
     pub base: Option<Base>,
-    /// `b_xy` used at `y_b`, `−tan θ (1 + 2b_yy)`.
+    /// `b_xy` used at `y_b`: `−tan θ (1 + 2b_yy)`, with sidewalls `measured_b_xy`.
     #[serde(deserialize_with = "crate::io::number_or_null")]
     pub base_b_xy: f64,
     /// The run's kinetic `b_xy = M_xy/T` at `y_b` (its collisional stress carries the rest of

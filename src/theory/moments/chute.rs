@@ -10,8 +10,19 @@
 //! - `(ρ M_yxx)′ = χ_xx − 2 P_xy u_x′`, `(ρ M_yyy)′ = χ_yy`, `(ρ M_yzz)′ = χ_zz` (normal
 //!   moments),
 //!
-//! a first-order system in `P_yy, P_xy`, the fluxes `F_i = ρ M_yii`, the `M_ii`, `u_x` and the
-//! mass above `y_b`. `χ` carries the gradient terms, and is linear in `u_x′`, so the `C_xC_y`
+//! a first-order system in `P_yy, P_xy`, the fluxes `F_i = ρ M_yii`, the `M_ii`, `u_x`, the
+//! mass above `y_b` (and with sidewalls the plates' force above it).
+//!
+//! **Sidewalls** (2D, optional: [`ChuteProblem::plate_friction`]): the collision-triggered plate
+//! friction of a chute run (`Δp = −μ_w′ J_n v̂` to each partner of every collision) takes
+//! momentum `f = 2 μ_w′ Σ J_n` per unit area and time. In a dilute 2D gas the pairs' normal
+//! impulses add up to `Σ J_n = tr Θ / D = 2 p_c / D`, with the Enskog collisional pressure
+//! `p_c = ρ T (1 + e) ν g₀`, so `f = 4 μ_w′ ρ T (1 + e) ν g₀ / D`. Along `v̂ ≈ x̂ + C/u_x` (a fast
+//! flow, `u_x ≫ √T`, to first order in `C/u_x`) it enters as `P_xy′ = ρ g sin θ − f`, a sink
+//! `f M_xy/u_x` in the `C_x C_y` balance and `2 f M_yy/u_x` in the `C_y C_y` balance; nothing in
+//! `C_x C_x` at that order. A constant Coulomb retardation `a_w`
+//! ([`ChuteProblem::plate_retardation`], the random plate contacts' limit) is `f = ρ a_w`, with
+//! the same sinks. `χ` carries the gradient terms, and is linear in `u_x′`, so the `C_xC_y`
 //! balance is solved for `u_x′` at every evaluation. The integration is classical fourth-order
 //! Runge–Kutta with a fixed step.
 
@@ -78,7 +89,9 @@ pub struct Base {
     /// `b_yy` (in 2D, `b_xx + b_yy` must be 0; in 3D `b_zz = −b_xx − b_yy`).
     pub b_yy: f64,
     /// `b_xy = M_xy/T`; `None` takes the value with no load on the layer's top,
-    /// `b_xy = −tan θ (1 + 2b_yy)` (then `P_xy = −tan θ P_yy` at every height).
+    /// `b_xy = −tan θ (1 + 2b_yy)` (then `P_xy = −tan θ P_yy` at every height). With
+    /// sidewalls the plates carry part of the layer's weight along the slope and that
+    /// relation fails: give `b_xy` (a chute run gives its own).
     pub b_xy: Option<f64>,
 }
 
@@ -95,6 +108,12 @@ pub struct ChuteProblem {
     pub base: Base,
     /// The largest height above `y_b` to integrate to (in `D`).
     pub height: f64,
+    /// Sidewalls: the effective plate friction `μ_w′` of collision-triggered plate friction
+    /// (see the module doc; 0: none, the paper's equations; 2D only).
+    pub plate_friction: f64,
+    /// Sidewalls: a constant Coulomb retardation `a_w` of every moving grain (in `g`; the
+    /// random plate contacts' limit of many contacts, `f = ρ a_w`; 0: none; 2D only).
+    pub plate_retardation: f64,
 }
 
 /// Where and why the integration stopped.
@@ -139,7 +158,8 @@ pub struct ChuteProfile {
     pub heat_flux: Vec<f64>,
     /// `P_yy + g cos θ ∫_{y_b}^y ρ dy`: constant in an exact solution.
     pub normal_integral: Vec<f64>,
-    /// `P_xy − g sin θ ∫_{y_b}^y ρ dy`: constant in an exact solution.
+    /// `P_xy − g sin θ ∫_{y_b}^y ρ dy` (with sidewalls `+ ∫_{y_b}^y f dy`, the plates'
+    /// force): constant in an exact solution.
     pub shear_integral: Vec<f64>,
     /// Why the integration stopped.
     pub stop: Option<Stop>,
@@ -175,7 +195,7 @@ struct Model<'a> {
     table: Table,
 }
 
-/// Unknowns: `P_yy, P_xy, F_1..F_d, M_11..M_dd, u_x, ∫ρ`.
+/// Unknowns: `P_yy, P_xy, F_1..F_d, M_11..M_dd, u_x, ∫ρ, ∫f` (`f` the plates' force).
 type Y = Vec<f64>;
 
 /// What one evaluation of the right-hand side derives from the unknowns.
@@ -257,10 +277,22 @@ impl Model<'_> {
             return Err(self.fail(y, format!("the solid fraction {nu:.4} is out of range")));
         }
         let tau = self.interval(n, t, &z, g0);
+        // The plates' force per unit area (zero without sidewalls) and its first-order sinks.
+        let u = x[2 + 2 * d];
+        let plates =
+            4.0 * self.problem.plate_friction * n * t * (1.0 + self.problem.restitution) * nu * g0
+                + n * self.problem.plate_retardation;
+        if plates > 0.0 && u <= 0.0 {
+            return Err(self.fail(
+                y,
+                format!("the plates' force needs a flow down the slope (u_x = {u:.4e})"),
+            ));
+        }
+        let per_speed = if plates > 0.0 { plates / u } else { 0.0 };
         let k_bar = self.options.k_bar;
         // The closure inverted: ∂M_ii/∂y = −F_i/(K̄ n τ M_yy).
         let dm: Vec<f64> = flux.iter().map(|f| -f / (k_bar * n * tau * m[1])).collect();
-        let (dpyy, dpxy) = (-n * c, n * s);
+        let (dpyy, dpxy) = (-n * c, n * s - plates);
         let dn = (dpyy - n * dm[1]) / m[1];
         let dt = dm.iter().sum::<f64>() / d as f64;
         let dmxy = (dpxy - m_xy * dn) / n;
@@ -294,20 +326,21 @@ impl Model<'_> {
                 "the C_xC_y balance has no solution for u_x′ (the gradient terms outweigh the pressure)".into(),
             ));
         }
-        let du = scale * rest[3] / denominator;
+        let du = (scale * rest[3] - per_speed * m_xy) / denominator;
         let gu = du / t.sqrt();
         let chi = |o: usize| scale * (rest[o] + gu * shear_part[o]);
         let mut out = vec![0.0; x.len()];
         out[0] = dpyy;
         out[1] = dpxy;
         out[2] = chi(0) - 2.0 * pxy * du;
-        out[3] = chi(1);
+        out[3] = chi(1) - 2.0 * per_speed * m[1];
         if d == 3 {
             out[4] = chi(2);
         }
         out[2 + d..2 + 2 * d].copy_from_slice(&dm);
         out[2 + 2 * d] = du;
         out[3 + 2 * d] = n;
+        out[4 + 2 * d] = plates;
         Ok((
             out,
             Local {
@@ -364,6 +397,25 @@ impl ChuteProblem {
                 "in 2D b_xx + b_yy = 0 (b_xx = {}, b_yy = {})",
                 b.b_xx, b.b_yy
             ));
+        }
+        let plates = self.plate_friction > 0.0 || self.plate_retardation > 0.0;
+        if plates && b.b_xy.is_none() {
+            return bad(
+                "with sidewalls give the base b_xy: the no-load value −tan θ (1 + 2b_yy) assumes \
+                 that the base alone carries the layer"
+                    .into(),
+            );
+        }
+        for (what, v) in [
+            ("plate friction", self.plate_friction),
+            ("plate retardation", self.plate_retardation),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(format!("{what} = {v}: finite and ≥ 0 (0: no sidewalls)"));
+            }
+        }
+        if self.dim == 3 && plates {
+            return bad("sidewalls (a plate friction) are a 2D channel's: dimension 2".into());
         }
         if options.step > self.height {
             return bad(format!(
@@ -427,7 +479,7 @@ impl ChuteProblem {
         let b_xy = profile.base_b_xy;
         let pi = std::f64::consts::PI;
         let n = b.solid_fraction / if d == 2 { pi / 4.0 } else { pi / 6.0 };
-        let mut x: Y = vec![0.0; 4 + 2 * d];
+        let mut x: Y = vec![0.0; 5 + 2 * d];
         x[0] = n * m[1];
         x[1] = n * t * b_xy;
         x[2 + d..2 + 2 * d].copy_from_slice(&m);
@@ -451,7 +503,8 @@ impl ChuteProblem {
             p.anisotropy.push(m[1] / m[0]);
             p.heat_flux.push(0.5 * x[2..2 + d].iter().sum::<f64>());
             p.normal_integral.push(x[0] + c * x[3 + 2 * d]);
-            p.shear_integral.push(x[1] - s * x[3 + 2 * d]);
+            p.shear_integral
+                .push(x[1] - s * x[3 + 2 * d] + x[4 + 2 * d]);
             p.top = y;
             p.mass = x[3 + 2 * d];
         };

@@ -91,6 +91,8 @@ impl Experiment {
                     b_xy: Some(bxy),
                 },
                 height: 30.0,
+                plate_friction: 0.0,
+                plate_retardation: 0.0,
             },
             diameter: d,
             density: rho,

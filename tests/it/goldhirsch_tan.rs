@@ -352,9 +352,11 @@ fn z_scores(
     z
 }
 
-/// Coverage of the bootstrap errors at M = 3·10⁵ (the bias of the fit before the repair's
-/// second step is still small against the noise here: it passes too, with |z| < 2 in 0.947
-/// and ⟨z²⟩ = 1.23; `no_bias_at_a_million_velocities` is the test it fails). 10 samples each of an isotropic and an
+/// Coverage of the bootstrap errors at M = 1.5·10⁵ (halved from 3·10⁵ in 2026-12 for CI's
+/// time; this build gives |z| < 2 in 0.953, ⟨z²⟩ = 0.973 at 3·10⁵ and 0.974, 0.816 at
+/// 1.5·10⁵). The bias of the fit before the repair's second step is small against the noise
+/// at these sizes (at 3·10⁵ it passed too, with 0.947 and 1.23):
+/// `no_bias_at_a_million_velocities` is the test it fails. 10 samples each of an isotropic and an
 /// anisotropic Gaussian and of a GT-like f1 with b1 ≠ 0 and two harmonics: 190 z-scores, of
 /// which some 130 independent (b1,0 and b2,0 are strongly correlated). With 16 bootstrap
 /// replicates an error is itself uncertain by ~18%, so z follows Student's t with 15 degrees
@@ -382,7 +384,7 @@ fn bootstrap_errors_cover_as_they_should() {
     for (k, truth) in [iso, aniso, gt_like].into_iter().enumerate() {
         let truth = truth.normalized().unwrap().canonical();
         for s in 0..10 {
-            let c = truth.sample(300_000, 500 + 10 * k as u64 + s).unwrap();
+            let c = truth.sample(150_000, 500 + 10 * k as u64 + s).unwrap();
             let options = FitOptions {
                 bootstrap: 16,
                 seed: s,

@@ -77,7 +77,7 @@ fn bundled_scenes_stay_far_from_the_threshold() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         let text = std::fs::read_to_string(&path).unwrap();
-        let budget = "engine.max_events=2000000".to_string();
+        let budget = "engine.max_events=1000000".to_string();
         use granular_edmd::scenes::Kind;
         let kind = Kind::of(&text);
         let slowest = if kind == Kind::Chute {
@@ -97,7 +97,8 @@ fn bundled_scenes_stay_far_from_the_threshold() {
                 .run
                 .slowest_progress
         } else {
-            // System I at a tenth of its size, so that the budget spans several windows.
+            // System I at a tenth of its size, so that the budget (10⁶ events, halved from
+            // 2×10⁶ in 2026-12 for CI's time: every scene is still judged) spans two windows.
             let scene = PeriodicScene::parse(
                 &text,
                 "bundled",

@@ -2,7 +2,7 @@
 flows built in, on numpy arrays.
 
 Scenes (``Scene``), runs of any scene kind (``run``, ``resume``), stepping by hand
-(``Simulation``), the f1 fits (``fit_f1``, ``fit_run``) and the kinetic theory
+(``Simulation``), sweeps on any executor and their table (``sweep``, ``collect``), the f1 fits (``fit_f1``, ``fit_run``) and the kinetic theory
 (``granular_edmd.theory``). The engine is the Rust library ``granular-edmd``; a run from
 Python is the command line's run: the same files, the same ``summary.json``.
 """
@@ -32,6 +32,7 @@ from ._core import (
     StallError,
 )
 from . import theory
+from .sweeps import SweepResult, collect, collect_columns, sweep
 
 __version__ = _core.__version__
 
@@ -43,6 +44,10 @@ __all__ = [
     "resume",
     "fit_f1",
     "fit_run",
+    "sweep",
+    "SweepResult",
+    "collect",
+    "collect_columns",
     "theory",
     "SceneError",
     "CheckpointError",

@@ -1,4 +1,4 @@
-//! `granular_edmd._core`, the compiled half of the Python package: scenes, runs (the GIL released, Ctrl-C checked between samples), stepping by hand, the f1 fits and the theory, on numpy arrays.
+//! `granular_edmd._core`, the compiled half of the Python package: scenes, runs (the GIL released, Ctrl-C checked between samples), stepping by hand, sweeps task by task, the f1 fits and the theory, on numpy arrays.
 //!
 //! The Python half (`python/granular_edmd/__init__.py`) wraps these in the package's API:
 //! `Result` objects, progress bars, temporary folders for runs without one.
@@ -7,6 +7,7 @@ mod fits;
 mod runs;
 mod scene;
 mod simulation;
+mod sweeps;
 mod theory;
 
 use granular_edmd::error::Error;
@@ -18,6 +19,7 @@ use crate::fits::*;
 use crate::runs::*;
 use crate::scene::*;
 use crate::simulation::*;
+use crate::sweeps::*;
 use crate::theory::*;
 
 create_exception!(
@@ -100,6 +102,11 @@ pub(crate) fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(shear_state, m)?)?;
     m.add_function(wrap_pyfunction!(moment_source, m)?)?;
     m.add_function(wrap_pyfunction!(chute_moments, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_task, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_collect, m)?)?;
+    m.add_function(wrap_pyfunction!(request_stop, m)?)?;
+    m.add_function(wrap_pyfunction!(clear_stop, m)?)?;
     let py = m.py();
     m.add("SceneError", py.get_type::<SceneError>())?;
     m.add("CheckpointError", py.get_type::<CheckpointError>())?;

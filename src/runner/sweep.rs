@@ -216,114 +216,162 @@ impl SweepSpec {
     }
 }
 
+/// What one task of a sweep ended with (see [`run_task`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum TaskStatus {
+    /// A complete run: this one, or one found in its folder when resuming.
+    Finished,
+    /// Stopped early with a checkpoint (a signal, the wall budget): a resumed sweep
+    /// continues it.
+    Stopped,
+    /// The run failed; the error, also written to the task folder's `error.txt`.
+    Failed(String),
+    /// Another run holds the task's folder (the error names it); left alone.
+    Busy(String),
+    /// Not begun: a stop had been requested before its turn.
+    NotStarted,
+}
+
+impl SweepSpec {
+    /// Every task with its validated scene, after checking that `jobs` of the costliest
+    /// runs fit the memory limit together; creates `out` and writes the task list there
+    /// (`sweep-tasks.json`). Nothing runs: a bad key or value is an error before any task
+    /// starts.
+    pub fn plan<K: SceneKind>(&self, out: &Path, jobs: usize) -> Result<Vec<(Task, K)>> {
+        let all = self.scenes::<K>()?;
+        let chosen: Vec<&K> = match self.task_index {
+            Some(i) => {
+                let (_, s) = all.get(i).ok_or_else(|| {
+                    Error::scene(
+                        "--task-index",
+                        i,
+                        format!(
+                            "0 to {} (this sweep has {} tasks)",
+                            all.len() - 1,
+                            all.len()
+                        ),
+                    )
+                })?;
+                vec![s]
+            }
+            None => all.iter().map(|(_, s)| s).collect(),
+        };
+        let jobs = jobs.max(1).min(chosen.len());
+        // Memory: the `jobs` costliest runs at once must fit the limit together.
+        let mut costs: Vec<(f64, &K)> = chosen
+            .iter()
+            .map(|&s| (s.memory().iter().map(|m| m.bytes).sum(), s))
+            .collect();
+        costs.sort_by(|a, b| b.0.total_cmp(&a.0));
+        if let Some((_, worst)) = costs.first() {
+            let concurrent: Vec<crate::runner::resources::Item> = costs
+                .iter()
+                .take(jobs)
+                .flat_map(|(_, s)| s.memory())
+                .collect();
+            crate::runner::resources::check(
+                &concurrent,
+                crate::runner::resources::limit(worst.memory_limit_gib()),
+            )
+            .map_err(|e| match e {
+                Error::Scene {
+                    key,
+                    value,
+                    allowed,
+                } => Error::Scene {
+                    key,
+                    value,
+                    allowed: format!("{allowed} (with {jobs} runs at a time: lower --jobs)"),
+                },
+                e => e,
+            })?;
+        }
+        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        let list = TaskList {
+            kind: K::KIND.name().into(),
+            tasks: all.iter().map(|(t, _)| t.clone()).collect(),
+        };
+        // Plain structs with string keys: cannot fail.
+        let json = serde_json::to_string_pretty(&list).expect("tasks serialize");
+        crate::io::write_atomic(&out.join(TASKS_FILE), json.as_bytes())?;
+        Ok(all)
+    }
+}
+
+/// Runs one task of a sweep into `out/<task name>/`, as every task of [`sweep`] runs: under
+/// the folder's lock; with `resume`, a folder with checkpoints continues from them and one
+/// holding a complete run of the same scene is taken as done. A failed run is written to
+/// the folder's `error.txt` and reported, not returned as an error: only a failure to record
+/// it is one.
+pub fn run_task<K: SceneKind>(
+    task: &Task,
+    scene: &K,
+    out: &Path,
+    resume: bool,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<TaskStatus> {
+    // After a stop request, tasks not yet begun are left for a resumed sweep.
+    if crate::runner::stop::stop_requested().is_some() {
+        return Ok(TaskStatus::NotStarted);
+    }
+    let dir = out.join(&task.name);
+    // The task's folder is this run's before anything is written there (its run takes the
+    // same lock again).
+    let _lock = match crate::runner::lock::FolderLock::take(&dir) {
+        Err(e @ Error::Locked { .. }) => return Ok(TaskStatus::Busy(e.to_string())),
+        lock => lock?,
+    };
+    let error_file = dir.join(ERROR_FILE);
+    if error_file.exists() {
+        std::fs::remove_file(&error_file).map_err(|e| Error::io(&error_file, e))?;
+    }
+    let result = match resume {
+        true if dir.join(crate::io::checkpoint::FOLDER).is_dir() => {
+            crate::io::checkpoint::latest(&dir).and_then(|c| scene.run_in(&dir, Some(&c), progress))
+        }
+        true => match finished(&dir, scene) {
+            Ok(Some(summary)) => Ok(summary),
+            Ok(None) => scene.run_in(&dir, None, progress),
+            Err(e) => Err(e),
+        },
+        false => scene.run_in(&dir, None, progress),
+    };
+    match result {
+        Ok(summary) if K::complete(&summary) => Ok(TaskStatus::Finished),
+        Ok(_) => Ok(TaskStatus::Stopped),
+        Err(e) => {
+            crate::io::write_atomic(&error_file, format!("{e}\n").as_bytes())?;
+            Ok(TaskStatus::Failed(e.to_string()))
+        }
+    }
+}
+
 /// Runs the sweep's tasks (all, or `task_index` alone), `jobs` at a time, each into
-/// `out/<task name>/`; a failed task is recorded (`error.txt`) and the others go on. Writes
-/// the task list (`sweep-tasks.json`) and, over the tasks finished so far, `sweep.json`,
-/// `sweep.csv` and, with replicas, `sweep-mean.csv` (see [`collect`]). `progress` receives
-/// the task's index.
+/// `out/<task name>/` ([`run_task`]); a failed task is recorded (`error.txt`) and the others
+/// go on. Writes the task list (`sweep-tasks.json`) and, over the tasks finished so far,
+/// `sweep.json`, `sweep.csv` and, with replicas, `sweep-mean.csv` (see [`collect`]).
+/// `progress` receives the task's index.
 pub fn sweep<K: SceneKind>(
     spec: &SweepSpec,
     out: &Path,
     progress: &(dyn Fn(usize, Progress) + Sync),
 ) -> Result<SweepOutcome<K>> {
-    let all = spec.scenes::<K>()?;
-    if let Some(i) = spec.task_index
-        && i >= all.len()
-    {
-        return Err(Error::scene(
-            "--task-index",
-            i,
-            format!(
-                "0 to {} (this sweep has {} tasks)",
-                all.len() - 1,
-                all.len()
-            ),
-        ));
-    }
+    let all = spec.plan::<K>(out, spec.jobs)?;
     let chosen: Vec<usize> = match spec.task_index {
         Some(i) => vec![i],
         None => (0..all.len()).collect(),
     };
     let jobs = spec.jobs.max(1).min(chosen.len());
-    // Memory: the `jobs` costliest runs at once must fit the limit together.
-    let mut costs: Vec<(f64, &K)> = chosen
-        .iter()
-        .map(|&i| (all[i].1.memory().iter().map(|m| m.bytes).sum(), &all[i].1))
-        .collect();
-    costs.sort_by(|a, b| b.0.total_cmp(&a.0));
-    if let Some((_, worst)) = costs.first() {
-        let concurrent: Vec<crate::runner::resources::Item> = costs
-            .iter()
-            .take(jobs)
-            .flat_map(|(_, s)| s.memory())
-            .collect();
-        crate::runner::resources::check(
-            &concurrent,
-            crate::runner::resources::limit(worst.memory_limit_gib()),
-        )
-        .map_err(|e| match e {
-            Error::Scene {
-                key,
-                value,
-                allowed,
-            } => Error::Scene {
-                key,
-                value,
-                allowed: format!("{allowed} (with {jobs} runs at a time: lower --jobs)"),
-            },
-            e => e,
-        })?;
-    }
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let list = TaskList {
-        kind: K::KIND.name().into(),
-        tasks: all.iter().map(|(t, _)| t.clone()).collect(),
-    };
-    // Plain structs with string keys: cannot fail.
-    let json = serde_json::to_string_pretty(&list).expect("tasks serialize");
-    crate::io::write_atomic(&out.join(TASKS_FILE), json.as_bytes())?;
-    // A task's failure is written to its folder and the others go on; only a failure to
-    // record it stops the sweep.
     let busy = std::sync::Mutex::new(Vec::new());
     let task = |k: usize| -> Result<()> {
         let (t, scene) = &all[k];
-        // After a stop request, tasks not yet begun are left for `--resume`.
-        if crate::runner::stop::stop_requested().is_some() {
-            return Ok(());
+        if let TaskStatus::Busy(e) = run_task(t, scene, out, spec.resume, &mut |p| progress(k, p))?
+        {
+            // A poisoned list only means another task panicked; the list is still whole.
+            let mut b = busy.lock().unwrap_or_else(|p| p.into_inner());
+            b.push((t.clone(), e));
         }
-        let dir = out.join(&t.name);
-        // The task's folder is this run's before anything is written there (its run takes
-        // the same lock again).
-        let _lock = match crate::runner::lock::FolderLock::take(&dir) {
-            Err(e @ Error::Locked { .. }) => {
-                // A poisoned list only means another task panicked; the list is still whole.
-                let mut b = busy.lock().unwrap_or_else(|p| p.into_inner());
-                b.push((t.clone(), e.to_string()));
-                return Ok(());
-            }
-            lock => lock?,
-        };
-        let error_file = dir.join(ERROR_FILE);
-        if error_file.exists() {
-            std::fs::remove_file(&error_file).map_err(|e| Error::io(&error_file, e))?;
-        }
-        let mut show = |p| progress(k, p);
-        let result = match spec.resume {
-            true if dir.join(crate::io::checkpoint::FOLDER).is_dir() => {
-                crate::io::checkpoint::latest(&dir)
-                    .and_then(|c| scene.run_in(&dir, Some(&c), &mut show))
-            }
-            true => match finished(&dir, scene) {
-                Ok(Some(summary)) => Ok(summary),
-                Ok(None) => scene.run_in(&dir, None, &mut show),
-                Err(e) => Err(e),
-            },
-            false => scene.run_in(&dir, None, &mut show),
-        };
-        match result {
-            Ok(_) => Ok(()),
-            Err(e) => crate::io::write_atomic(&error_file, format!("{e}\n").as_bytes()),
-        }
+        Ok(())
     };
     #[cfg(feature = "parallel")]
     {

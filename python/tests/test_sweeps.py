@@ -201,3 +201,21 @@ def test_ctrl_c_stops_the_sweep_with_checkpoints_that_a_rerun_continues(tmp_path
     done = ge.sweep(s, {"collision.restitution": [0.8, 0.9]}, out=out)
     assert len(done.columns()["temperature"]) == 2 and not done.stopped
     assert not any(out.glob("*/checkpoints"))
+
+
+def test_the_notebook_runs(tmp_path, monkeypatch):
+    nbformat, nbclient = extra("nbformat"), extra("nbclient")
+    extra("pandas")
+    extra("matplotlib")
+    path = ROOT / "python" / "examples" / "jenkins_richman.ipynb"
+    notebook = nbformat.read(path, as_version=4)
+    # The kernel inherits this environment: the sweep goes into the test's folder.
+    monkeypatch.setenv("GEDMD_NOTEBOOK_OUT", str(tmp_path / "out"))
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    nbclient.NotebookClient(
+        notebook, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
+    ).execute()
+    assert (tmp_path / "out" / "temperature_vs_restitution.png").is_file()
+    table = ge.collect_columns(tmp_path / "out")
+    assert sorted(set(table["collision.restitution"])) == [0.6, 0.7, 0.8, 0.9]
+    assert len(table["seed"]) == 8 and np.all(table["temperature_err"] > 0)

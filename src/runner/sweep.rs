@@ -361,7 +361,6 @@ pub fn sweep<K: SceneKind>(
         Some(i) => vec![i],
         None => (0..all.len()).collect(),
     };
-    let jobs = spec.jobs.max(1).min(chosen.len());
     let busy = std::sync::Mutex::new(Vec::new());
     let task = |k: usize| -> Result<()> {
         let (t, scene) = &all[k];
@@ -377,7 +376,7 @@ pub fn sweep<K: SceneKind>(
     {
         use rayon::prelude::*;
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs)
+            .num_threads(spec.jobs.max(1).min(chosen.len()))
             .build()
             .map_err(|e| Error::Input(format!("thread pool: {e}")))?;
         pool.install(|| chosen.par_iter().try_for_each(|&k| task(k)))?;

@@ -63,19 +63,14 @@ impl PlateKicks {
         retard(v, self.retardation / self.rate)
     }
 
-    /// Checks `λ` (finite, > 0) and `a_w` (finite, ≥ 0); the message names what is wrong.
-    pub fn check(&self) -> Result<(), String> {
+    /// Checks `λ` (finite, > 0) and `a_w` (finite, ≥ 0); the first that is not is returned
+    /// with its field's name (`"rate"` or `"retardation"`), for the caller to word the error.
+    pub fn check(&self) -> Result<(), (&'static str, f64)> {
         if !(self.rate.is_finite() && self.rate > 0.0) {
-            return Err(format!(
-                "plate contact rate λ = {}: finite and > 0",
-                self.rate
-            ));
+            return Err(("rate", self.rate));
         }
         if !(self.retardation.is_finite() && self.retardation >= 0.0) {
-            return Err(format!(
-                "plate retardation a_w = {}: finite and ≥ 0",
-                self.retardation
-            ));
+            return Err(("retardation", self.retardation));
         }
         Ok(())
     }
@@ -151,17 +146,17 @@ mod tests {
         assert_eq!(k.kick([0.3, 0.4]), [-0.3, -0.4]);
         assert!(k.check().is_ok());
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            let e = PlateKicks { rate: bad, ..k }.check().unwrap_err();
-            assert!(e.contains('λ'), "{e}");
+            let (field, value) = PlateKicks { rate: bad, ..k }.check().unwrap_err();
+            assert_eq!((field, value.to_bits()), ("rate", bad.to_bits()));
         }
         for bad in [-1e-9, f64::NAN, f64::INFINITY] {
-            let e = PlateKicks {
+            let (field, value) = PlateKicks {
                 retardation: bad,
                 ..k
             }
             .check()
             .unwrap_err();
-            assert!(e.contains("a_w"), "{e}");
+            assert_eq!((field, value.to_bits()), ("retardation", bad.to_bits()));
         }
     }
 }

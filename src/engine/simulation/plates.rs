@@ -35,7 +35,11 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
     pub fn set_plate_kicks(&mut self, kicks: Option<PlateKicks>, seed: u64) -> Result<()> {
         let n = self.flights.len();
         if let Some(k) = kicks {
-            k.check().map_err(Error::InvalidState)?;
+            k.check().map_err(|(field, value)| {
+                Error::InvalidState(format!(
+                    "plate contacts' {field} {value}: the rate λ finite and > 0, the retardation a_w finite and ≥ 0"
+                ))
+            })?;
             if n == 0 {
                 return Err(Error::InvalidState(
                     "plate contacts need at least one disk".into(),
@@ -84,18 +88,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         if dv == [0.0; 2] {
             return;
         }
-        let after = [v[0] + dv[0], v[1] + dv[1]];
+        let mut after = v;
+        let inv_mass = self.species[self.entries[i].tag.species as usize].inv_mass;
+        let (impulse, energy_lost) = apply_kick(&mut after, dv, inv_mass);
         self.set_flight(i, r, after, t);
-        let m = 1.0 / self.species[self.entries[i].tag.species as usize].inv_mass;
         observer.plate(&PlateRecord {
             time: self.epoch + t,
             particle: self.ids[i],
             position: [fold(r[0], self.size[0]), r[1]],
             velocity_before: v,
-            impulse: [m * dv[0], m * dv[1]],
-            energy_lost: 0.5
-                * m
-                * (v[0] * v[0] + v[1] * v[1] - after[0] * after[0] - after[1] * after[1]),
+            impulse,
+            energy_lost,
         });
         self.stamp += 1;
         self.mark_changed(i);
@@ -110,11 +113,17 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let Some(p) = self.plates else {
             return ([0.0; 2], 0.0);
         };
-        let dv = p.kick(*v, j_n, inv_mass);
-        let before = v[0] * v[0] + v[1] * v[1];
-        *v = [v[0] + dv[0], v[1] + dv[1]];
-        let after = v[0] * v[0] + v[1] * v[1];
-        let m = 1.0 / inv_mass;
-        ([m * dv[0], m * dv[1]], 0.5 * m * (before - after))
+        apply_kick(v, p.kick(*v, j_n, inv_mass), inv_mass)
     }
+}
+
+/// Adds the kick `dv` to a disk's velocity `v` (of inverse mass `inv_mass`): the momentum the
+/// plates gave it and the kinetic energy they took.
+#[inline]
+fn apply_kick(v: &mut Vec2, dv: Vec2, inv_mass: f64) -> (Vec2, f64) {
+    let before = v[0] * v[0] + v[1] * v[1];
+    *v = [v[0] + dv[0], v[1] + dv[1]];
+    let after = v[0] * v[0] + v[1] * v[1];
+    let m = 1.0 / inv_mass;
+    ([m * dv[0], m * dv[1]], 0.5 * m * (before - after))
 }

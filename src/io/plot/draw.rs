@@ -323,16 +323,7 @@ pub(super) fn fields(
     for (area, m) in root.split_evenly((rows, cols)).iter().zip(maps) {
         let g = m.grid;
         let (lo, hi) = super::series::percentile_span(m.values.iter().copied());
-        // The colour map's position of a value, in [0, 1] (computed here in f64: values
-        // beyond f32's range would make the map's own normalization NaN).
-        let shade = |v: f64| {
-            let s = (v - lo) / (hi - lo);
-            if s.is_finite() {
-                s.clamp(0.0, 1.0)
-            } else {
-                0.5
-            }
-        };
+        let shade = |v: f64| shade(v, lo, hi);
         let (w, _) = area.dim_in_pixel();
         let (map_area, bar_area) = area.split_horizontally(w - 110);
         let (cw, ch) = (extent[0] / g as f64, extent[1] / g as f64);
@@ -460,14 +451,7 @@ pub(super) fn movie(
         .map_err(|e| plot_error(path, e))?
         .into_drawing_area();
     let (lo, hi) = spec.span;
-    let shade = |v: f64| {
-        let s = (v - lo) / (hi - lo);
-        if s.is_finite() {
-            s.clamp(0.0, 1.0)
-        } else {
-            0.5
-        }
-    };
+    let shade = |v: f64| shade(v, lo, hi);
     let colour = |s: f64| {
         if spec.diverging {
             diverging(s)
@@ -510,4 +494,16 @@ pub(super) fn movie(
         count += 1;
     }
     Ok(count)
+}
+
+/// The colour map's position of `v` on the span `lo..hi`, in [0, 1] (computed in f64: values
+/// beyond f32's range would make the map's own normalization NaN; a degenerate span gives the
+/// middle).
+fn shade(v: f64, lo: f64, hi: f64) -> f64 {
+    let s = (v - lo) / (hi - lo);
+    if s.is_finite() {
+        s.clamp(0.0, 1.0)
+    } else {
+        0.5
+    }
 }

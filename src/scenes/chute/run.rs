@@ -249,9 +249,7 @@ fn run_with(
     }
     summary.energy_residual = st.residual;
     summary.base_dissipation_share = st.budget.dissipated_base / st.budget.dissipated;
-    if scene.chute.sidewalls.is_none() {
-        summary.plate_friction_ratio = None;
-    } else {
+    if scene.chute.sidewalls.is_some() {
         summary.plate_dissipation_share = Some(st.budget.dissipated_plates / st.budget.dissipated);
     }
     summary.run.events = events;

@@ -397,33 +397,26 @@ impl ChuteScene {
             .validate(["chute.tangential_restitution", "chute.friction"])?;
         self.base_roughness()
             .validate(["chute.base_tangential_restitution", "chute.base_friction"])?;
-        match c.sidewalls {
-            Some(Sidewalls::CollisionFriction { friction })
-                if !(friction.is_finite() && friction >= 0.0) =>
-            {
-                return Err(Error::scene(
-                    "chute.sidewalls.friction",
-                    friction,
-                    "an effective plate friction μ_w′ ≥ 0 (0: no loss)",
-                ));
-            }
-            Some(Sidewalls::RandomContacts { rate, .. }) if !(rate.is_finite() && rate > 0.0) => {
-                return Err(Error::scene(
-                    "chute.sidewalls.rate",
-                    rate,
-                    "a rate λ > 0 of plate contacts per disk per √(D/g)",
-                ));
-            }
-            Some(Sidewalls::RandomContacts { retardation, .. })
-                if !(retardation.is_finite() && retardation >= 0.0) =>
-            {
-                return Err(Error::scene(
-                    "chute.sidewalls.retardation",
-                    retardation,
-                    "a retardation a_w ≥ 0 in g (0: no loss)",
-                ));
-            }
-            _ => {}
+        if let Some(Sidewalls::CollisionFriction { friction }) = c.sidewalls
+            && !(friction.is_finite() && friction >= 0.0)
+        {
+            return Err(Error::scene(
+                "chute.sidewalls.friction",
+                friction,
+                "an effective plate friction μ_w′ ≥ 0 (0: no loss)",
+            ));
+        }
+        if let Some(Sidewalls::RandomContacts { rate, retardation }) = c.sidewalls {
+            // Every value, not only those that give contacts (`plate_kicks`: a_w > 0).
+            crate::model::plates::PlateKicks { rate, retardation }
+                .check()
+                .map_err(|(field, value)| {
+                    let allowed = match field {
+                        "rate" => "a rate λ > 0 of plate contacts per disk per √(D/g)",
+                        _ => "a retardation a_w ≥ 0 in g (0: no loss)",
+                    };
+                    Error::scene(&format!("chute.sidewalls.{field}"), value, allowed)
+                })?;
         }
         if !(c.bump_diameter.is_finite() && c.bump_diameter >= 0.0) {
             return Err(Error::scene(

@@ -95,8 +95,11 @@ pub(super) fn summarize(
     let g_x = scene.chute.angle.sin();
     let friction_blocks: Vec<f64> = per_block(2).iter().map(|f| -f / g_x).collect();
     let base_friction_ratio = spread(-pooled(2) / g_x, &friction_blocks);
-    let plate_blocks: Vec<f64> = per_block(3).iter().map(|f| -f / g_x).collect();
-    let plate_friction_ratio = spread(-pooled(3) / g_x, &plate_blocks);
+    // The plates' share of the pull, with sidewalls only.
+    let plate_friction_ratio = scene.chute.sidewalls.is_some().then(|| {
+        let plate_blocks: Vec<f64> = per_block(3).iter().map(|f| -f / g_x).collect();
+        spread(-pooled(3) / g_x, &plate_blocks)
+    });
     let slip_blocks: Vec<f64> = used
         .iter()
         .map(|&b| blocks.slip[b][1] / blocks.slip[b][0])
@@ -192,7 +195,7 @@ pub(super) fn summarize(
         energy_residual: 0.0,
         base_dissipation_share: 0.0,
         base_friction_ratio,
-        plate_friction_ratio: Some(plate_friction_ratio),
+        plate_friction_ratio,
         plate_dissipation_share: None,
         slip_velocity,
         height_at_0_1,

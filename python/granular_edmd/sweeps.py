@@ -171,8 +171,8 @@ class _TaskBar:
 def sweep(
     scene: "_core.Scene",
     grid: Mapping[str, Sequence[Any]],
-    out: PathLike,
     seeds: Optional[int] = None,
+    out: Optional[PathLike] = None,
     executor: Any = None,
     progress: bool = False,
 ) -> SweepResult:
@@ -181,6 +181,9 @@ def sweep(
     slowest) and, with ``seeds=K``, K replicas of each with the scene's seed counted up, as
     ``granular-edmd sweep SCENE --param key=v1,v2 [--seeds K] --resume --out OUT`` does: one
     folder per task under ``out``, then ``sweep.json``, ``sweep.csv`` and ``sweep-mean.csv``.
+    ``seeds=None`` (the default) is one run per point at the scene's own seed, as without
+    ``--seeds`` (folders without ``seed=``); ``out=None`` is the command line's default folder,
+    ``out/<scene name>-sweep``.
 
     ``executor``: any ``concurrent.futures.Executor`` (a ``ThreadPoolExecutor``, a
     ``ProcessPoolExecutor``), or a ``dask.distributed.Client``; by default a thread pool with
@@ -213,7 +216,7 @@ def sweep(
         executor = cf.ThreadPoolExecutor(max_workers=os.cpu_count() or 1)
     executor = _executor_of(executor)
     jobs = getattr(executor, "_max_workers", 1)
-    out = os.fspath(out)
+    out = os.fspath(out if out is not None else Path("out") / f"{scene.name}-sweep")
     try:
         toml, params, names = _core.sweep_plan(scene, items, seeds, out, jobs)
         failures: Dict[str, str] = {}

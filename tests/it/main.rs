@@ -1,11 +1,15 @@
-//! The integration tests, one test crate: each module is one file of tests (its own doc says what it checks), and they link the library once.
+//! The integration tests, in two test crates that compile side by side (one crate took 44–54 s
+//! to compile alone, on one core, after the library): this one, `it`, holds the modules from
+//! `architecture` to `moments`; `tests/it2.rs` holds the rest (and `cluster`, which uses
+//! `resume`'s helpers), from the same folder. Each
+//! module is one file of tests (its own doc says what it checks).
 
 mod architecture;
 mod babic_theory;
 mod chute;
-#[cfg(feature = "cli")]
-mod cluster;
 mod collapse;
+// The helpers both crates share; each uses a part of them.
+#[allow(dead_code)]
 mod common;
 mod cooling;
 mod corpus;
@@ -22,24 +26,3 @@ mod lees_edwards;
 mod manual;
 mod measurement;
 mod moments;
-mod movie;
-mod no_panic;
-mod npy;
-mod plates;
-mod probe;
-mod reference;
-#[cfg(feature = "cli")]
-mod resume;
-mod rough;
-mod rough_scenes;
-mod run_fuzz;
-mod scene;
-#[cfg(feature = "cli")]
-mod snippets;
-mod stability;
-mod stall;
-#[cfg(feature = "cli")]
-mod sweep;
-mod sweep_library;
-mod trajectory;
-mod walls;

@@ -32,15 +32,6 @@ SMALL = {
 }
 
 
-@pytest.fixture(scope="session")
-def cli() -> Path:
-    """The command line of this checkout (built if it is not yet)."""
-    path = Path(os.environ.get("GEDMD_CLI", ROOT / "target" / "release" / "granular-edmd"))
-    if not path.exists():
-        subprocess.run(["cargo", "build", "--release"], cwd=ROOT, check=True)
-    return path
-
-
 def toml_text(value) -> str:
     """A value as the command line's --set writes it."""
     if isinstance(value, list):

@@ -10,7 +10,6 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -38,14 +37,6 @@ def extra(name):
     if REQUIRE:
         return __import__(name)
     return pytest.importorskip(name)
-
-
-@pytest.fixture(scope="module")
-def cli() -> Path:
-    path = Path(os.environ.get("GEDMD_CLI", ROOT / "target" / "release" / "granular-edmd"))
-    if not path.exists():
-        subprocess.run(["cargo", "build", "--release"], cwd=ROOT, check=True)
-    return path
 
 
 def small() -> ge.Scene:

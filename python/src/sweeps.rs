@@ -108,15 +108,8 @@ pub(crate) fn sweep_task(
     impl KindWork for Task<'_> {
         type Output = granular_edmd::error::Result<TaskStatus>;
         fn run<K: SceneKind>(self) -> Self::Output {
-            let all = self.spec.scenes::<K>()?;
-            let (task, scene) = all.get(self.index).ok_or_else(|| {
-                granular_edmd::error::Error::Input(format!(
-                    "task {} of a sweep of {} tasks",
-                    self.index,
-                    all.len()
-                ))
-            })?;
-            sweep::run_task(task, scene, self.out, true, &mut |_| {})
+            let (task, scene) = self.spec.task::<K>(self.index)?;
+            sweep::run_task(&task, &scene, self.out, true, &mut |_| {})
         }
     }
     let spec = spec(scene_toml, "<scene>", params, seeds);

@@ -165,6 +165,27 @@ impl SweepSpec {
     /// The scene of every task, validated, with the tasks (resolved keys); `K` is the
     /// scene's kind (see [`crate::scenes::Kind::of`]).
     pub fn scenes<K: SceneKind>(&self) -> Result<Vec<(Task, K)>> {
+        self.grid::<K>()?
+            .into_iter()
+            .map(|t| {
+                let scene = self.scene_of(&t)?;
+                Ok((t, scene))
+            })
+            .collect()
+    }
+
+    /// Task `index` alone with its validated scene: what one worker of a sweep needs, without
+    /// parsing every other task's scene.
+    pub fn task<K: SceneKind>(&self, index: usize) -> Result<(Task, K)> {
+        let mut grid = self.grid::<K>()?;
+        let k = self.chosen(grid.len(), Some(index))?[0];
+        let task = grid.swap_remove(k);
+        let scene = self.scene_of(&task)?;
+        Ok((task, scene))
+    }
+
+    /// The tasks (resolved keys, folder names, seeds), checked against `task_count`.
+    fn grid<K: SceneKind>(&self) -> Result<Vec<Task>> {
         if self.params.is_empty() || self.params.iter().any(|(_, v)| v.is_empty()) {
             return Err(Error::scene(
                 "--param",
@@ -195,24 +216,41 @@ impl SweepSpec {
                 format!("this sweep has {} tasks", tasks.len()),
             ));
         }
-        tasks
-            .into_iter()
-            .map(|t| {
-                crate::model::validate::file_name(
-                    "--param (the task's folder)",
-                    &t.name,
-                    crate::model::validate::MAX_TASK_NAME_BYTES,
-                )?;
-                let mut o = self.overrides.clone();
-                o.extend(t.values.iter().map(|(k, v)| format!("{k}={v}")));
-                if let Some(seed) = t.seed {
-                    o.push(format!("{}={seed}", K::SEED_KEY));
-                }
-                let scene = K::parse(&self.scene_text, &self.source_name, &o)?;
-                scene.validate()?;
-                Ok((t, scene))
-            })
-            .collect()
+        Ok(tasks)
+    }
+
+    /// Task `t`'s scene: the overrides, then its values and seed; validated, and its folder
+    /// name checked.
+    fn scene_of<K: SceneKind>(&self, t: &Task) -> Result<K> {
+        crate::model::validate::file_name(
+            "--param (the task's folder)",
+            &t.name,
+            crate::model::validate::MAX_TASK_NAME_BYTES,
+        )?;
+        let mut o = self.overrides.clone();
+        o.extend(t.values.iter().map(|(k, v)| format!("{k}={v}")));
+        if let Some(seed) = t.seed {
+            o.push(format!("{}={seed}", K::SEED_KEY));
+        }
+        let scene = K::parse(&self.scene_text, &self.source_name, &o)?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// The indices of the tasks to run out of `count`: `index` alone, or all of them.
+    fn chosen(&self, count: usize, index: Option<usize>) -> Result<Vec<usize>> {
+        match index {
+            Some(i) if i >= count => Err(Error::scene(
+                "--task-index",
+                i,
+                format!(
+                    "0 to {} (this sweep has {count} tasks)",
+                    count.saturating_sub(1)
+                ),
+            )),
+            Some(i) => Ok(vec![i]),
+            None => Ok((0..count).collect()),
+        }
     }
 }
 
@@ -239,23 +277,11 @@ impl SweepSpec {
     /// starts.
     pub fn plan<K: SceneKind>(&self, out: &Path, jobs: usize) -> Result<Vec<(Task, K)>> {
         let all = self.scenes::<K>()?;
-        let chosen: Vec<&K> = match self.task_index {
-            Some(i) => {
-                let (_, s) = all.get(i).ok_or_else(|| {
-                    Error::scene(
-                        "--task-index",
-                        i,
-                        format!(
-                            "0 to {} (this sweep has {} tasks)",
-                            all.len() - 1,
-                            all.len()
-                        ),
-                    )
-                })?;
-                vec![s]
-            }
-            None => all.iter().map(|(_, s)| s).collect(),
-        };
+        let chosen: Vec<&K> = self
+            .chosen(all.len(), self.task_index)?
+            .into_iter()
+            .map(|k| &all[k].1)
+            .collect();
         let jobs = jobs.max(1).min(chosen.len());
         // Memory: the `jobs` costliest runs at once must fit the limit together.
         let mut costs: Vec<(f64, &K)> = chosen
@@ -357,10 +383,7 @@ pub fn sweep<K: SceneKind>(
     progress: &(dyn Fn(usize, Progress) + Sync),
 ) -> Result<SweepOutcome<K>> {
     let all = spec.plan::<K>(out, spec.jobs)?;
-    let chosen: Vec<usize> = match spec.task_index {
-        Some(i) => vec![i],
-        None => (0..all.len()).collect(),
-    };
+    let chosen = spec.chosen(all.len(), spec.task_index)?;
     let busy = std::sync::Mutex::new(Vec::new());
     let task = |k: usize| -> Result<()> {
         let (t, scene) = &all[k];

@@ -154,7 +154,16 @@ fn a_job_array_and_collect_give_the_single_process_tables() {
     // A job array of the wrong size is refused before anything runs.
     let wrong = sweep(&dir("wrong"), &["--tasks", "6", "--task-index", "0"]);
     assert!(String::from_utf8_lossy(&wrong.stderr).contains("this sweep has 8 tasks"));
-    for d in [one, array, dir("wrong")] {
+    // So is a task index past the end, naming the range.
+    let past = sweep(&dir("past"), &["--tasks", "8", "--task-index", "8"]);
+    assert!(!past.status.success());
+    assert!(
+        String::from_utf8_lossy(&past.stderr).contains("0 to 7 (this sweep has 8 tasks)"),
+        "{}",
+        String::from_utf8_lossy(&past.stderr)
+    );
+    assert!(!dir("past").join("sweep-tasks.json").exists());
+    for d in [one, array, dir("wrong"), dir("past")] {
         std::fs::remove_dir_all(d).ok();
     }
 }

@@ -16,7 +16,8 @@
 //! `-- --setup [--n N] [--repeat K]` times the set-up of N disks (default 2×10⁶), the
 //! engine's part on one thread and on every core alternately.
 //! Prints collisions per wall second in steady state (after 5 elastic and 10 inelastic
-//! collisions per particle), events per collision by kind, and memory.
+//! collisions per particle, scaled by the environment's `THROUGHPUT_WARMUP`), events per
+//! collision by kind, and memory.
 
 use granular_edmd::engine::calendar::{
     AnyCalendar, Calendar, CalendarKind, CalendarQueue, IndexedHeap, TournamentTree,
@@ -65,11 +66,22 @@ fn steady_with<C: Calendar>(
     tune(&mut options);
     let mut sim: Simulation<_, _, C> =
         Simulation::with_calendar(b, law.elastic_variant(), &species, &particles, options).unwrap();
-    let per = |c: f64| (c * n as f64 / 2.0) as u64;
+    let per = |c: f64| (c * warmup_scale() * n as f64 / 2.0) as u64;
     sim.run_collisions(per(5.0), &mut ()).unwrap();
     sim.set_law(law);
     sim.run_collisions(per(10.0), &mut ()).unwrap();
     sim
+}
+
+/// The warm-up's length as a fraction of 5 + 10 collisions per particle, from
+/// `THROUGHPUT_WARMUP` (default 1): shorter warm-ups make runs under a cache simulator
+/// affordable at N = 2×10⁶ (compare two builds at the same value, and take differences of two
+/// `--cpp` lengths to count the measured window alone).
+fn warmup_scale() -> f64 {
+    std::env::var("THROUGHPUT_WARMUP").map_or(1.0, |w| {
+        w.parse()
+            .expect("THROUGHPUT_WARMUP takes a number (the warm-up's fraction)")
+    })
 }
 
 fn measure<C: Calendar>(n: usize, cpp: f64, repeat: usize, label: &str) {

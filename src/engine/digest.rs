@@ -163,6 +163,45 @@ mod tests {
         ]
     }
 
+    /// A flat sheared box of three cell rows and 41 columns, where every image is a candidate
+    /// (fewer than 8 rows) and each row slide re-predicts every pair across its interface.
+    /// Recorded 2026-12-24, before those slides gathered each row's disks once instead of
+    /// walking every pair of cells.
+    const FLAT_SHEARED: u64 = 0x5c2f_fcbc_78fd_4653;
+
+    #[test]
+    fn a_flat_sheared_box_gives_the_same_sequence() {
+        let b = crate::model::boundary::LeesEdwards {
+            size: [120.0, 5.0],
+            shear_velocity: 4.0,
+        };
+        let species = [crate::model::particle::Species {
+            diameter: 1.0,
+            mass: 1.0,
+        }];
+        let particles = crate::model::init::particles(&b, &species, &[40], 1.0, 7).unwrap();
+        let sim: Simulation<_, _> = Simulation::new(
+            b,
+            ConstantRestitution { e: 0.9 },
+            &species,
+            &particles,
+            EngineOptions::default(),
+        )
+        .unwrap();
+        // Fewer than 8 rows: every image is a candidate.
+        assert!(sim.grid_shape().1 < 8, "{:?}", sim.grid_shape());
+        let mut probe = sim.clone();
+        for _ in 0..EVENTS {
+            probe.step(&mut ()).unwrap();
+        }
+        // The path under test must be taken: 409 slides in this deterministic run.
+        let slides = probe.counts().row_slide;
+        assert!(slides > 100, "{slides} row slides");
+        let got = digest(sim);
+        println!("digest {got:#018x}");
+        assert_eq!(got, FLAT_SHEARED);
+    }
+
     #[test]
     fn the_event_sequences_are_unchanged() {
         let got = digests::<TournamentTree>();

@@ -88,41 +88,64 @@ impl<B: Boundary, L: CollisionLaw, C: Calendar> Simulation<B, L, C> {
         let wrap = if above == 0 { self.shear_velocity } else { 0.0 };
         let rel = self.grid.speed[above] + wrap - self.grid.speed[ifc];
         let dir = if rel > 0.0 { 1 } else { -1 };
-        let mut pairs: Vec<(u32, u32)> = self.grid.slide(ifc, dir).collect();
         if self.all_images {
-            // Small box: the rows' relative images move too; re-predict all pairs across.
-            let (ncols, above) = (self.grid.ncols, self.grid.above(ifc));
-            pairs = (0..ncols * ncols)
-                .map(|k| {
-                    (
-                        self.grid.cell(ifc, k / ncols),
-                        self.grid.cell(above, k % ncols),
-                    )
-                })
-                .collect();
-        }
-        for (lower, upper) in pairs {
-            let mut a = self.lists.first(lower);
-            while a != NONE {
-                let mut b = self.lists.first(upper);
-                while b != NONE {
-                    let (ia, ib) = (a as usize, b as usize);
-                    let t = self.predict_pair(ia, ib);
-                    if t < self.entries[ia].plan.collision {
-                        self.set_candidate(ia, (t, b));
-                        self.schedule(ia);
-                    }
-                    if t < self.entries[ib].plan.collision {
-                        self.set_candidate(ib, (t, a));
-                        self.schedule(ib);
-                    }
-                    b = self.lists.after(b);
+            // The interface advances; the cells it reports entering are not needed here.
+            let _ = self.grid.slide(ifc, dir);
+            // Small box: the rows' relative images move too; re-predict every pair of disks
+            // across the interface. Each row's disks are gathered once, cell by cell, so that
+            // an empty cell costs one list head instead of a row of cell pairs; every disk is
+            // offered its partners in the order of the cell pairs (lower cell, upper cell).
+            let (lower, upper) = (self.row_disks(ifc), self.row_disks(above));
+            for &a in &lower {
+                for &b in &upper {
+                    self.offer_pair(a, b);
                 }
-                a = self.lists.after(a);
+            }
+        } else {
+            let pairs: Vec<(u32, u32)> = self.grid.slide(ifc, dir).collect();
+            for (lower, upper) in pairs {
+                let mut a = self.lists.first(lower);
+                while a != NONE {
+                    let mut b = self.lists.first(upper);
+                    while b != NONE {
+                        self.offer_pair(a, b);
+                        b = self.lists.after(b);
+                    }
+                    a = self.lists.after(a);
+                }
             }
         }
         let t = self.next_slide(ifc, shift);
         self.calendar.set(self.flights.len() + ifc, t);
+    }
+
+    /// Predicts disks `a` and `b` as a pair and makes it either disk's candidate if it comes
+    /// sooner than the one it has.
+    #[inline]
+    fn offer_pair(&mut self, a: u32, b: u32) {
+        let (ia, ib) = (a as usize, b as usize);
+        let t = self.predict_pair(ia, ib);
+        if t < self.entries[ia].plan.collision {
+            self.set_candidate(ia, (t, b));
+            self.schedule(ia);
+        }
+        if t < self.entries[ib].plan.collision {
+            self.set_candidate(ib, (t, a));
+            self.schedule(ib);
+        }
+    }
+
+    /// The disks of row `row`, cell by cell (column order), each cell's in its list's order.
+    fn row_disks(&self, row: usize) -> Vec<u32> {
+        let mut out = Vec::new();
+        for col in 0..self.grid.ncols {
+            let mut a = self.lists.first(self.grid.cell(row, col));
+            while a != NONE {
+                out.push(a);
+                a = self.lists.after(a);
+            }
+        }
+        out
     }
 
     pub(super) fn collide<O: Observer>(

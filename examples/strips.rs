@@ -21,12 +21,16 @@
 //! measures what the rule's synchronization costs on this machine, without the engine's
 //! memory traffic.
 
+use granular_edmd::engine::calendar::CalendarQueue;
 use granular_edmd::engine::observer::{CollisionRecord, Observer};
-use granular_edmd::prelude::*;
-use granular_edmd::scenes::periodic::PeriodicScene;
 use std::hint::black_box;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
+
+#[path = "common/args.rs"]
+mod args;
+#[path = "common/steady.rs"]
+mod steady;
 
 /// A collision's time and both disks' heights (j through its image, folded into the box).
 struct Trace {
@@ -170,43 +174,26 @@ fn spins_per_ns() -> f64 {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let value = |flag: &str| {
-        args.iter()
-            .position(|a| a == flag)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
+    let n: usize = args::arg("--n", "200000")
+        .parse()
+        .expect("--n takes an integer");
+    let cpp: f64 = args::arg("--cpp", "2")
+        .parse()
+        .expect("--cpp takes a number");
+    let warmup: f64 = args::arg("--warmup", "1")
+        .parse()
+        .expect("--warmup takes a number");
+    let work_ns: Option<f64> = Some(args::arg("--threads-work", ""))
+        .filter(|v| !v.is_empty())
+        .map(|v| v.parse().expect("--threads-work takes nanoseconds"));
+    let sync: Vec<f64> = match args::arg("--sync", "").as_str() {
+        "" => vec![0.0, 0.1, 0.5],
+        v => vec![v.parse().expect("--sync takes a number")],
     };
-    let n: usize = value("--n").map_or(200_000, |v| v.parse().expect("--n takes an integer"));
-    let cpp: f64 = value("--cpp").map_or(2.0, |v| v.parse().expect("--cpp takes a number"));
-    let warmup: f64 =
-        value("--warmup").map_or(1.0, |v| v.parse().expect("--warmup takes a number"));
-    let work_ns: Option<f64> =
-        value("--threads-work").map(|v| v.parse().expect("--threads-work takes nanoseconds"));
-    let sync: Vec<f64> = value("--sync").map_or(vec![0.0, 0.1, 0.5], |v| {
-        vec![v.parse().expect("--sync takes a number")]
-    });
 
-    let scene = PeriodicScene::system_i(&[format!("system.n_particles={n}")]).unwrap();
-    let (species, counts) = scene.species();
-    let b = scene.lees_edwards();
-    let height = b.size[1];
-    let particles =
-        granular_edmd::model::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
-            .unwrap();
-    let law = ConstantRestitution {
-        e: scene.collision.restitution,
-    };
-    let options = EngineOptions {
-        cell_size: scene.engine.cell_size,
-        ..EngineOptions::default()
-    };
-    let mut sim: Simulation<_, _> =
-        Simulation::new(b, law.elastic_variant(), &species, &particles, options).unwrap();
+    let mut sim = steady::system_i::<CalendarQueue>(n, warmup, |_| {});
+    let height = sim.boundary().size[1];
     let per = |c: f64| (c * n as f64 / 2.0) as u64;
-    sim.run_collisions(per(5.0 * warmup), &mut ()).unwrap();
-    sim.set_law(law);
-    sim.run_collisions(per(10.0 * warmup), &mut ()).unwrap();
     // A window in which no disk can cross a cell row, as a windowed scheme would need.
     let vy = sim
         .particles()

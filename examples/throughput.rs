@@ -26,6 +26,9 @@ use granular_edmd::model::law::AnyLaw;
 use granular_edmd::prelude::*;
 use granular_edmd::scenes::periodic::PeriodicScene;
 use std::process::Command;
+
+#[path = "common/steady.rs"]
+mod steady;
 use std::time::Instant;
 
 fn peak_rss_mib() -> f64 {
@@ -50,27 +53,7 @@ fn steady_with<C: Calendar>(
     n: usize,
     tune: impl FnOnce(&mut EngineOptions),
 ) -> Simulation<LeesEdwards, ConstantRestitution, C> {
-    let scene = PeriodicScene::system_i(&[format!("system.n_particles={n}")]).unwrap();
-    let (species, counts) = scene.species();
-    let b = scene.lees_edwards();
-    let particles =
-        granular_edmd::model::init::particles(&b, &species, &counts, scene.initial.temperature, 1)
-            .unwrap();
-    let law = ConstantRestitution {
-        e: scene.collision.restitution,
-    };
-    let mut options = EngineOptions {
-        cell_size: scene.engine.cell_size,
-        ..EngineOptions::default()
-    };
-    tune(&mut options);
-    let mut sim: Simulation<_, _, C> =
-        Simulation::with_calendar(b, law.elastic_variant(), &species, &particles, options).unwrap();
-    let per = |c: f64| (c * warmup_scale() * n as f64 / 2.0) as u64;
-    sim.run_collisions(per(5.0), &mut ()).unwrap();
-    sim.set_law(law);
-    sim.run_collisions(per(10.0), &mut ()).unwrap();
-    sim
+    steady::system_i(n, warmup_scale(), tune)
 }
 
 /// The warm-up's length as a fraction of 5 + 10 collisions per particle, from

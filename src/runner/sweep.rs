@@ -178,7 +178,7 @@ impl SweepSpec {
     /// parsing every other task's scene.
     pub fn task<K: SceneKind>(&self, index: usize) -> Result<(Task, K)> {
         let mut grid = self.grid::<K>()?;
-        let k = self.chosen(grid.len(), Some(index))?[0];
+        let k = chosen(grid.len(), Some(index))?[0];
         let task = grid.swap_remove(k);
         let scene = self.scene_of(&task)?;
         Ok((task, scene))
@@ -236,21 +236,21 @@ impl SweepSpec {
         scene.validate()?;
         Ok(scene)
     }
+}
 
-    /// The indices of the tasks to run out of `count`: `index` alone, or all of them.
-    fn chosen(&self, count: usize, index: Option<usize>) -> Result<Vec<usize>> {
-        match index {
-            Some(i) if i >= count => Err(Error::scene(
-                "--task-index",
-                i,
-                format!(
-                    "0 to {} (this sweep has {count} tasks)",
-                    count.saturating_sub(1)
-                ),
-            )),
-            Some(i) => Ok(vec![i]),
-            None => Ok((0..count).collect()),
-        }
+/// The indices of the tasks to run out of `count`: `index` alone, or all of them.
+fn chosen(count: usize, index: Option<usize>) -> Result<Vec<usize>> {
+    match index {
+        Some(i) if i >= count => Err(Error::scene(
+            "--task-index",
+            i,
+            format!(
+                "0 to {} (this sweep has {count} tasks)",
+                count.saturating_sub(1)
+            ),
+        )),
+        Some(i) => Ok(vec![i]),
+        None => Ok((0..count).collect()),
     }
 }
 
@@ -277,8 +277,7 @@ impl SweepSpec {
     /// starts.
     pub fn plan<K: SceneKind>(&self, out: &Path, jobs: usize) -> Result<Vec<(Task, K)>> {
         let all = self.scenes::<K>()?;
-        let chosen: Vec<&K> = self
-            .chosen(all.len(), self.task_index)?
+        let chosen: Vec<&K> = chosen(all.len(), self.task_index)?
             .into_iter()
             .map(|k| &all[k].1)
             .collect();
@@ -383,7 +382,7 @@ pub fn sweep<K: SceneKind>(
     progress: &(dyn Fn(usize, Progress) + Sync),
 ) -> Result<SweepOutcome<K>> {
     let all = spec.plan::<K>(out, spec.jobs)?;
-    let chosen = spec.chosen(all.len(), spec.task_index)?;
+    let chosen = chosen(all.len(), spec.task_index)?;
     let busy = std::sync::Mutex::new(Vec::new());
     let task = |k: usize| -> Result<()> {
         let (t, scene) = &all[k];
